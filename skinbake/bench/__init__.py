@@ -1,0 +1,1 @@
+"""Benchmarks: `skinbake bench NAME` runs skinbake/bench/NAME.py (add_arguments(parser), run(args) -> int)."""

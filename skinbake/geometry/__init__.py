@@ -1,0 +1,1 @@
+"""Geometry: the mesh container, curvature, thickness, seam welding, subdivision."""

@@ -1,0 +1,87 @@
+"""The mesh container every geometry pass works on.
+
+Positions are in **millimetres** (the loader applies ``mm_per_unit``). Vertices
+are kept as stored: split wherever the file splits them (UV seams, normal
+creases, stray duplicates), so per-vertex UVs are per-corner (wedge) UVs.
+:meth:`SkinMesh.weld` gives the position-welded topology that curvature and
+crack-free displacement need.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Welded:
+    """Position-welded topology.
+
+    positions_mm : (P, 3) float64, unique positions
+    faces : (F, 3) int64 into ``positions_mm`` (same face order as the source)
+    vertex_to_position : (V,) int64, source vertex -> welded position
+    """
+
+    positions_mm: np.ndarray
+    faces: np.ndarray
+    vertex_to_position: np.ndarray
+
+
+@dataclass(frozen=True)
+class SkinMesh:
+    """A triangle mesh in millimetres with optional per-vertex (= per-wedge) UVs.
+
+    positions_mm : (V, 3) float64
+    faces : (F, 3) int64
+    uv : (V, 2) float64 or None; v = 0 at the bottom of the texture
+    normals : (V, 3) float64 or None, unit length where given
+    uv_generated : True when UVs came from an automatic unwrap (xatlas)
+    source : file the mesh came from (for messages)
+    """
+
+    positions_mm: np.ndarray
+    faces: np.ndarray
+    uv: np.ndarray | None = None
+    normals: np.ndarray | None = None
+    uv_generated: bool = False
+    source: str = ""
+    tangents: np.ndarray | None = None
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def corner_uv(self) -> np.ndarray:
+        """(F, 3, 2) UV of each face corner."""
+        if self.uv is None:
+            raise ValueError(f"{self.source or 'mesh'} has no UVs")
+        return self.uv[self.faces]
+
+    @property
+    def corner_positions_mm(self) -> np.ndarray:
+        """(F, 3, 3) position of each face corner in mm."""
+        return self.positions_mm[self.faces]
+
+    def weld(self, tol_mm: float = 1e-6) -> Welded:
+        """Merge vertices whose positions agree to ``tol_mm`` (UV seams, duplicates).
+
+        Positions are snapped to a grid of ``tol_mm`` and merged by exact key;
+        the welded position is the first source vertex of each group, so a
+        position shared by both sides of a seam is bit-identical afterwards.
+        """
+        if len(self.positions_mm) == 0:
+            return Welded(self.positions_mm.copy(), self.faces.copy(), np.zeros(0, dtype=np.int64))
+        key = np.round(self.positions_mm / max(tol_mm, 1e-12)).astype(np.int64)
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        # Keep welded indices in order of first appearance for stable output.
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        v2p = rank[inverse].astype(np.int64)
+        positions = self.positions_mm[first[order]]
+        return Welded(positions_mm=positions, faces=v2p[self.faces], vertex_to_position=v2p)
+
+    @property
+    def bounds_mm(self) -> np.ndarray:
+        """(2, 3) min and max corner of the bounding box in mm."""
+        return np.stack([self.positions_mm.min(axis=0), self.positions_mm.max(axis=0)])

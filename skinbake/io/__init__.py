@@ -1,0 +1,1 @@
+"""File I/O at the edge of skinbake: images (OpenImageIO), meshes (trimesh), atomic writes."""

@@ -1,0 +1,90 @@
+"""Atomic file writes: a temporary file in the destination folder, then a rename.
+
+An interrupted or failed write never leaves a truncated output, and the
+previous good file stays intact until the rename (``os.replace`` is atomic on
+POSIX and Windows when source and destination are on the same file system,
+which a temporary file in the same folder guarantees).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+TMP_PREFIX = ".skinbake-tmp-"
+
+
+def temp_path_for(dest: Path) -> Path:
+    """A fresh, unused temporary path beside ``dest`` that keeps its suffix.
+
+    Keeping the suffix matters: writers (OpenImageIO, trimesh) pick the file
+    format from the extension.
+    """
+    dest = Path(dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=TMP_PREFIX, suffix="".join(dest.suffixes) or ".tmp", dir=dest.parent)
+    os.close(fd)
+    return Path(name)
+
+
+def fsync_file(path: Path) -> None:
+    with open(path, "rb+") as fh:
+        os.fsync(fh.fileno())
+
+
+@contextlib.contextmanager
+def atomic_path(dest: Path) -> Iterator[Path]:
+    """Yield a temporary path; on success rename it onto ``dest``, on error delete it."""
+    dest = Path(dest)
+    tmp = temp_path_for(dest)
+    try:
+        yield tmp
+        fsync_file(tmp)
+        os.replace(tmp, dest)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def write_atomic(dest: Path, writer: Callable[[Path], None]) -> None:
+    """Call ``writer(tmp_path)`` then move the result onto ``dest`` atomically."""
+    with atomic_path(dest) as tmp:
+        writer(tmp)
+
+
+def write_bytes_atomic(dest: Path, data: bytes) -> None:
+    with atomic_path(dest) as tmp:
+        tmp.write_bytes(data)
+
+
+def write_text_atomic(dest: Path, text: str) -> None:
+    write_bytes_atomic(dest, text.encode("utf-8"))
+
+
+def file_hash(path: Path, *, chunk: int = 1 << 20) -> str:
+    """Content hash (BLAKE2b, 128-bit hex) of a file."""
+    h = hashlib.blake2b(digest_size=16)
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(chunk)
+            if not block:
+                break
+            h.update(block)
+    return h.hexdigest()
+
+
+def remove_stale_temps(folder: Path) -> list[Path]:
+    """Delete temporary files a killed process left behind in ``folder`` (recursively)."""
+    removed = []
+    folder = Path(folder)
+    if folder.is_dir():
+        for p in folder.rglob(f"{TMP_PREFIX}*"):
+            with contextlib.suppress(OSError):
+                p.unlink()
+                removed.append(p)
+    return removed

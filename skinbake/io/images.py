@@ -1,0 +1,234 @@
+"""Image I/O through OpenImageIO, with explicit colour encodings.
+
+Arrays in skinbake are ``(H, W, C)`` float32 in *linear* values unless their
+name says ``_srgb``. Row 0 is the top of the image; UV ``v = 0`` is the bottom
+row (OBJ/OpenGL convention, which trimesh also uses for glTF after loading).
+
+Reading decodes sRGB to linear through OpenImageIO's colour management when
+the caller says the file is sRGB-encoded. Writing records the encoding in the
+file (``oiio:ColorSpace``) and any provenance as ``skinbake:*`` attributes.
+All writes are atomic (:mod:`skinbake.io.atomic`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from skinbake.errors import InputError, OutputError, ParameterError
+from skinbake.io.atomic import atomic_path
+
+Encoding = Literal["srgb", "linear"]
+ImageFormat = Literal["exr-half", "exr-float", "png8", "png16"]
+
+IMAGE_FORMATS: dict[str, tuple[str, str]] = {
+    # format name: (file extension, OpenImageIO pixel type name)
+    "exr-half": (".exr", "half"),
+    "exr-float": (".exr", "float"),
+    "png8": (".png", "uint8"),
+    "png16": (".png", "uint16"),
+}
+
+#: OpenImageIO colour-space names for the two encodings skinbake uses.
+OIIO_COLORSPACE: dict[str, str] = {"srgb": "srgb_rec709_scene", "linear": "lin_rec709"}
+
+READABLE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".exr", ".hdr", ".tga", ".bmp"}
+
+
+@dataclass
+class ImageInfo:
+    """What a file declares about itself, read without decoding pixels."""
+
+    path: Path
+    width: int
+    height: int
+    channels: int
+    pixel_type: str
+    colorspace: str
+    attributes: dict[str, Any] = field(default_factory=dict)
+
+
+def _oiio():
+    import OpenImageIO as oiio  # imported lazily: keeps `skinbake plan` and no-op bakes fast
+
+    return oiio
+
+
+def image_format_extension(fmt: str) -> str:
+    if fmt not in IMAGE_FORMATS:
+        raise ParameterError(f"unknown image format {fmt!r}; valid: {', '.join(IMAGE_FORMATS)}")
+    return IMAGE_FORMATS[fmt][0]
+
+
+def read_info(path: Path) -> ImageInfo:
+    """Header of an image: size, channels, pixel type, colour space, attributes."""
+    oiio = _oiio()
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: image file not found")
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        raise InputError(f"{path}: cannot open as an image ({oiio.geterror().strip() or 'unknown format'})")
+    try:
+        spec = inp.spec()
+        attrs = {a.name: a.value for a in spec.extra_attribs}
+        return ImageInfo(
+            path=path,
+            width=spec.width,
+            height=spec.height,
+            channels=spec.nchannels,
+            pixel_type=str(spec.format),
+            colorspace=str(attrs.get("oiio:ColorSpace", "")),
+            attributes=attrs,
+        )
+    finally:
+        inp.close()
+
+
+def read_image(
+    path: Path,
+    *,
+    encoding: Encoding = "linear",
+    channels: tuple[int, ...] | None = None,
+    what: str = "image",
+) -> np.ndarray:
+    """Read an image as linear float32 ``(H, W, C)``.
+
+    Parameters
+    ----------
+    path : the file (PNG, JPEG, TIFF, EXR, ...; 8/16-bit or float; 1-4 channels).
+    encoding : how the *file* is encoded. ``"srgb"`` values are decoded to linear
+        with OpenImageIO's colour management (IEC 61966-2-1 transfer function);
+        ``"linear"`` values are returned as stored (integers scaled to [0, 1]).
+    channels : acceptable channel counts, e.g. ``(3, 4)``; anything else is an error.
+    what : the role of the image in messages ("albedo", "normal map", ...).
+
+    Raises :class:`InputError` naming the file for missing, empty, truncated or
+    corrupt files, non-finite pixels in integer files, and wrong channel counts.
+    """
+    oiio = _oiio()
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: {what} file not found")
+    if path.stat().st_size == 0:
+        raise InputError(f"{path}: {what} file is empty (0 bytes)")
+    if encoding not in OIIO_COLORSPACE:
+        raise ParameterError(f"unknown encoding {encoding!r}; valid: srgb, linear")
+    buf = oiio.ImageBuf(str(path))
+    # Force a full read now so truncation is detected here, not later.
+    ok = buf.read(force=True, convert=oiio.FLOAT)
+    if not ok or buf.has_error:
+        msg = buf.geterror().strip().splitlines()
+        raise InputError(f"{path}: cannot decode {what}: {msg[0] if msg else 'unknown error'}")
+    spec = buf.spec()
+    if spec.width <= 0 or spec.height <= 0:
+        raise InputError(f"{path}: {what} has no pixels ({spec.width}x{spec.height})")
+    if channels is not None and spec.nchannels not in channels:
+        raise InputError(
+            f"{path}: {what} has {spec.nchannels} channel(s); expected {' or '.join(map(str, channels))}"
+        )
+    if encoding == "srgb":
+        nc = spec.nchannels
+        # Alpha is never colour-encoded; convert colour channels only.
+        ncolor = 3 if nc >= 3 else nc
+        conv = oiio.ImageBufAlgo.colorconvert(buf, OIIO_COLORSPACE["srgb"], OIIO_COLORSPACE["linear"])
+        if conv.has_error:
+            raise InputError(f"{path}: sRGB decode of {what} failed: {conv.geterror().strip()}")
+        pixels = np.array(conv.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
+        if nc > ncolor:
+            raw = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
+            pixels[..., ncolor:] = raw[..., ncolor:]
+    else:
+        pixels = np.array(buf.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
+    if pixels.ndim == 2:
+        pixels = pixels[..., None]
+    if pixels.shape[:2] != (spec.height, spec.width):
+        raise InputError(f"{path}: {what} decoded to an unexpected shape {pixels.shape}")
+    return pixels
+
+
+def _encode_for(fmt: str, data: np.ndarray) -> np.ndarray:
+    if fmt.startswith("png"):
+        return np.clip(data, 0.0, 1.0)
+    if fmt == "exr-half":
+        # Values beyond half range would become Inf: clamp to the largest finite half.
+        return np.clip(data, -65504.0, 65504.0)
+    return data
+
+
+def write_image(
+    path: Path,
+    data: np.ndarray,
+    *,
+    fmt: str,
+    encoding: Encoding = "linear",
+    metadata: dict[str, Any] | None = None,
+) -> None:
+    """Write ``data`` (linear float, ``(H, W)`` or ``(H, W, C)``) atomically.
+
+    ``encoding="srgb"`` encodes linear values to sRGB before storing (for 8-bit
+    colour previews); ``"linear"`` stores values as they are. PNG stores [0, 1]
+    (values are clamped); EXR half clamps to the finite half range. Non-finite
+    values are refused: no NaN or Inf ever reaches an output.
+    ``metadata`` values are stored as ``skinbake:<key>`` attributes (non-string
+    values as JSON).
+    """
+    oiio = _oiio()
+    path = Path(path)
+    ext, pixel_type = IMAGE_FORMATS.get(fmt, (None, None))
+    if ext is None:
+        raise ParameterError(f"unknown image format {fmt!r}; valid: {', '.join(IMAGE_FORMATS)}")
+    if path.suffix.lower() != ext:
+        raise OutputError(f"{path}: format {fmt} needs the extension {ext}")
+    arr = np.asarray(data, dtype=np.float32)
+    if arr.ndim == 2:
+        arr = arr[..., None]
+    if arr.ndim != 3 or arr.shape[2] not in (1, 2, 3, 4) or arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise OutputError(f"{path}: cannot write an image of shape {arr.shape}; expected (H, W, 1-4)")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        y, x, c = np.argwhere(bad)[0]
+        raise OutputError(f"{path}: refusing to write non-finite value at pixel (x={x}, y={y}), channel {c}")
+    arr = _encode_for(fmt, arr)
+    h, w, nc = arr.shape
+    buf = oiio.ImageBuf(np.ascontiguousarray(arr))
+    if encoding == "srgb":
+        buf = oiio.ImageBufAlgo.colorconvert(buf, OIIO_COLORSPACE["linear"], OIIO_COLORSPACE["srgb"])
+        if buf.has_error:
+            raise OutputError(f"{path}: sRGB encode failed: {buf.geterror().strip()}")
+    spec = oiio.ImageSpec(w, h, nc, pixel_type)
+    spec.attribute("oiio:ColorSpace", OIIO_COLORSPACE[encoding])
+    spec.attribute("skinbake:encoding", encoding)
+    if fmt.startswith("exr"):
+        spec.attribute("compression", "zip")
+    for key, value in (metadata or {}).items():
+        spec.attribute(f"skinbake:{key}", value if isinstance(value, str) else json.dumps(value, sort_keys=True))
+    with atomic_path(path) as tmp:
+        out = oiio.ImageOutput.create(str(tmp))
+        if out is None:
+            raise OutputError(f"{path}: no image writer for {ext}")
+        if not out.open(str(tmp), spec):
+            raise OutputError(f"{path}: cannot open for writing: {out.geterror().strip()}")
+        pixels = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
+        ok = out.write_image(np.ascontiguousarray(pixels))
+        out.close()
+        if not ok:
+            raise OutputError(f"{path}: write failed: {out.geterror().strip()}")
+
+
+def read_metadata(path: Path) -> dict[str, Any]:
+    """The ``skinbake:*`` attributes of an image written by :func:`write_image`."""
+    info = read_info(path)
+    meta: dict[str, Any] = {}
+    for key, value in info.attributes.items():
+        if key.startswith("skinbake:"):
+            k = key.split(":", 1)[1]
+            try:
+                meta[k] = json.loads(value) if isinstance(value, str) and value[:1] in "[{0123456789-tfn\"" else value
+            except (json.JSONDecodeError, TypeError):
+                meta[k] = value
+    return meta

@@ -1,0 +1,1 @@
+"""The bake graph: pass declarations, config, planning, caching and running."""

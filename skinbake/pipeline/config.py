@@ -1,0 +1,281 @@
+"""The character config, ``skinbake.toml``, validated against a schema.
+
+Every error names the file, the key and what was expected, e.g.::
+
+    sample_assets/head/skinbake.toml: key 'mesh.mm_per_unit': expected a number > 0, got -1
+
+Paths are relative to the character folder and may not leave it. Passes may
+own a config section (``[<pass section>]``); its schema is the pass's
+``settings`` model, so the schema grows with the registry.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, field_validator
+
+from skinbake.errors import ConfigError
+from skinbake.pipeline.effects import ALL_EFFECTS
+
+CONFIG_NAME = "skinbake.toml"
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class MeshConfig(Strict):
+    path: str = Field(description="mesh file (OBJ, glTF/GLB, PLY)")
+    mm_per_unit: float = Field(gt=0, description="millimetres per mesh unit (required)")
+    unwrap_if_missing: bool = Field(True, description="xatlas-unwrap a mesh without UVs (with a warning)")
+
+
+class TextureConfig(Strict):
+    path: str
+    encoding: Literal["srgb", "linear"] = "linear"
+
+
+class AlbedoConfig(TextureConfig):
+    encoding: Literal["srgb", "linear"] = "srgb"
+
+
+class NormalMapConfig(TextureConfig):
+    green: Literal["opengl", "directx"] = Field("opengl", description="green channel up (OpenGL) or down (DirectX)")
+
+
+class DetailNormalConfig(NormalMapConfig):
+    tiling: float = Field(8.0, gt=0, description="repeats of the detail map across the UV square")
+    strength: float = Field(1.0, ge=0, description="detail strength (0 = none, 1 = as authored)")
+    mask: str | None = Field(None, description="optional mask: where the detail applies (white) or not (black)")
+
+
+class DisplacementConfig(TextureConfig):
+    scale_mm: float = Field(description="displacement in mm for a map value of 1 (above midlevel)")
+    midlevel: float = Field(0.5, description="map value meaning no displacement")
+
+
+class TexturesConfig(Strict):
+    albedo: AlbedoConfig | None = None
+    irradiance: TextureConfig | None = Field(None, description="optional lighting map to blur instead of the albedo")
+    normal: NormalMapConfig | None = None
+    detail_normal: DetailNormalConfig | None = None
+    displacement: DisplacementConfig | None = None
+    specular: TextureConfig | None = None
+
+
+IMAGE_FORMAT = Literal["exr-half", "exr-float", "png8", "png16"]
+
+
+class OutputConfig(Strict):
+    resolution: int | tuple[int, int] = Field(1024, description="texels, N or [width, height]")
+    data_format: IMAGE_FORMAT = "exr-half"
+    color_format: IMAGE_FORMAT = "exr-half"
+    padding_px: int = Field(8, ge=0, le=256, description="chart padding beyond borders, texels")
+    power_of_two: bool = Field(False, description="require power-of-two output resolution")
+
+    @field_validator("resolution")
+    @classmethod
+    def _positive(cls, v):
+        dims = (v, v) if isinstance(v, int) else v
+        if any(d < 1 or d > 16384 for d in dims):
+            raise ValueError(f"each dimension must be 1..16384, got {v}")
+        return v
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height)."""
+        return (self.resolution, self.resolution) if isinstance(self.resolution, int) else tuple(self.resolution)
+
+
+class LightConfig(Strict):
+    role: Literal["key", "fill", "rim", "back"] = "key"
+    direction: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description="direction towards the light, world space")
+    intensity: float = Field(1.0, ge=0)
+    shadows: bool = False
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+
+class SceneConfig(Strict):
+    effects: list[Literal[ALL_EFFECTS]] = Field(default_factory=list)  # type: ignore[valid-type]
+    lights: list[LightConfig] = Field(default_factory=list)
+    camera_distance_mm: float | None = Field(None, gt=0, description="closest camera distance to the face")
+    environment: bool = Field(False, description="image-based / environment lighting")
+    diffusion: Literal["preintegrated", "texture_space"] = "preintegrated"
+    detail_distance_mm: float = Field(1500.0, gt=0, description="detail normals matter closer than this")
+    displacement_distance_mm: float = Field(600.0, gt=0, description="displaced silhouettes matter closer than this")
+
+
+class ProfileConfig(BaseModel):
+    """``[profile]``: the diffusion profile. Model-specific keys are checked by
+    :func:`skinbake.profiles.validate_profile_config` (when available)."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    model: str = "sum_of_gaussians"
+    preset: str | None = None
+
+
+@dataclass(frozen=True)
+class CharacterConfig:
+    """A validated config. ``root`` is the character folder; paths resolve against it."""
+
+    file: Path
+    root: Path
+    name: str
+    mesh: MeshConfig
+    textures: TexturesConfig
+    output: OutputConfig
+    scene: SceneConfig
+    profile: ProfileConfig
+    sections: dict[str, Any]
+    raw: dict[str, Any]
+
+    def path(self, rel: str) -> Path:
+        return (self.root / rel).resolve()
+
+    def texture_config(self, key: str) -> TextureConfig | None:
+        return getattr(self.textures, key, None)
+
+    def texture_path(self, key: str) -> Path | None:
+        tc = self.texture_config(key)
+        return None if tc is None else self.path(tc.path)
+
+    def section(self, name: str) -> Any:
+        return self.sections.get(name)
+
+    def input_paths(self) -> dict[str, Path]:
+        """Every file the config references, by input key (``mesh``, ``albedo``, ...)."""
+        out = {"mesh": self.path(self.mesh.path)}
+        for key in TexturesConfig.model_fields:
+            tc = self.texture_config(key)
+            if tc is not None:
+                out[key] = self.path(tc.path)
+                mask = getattr(tc, "mask", None)
+                if mask:
+                    out[f"{key}.mask"] = self.path(mask)
+        return out
+
+
+def _describe_error(err: dict[str, Any]) -> str:
+    loc = ".".join(str(p) for p in err["loc"] if not isinstance(p, int) or True)
+    kind = err["type"]
+    got = err.get("input")
+    if kind == "extra_forbidden":
+        return f"key '{loc}': unknown key"
+    if kind == "missing":
+        return f"key '{loc}': required value is missing"
+    msg = err["msg"]
+    ctx = err.get("ctx") or {}
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        bound = next(iter(ctx.values()), "")
+        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
+        msg = f"expected a number {op} {bound}"
+    elif kind == "literal_error":
+        msg = f"expected {ctx.get('expected', msg)}"
+    got_s = "" if isinstance(got, dict) else f", got {got!r}"
+    return f"key '{loc}': {msg}{got_s}"
+
+
+def _schema(registry) -> type[BaseModel]:
+    fields: dict[str, Any] = {
+        "name": (str | None, None),
+        "mesh": (MeshConfig, ...),
+        "textures": (TexturesConfig, TexturesConfig()),
+        "output": (OutputConfig, OutputConfig()),
+        "scene": (SceneConfig, SceneConfig()),
+        "profile": (ProfileConfig, ProfileConfig()),
+    }
+    seen: set[str] = set()
+    for p in registry or ():
+        if p.settings is not None and p.section_name not in seen and p.section_name not in fields:
+            fields[p.section_name] = (p.settings, p.settings())
+            seen.add(p.section_name)
+    return create_model("SkinbakeConfig", __config__=ConfigDict(extra="forbid"), **fields)
+
+
+def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
+    if Path(rel).is_absolute():
+        raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")
+    target = (root / rel).resolve()
+    try:
+        target.relative_to(root.resolve())
+    except ValueError:
+        raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None
+
+
+def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
+    """Read and validate a character's ``skinbake.toml``.
+
+    ``registry`` (default: the built-in passes) contributes the pass sections.
+    Raises :class:`ConfigError` for a missing file, bad TOML, unknown keys,
+    wrong types, missing required values, and paths leaving the folder or
+    pointing at missing files.
+    """
+    if registry is None:
+        from skinbake.passes import default_registry
+
+        registry = default_registry()
+    p = Path(folder_or_file)
+    file = p / CONFIG_NAME if p.is_dir() else p
+    if not file.is_file():
+        where = p if p.exists() else p
+        raise ConfigError(f"{file}: config file not found" + ("" if p.exists() else f" (no folder {where})"))
+    try:
+        raw = tomllib.loads(file.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{file}: not UTF-8 text") from None
+    model = _schema(registry)
+    try:
+        parsed = model.model_validate(raw)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        more = len(exc.errors()) - 1
+        tail = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
+        raise ConfigError(f"{file}: {_describe_error(first)}{tail}") from None
+    root = file.parent.resolve()
+    _check_inside(root, file, "mesh.path", parsed.mesh.path)
+    for key in TexturesConfig.model_fields:
+        tc = getattr(parsed.textures, key)
+        if tc is None:
+            continue
+        _check_inside(root, file, f"textures.{key}.path", tc.path)
+        mask = getattr(tc, "mask", None)
+        if mask:
+            _check_inside(root, file, f"textures.{key}.mask", mask)
+    try:
+        from skinbake.profiles import validate_profile_config
+    except ImportError:  # profiles package not built yet
+        validate_profile_config = None
+    if validate_profile_config is not None:
+        try:
+            validate_profile_config(parsed.profile.model_dump())
+        except Exception as exc:  # noqa: BLE001 - re-raised as a config error naming the key
+            raise ConfigError(f"{file}: key 'profile': {exc}") from None
+    sections = {
+        name: getattr(parsed, name)
+        for name in type(parsed).model_fields
+        if name not in {"name", "mesh", "textures", "output", "scene", "profile"}
+    }
+    cfg = CharacterConfig(
+        file=file,
+        root=root,
+        name=parsed.name or root.name,
+        mesh=parsed.mesh,
+        textures=parsed.textures,
+        output=parsed.output,
+        scene=parsed.scene,
+        profile=parsed.profile,
+        sections=sections,
+        raw=raw,
+    )
+    for key, path in cfg.input_paths().items():
+        if not path.is_file():
+            cfg_key = "mesh.path" if key == "mesh" else (
+                f"textures.{key.split('.')[0]}.mask" if key.endswith(".mask") else f"textures.{key}.path")
+            raise ConfigError(f"{file}: key '{cfg_key}': file not found: {path}")
+    return cfg

@@ -1,0 +1,1 @@
+"""Texture-space helpers shared by the passes: UV rasterisation, padding, sampling."""

@@ -1,0 +1,126 @@
+"""Rasterise a mesh's UV layout: which triangle covers each texel, and where.
+
+Conventions (used by every texture-space pass):
+- texel ``(x, y)`` has its centre at ``u = (x + 0.5) / W``, ``v = 1 - (y + 0.5) / H``
+  (row 0 is the top of the image, ``v = 0`` the bottom, as in OBJ/OpenGL);
+- a texel is covered by a triangle when its centre lies inside the triangle's
+  UV footprint (edge functions, inclusive of edges); where triangles overlap,
+  the lowest face index wins, so the result is deterministic;
+- triangles with zero UV area are skipped (they cover no texel).
+
+The kernel is a scanline edge-function rasteriser (Pineda 1988, "A parallel
+algorithm for polygon rasterization", SIGGRAPH) compiled with numba.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skinbake.errors import ParameterError
+
+
+@dataclass(frozen=True)
+class UVRaster:
+    """Result of :func:`rasterize_uv`.
+
+    face : (H, W) int32, covering face index, -1 where no triangle covers the texel
+    bary : (H, W, 3) float32, barycentric weights of the face's three corners
+    """
+
+    face: np.ndarray
+    bary: np.ndarray
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(H, W) bool, texels covered by some triangle."""
+        return self.face >= 0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.face.shape  # type: ignore[return-value]
+
+    def interpolate(self, corner_values: np.ndarray, fill: float = 0.0) -> np.ndarray:
+        """Barycentric interpolation of per-corner values over covered texels.
+
+        corner_values : (F, 3) or (F, 3, C) values at each face corner.
+        Returns (H, W) or (H, W, C) float32, ``fill`` where uncovered.
+        """
+        cv = np.asarray(corner_values)
+        squeeze = cv.ndim == 2
+        if squeeze:
+            cv = cv[..., None]
+        h, w = self.face.shape
+        out = np.full((h, w, cv.shape[2]), fill, dtype=np.float32)
+        m = self.mask
+        f = self.face[m]
+        b = self.bary[m].astype(np.float64)
+        out[m] = np.einsum("nk,nkc->nc", b, cv[f].astype(np.float64)).astype(np.float32)
+        return out[..., 0] if squeeze else out
+
+
+def _kernel():
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def raster(corner_uv, width, height, face_out, bary_out):
+        nf = corner_uv.shape[0]
+        for f in range(nf):
+            # pixel-space coordinates of the corners (x right, y down)
+            x0 = corner_uv[f, 0, 0] * width
+            y0 = (1.0 - corner_uv[f, 0, 1]) * height
+            x1 = corner_uv[f, 1, 0] * width
+            y1 = (1.0 - corner_uv[f, 1, 1]) * height
+            x2 = corner_uv[f, 2, 0] * width
+            y2 = (1.0 - corner_uv[f, 2, 1]) * height
+            area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+            if not (abs(area) > 1e-12):
+                continue
+            xmin = max(int(np.floor(min(x0, min(x1, x2)) - 0.5)), 0)
+            xmax = min(int(np.ceil(max(x0, max(x1, x2)) - 0.5)), width - 1)
+            ymin = max(int(np.floor(min(y0, min(y1, y2)) - 0.5)), 0)
+            ymax = min(int(np.ceil(max(y0, max(y1, y2)) - 0.5)), height - 1)
+            inv = 1.0 / area
+            eps = -1e-9
+            for y in range(ymin, ymax + 1):
+                py = y + 0.5
+                for x in range(xmin, xmax + 1):
+                    if face_out[y, x] >= 0:
+                        continue
+                    px = x + 0.5
+                    w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv
+                    w1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv
+                    w2 = 1.0 - w0 - w1
+                    if w0 >= eps and w1 >= eps and w2 >= eps:
+                        face_out[y, x] = f
+                        bary_out[y, x, 0] = w0
+                        bary_out[y, x, 1] = w1
+                        bary_out[y, x, 2] = w2
+
+    return raster
+
+
+_RASTER = None
+
+
+def rasterize_uv(corner_uv: np.ndarray, width: int, height: int) -> UVRaster:
+    """Rasterise per-corner UVs ``(F, 3, 2)`` into a ``height x width`` texel grid.
+
+    UVs outside [0, 1] are clipped to the texture (no wrapping). Non-finite UVs
+    make that triangle cover nothing.
+    """
+    global _RASTER
+    if width <= 0 or height <= 0:
+        raise ParameterError(f"raster size must be positive; got {width}x{height}")
+    cuv = np.ascontiguousarray(corner_uv, dtype=np.float64)
+    if cuv.ndim != 3 or cuv.shape[1:] != (3, 2):
+        raise ParameterError(f"corner_uv must have shape (F, 3, 2); got {cuv.shape}")
+    cuv = np.where(np.isfinite(cuv), cuv, np.nan)
+    if _RASTER is None:
+        _RASTER = _kernel()
+    face = np.full((height, width), -1, dtype=np.int32)
+    bary = np.zeros((height, width, 3), dtype=np.float32)
+    # Triangles with a NaN corner have a NaN area and are skipped by the kernel.
+    _RASTER(cuv, int(width), int(height), face, bary)
+    return UVRaster(face=face, bary=bary)
