@@ -104,7 +104,7 @@ class SceneConfig(Strict):
     lights: list[LightConfig] = Field(default_factory=list)
     camera_distance_mm: float | None = Field(None, gt=0, description="closest camera distance to the face")
     environment: bool = Field(False, description="image-based / environment lighting")
-    diffusion: Literal["preintegrated", "texture_space"] = "preintegrated"
+    diffusion: Literal["preintegrated", "texture_space", "both"] = "preintegrated"
     detail_distance_mm: float = Field(1500.0, gt=0, description="detail normals matter closer than this")
     displacement_distance_mm: float = Field(600.0, gt=0, description="displaced silhouettes matter closer than this")
 
@@ -172,6 +172,8 @@ def _describe_error(err: dict[str, Any]) -> str:
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
         bound = next(iter(ctx.values()), "")
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
+        if isinstance(bound, float) and bound.is_integer():
+            bound = int(bound)
         msg = f"expected a number {op} {bound}"
     elif kind == "literal_error":
         msg = f"expected {ctx.get('expected', msg)}"

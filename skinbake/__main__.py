@@ -1,0 +1,5 @@
+import sys
+
+from skinbake.cli import main
+
+sys.exit(main())

@@ -1,0 +1,95 @@
+"""The ``skinbake`` command line. Errors reach the user as one line and an exit status.
+
+Exit status: 0 success; 1 a user error (bad config, bad input, failed pass);
+2 bad command-line usage; 3 an internal error (a bug: rerun with
+``SKINBAKE_DEBUG=1`` for the traceback); 130 interrupted.
+Subcommands live in :mod:`skinbake.commands` (one module each, discovered).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import pkgutil
+import sys
+
+from skinbake import __version__
+from skinbake.errors import SkinbakeError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump on stderr spam
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _command_modules():
+    import skinbake.commands as pkg
+
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        try:
+            yield importlib.import_module(f"skinbake.commands.{info.name}")
+        except Exception as exc:  # noqa: BLE001 - one broken command must not break the others
+            yield _broken_command(info.name, exc)
+
+
+def _broken_command(name: str, exc: Exception):
+    class Broken:
+        NAME = name.replace("_", "-")
+        HELP = f"(unavailable: {type(exc).__name__})"
+
+        @staticmethod
+        def add_arguments(p) -> None:
+            p.add_argument("rest", nargs=argparse.REMAINDER)
+
+        @staticmethod
+        def run(args) -> int:
+            raise SkinbakeError(f"command {name!r} is unavailable: {type(exc).__name__}: {exc}")
+
+    return Broken
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="skinbake", description="Bake the assets of a real-time skin shader.")
+    parser.add_argument("--version", action="version", version=f"skinbake {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for mod in _command_modules():
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        rc = args._run(args)
+        return int(rc or 0)
+    except SkinbakeError as exc:
+        print(f"skinbake: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("skinbake: interrupted", file=sys.stderr)
+        return 130
+    except SystemExit as exc:
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    except BrokenPipeError:
+        return 1
+    except Exception as exc:  # noqa: BLE001 - last line of defence: no traceback unless asked
+        if os.environ.get("SKINBAKE_DEBUG"):
+            raise
+        cause = exc.__cause__ or exc
+        print(f"skinbake: internal error: {type(cause).__name__}: {cause} (set SKINBAKE_DEBUG=1 for details)",
+              file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,59 @@
+"""``skinbake bake CHARACTER -o OUT``: plan, bake incrementally, write the manifest."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+NAME = "bake"
+HELP = "bake a character folder (only the passes its scene calls for; incremental)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("character", type=Path, help="character folder (holds skinbake.toml)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
+    p.add_argument("--depfile", type=Path, help="write a make/ninja depfile listing every file the bake read")
+    p.add_argument("--force", action="store_true", help="rebake every pass, ignoring the cache")
+    p.add_argument("--only", nargs="+", metavar="PASS", help="bake only these passes (and what they need)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    from skinbake.pipeline.runner import bake, write_depfile
+
+    quiet = args.quiet
+
+    def echo(line: str) -> None:
+        if not quiet or "warning" in line:
+            print(line, file=sys.stderr)
+
+    result = bake(args.character, args.output, force=args.force, only=args.only, echo=echo,
+                  progress=None if not quiet else False)
+    if result.baked and not args.no_report:
+        _write_report(result.out_dir, echo)
+    if args.depfile:
+        target = result.out_dir / "manifest.json"
+        write_depfile(args.depfile, target, result.inputs_read)
+    if args.json:
+        print(json.dumps(result.summary(), indent=2))
+    elif not quiet:
+        for pr in result.passes:
+            print(f"  {pr.status:6s} {pr.name:18s} {pr.seconds:7.2f} s  ({pr.reason})", file=sys.stderr)
+        for e, r in result.plan.skipped:
+            print(f"  skip   {e}: {r}", file=sys.stderr)
+        state = "up to date" if not result.baked else f"baked {len(result.baked)} pass(es)"
+        print(f"skinbake: {result.config.name}: {state}; manifest {result.out_dir / 'manifest.json'}",
+              file=sys.stderr)
+    return 0
+
+
+def _write_report(out_dir: Path, echo) -> None:
+    try:
+        from skinbake.report import build_report
+    except ImportError:
+        return
+    build_report(out_dir)

@@ -1,0 +1,201 @@
+"""Welding the positions that UV seams and stray duplicates split.
+
+A mesh as stored is split wherever one of its files' vertex records cannot be
+shared: along UV seams (one position, one UV per chart), along normal creases,
+and sometimes for no reason at all (stray duplicates left by an exporter).
+Subdividing or displacing such a mesh treats every split as an open boundary,
+and the two sides of a seam move apart: the crack. The fix (REFERENCE.md
+section 6) is to merge the *positions* and keep everything that legitimately
+differs across a seam per face corner (a "wedge" attribute, in the sense of
+Hoppe, "Efficient implementation of progressive meshes", Computers & Graphics
+22(1), 1998, section 3: wedges are the corners that share a vertex and its
+attributes).
+
+:func:`weld_seams` does this and classifies every merged position:
+
+- seam split: its copies carry different UVs (a UV seam passes through it);
+- crease split: its copies carry the same UV but different normals;
+- stray duplicate: its copies carry the same UV and normal (no reason to split).
+
+Positions are grouped by a radius test (``scipy.spatial.cKDTree.query_pairs``
+plus connected components), not by rounding to a grid, so two copies a hair
+apart on either side of a grid line still merge. The welded position is the
+coordinate of the group's first source vertex, bit for bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skinbake.errors import InputError, ParameterError
+
+#: Default weld radius in millimetres: far below any real edge of a skin mesh
+#: (the scanned head's shortest edge is ~0.05 mm), far above float32 noise of
+#: a mesh stored in metres (~1e-4 mm at 1 m).
+DEFAULT_WELD_TOLERANCE_MM = 1e-3
+
+
+@dataclass(frozen=True)
+class WeldedMesh:
+    """A position-welded mesh with per-corner (wedge) attributes.
+
+    positions_mm : (P, 3) float64, one per distinct position
+    faces : (F', 3) int64 into ``positions_mm`` (source face order, minus any
+        face that welding collapsed; ``kept_faces`` says which)
+    corner_uv : (F', 3, 2) float64 or None, UV per face corner (v = 0 at the bottom)
+    corner_normals : (F', 3, 3) float64 or None, the source normal per face corner
+    corner_tangents : (F', 3, C) float64 or None, the source tangent per face corner
+    vertex_to_position : (V,) int64, source vertex -> welded position
+    kept_faces : (F',) int64, source face index of every face kept
+    seam_splits : positions whose copies carry different UVs
+    crease_splits : positions whose copies share a UV but not a normal
+    stray_duplicates : positions whose copies share UV and normal
+    collapsed_faces : source faces dropped because welding merged two of their corners
+    tolerance_mm : the weld radius used
+    """
+
+    positions_mm: np.ndarray
+    faces: np.ndarray
+    corner_uv: np.ndarray | None
+    corner_normals: np.ndarray | None
+    corner_tangents: np.ndarray | None
+    vertex_to_position: np.ndarray
+    kept_faces: np.ndarray
+    seam_splits: int
+    crease_splits: int
+    stray_duplicates: int
+    collapsed_faces: int
+    tolerance_mm: float
+
+    @property
+    def split_vertices(self) -> int:
+        """Source vertices removed by the weld (V - P)."""
+        return int(len(self.vertex_to_position) - len(self.positions_mm))
+
+    def counts(self) -> dict[str, int | float]:
+        """The weld's numbers, JSON-able (for the manifest and the bench)."""
+        return {
+            "source_vertices": int(len(self.vertex_to_position)),
+            "welded_positions": int(len(self.positions_mm)),
+            "split_vertices": self.split_vertices,
+            "seam_splits": self.seam_splits,
+            "crease_splits": self.crease_splits,
+            "stray_duplicates": self.stray_duplicates,
+            "collapsed_faces": self.collapsed_faces,
+            "faces": int(len(self.faces)),
+            "tolerance_mm": float(self.tolerance_mm),
+        }
+
+
+def group_coincident(positions_mm: np.ndarray, tol_mm: float) -> np.ndarray:
+    """Label positions that lie within ``tol_mm`` of each other (transitively).
+
+    positions_mm : (V, 3) float
+    Returns (V,) int64 labels numbered in order of first appearance, so the
+    first vertex of the file gets label 0 and labels are stable.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    pos = np.asarray(positions_mm, dtype=np.float64)
+    if pos.ndim != 2 or pos.shape[1] != 3:
+        raise ParameterError(f"positions_mm must have shape (V, 3); got {pos.shape}")
+    if not np.isfinite(tol_mm) or tol_mm < 0:
+        raise ParameterError(f"weld tolerance must be a finite number >= 0 mm; got {tol_mm}")
+    n = len(pos)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    pairs = cKDTree(pos).query_pairs(r=float(tol_mm), output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, comp = connected_components(graph, directed=False)
+    # Renumber components in order of their first vertex.
+    _, first = np.unique(comp, return_index=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[comp]
+
+
+def _distinct_per_group(groups: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(G,) number of distinct rows of ``values`` (bit-exact) within each group."""
+    key = np.concatenate([groups[:, None].astype(np.float64), values.astype(np.float64)], axis=1)
+    uniq = np.unique(key, axis=0)
+    return np.bincount(uniq[:, 0].astype(np.int64), minlength=int(groups.max()) + 1)
+
+
+def weld_seams(
+    positions_mm: np.ndarray,
+    faces: np.ndarray,
+    *,
+    uv: np.ndarray | None = None,
+    normals: np.ndarray | None = None,
+    tangents: np.ndarray | None = None,
+    tol_mm: float = DEFAULT_WELD_TOLERANCE_MM,
+) -> WeldedMesh:
+    """Merge positions split by UV seams and stray duplicates; keep wedge attributes.
+
+    positions_mm : (V, 3) float64 source vertices in mm
+    faces : (F, 3) int into the source vertices
+    uv, normals, tangents : (V, 2), (V, 3), (V, C) per source vertex, or None
+    tol_mm : weld radius in mm (>= 0; 0 merges bit-identical positions only)
+
+    Returns a :class:`WeldedMesh`. A face two of whose corners merge into one
+    position is dropped (and counted): it had zero area within ``tol_mm``.
+    """
+    pos = np.asarray(positions_mm, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise ParameterError(f"faces must have shape (F, 3); got {f.shape}")
+    if len(f) and (f.min() < 0 or f.max() >= len(pos)):
+        raise InputError(f"face indices out of range 0..{len(pos) - 1}")
+    for name, arr in (("uv", uv), ("normals", normals), ("tangents", tangents)):
+        if arr is not None and len(arr) != len(pos):
+            raise ParameterError(f"{name} must have one row per vertex ({len(pos)}); got {len(arr)}")
+    v2p = group_coincident(pos, tol_mm)
+    n_pos = int(v2p.max()) + 1 if len(v2p) else 0
+    first = np.full(n_pos, len(pos), dtype=np.int64)
+    np.minimum.at(first, v2p, np.arange(len(pos)))
+    welded_pos = pos[first]
+
+    wf = v2p[f]
+    ok = (wf[:, 0] != wf[:, 1]) & (wf[:, 1] != wf[:, 2]) & (wf[:, 2] != wf[:, 0])
+    kept = np.nonzero(ok)[0].astype(np.int64)
+
+    # Classify every position that more than one source vertex maps to.
+    copies = np.bincount(v2p, minlength=n_pos)
+    split = copies > 1
+    seam = crease = stray = 0
+    if split.any():
+        members = split[v2p]
+        g = v2p[members]
+        n_uv = _distinct_per_group(g, uv[members]) if uv is not None else np.ones(n_pos, dtype=np.int64)
+        n_nrm = _distinct_per_group(g, normals[members]) if normals is not None else np.ones(n_pos, dtype=np.int64)
+        n_uv = np.pad(n_uv, (0, n_pos - len(n_uv)), constant_values=1)[split]
+        n_nrm = np.pad(n_nrm, (0, n_pos - len(n_nrm)), constant_values=1)[split]
+        seam = int(np.count_nonzero(n_uv > 1))
+        crease = int(np.count_nonzero((n_uv == 1) & (n_nrm > 1)))
+        stray = int(np.count_nonzero((n_uv == 1) & (n_nrm == 1)))
+
+    src_corners = f[kept]
+    return WeldedMesh(
+        positions_mm=welded_pos,
+        faces=wf[kept],
+        corner_uv=None if uv is None else np.asarray(uv, dtype=np.float64)[src_corners],
+        corner_normals=None if normals is None else np.asarray(normals, dtype=np.float64)[src_corners],
+        corner_tangents=None if tangents is None else np.asarray(tangents, dtype=np.float64)[src_corners],
+        vertex_to_position=v2p,
+        kept_faces=kept,
+        seam_splits=seam,
+        crease_splits=crease,
+        stray_duplicates=stray,
+        collapsed_faces=int(len(f) - len(kept)),
+        tolerance_mm=float(tol_mm),
+    )
+
+
+def weld_skinmesh(mesh, tol_mm: float = DEFAULT_WELD_TOLERANCE_MM) -> WeldedMesh:
+    """:func:`weld_seams` on a :class:`skinbake.geometry.skinmesh.SkinMesh`."""
+    return weld_seams(mesh.positions_mm, mesh.faces, uv=mesh.uv, normals=mesh.normals,
+                      tangents=mesh.tangents, tol_mm=tol_mm)

@@ -1,0 +1,591 @@
+"""Run a plan: cache check, pass execution, atomic commit, manifest.
+
+Cache key of a pass (content hashes, never timestamps): BLAKE2b of the JSON of
+its name, version, declared params, its settings section, the output settings,
+the config entries of the inputs it reads, the content hash of every input
+file it reads, and the keys of the passes it needs. A pass whose key matches
+the previous manifest and whose outputs are all present with their recorded
+hashes is not rerun and its files are not touched.
+
+Atomicity: a pass's outputs are staged as temporary files in their final
+folders and renamed into place only after ``run`` returns; if it raises, the
+temporaries are deleted and the previous outputs (and their manifest entries)
+stay as they were.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from skinbake import __version__
+from skinbake.errors import InputError, OutputError, PipelineError, SkinbakeError
+from skinbake.io.atomic import file_hash, remove_stale_temps, temp_path_for
+from skinbake.pipeline import manifest as mf
+from skinbake.pipeline.config import CharacterConfig, load_config
+from skinbake.pipeline.pass_api import BakePass, Output, Registry
+from skinbake.pipeline.planner import Plan, make_plan
+
+
+def _json_default(obj: Any) -> Any:
+    try:
+        import numpy as np
+
+        if isinstance(obj, np.generic):
+            return obj.item()
+        if isinstance(obj, np.ndarray):
+            return obj.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "model_dump"):
+        return obj.model_dump(mode="json")
+    if isinstance(obj, (set, frozenset, tuple)):
+        return list(obj)
+    raise TypeError(f"not JSON-serialisable: {type(obj).__name__}")
+
+
+def to_jsonable(obj: Any) -> Any:
+    return json.loads(json.dumps(obj, default=_json_default, allow_nan=False))
+
+
+def _hash_json(obj: Any) -> str:
+    text = json.dumps(obj, default=_json_default, sort_keys=True, allow_nan=False)
+    return hashlib.blake2b(text.encode(), digest_size=16).hexdigest()
+
+
+class _NullProgress:
+    def advance(self, n: int = 1) -> None:
+        pass
+
+
+@dataclass
+class ProgressSink:
+    """Progress on stderr through rich, only when stderr is a terminal."""
+
+    enabled: bool = field(default_factory=lambda: sys.stderr.isatty())
+    _progress: Any = None
+
+    def __enter__(self) -> "ProgressSink":
+        if self.enabled:
+            from rich.progress import Progress
+
+            self._progress = Progress(transient=True)
+            self._progress.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(*exc)
+
+    def task(self, total: int, description: str) -> Any:
+        if self._progress is None:
+            return _NullProgress()
+        prog = self._progress
+        tid = prog.add_task(description, total=total)
+
+        class _Task:
+            def advance(self, n: int = 1) -> None:
+                prog.advance(tid, n)
+
+        return _Task()
+
+
+@dataclass
+class _Staged:
+    output: Output
+    tmp: Path
+    final: Path
+    fmt: str
+    data: dict[str, Any]
+
+
+class BakeContext:
+    """The :class:`skinbake.pipeline.pass_api.PassContext` the runner gives a pass."""
+
+    def __init__(self, session: "_Session", bake_pass: BakePass, params: dict[str, Any]):
+        self._s = session
+        self._pass = bake_pass
+        self.config: CharacterConfig = session.config
+        self.settings = session.config.section(bake_pass.section_name)
+        self.params = params
+        self.out_dir = session.out_dir
+        self._outputs = {o.name: o for o in bake_pass.outputs_for(session.config)}
+        self.staged: dict[str, _Staged] = {}
+
+    # ---- inputs ---------------------------------------------------------
+    def mesh(self):
+        return self._s.mesh()
+
+    def has_texture(self, key: str) -> bool:
+        return self.config.texture_config(key) is not None
+
+    def texture(self, key: str):
+        return self._s.texture(key)
+
+    def resolution(self) -> tuple[int, int]:
+        return self.config.output.size
+
+    def load(self, output_name: str) -> Any:
+        return self._s.load(output_name)
+
+    def output_data(self, output_name: str) -> dict[str, Any]:
+        entry = self._s.entry(output_name)
+        return dict(entry.get("data") or {})
+
+    # ---- outputs --------------------------------------------------------
+    def _declared(self, name: str) -> Output:
+        out = self._outputs.get(name)
+        if out is None:
+            raise PipelineError(
+                f"pass {self._pass.name!r} wrote undeclared output {name!r}; declared: {', '.join(self._outputs)}"
+            )
+        if name in self.staged:
+            raise PipelineError(f"pass {self._pass.name!r} wrote output {name!r} twice")
+        return out
+
+    def _stage(self, out: Output, final: Path, fmt: str, data: dict[str, Any] | None) -> Path:
+        tmp = temp_path_for(final)
+        self.staged[out.name] = _Staged(out, tmp, final, fmt, to_jsonable(data or {}))
+        return tmp
+
+    def write_image(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
+        from skinbake.io.images import image_format_extension, write_image
+
+        out = self._declared(name)
+        fmt = out.format or (self.config.output.data_format if out.encoding != "srgb" else self.config.output.color_format)
+        final = self.out_dir / (out.filename + image_format_extension(fmt))
+        tmp = self._stage(out, final, fmt, data)
+        meta = {
+            "pass": self._pass.name,
+            "pass_version": self._pass.version,
+            "output": name,
+            "units": out.units,
+            "params": to_jsonable(self.params),
+            "skinbake_version": __version__,
+            "character": self.config.name,
+        }
+        if data:
+            meta["data"] = to_jsonable(data)
+        enc = "srgb" if out.encoding == "srgb" else "linear"
+        write_image(tmp, array, fmt=fmt, encoding=enc, metadata=meta)
+
+    def write_array(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
+        import numpy as np
+
+        out = self._declared(name)
+        arr = np.asarray(array)
+        if arr.dtype.kind == "f" and not np.isfinite(arr).all():
+            idx = int(np.argwhere(~np.isfinite(arr.reshape(-1)))[0, 0])
+            raise OutputError(f"pass {self._pass.name!r}: output {name!r} has a non-finite value at index {idx}")
+        final = self.out_dir / (out.filename if out.filename.endswith(".npy") else out.filename + ".npy")
+        tmp = self._stage(out, final, "npy", data)
+        with open(tmp, "wb") as fh:
+            np.save(fh, arr, allow_pickle=False)
+
+    def write_json(self, name: str, obj: Any, *, data: dict[str, Any] | None = None) -> None:
+        out = self._declared(name)
+        final = self.out_dir / (out.filename if out.filename.endswith(".json") else out.filename + ".json")
+        tmp = self._stage(out, final, "json", data)
+        try:
+            text = json.dumps(to_jsonable(obj), indent=2, allow_nan=False)
+        except ValueError as exc:
+            raise OutputError(f"pass {self._pass.name!r}: output {name!r} is not finite JSON: {exc}") from None
+        tmp.write_text(text + "\n", encoding="utf-8")
+
+    def write_file(self, name: str, writer: Callable[[Path], None], *, data: dict[str, Any] | None = None) -> None:
+        out = self._declared(name)
+        final = self.out_dir / out.filename
+        tmp = self._stage(out, final, Path(out.filename).suffix.lstrip(".") or "file", data)
+        writer(tmp)
+
+    def warn(self, message: str) -> None:
+        self._s.warn(self._pass.name, message)
+
+    def progress(self, total: int, description: str = ""):
+        return self._s.progress.task(total, description or self._pass.name)
+
+    def discard(self) -> None:
+        for st in self.staged.values():
+            with contextlib.suppress(FileNotFoundError):
+                st.tmp.unlink()
+        self.staged.clear()
+
+
+@dataclass
+class PassReport:
+    name: str
+    status: str  # "baked" | "cached"
+    seconds: float
+    reason: str
+    outputs: list[str]
+
+
+@dataclass
+class BakeResult:
+    config: CharacterConfig
+    out_dir: Path
+    plan: Plan
+    passes: list[PassReport]
+    manifest: dict[str, Any]
+    manifest_written: bool
+    warnings: list[dict[str, str]]
+    inputs_read: list[Path]
+
+    @property
+    def baked(self) -> list[str]:
+        return [p.name for p in self.passes if p.status == "baked"]
+
+    @property
+    def cached(self) -> list[str]:
+        return [p.name for p in self.passes if p.status == "cached"]
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "character": self.config.name,
+            "output_dir": str(self.out_dir),
+            "manifest": str(self.out_dir / mf.MANIFEST_NAME),
+            "passes": [
+                {"pass": p.name, "status": p.status, "seconds": round(p.seconds, 4), "reason": p.reason,
+                 "outputs": p.outputs}
+                for p in self.passes
+            ],
+            "skipped": [{"effect": e, "reason": r} for e, r in self.plan.skipped],
+            "outputs": [{"name": o["name"], "path": o["path"]} for o in self.manifest["outputs"]],
+            "warnings": self.warnings,
+            "baked": self.baked,
+            "cached": self.cached,
+        }
+
+
+class _Session:
+    """State shared by the passes of one bake: loaded inputs, hashes, outputs so far."""
+
+    def __init__(self, config: CharacterConfig, out_dir: Path, progress: ProgressSink, echo: Callable[[str], None]):
+        self.config = config
+        self.out_dir = out_dir
+        self.progress = progress
+        self.echo = echo
+        self._mesh = None
+        self._textures: dict[str, Any] = {}
+        self._hashes: dict[Path, str] = {}
+        self.entries: dict[str, dict[str, Any]] = {}
+        self.warnings: list[dict[str, str]] = []
+        self.mesh_info: dict[str, Any] = {}
+
+    def warn(self, pass_name: str, message: str) -> None:
+        w = {"pass": pass_name, "message": message}
+        if w not in self.warnings:
+            self.warnings.append(w)
+            self.echo(f"skinbake: warning: {pass_name}: {message}")
+
+    def input_hash(self, path: Path) -> str:
+        if path not in self._hashes:
+            self._hashes[path] = file_hash(path)
+        return self._hashes[path]
+
+    def mesh(self):
+        if self._mesh is None:
+            from skinbake.io.meshes import load_mesh
+
+            cfg = self.config.mesh
+            self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing)
+            if self._mesh.uv_generated:
+                self.warn("mesh", f"{cfg.path} has no UVs: generated a UV unwrap with xatlas (recorded in the manifest)")
+            self.mesh_info = {"uv_generated": bool(self._mesh.uv_generated),
+                              "vertices": int(len(self._mesh.positions_mm)),
+                              "faces": int(len(self._mesh.faces))}
+        return self._mesh
+
+    def texture(self, key: str):
+        if key not in self._textures:
+            from skinbake.io.images import read_image
+
+            if key.endswith(".mask"):
+                base = key.split(".")[0]
+                tc = self.config.texture_config(base)
+                path = self.config.path(getattr(tc, "mask"))
+                self._textures[key] = read_image(path, encoding="linear", what=f"textures.{base}.mask")
+            else:
+                tc = self.config.texture_config(key)
+                if tc is None:
+                    raise InputError(f"{self.config.file}: textures.{key} is not declared")
+                self._textures[key] = read_image(self.config.path(tc.path), encoding=tc.encoding,
+                                                 what=f"textures.{key}")
+        return self._textures[key]
+
+    def entry(self, name: str) -> dict[str, Any]:
+        e = self.entries.get(name)
+        if e is None:
+            raise PipelineError(f"output {name!r} is not available: the pass producing it did not run in this bake")
+        return e
+
+    def load(self, name: str) -> Any:
+        e = self.entry(name)
+        path = self.out_dir / e["path"]
+        kind = e["kind"]
+        if kind == "image":
+            from skinbake.io.images import read_image
+
+            return read_image(path, encoding="srgb" if e.get("encoding") == "srgb" else "linear", what=name)
+        if kind == "array":
+            import numpy as np
+
+            return np.load(path, allow_pickle=False)
+        if kind == "json":
+            return json.loads(path.read_text(encoding="utf-8"))
+        return path
+
+
+def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
+    paths = config.input_paths()
+    keys = list(p.reads) + [k for k in p.optional_reads]
+    out: dict[str, Path] = {}
+    for k in keys:
+        for cand in (k, f"{k}.mask"):
+            if cand in paths:
+                out[cand] = paths[cand]
+    return out
+
+
+def _texture_configs(config: CharacterConfig, p: BakePass) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k in list(p.reads) + list(p.optional_reads):
+        if k == "mesh":
+            out["mesh"] = config.mesh.model_dump(mode="json")
+        else:
+            tc = config.texture_config(k)
+            if tc is not None:
+                d = tc.model_dump(mode="json")
+                d.pop("path", None)
+                out[k] = d
+    return out
+
+
+def _image_shape(path: Path) -> tuple[int | None, int | None, int | None]:
+    try:
+        from skinbake.io.images import read_info
+
+        info = read_info(path)
+        return info.width, info.height, info.channels
+    except SkinbakeError:
+        return None, None, None
+
+
+def bake(
+    character: Path,
+    out_dir: Path,
+    *,
+    registry: Registry | None = None,
+    force: bool = False,
+    only: list[str] | None = None,
+    echo: Callable[[str], None] | None = None,
+    progress: bool | None = None,
+    after_pass: Callable[[str], None] | None = None,
+) -> BakeResult:
+    """Bake a character folder into ``out_dir``; see the module docstring for caching and atomicity.
+
+    ``echo`` receives user-facing lines (warnings); default prints to stderr.
+    ``progress``: None = on when stderr is a terminal.
+    """
+    if registry is None:
+        from skinbake.passes import default_registry
+
+        registry = default_registry()
+    if echo is None:
+        def echo(line: str) -> None:
+            print(line, file=sys.stderr)
+    config = load_config(character, registry)
+    plan = make_plan(config, registry, only=only)
+    out_dir = Path(out_dir).resolve()
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{out_dir}: cannot create output folder: {exc.strerror}") from None
+    remove_stale_temps(out_dir)
+    previous = mf.read_manifest(out_dir) or {}
+    prev_passes: dict[str, Any] = previous.get("passes", {}) if not force else {}
+    prev_outputs = {o["name"]: o for o in previous.get("outputs", [])} if not force else {}
+    sink = ProgressSink(enabled=sys.stderr.isatty() if progress is None else progress)
+    session = _Session(config, out_dir, sink, echo)
+    if previous.get("mesh"):
+        session.mesh_info = dict(previous["mesh"])
+    reports: list[PassReport] = []
+    pass_entries: dict[str, Any] = {}
+    keys: dict[str, str] = {}
+    inputs_read: set[Path] = {config.file}
+    prev_warnings = [w for w in previous.get("warnings", []) if not force]
+
+    def current_manifest() -> dict[str, Any]:
+        ordered = [session.entries[o.name] for pp in plan.passes if pp.name in pass_entries
+                   for o in pp.bake_pass.outputs_for(config) if o.name in session.entries]
+        return {
+            "format": mf.FORMAT,
+            "format_version": mf.FORMAT_VERSION,
+            "skinbake_version": __version__,
+            "character": config.name,
+            "config": str(config.file),
+            "config_hash": session.input_hash(config.file),
+            "mesh": session.mesh_info,
+            "plan": [{"pass": pp.name, "reason": pp.reason} for pp in plan.passes],
+            "skipped": [{"effect": e, "reason": r} for e, r in plan.skipped],
+            "passes": pass_entries,
+            "outputs": ordered,
+            "warnings": session.warnings,
+        }
+
+    written = False
+    with sink:
+        for pp in plan.passes:
+            p = pp.bake_pass
+            params = to_jsonable(p.params(config))
+            settings = config.section(p.section_name)
+            inputs = _pass_inputs(config, p)
+            inputs_read.update(inputs.values())
+            input_hashes = {k: {"path": os.path.relpath(v, config.root), "hash": session.input_hash(v)}
+                            for k, v in inputs.items()}
+            material = {
+                "pass": p.name,
+                "version": p.version,
+                "params": params,
+                "settings": settings.model_dump(mode="json") if settings is not None else None,
+                "output": config.output.model_dump(mode="json"),
+                "input_config": _texture_configs(config, p),
+                "inputs": {k: v["hash"] for k, v in input_hashes.items()},
+                "needs": {d: keys[d] for d in p.needs if d in keys},
+            }
+            key = _hash_json(material)
+            keys[p.name] = key
+            outputs = p.outputs_for(config)
+            prev = prev_passes.get(p.name)
+            cached = False
+            if prev and prev.get("key") == key:
+                ok = True
+                for o in outputs:
+                    pe = prev_outputs.get(o.name)
+                    if pe is None or pe.get("pass") != p.name:
+                        ok = False
+                        break
+                    fpath = out_dir / pe["path"]
+                    if not fpath.is_file() or file_hash(fpath) != pe.get("hash"):
+                        ok = False
+                        break
+                cached = ok
+            if cached:
+                for o in outputs:
+                    session.entries[o.name] = prev_outputs[o.name]
+                pass_entries[p.name] = prev
+                # keep the warnings this pass gave when it was baked
+                for w in prev_warnings:
+                    if w.get("pass") in (p.name, "mesh") and w not in session.warnings:
+                        session.warnings.append(w)
+                reports.append(PassReport(p.name, "cached", 0.0, pp.reason, [o.name for o in outputs]))
+                continue
+            ctx = BakeContext(session, p, params)
+            t0 = time.perf_counter()
+            try:
+                p.run(ctx)
+                missing = [o.name for o in outputs if o.name not in ctx.staged]
+                if missing:
+                    raise PipelineError(f"pass {p.name!r} did not write declared output(s): {', '.join(missing)}")
+            except SkinbakeError:
+                ctx.discard()
+                if written or pass_entries:
+                    mf.write_manifest(out_dir, _merge_failed(previous, current_manifest()))
+                raise
+            except MemoryError:
+                ctx.discard()
+                raise PipelineError(f"pass {p.name!r} ran out of memory") from None
+            except BaseException as exc:
+                ctx.discard()
+                if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+                    raise
+                raise PipelineError(f"pass {p.name!r} failed: {type(exc).__name__}: {exc}") from exc
+            seconds = time.perf_counter() - t0
+            # commit: hash then rename every staged file into place
+            for st in ctx.staged.values():
+                h = file_hash(st.tmp)
+                width = height = channels = None
+                if st.output.kind == "image":
+                    width, height, channels = _image_shape(st.tmp)
+                os.replace(st.tmp, st.final)
+                session.entries[st.output.name] = {
+                    "name": st.output.name,
+                    "path": st.final.relative_to(out_dir).as_posix(),
+                    "pass": p.name,
+                    "kind": st.output.kind,
+                    "format": st.fmt,
+                    "encoding": st.output.encoding if st.output.kind == "image" else "none",
+                    "units": st.output.units,
+                    "description": st.output.description,
+                    "hash": h,
+                    "params": params,
+                    "data": st.data,
+                    "width": width,
+                    "height": height,
+                    "channels": channels,
+                }
+            pass_entries[p.name] = {
+                "version": p.version,
+                "key": key,
+                "params": params,
+                "settings": material["settings"],
+                "inputs": input_hashes,
+                "needs": list(p.needs),
+                "outputs": [o.name for o in outputs],
+                "seconds": round(seconds, 4),
+                "status": "baked",
+            }
+            reports.append(PassReport(p.name, "baked", seconds, pp.reason, [o.name for o in outputs]))
+            written = mf.write_manifest(out_dir, current_manifest()) or written
+            if after_pass is not None:
+                after_pass(p.name)
+    manifest = current_manifest()
+    written = mf.write_manifest(out_dir, manifest) or written
+    # Files of outputs no longer produced (a pass dropped from the plan) are removed.
+    current = {e["path"] for e in manifest["outputs"]}
+    for old in previous.get("outputs", []):
+        if old.get("path") not in current:
+            with contextlib.suppress(OSError):
+                (out_dir / old["path"]).unlink()
+    return BakeResult(config, out_dir, plan, reports, manifest, written, session.warnings, sorted(inputs_read))
+
+
+def _merge_failed(previous: dict[str, Any], current: dict[str, Any]) -> dict[str, Any]:
+    """Manifest after a failure: passes that completed now, plus the previous entries of the rest."""
+    merged = dict(current)
+    passes = dict(previous.get("passes", {}))
+    passes.update(current["passes"])
+    merged["passes"] = passes
+    names = {o["name"] for o in current["outputs"]}
+    merged["outputs"] = current["outputs"] + [o for o in previous.get("outputs", []) if o["name"] not in names]
+    return merged
+
+
+def write_depfile(path: Path, target: Path, deps: list[Path]) -> bool:
+    """Write a make/ninja depfile (compiler format) if its content changed. Returns True if written."""
+    from skinbake.io.atomic import write_text_atomic
+
+    def esc(p: Path) -> str:
+        return str(p).replace("\\", "\\\\").replace(" ", "\\ ").replace("#", "\\#").replace("$", "$$")
+
+    lines = [f"{esc(target)}:"]
+    lines += [f"  {esc(d)}" for d in deps]
+    text = " \\\n".join(lines) + "\n"
+    path = Path(path)
+    try:
+        if path.read_text() == text:
+            return False
+    except OSError:
+        pass
+    write_text_atomic(path, text)
+    return True

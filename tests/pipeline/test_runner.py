@@ -1,0 +1,126 @@
+"""Caching, atomicity and the manifest, on fake passes (fast)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from skinbake.errors import InputError
+from skinbake.io.images import read_metadata, write_image
+from skinbake.pipeline.runner import bake
+
+from tests.pipeline.fake_passes import make_character, registry
+
+ALL = "effects = ['texture_space_diffusion', 'preintegrated_skin', 'detail_normals', 'translucency']\n"
+
+
+def mtimes(folder):
+    return {p: p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file()}
+
+
+def test_manifest_lists_every_output_with_provenance(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    man = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    names = {o["name"] for o in man["outputs"]}
+    assert names == {"half_albedo", "mesh_stats", "combined", "boom_a", "boom_b"}
+    assert man["character"] == "tiny" and man["skinbake_version"]
+    half = next(o for o in man["outputs"] if o["name"] == "half_albedo")
+    assert half["pass"] == "half" and half["encoding"] == "linear" and half["data"] == {"scale": 0.5}
+    assert (tmp_path / "out" / half["path"]).is_file() and len(half["hash"]) == 32
+    meta = read_metadata(tmp_path / "out" / half["path"])
+    assert meta["pass"] == "half" and meta["data"] == {"scale": 0.5}
+    assert sorted(res.baked) == sorted(["half", "mesh_stats", "combine", "boom"])
+    stats = json.loads((tmp_path / "out" / "mesh_stats.json").read_text())
+    assert stats["height_mm"] == pytest.approx(100.0)  # 10 units * 10 mm/unit
+
+
+def test_noop_rebake_rewrites_nothing(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    before = mtimes(out)
+    res = bake(root, out, registry=registry(), echo=lambda s: None)
+    assert res.baked == [] and not res.manifest_written
+    assert mtimes(out) == before
+
+
+def test_changing_one_texture_reruns_only_passes_that_read_it(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    before = mtimes(out)
+    nrm = np.zeros((8, 8, 3), np.float32)
+    nrm[..., 2] = 1.0
+    nrm[..., 0] = 0.6
+    nrm[..., 1] = 0.5
+    write_image(root / "normal.png", nrm, fmt="png8")
+    res = bake(root, out, registry=registry(), echo=lambda s: None)
+    assert res.baked == ["combine"]
+    after = mtimes(out)
+    assert after[out / "half_albedo.exr"] == before[out / "half_albedo.exr"]
+    assert after[out / "combined.exr"] != before[out / "combined.exr"]
+    # the albedo feeds half and (through it) combine
+    write_image(root / "albedo.png", np.full((8, 8, 3), 0.3, np.float32), fmt="png8", encoding="srgb")
+    assert sorted(bake(root, out, registry=registry(), echo=lambda s: None).baked) == ["combine", "half"]
+
+
+def test_touching_a_file_without_changing_content_reruns_nothing(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    os.utime(root / "albedo.png", ns=(1, 1))
+    assert bake(root, out, registry=registry(), echo=lambda s: None).baked == []
+
+
+def test_changing_a_parameter_reruns_that_pass(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    text = (root / "skinbake.toml").read_text()
+    (root / "skinbake.toml").write_text(text.replace("[output]", "[output]\npadding_px = 2"))
+    # output settings are part of every key: everything reruns
+    assert len(bake(root, out, registry=registry(), echo=lambda s: None).baked) == 4
+
+
+def test_deleted_or_corrupted_output_is_rebaked(tmp_path):
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    (out / "combined.exr").write_bytes(b"junk")
+    assert bake(root, out, registry=registry(), echo=lambda s: None).baked == ["combine"]
+    (out / "mesh_stats.json").unlink()
+    assert bake(root, out, registry=registry(), echo=lambda s: None).baked == ["mesh_stats"]
+
+
+def test_failing_pass_leaves_previous_outputs_intact_and_no_temporaries(tmp_path):
+    root = make_character(tmp_path / "c", scene="effects = ['translucency']\n")
+    out = tmp_path / "out"
+    bake(root, out, registry=registry(), echo=lambda s: None)
+    good_a = (out / "boom_a.exr").read_bytes()
+    good_manifest = (out / "manifest.json").read_text()
+    text = (root / "skinbake.toml").read_text()
+    (root / "skinbake.toml").write_text(text + "\n[boom]\nvalue = 5\n")
+    with pytest.raises(InputError, match="simulated failure"):
+        bake(root, out, registry=registry(), echo=lambda s: None)
+    assert (out / "boom_a.exr").read_bytes() == good_a  # staged copy discarded, old one kept
+    assert not [p for p in out.rglob("*") if ".skinbake-tmp-" in p.name]
+    man = json.loads((out / "manifest.json").read_text())
+    assert man == json.loads(good_manifest)
+
+
+def test_depfile_lists_inputs(tmp_path):
+    from skinbake.pipeline.runner import write_depfile
+
+    root = make_character(tmp_path / "c", scene=ALL)
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    dep = tmp_path / "bake.d"
+    assert write_depfile(dep, tmp_path / "out" / "manifest.json", res.inputs_read)
+    text = dep.read_text()
+    for name in ("skinbake.toml", "mesh.obj", "albedo.png", "normal.png"):
+        assert name in text
+    assert text.splitlines()[0].endswith(": \\")
+    assert not write_depfile(dep, tmp_path / "out" / "manifest.json", res.inputs_read)
