@@ -122,7 +122,35 @@ def build_mesh(shape: HeadShape):
     atlas.generate(xatlas.ChartOptions(), pack)
     vmapping, new_faces, uv = atlas[0]
     vmapping = vmapping.astype(np.int64)
-    return positions[vmapping], new_faces.astype(np.int64), uv.astype(np.float64), normals[vmapping]
+    new_faces = new_faces.astype(np.int64)
+    uv = orient_charts(new_faces, uv.astype(np.float64))
+    return positions[vmapping], new_faces, uv, normals[vmapping]
+
+
+def orient_charts(faces: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Mirror (u -> umin + umax - u) every chart whose UV winding is clockwise.
+
+    xatlas may lay a chart out mirrored; tangent-space maps want counter-
+    clockwise UVs for outward (counter-clockwise) faces. Mirroring inside the
+    chart's bounding box keeps the packing, so charts still do not overlap.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(uv)
+    rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
+    _, label = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)), directed=False)
+    t = uv[faces]
+    area = (t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1]) - (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1])
+    out = uv.copy()
+    for chart in np.unique(label):
+        in_chart = label[faces[:, 0]] == chart
+        if area[in_chart].sum() < 0:
+            verts = label == chart
+            lo, hi = uv[verts, 0].min(), uv[verts, 0].max()
+            out[verts, 0] = lo + hi - uv[verts, 0]
+    return out
 
 
 # ---------------------------------------------------------------- procedural 3D fields
@@ -158,10 +186,10 @@ class Field3D:
         return self.pore_depth[i] * np.exp(-0.5 * (d / self.pore_radius_mm) ** 2)
 
     def height_mm(self, p: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """Medium-scale relief: bumps, forehead wrinkles, pores (mm, about +-0.6)."""
+        """Medium-scale relief: bumps, forehead wrinkles, pores (mm, about +-0.5)."""
         forehead = np.exp(-0.5 * ((dirs[:, 1] - 0.45) / 0.08) ** 2) * np.clip(dirs[:, 2], 0, 1) ** 2
         wrinkles = 0.12 * forehead * np.sin(2 * np.pi * p[:, 1] / 6.0 + 0.8 * self.noise(p, 0))
-        return 0.35 * self.noise(p, 1) + 0.12 * self.noise(p, 2) + wrinkles - 0.10 * self.pore(p)
+        return 0.18 * self.noise(p, 1) + 0.07 * self.noise(p, 2) + wrinkles - 0.10 * self.pore(p)
 
 
 def _gauss(dirs: np.ndarray, centre, sigma) -> np.ndarray:
@@ -208,18 +236,22 @@ def detail_normal_map(rng: np.random.Generator, size: int = 256) -> np.ndarray:
     band-limited noise (white noise filtered in the Fourier domain, hence
     tileable); slopes by periodic central differences.
     """
-    y, x = np.mgrid[0:size, 0:size].astype(np.float64)
-    h = np.zeros((size, size))
     n_pits = size * size // 90
-    cx, cy = rng.uniform(0, size, n_pits), rng.uniform(0, size, n_pits)
-    r_px = rng.uniform(1.2, 2.2, n_pits)
+    # Pits: depth impulses splatted bilinearly at random torus points, convolved
+    # periodically (FFT) with a Gaussian of 1.7 px.
+    impulses = np.zeros((size, size))
+    px, py = rng.uniform(0, size, n_pits), rng.uniform(0, size, n_pits)
     depth = rng.uniform(0.5, 1.0, n_pits)
-    for i in range(n_pits):
-        dx = (x - cx[i] + size / 2) % size - size / 2
-        dy = (y - cy[i] + size / 2) % size - size / 2
-        h -= depth[i] * np.exp(-0.5 * (dx * dx + dy * dy) / r_px[i] ** 2)
+    x0, y0 = np.floor(px).astype(int), np.floor(py).astype(int)
+    fx, fy = px - x0, py - y0
+    for dx, dy, w in ((0, 0, (1 - fx) * (1 - fy)), (1, 0, fx * (1 - fy)), (0, 1, (1 - fx) * fy), (1, 1, fx * fy)):
+        np.add.at(impulses, ((y0 + dy) % size, (x0 + dx) % size), depth * w)
     freq = np.fft.fftfreq(size)
     fr = np.sqrt(freq[None, :] ** 2 + freq[:, None] ** 2)
+    pit_radius_px = 1.7
+    pit_kernel = np.exp(-2.0 * (np.pi * fr * pit_radius_px) ** 2)  # Fourier transform of exp(-r^2 / 2 sigma^2), up to scale
+    pits = np.real(np.fft.ifft2(np.fft.fft2(impulses) * pit_kernel))
+    h = -pits / max(pits.max(), 1e-9)
     spectrum = np.fft.fft2(rng.normal(size=(size, size))) * np.exp(-0.5 * (fr / 0.08) ** 2)
     bumps = np.real(np.fft.ifft2(spectrum))
     h += 0.18 * bumps / max(bumps.std(), 1e-9)
@@ -295,7 +327,8 @@ def paint_textures(shape: HeadShape, positions_mm, faces, uv, rng) -> dict[str, 
     tzone = np.maximum(_gauss(dirs, (0.0, 0.45, 0.9), (0.3, 0.12, 1.0)), _gauss(dirs, (0.0, -0.05, 1.0), (0.08, 0.2, 1.0)))
     spec = 0.35 + 0.35 * tzone + 0.05 * fields.noise(p, 1) - 0.25 * pore
     out["specular"] = to_image(np.clip(spec, 0, 1), [0.35])
-    out["detail_normal"] = detail_normal_map(rng, 256)
+    if "detail_normal" in shape.textures:
+        out["detail_normal"] = detail_normal_map(rng, 256)
     out["_mask"] = mask
     return out
 
@@ -359,7 +392,7 @@ CHARACTERS = (
     HeadShape(
         name="sample_head",
         seed=20261215,
-        semi_axes_mm=(76.0, 110.0, 96.0),
+        semi_axes_mm=(76.0, 114.0, 96.0),
         subdivisions=5,
         bumps=_face_bumps(nose_mm=20.0, ears_mm=24.0),
         toml=FULL_SCENE,

@@ -16,6 +16,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     p.add_argument("--depfile", type=Path, help="write a make/ninja depfile listing every file the bake read")
+    p.add_argument("--depfile-target", type=Path,
+                   help="target named in the depfile (default: OUT/manifest.json; a Makefile may use a stamp file)")
     p.add_argument("--force", action="store_true", help="rebake every pass, ignoring the cache")
     p.add_argument("--only", nargs="+", metavar="PASS", help="bake only these passes (and what they need)")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
@@ -36,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     if result.baked and not args.no_report:
         _write_report(result.out_dir, echo)
     if args.depfile:
-        target = result.out_dir / "manifest.json"
+        target = args.depfile_target or (result.out_dir / "manifest.json")
         write_depfile(args.depfile, target, result.inputs_read)
     if args.json:
         print(json.dumps(result.summary(), indent=2))

@@ -27,8 +27,16 @@ def temp_path_for(dest: Path) -> Path:
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(prefix=TMP_PREFIX, suffix="".join(dest.suffixes) or ".tmp", dir=dest.parent)
+    # mkstemp creates 0600; an output file gets the usual permissions (0666 less the umask).
+    os.fchmod(fd, 0o666 & ~_umask())
     os.close(fd)
     return Path(name)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def fsync_file(path: Path) -> None:

@@ -134,7 +134,9 @@ class CharacterConfig:
     raw: dict[str, Any]
 
     def path(self, rel: str) -> Path:
-        return (self.root / rel).resolve()
+        import os
+
+        return Path(os.path.normpath(self.root / rel))
 
     def texture_config(self, key: str) -> TextureConfig | None:
         return getattr(self.textures, key, None)
@@ -201,10 +203,11 @@ def _schema(registry) -> type[BaseModel]:
 def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
     if Path(rel).is_absolute():
         raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")
-    target = (root / rel).resolve()
-    try:
-        target.relative_to(root.resolve())
-    except ValueError:
+    # Lexical check (symlinks inside the folder are the user's deliberate choice).
+    import os
+
+    target = os.path.normpath(os.path.join(str(root), rel))
+    if not (target == str(root) or target.startswith(str(root).rstrip(os.sep) + os.sep)):
         raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None
 
 

@@ -1,0 +1,152 @@
+"""Bake many characters: local worker processes, or a dask.distributed cluster.
+
+One task per character; inside a task the runner bakes that character's passes
+in dependency order. A failing character is recorded (status ``failed`` with
+its one-line error) and never stops the others.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+from skinbake.errors import ParameterError, SkinbakeError
+from skinbake.pipeline.config import CONFIG_NAME
+
+
+def find_characters(root: Path) -> list[Path]:
+    """Every folder under ``root`` holding a ``skinbake.toml``, sorted (``root`` itself included)."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ParameterError(f"{root}: not a folder")
+    found = sorted({p.parent for p in root.rglob(CONFIG_NAME) if ".skinbake" not in p.parts})
+    return found
+
+
+def bake_character(character: str, out_dir: str, force: bool = False, report: bool = True,
+                   depfile: str | None = None) -> dict[str, Any]:
+    """Bake one character and return a JSON-able result (never raises for a user error).
+
+    Picklable top-level function: this is the unit of work sent to a process
+    pool or a dask worker.
+    """
+    from skinbake.pipeline.runner import bake, write_depfile
+
+    t0 = time.perf_counter()
+    result: dict[str, Any] = {"character": str(character), "output_dir": str(out_dir)}
+    try:
+        res = bake(Path(character), Path(out_dir), force=force, echo=lambda line: None, progress=False)
+        if report and res.baked:
+            try:
+                from skinbake.report import build_report
+            except ImportError:
+                build_report = None
+            if build_report is not None:
+                build_report(res.out_dir)
+        if depfile:
+            write_depfile(Path(depfile), res.out_dir / "manifest.json", res.inputs_read)
+        summary = res.summary()
+        result.update(status="ok", name=summary["character"], baked=summary["baked"], cached=summary["cached"],
+                      outputs=[o["path"] for o in summary["outputs"]], warnings=summary["warnings"])
+    except SkinbakeError as exc:
+        result.update(status="failed", error=str(exc))
+    except Exception as exc:  # noqa: BLE001 - a bug in one character must not stop the batch
+        result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}")
+    result["seconds"] = round(time.perf_counter() - t0, 3)
+    result["host"] = os.uname().nodename
+    return result
+
+
+def _jobs(root: Path, out_root: Path) -> list[tuple[str, str]]:
+    chars = find_characters(root)
+    if not chars:
+        raise ParameterError(f"{root}: no character folders (no {CONFIG_NAME} found below it)")
+    jobs = []
+    for c in chars:
+        rel = c.relative_to(root) if c != root else Path(c.name)
+        jobs.append((str(c), str(Path(out_root) / rel)))
+    return jobs
+
+
+def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: bool = False,
+              on_result: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """Bake every character under ``root`` in parallel worker processes."""
+    jobs = _jobs(root, out_root)
+    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    results: list[dict[str, Any]] = []
+    if workers == 1:
+        for c, o in jobs:
+            r = bake_character(c, o, force)
+            results.append(r)
+            if on_result:
+                on_result(r)
+        return results
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(bake_character, c, o, force) for c, o in jobs]
+        for fut in as_completed(futures):
+            r = fut.result()
+            results.append(r)
+            if on_result:
+                on_result(r)
+    return sorted(results, key=lambda r: r["character"])
+
+
+def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
+             on_result: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """Submit one task per character to the dask.distributed scheduler at ``scheduler``.
+
+    ``scheduler="local"`` starts a LocalCluster on this machine for the batch.
+    Results stream back as tasks finish; a worker that dies fails only its task.
+    """
+    from distributed import Client, LocalCluster, as_completed as dask_completed
+
+    jobs = _jobs(root, out_root)
+    cluster = None
+    try:
+        if scheduler == "local":
+            cluster = LocalCluster(n_workers=min(len(jobs), os.cpu_count() or 1), threads_per_worker=1,
+                                   processes=True, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout=30)
+            except (OSError, TimeoutError) as exc:
+                raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
+        results: list[dict[str, Any]] = []
+        with client:
+            futures = {client.submit(bake_character, c, o, force, key=f"skinbake-{i}-{Path(c).name}", pure=False):
+                       (c, o) for i, (c, o) in enumerate(jobs)}
+            for fut in dask_completed(futures):
+                c, o = futures[fut]
+                try:
+                    r = fut.result()
+                except Exception as exc:  # noqa: BLE001 - e.g. a worker died
+                    r = {"character": c, "output_dir": o, "status": "failed",
+                         "error": f"task failed on the cluster: {type(exc).__name__}: {exc}", "seconds": None}
+                results.append(r)
+                if on_result:
+                    on_result(r)
+        return sorted(results, key=lambda r: r["character"])
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = sum(r["status"] == "ok" for r in results)
+    return {"characters": len(results), "ok": ok, "failed": len(results) - ok, "results": results}
+
+
+def iter_summary_lines(summary: dict[str, Any]) -> Iterator[str]:
+    for r in summary["results"]:
+        secs = "" if r.get("seconds") is None else f"{r['seconds']:7.2f} s"
+        if r["status"] == "ok":
+            what = f"baked {len(r['baked'])}, cached {len(r['cached'])}, {len(r['outputs'])} outputs"
+        else:
+            what = r["error"]
+        yield f"{r['status']:6s} {secs}  {r['character']}: {what}"
+    yield f"{summary['ok']} ok, {summary['failed']} failed, of {summary['characters']} character(s)"

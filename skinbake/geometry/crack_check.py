@@ -1,0 +1,149 @@
+"""Verification that a subdivided, displaced mesh has no cracks.
+
+Four checks, all on arrays (the mesh_fix pass runs them on what it writes):
+
+1. seam gap: the largest distance between output vertices that are one
+   position (the copies that coincided before the fix: both sides of a UV
+   seam, stray duplicates, and the edge vertices subdivision put between
+   them). Must be exactly 0.0, not merely small.
+2. no new boundary edges: the output, welded *exactly* (bit-identical
+   coordinates only), has the boundary edges of the welded input, each split
+   into 2**N by N iterations, and no others. A crack anywhere would show up
+   as extra boundary edges here, independently of check 1's bookkeeping.
+3. natural openings preserved: the number of boundary loops (eyes, mouth,
+   neck on an open head; 0 on a closed one) equals the welded input's.
+4. face count: F * face_factor**N (F * 4**N for every registered scheme).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from skinbake.errors import PipelineError
+
+
+def boundary_edges(faces: np.ndarray) -> np.ndarray:
+    """(B, 2) int64 edges used by exactly one face (undirected, sorted endpoints)."""
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    lo, hi = e.min(axis=1), e.max(axis=1)
+    n = int(hi.max()) + 1
+    key, count = np.unique(lo * n + hi, return_counts=True)
+    key = key[count == 1]
+    return np.stack([key // n, key % n], axis=1)
+
+
+def boundary_loops(faces: np.ndarray) -> int:
+    """Number of boundary loops: connected components of the boundary-edge graph."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    b = boundary_edges(faces)
+    if len(b) == 0:
+        return 0
+    verts, inv = np.unique(b.reshape(-1), return_inverse=True)
+    inv = inv.reshape(-1, 2)
+    g = coo_matrix((np.ones(len(b)), (inv[:, 0], inv[:, 1])), shape=(len(verts), len(verts)))
+    n, _ = connected_components(g, directed=False)
+    return int(n)
+
+
+def group_gap_mm(positions_mm: np.ndarray, groups: np.ndarray) -> float:
+    """Largest distance between a vertex and the first vertex of its group.
+
+    positions_mm : (N, 3); groups : (N,) int labels (vertices meant to coincide).
+    0.0 exactly when every group is bit-identical.
+    """
+    pos = np.asarray(positions_mm, dtype=np.float64)
+    g = np.asarray(groups, dtype=np.int64)
+    if len(g) == 0:
+        return 0.0
+    first = np.full(int(g.max()) + 1, len(g), dtype=np.int64)
+    np.minimum.at(first, g, np.arange(len(g)))
+    return float(np.linalg.norm(pos - pos[first[g]], axis=1).max())
+
+
+def exact_weld_faces(vertex_positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces re-indexed so vertices with bit-identical coordinates are one vertex."""
+    pos = np.ascontiguousarray(vertex_positions)
+    _, inv = np.unique(pos, axis=0, return_inverse=True)
+    return inv.reshape(-1)[np.asarray(faces, dtype=np.int64)]
+
+
+@dataclass(frozen=True)
+class CrackReport:
+    """The verification numbers (JSON-able through :meth:`as_dict`)."""
+
+    seam_gap_mm: float
+    boundary_edges_in: int
+    boundary_edges_out: int
+    boundary_edges_expected: int
+    boundary_loops_in: int
+    boundary_loops_out: int
+    faces_in: int
+    faces_out: int
+    faces_expected: int
+
+    @property
+    def problems(self) -> list[str]:
+        out = []
+        if self.seam_gap_mm != 0.0:
+            out.append(f"seam gap {self.seam_gap_mm:.6g} mm between copies of one position (must be exactly 0)")
+        if self.boundary_edges_out != self.boundary_edges_expected:
+            out.append(f"{self.boundary_edges_out} boundary edges after the fix, expected "
+                       f"{self.boundary_edges_expected} (input {self.boundary_edges_in}): cracks or new holes")
+        if self.boundary_loops_out != self.boundary_loops_in:
+            out.append(f"{self.boundary_loops_out} boundary loops after the fix, input has "
+                       f"{self.boundary_loops_in} natural openings")
+        if self.faces_out != self.faces_expected:
+            out.append(f"{self.faces_out} faces, expected {self.faces_expected}")
+        return out
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def as_dict(self) -> dict:
+        return dict(asdict(self), ok=self.ok)
+
+
+def verify_crack_free(
+    *,
+    input_faces: np.ndarray,
+    output_vertex_positions: np.ndarray,
+    output_vertex_groups: np.ndarray,
+    output_faces: np.ndarray,
+    iterations: int,
+    face_factor: int = 4,
+) -> CrackReport:
+    """Run the four checks of the module docstring.
+
+    input_faces : (F, 3) faces of the *welded* input (its boundary = natural openings)
+    output_vertex_positions : (Vo, 3) coordinates as written (e.g. float32 GLB
+        vertices, or float64 before writing)
+    output_vertex_groups : (Vo,) the welded position each output vertex belongs to
+    output_faces : (Fo, 3) into the output vertices
+    """
+    b_in = len(boundary_edges(input_faces))
+    welded_out = exact_weld_faces(output_vertex_positions, output_faces)
+    return CrackReport(
+        seam_gap_mm=group_gap_mm(output_vertex_positions, output_vertex_groups),
+        boundary_edges_in=b_in,
+        boundary_edges_out=len(boundary_edges(welded_out)),
+        boundary_edges_expected=b_in * 2 ** int(iterations),
+        boundary_loops_in=boundary_loops(input_faces),
+        boundary_loops_out=boundary_loops(welded_out),
+        faces_in=int(len(input_faces)),
+        faces_out=int(len(output_faces)),
+        faces_expected=int(len(input_faces)) * face_factor ** int(iterations),
+    )
+
+
+def require_crack_free(report: CrackReport, what: str = "mesh") -> None:
+    """Raise :class:`PipelineError` listing every failed check."""
+    if not report.ok:
+        raise PipelineError(f"{what} failed the crack check: " + "; ".join(report.problems))

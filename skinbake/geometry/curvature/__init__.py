@@ -1,0 +1,155 @@
+"""Per-vertex surface curvature in 1/mm: a registry of estimators.
+
+| name | sign | method |
+| --- | --- | --- |
+| ``faceworks`` | unsigned (>= 0) | NVIDIA FaceWorks edge-based estimate + neighbour passes (:mod:`.faceworks`) |
+| ``rusinkiewicz2004`` | signed mean H | per-face second fundamental form (:mod:`.rusinkiewicz2004`) |
+| ``pymeshlab_meyer2003`` | signed mean H | pymeshlab cotangent mean curvature (:mod:`.pymeshlab_filters`) |
+| ``pymeshlab_quadric`` | signed mean H | pymeshlab quadric fitting (:mod:`.pymeshlab_filters`) |
+
+Entry points: :func:`vertex_curvature` on arrays (a position-welded mesh) and
+:func:`mesh_curvature` on a :class:`~skinbake.geometry.skinmesh.SkinMesh`,
+which welds the mesh first (so UV seams are not boundaries), estimates on the
+welded topology and maps the values back to every source vertex (split
+vertices on both sides of a seam get bit-identical values).
+
+Signed estimators give ``H > 0`` where the surface is convex seen from outside
+(counter-clockwise faces). ``smoothing_mm`` optionally applies an
+area-weighted Gaussian of that standard deviation in mm
+(:func:`.smoothing.smooth_gaussian_mm`) after the estimator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from skinbake.errors import ParameterError, check_choice
+from skinbake.geometry.curvature._mesh import check_mesh, vertex_areas, vertex_normals
+from skinbake.geometry.curvature.faceworks import curvature_faceworks
+from skinbake.geometry.curvature.pymeshlab_filters import (
+    curvature_pymeshlab_meyer2003,
+    curvature_pymeshlab_quadric,
+)
+from skinbake.geometry.curvature.rusinkiewicz2004 import (
+    PrincipalCurvatures,
+    curvature_rusinkiewicz2004,
+    curvature_tensors_rusinkiewicz2004,
+)
+from skinbake.geometry.curvature.smoothing import smooth_gaussian_mm
+
+if TYPE_CHECKING:  # pragma: no cover
+    from skinbake.geometry.skinmesh import SkinMesh
+
+__all__ = [
+    "ESTIMATORS",
+    "Estimator",
+    "PrincipalCurvatures",
+    "curvature_faceworks",
+    "curvature_pymeshlab_meyer2003",
+    "curvature_pymeshlab_quadric",
+    "curvature_rusinkiewicz2004",
+    "curvature_tensors_rusinkiewicz2004",
+    "mesh_curvature",
+    "smooth_gaussian_mm",
+    "vertex_areas",
+    "vertex_curvature",
+    "vertex_normals",
+]
+
+
+@dataclass(frozen=True)
+class Estimator:
+    """A registered curvature estimator.
+
+    function(positions_mm, faces, normals, smoothing_passes) -> (P,) float64, 1/mm
+    signed : whether the result carries the convex (+) / concave (-) sign
+    """
+
+    function: Callable[[np.ndarray, np.ndarray, np.ndarray, int], np.ndarray]
+    signed: bool
+    description: str
+
+
+ESTIMATORS: dict[str, Estimator] = {
+    "faceworks": Estimator(
+        lambda p, f, n, passes: curvature_faceworks(p, f, normals=n, smoothing_passes=passes),
+        signed=False,
+        description="NVIDIA FaceWorks edge-based |dn|/|dp|, 0.5 (min + max), neighbour passes",
+    ),
+    "rusinkiewicz2004": Estimator(
+        lambda p, f, n, passes: curvature_rusinkiewicz2004(p, f, normals=n),
+        signed=True,
+        description="Rusinkiewicz 2004 per-face second fundamental form, signed mean curvature",
+    ),
+    "pymeshlab_meyer2003": Estimator(
+        lambda p, f, n, passes: curvature_pymeshlab_meyer2003(p, f),
+        signed=True,
+        description="pymeshlab discrete (cotangent, Meyer et al. 2003) mean curvature",
+    ),
+    "pymeshlab_quadric": Estimator(
+        lambda p, f, n, passes: curvature_pymeshlab_quadric(p, f),
+        signed=True,
+        description="pymeshlab quadric-fitting mean curvature",
+    ),
+}
+
+
+def vertex_curvature(
+    positions_mm: np.ndarray,
+    faces: np.ndarray,
+    *,
+    estimator: str = "faceworks",
+    smoothing_mm: float = 0.0,
+    smoothing_passes: int = 2,
+    normals: np.ndarray | None = None,
+) -> np.ndarray:
+    """Per-vertex curvature (1/mm) of a position-welded mesh.
+
+    positions_mm : (P, 3) float in mm; faces : (F, 3) int
+    estimator : a name in :data:`ESTIMATORS`
+    smoothing_mm : Gaussian sigma in mm applied afterwards (0 = none)
+    smoothing_passes : FaceWorks neighbour passes (``faceworks`` only)
+    normals : (P, 3) unit normals for ``faceworks``/``rusinkiewicz2004``;
+        None uses Max-weighted geometric normals
+
+    Returns (P,) float64, finite (degenerate faces, isolated vertices,
+    boundaries and non-manifold edges included).
+    """
+    check_choice("curvature estimator", estimator, ESTIMATORS)
+    if not np.isfinite(smoothing_mm) or smoothing_mm < 0:
+        raise ParameterError(f"smoothing_mm must be a finite number >= 0; got {smoothing_mm}")
+    pos, fac = check_mesh(positions_mm, faces)
+    nrm = vertex_normals(pos, fac) if normals is None else normals
+    values = ESTIMATORS[estimator].function(pos, fac, nrm, int(smoothing_passes))
+    if smoothing_mm > 0:
+        values = smooth_gaussian_mm(values, pos, vertex_normals(pos, fac), vertex_areas(pos, fac), smoothing_mm)
+    return np.where(np.isfinite(values), values, 0.0)
+
+
+def mesh_curvature(
+    mesh: "SkinMesh",
+    *,
+    estimator: str = "faceworks",
+    smoothing_mm: float = 0.0,
+    smoothing_passes: int = 2,
+    weld_tol_mm: float = 1e-6,
+) -> np.ndarray:
+    """(V,) float64 curvature in 1/mm for every source vertex of ``mesh``.
+
+    Welds by position (``SkinMesh.weld(weld_tol_mm)``) so seams and stray
+    duplicates are interior, estimates there with :func:`vertex_curvature`,
+    and gathers back through ``vertex_to_position``.
+    """
+    welded = mesh.weld(weld_tol_mm)
+    per_position = vertex_curvature(
+        welded.positions_mm,
+        welded.faces,
+        estimator=estimator,
+        smoothing_mm=smoothing_mm,
+        smoothing_passes=smoothing_passes,
+    )
+    return per_position[welded.vertex_to_position]

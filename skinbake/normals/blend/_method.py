@@ -1,0 +1,37 @@
+"""The record each blend-method module registers."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class BlendMethod:
+    """One detail-blending method.
+
+    name : registry key (``"rnm"``)
+    title : human name for tables
+    source : where the formula comes from (paper, section, equation)
+    kernel : numba kernel ``kernel(base (N,3) f32, detail (N,3) f32, strength float,
+        mask (N,) or (1,) f32, out (N,3) f32)``, see :mod:`skinbake.normals.blend._texel`
+    reference : plain numpy version of the formula on unit ``(..., 3)`` float64 arrays
+        (no strength, no mask) -- what a user would write; the bench baseline
+    keeps_flat_detail : a flat detail normal (0, 0, 1) leaves the base unchanged, in theory
+    exact_for : the ground truth the method reproduces exactly (``"height"``, ``"rotation"``) or None
+    """
+
+    name: str
+    title: str
+    source: str
+    kernel: Callable[..., None]
+    reference: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    keeps_flat_detail: bool
+    exact_for: str | None = None
+
+
+def normalize_reference(v: np.ndarray) -> np.ndarray:
+    """Plain numpy normalisation of ``(..., 3)`` vectors (the baseline a user writes)."""
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)

@@ -1,0 +1,106 @@
+"""Reading a bake output folder through its ``manifest.json`` (format in contracts.md).
+
+Used by the report, the preview renderer and the shader-constant generator.
+Only reads; the runner owns writing. Every error names the folder or file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from skinbake.errors import InputError, OutputError
+
+MANIFEST_NAME = "manifest.json"
+
+
+@dataclass(frozen=True)
+class BakeFolder:
+    """A bake output folder and its manifest."""
+
+    root: Path
+    manifest: dict[str, Any]
+
+    @classmethod
+    def open(cls, out_dir: Path | str) -> "BakeFolder":
+        root = Path(out_dir)
+        path = root / MANIFEST_NAME
+        if not root.is_dir():
+            raise InputError(f"{root}: bake output folder not found")
+        if not path.is_file():
+            raise InputError(f"{path}: no manifest; is {root} a skinbake output folder? (run `skinbake bake` first)")
+        try:
+            manifest = json.loads(path.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise InputError(f"{path}: not a valid manifest: {exc}") from None
+        if not isinstance(manifest, dict) or manifest.get("format") != "skinbake-manifest":
+            raise InputError(f"{path}: not a skinbake manifest (format {manifest.get('format')!r})"
+                             if isinstance(manifest, dict) else f"{path}: not a skinbake manifest")
+        return cls(root=root, manifest=manifest)
+
+    @property
+    def outputs(self) -> list[dict[str, Any]]:
+        return list(self.manifest.get("outputs") or [])
+
+    @property
+    def passes(self) -> dict[str, dict[str, Any]]:
+        return dict(self.manifest.get("passes") or {})
+
+    @property
+    def warnings(self) -> list[dict[str, Any]]:
+        return list(self.manifest.get("warnings") or [])
+
+    def output(self, name: str) -> dict[str, Any] | None:
+        for o in self.outputs:
+            if o.get("name") == name:
+                return o
+        return None
+
+    def has(self, name: str) -> bool:
+        out = self.output(name)
+        return out is not None and self.path(name).exists()
+
+    def path(self, name: str) -> Path:
+        out = self.output(name)
+        if out is None:
+            raise OutputError(f"{self.root}: the manifest has no output {name!r}")
+        return self.root / out["path"]
+
+    def data(self, name: str) -> dict[str, Any]:
+        out = self.output(name)
+        return dict((out or {}).get("data") or {})
+
+    def params(self, name: str) -> dict[str, Any]:
+        out = self.output(name)
+        return dict((out or {}).get("params") or {})
+
+    def load(self, name: str) -> Any:
+        """An output's content: image -> float32 (H, W, C); array -> ndarray; json -> object; file -> Path."""
+        out = self.output(name)
+        path = self.path(name)
+        if not path.exists():
+            raise InputError(f"{path}: output {name!r} listed in the manifest is missing")
+        kind = (out or {}).get("kind", "image")
+        if kind == "image":
+            from skinbake.io.images import read_image
+
+            enc = out.get("encoding", "linear")
+            return read_image(path, encoding="srgb" if enc == "srgb" else "linear", what=name)
+        if kind == "array":
+            import numpy as np
+
+            return np.load(path, allow_pickle=False)
+        if kind == "json":
+            return json.loads(path.read_text(encoding="utf-8"))
+        return path
+
+    def config_path(self) -> Path | None:
+        cfg = self.manifest.get("config")
+        if not cfg:
+            return None
+        p = Path(cfg)
+        if not p.is_absolute() and not p.exists():
+            p = self.root / p
+        return p

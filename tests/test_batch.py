@@ -1,0 +1,51 @@
+"""Batches: local processes and a real dask.distributed LocalCluster; one failure never stops the rest."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from skinbake import batch
+from tests.pipeline.fake_passes import make_character
+
+
+@pytest.fixture()
+def characters(tmp_path):
+    root = tmp_path / "chars"
+    scene = "[[scene.lights]]\nrole = 'key'\n"
+    make_character(root / "a", scene=scene)
+    make_character(root / "b", scene=scene)
+    bad = make_character(root / "broken", scene=scene)
+    text = (bad / "skinbake.toml").read_text()
+    (bad / "skinbake.toml").write_text(text.replace("mm_per_unit = 10.0", "mm_per_unit = 0"))
+    return root
+
+
+def test_find_characters(characters):
+    assert [p.name for p in batch.find_characters(characters)] == ["a", "b", "broken"]
+
+
+def test_local_batch_continues_past_a_failure(characters, tmp_path):
+    results = batch.run_local(characters, tmp_path / "out", workers=2)
+    by = {r["character"].split("/")[-1]: r for r in results}
+    assert by["a"]["status"] == "ok" and by["b"]["status"] == "ok"
+    assert by["broken"]["status"] == "failed" and "mesh.mm_per_unit" in by["broken"]["error"]
+    assert (tmp_path / "out" / "a" / "manifest.json").is_file()
+
+
+def test_dask_local_cluster_batch(characters, tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        r = subprocess.run([sys.executable, "-m", "skinbake", "batch", str(characters), "-o", str(tmp_path / "out"),
+                            "--scheduler", cluster.scheduler_address, "--json"],
+                           capture_output=True, text=True, timeout=600)
+    assert r.returncode == 1, r.stderr  # one character is broken
+    summary = json.loads(r.stdout)
+    assert summary["characters"] == 3 and summary["ok"] == 2 and summary["failed"] == 1
+    assert "broken" in r.stderr  # streamed progress names the failing character
+    ok = [x for x in summary["results"] if x["status"] == "ok"]
+    assert all(x["outputs"] for x in ok)

@@ -1,0 +1,57 @@
+"""The command line: one-line errors, exit codes, no tracebacks, --json summaries."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from tests.pipeline.fake_passes import make_character
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "skinbake", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=600)
+
+
+def test_bad_config_is_one_line_and_exit_1(tmp_path):
+    root = make_character(tmp_path / "c")
+    (root / "skinbake.toml").write_text('[mesh]\npath = "mesh.obj"\nmm_per_unit = -3\n')
+    r = run_cli("bake", root, "-o", tmp_path / "out")
+    assert r.returncode == 1
+    assert "Traceback" not in r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "mesh.mm_per_unit" in lines[0] and "skinbake.toml" in lines[0]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_missing_folder_is_a_clear_error(tmp_path):
+    r = run_cli("plan", tmp_path / "nowhere")
+    assert r.returncode == 1 and "config file not found" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_usage_error_exit_2():
+    r = run_cli("bake")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_unknown_benchmark_lists_valid_ones():
+    r = run_cli("bench", "nonsense")
+    assert r.returncode == 1 and "valid:" in r.stderr
+
+
+def test_corrupt_texture_is_a_clear_error_naming_the_file(tmp_path):
+    root = make_character(tmp_path / "c", scene="effects = ['texture_space_diffusion']\n")
+    (root / "albedo.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\x00" * 20)
+    r = run_cli("bake", root, "-o", tmp_path / "out")
+    assert r.returncode == 1, r.stderr
+    assert "albedo.png" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_plan_json(tmp_path):
+    root = make_character(tmp_path / "c", scene="[[scene.lights]]\nrole = 'back'\n")
+    r = run_cli("plan", root, "--json")
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert data["character"] == "tiny"
+    assert "translucency" in data["effects"]
