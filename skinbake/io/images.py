@@ -118,7 +118,11 @@ def read_image(
         raise InputError(f"{path}: {what} file is empty (0 bytes)")
     if encoding not in OIIO_COLORSPACE:
         raise ParameterError(f"unknown encoding {encoding!r}; valid: srgb, linear")
-    buf = oiio.ImageBuf(str(path))
+    # Data maps carry a fourth channel that is not necessarily alpha: never let
+    # the reader premultiply it (oiio:UnassociatedAlpha keeps stored values).
+    cfg = oiio.ImageSpec()
+    cfg.attribute("oiio:UnassociatedAlpha", 1)
+    buf = oiio.ImageBuf(str(path), 0, 0, cfg)
     # Force a full read now so truncation is detected here, not later.
     ok = buf.read(force=True, convert=oiio.FLOAT)
     if not ok or buf.has_error:
@@ -135,13 +139,16 @@ def read_image(
         nc = spec.nchannels
         # Alpha is never colour-encoded; convert colour channels only.
         ncolor = 3 if nc >= 3 else nc
-        conv = oiio.ImageBufAlgo.colorconvert(buf, OIIO_COLORSPACE["srgb"], OIIO_COLORSPACE["linear"])
+        raw = np.array(buf.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
+        if raw.ndim == 2:
+            raw = raw[..., None]
+        color = oiio.ImageBuf(np.ascontiguousarray(raw[..., :ncolor]))
+        conv = oiio.ImageBufAlgo.colorconvert(color, OIIO_COLORSPACE["srgb"], OIIO_COLORSPACE["linear"])
         if conv.has_error:
             raise InputError(f"{path}: sRGB decode of {what} failed: {conv.geterror().strip()}")
-        pixels = np.array(conv.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
-        if nc > ncolor:
-            raw = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
-            pixels[..., ncolor:] = raw[..., ncolor:]
+        pixels = raw
+        conv_px = np.asarray(conv.get_pixels(oiio.FLOAT), dtype=np.float32)
+        pixels[..., :ncolor] = conv_px.reshape(raw.shape[:2] + (ncolor,))
     else:
         pixels = np.array(buf.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
     if pixels.ndim == 2:
@@ -195,14 +202,20 @@ def write_image(
         raise OutputError(f"{path}: refusing to write non-finite value at pixel (x={x}, y={y}), channel {c}")
     arr = _encode_for(fmt, arr)
     h, w, nc = arr.shape
-    buf = oiio.ImageBuf(np.ascontiguousarray(arr))
     if encoding == "srgb":
-        buf = oiio.ImageBufAlgo.colorconvert(buf, OIIO_COLORSPACE["linear"], OIIO_COLORSPACE["srgb"])
-        if buf.has_error:
-            raise OutputError(f"{path}: sRGB encode failed: {buf.geterror().strip()}")
+        ncolor = 3 if nc >= 3 else nc
+        color = oiio.ImageBuf(np.ascontiguousarray(arr[..., :ncolor]))
+        conv = oiio.ImageBufAlgo.colorconvert(color, OIIO_COLORSPACE["linear"], OIIO_COLORSPACE["srgb"])
+        if conv.has_error:
+            raise OutputError(f"{path}: sRGB encode failed: {conv.geterror().strip()}")
+        arr = arr.copy()
+        arr[..., :ncolor] = np.asarray(conv.get_pixels(oiio.FLOAT), dtype=np.float32).reshape(h, w, ncolor)
+        if fmt.startswith("png"):
+            arr = np.clip(arr, 0.0, 1.0)
     spec = oiio.ImageSpec(w, h, nc, pixel_type)
     spec.attribute("oiio:ColorSpace", OIIO_COLORSPACE[encoding])
     spec.attribute("skinbake:encoding", encoding)
+    spec.attribute("oiio:UnassociatedAlpha", 1)  # store channel values as given (no premultiplication)
     if fmt.startswith("exr"):
         spec.attribute("compression", "zip")
     for key, value in (metadata or {}).items():
@@ -213,8 +226,7 @@ def write_image(
             raise OutputError(f"{path}: no image writer for {ext}")
         if not out.open(str(tmp), spec):
             raise OutputError(f"{path}: cannot open for writing: {out.geterror().strip()}")
-        pixels = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
-        ok = out.write_image(np.ascontiguousarray(pixels))
+        ok = out.write_image(np.ascontiguousarray(arr))
         out.close()
         if not ok:
             raise OutputError(f"{path}: write failed: {out.geterror().strip()}")

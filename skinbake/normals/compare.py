@@ -238,7 +238,7 @@ class Comparison:
             "truth 'height' = " + TRUTHS["height"],
             "truth 'rotation' = " + TRUTHS["rotation"],
             "",
-            f"{'method':<20}{'height mean/p99/max deg':>26}{'rotation mean/p99/max deg':>28}"
+            f"{'method':<20}{'height mean/p99/max deg':>30}{'rotation mean/p99/max deg':>30}"
             f"{'flat-detail shift mean/max':>28}{'ms/MP':>9}",
         ]
         for m in self.methods:
@@ -247,7 +247,7 @@ class Comparison:
                 s = m.errors.get(truth)
                 cells.append("-" if s is None else f"{s['mean_deg']:.3g} / {s['p99_deg']:.3g} / {s['max_deg']:.3g}")
             shift = f"{m.flat_detail_shift['mean_deg']:.3g} / {m.flat_detail_shift['max_deg']:.3g}"
-            lines.append(f"{m.name:<20}{cells[0]:>26}{cells[1]:>28}{shift:>28}{m.ms_per_megapixel:>9.1f}")
+            lines.append(f"{m.name:<20}{cells[0]:>30}{cells[1]:>30}{shift:>28}{m.ms_per_megapixel:>9.1f}")
         lines.extend(self.notes)
         return "\n".join(lines)
 
@@ -361,9 +361,7 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
     the rotation truth (heat maps, shared scale per truth: 0 to the largest p99
     over methods), and its numbers.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     rows, cols = _crop_window(cmp, crop_px)
@@ -377,20 +375,23 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
     }
     n_rows = 1 + len(cmp.methods)
     n_cols = 1 + len(truth_names)
-    fig = Figure(figsize=(2.3 * n_cols + 0.6, 2.3 * n_rows), dpi=dpi)
+    fig = Figure(figsize=(2.4 * n_cols, 2.3 * n_rows + 0.6), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
     axes = fig.subplots(n_rows, n_cols, squeeze=False)
-    header = [("base", cmp.base), ("detail (tiled)", cmp.detail)]
-    for t in truth_names:
-        header.append((f"{t} truth", cmp.truths[t][0]))
-    # first row: base | detail | truths (as many as fit)
-    for col in range(n_cols):
-        ax = axes[0, col]
+    for ax in axes[0]:
         ax.set_axis_off()
-        items = header[col::n_cols] if col < len(header) else []
-        if items:
-            title, img = items[0]
-            ax.imshow(shown(img), interpolation="nearest")
-            ax.set_title(title, fontsize=8)
+    axes[0, 0].imshow(shown(cmp.base), interpolation="nearest")
+    axes[0, 0].set_title("base", fontsize=8)
+    if n_cols > 1:
+        axes[0, 1].imshow(shown(cmp.detail), interpolation="nearest")
+        axes[0, 1].set_title("detail (tiled, at strength)", fontsize=8)
+    if n_cols > 2:
+        (th, vh), (tr, vr) = cmp.truths["height"], cmp.truths["rotation"]
+        gap = np.degrees(np.where(vh & vr, angular_error_rad(th, tr), 0.0))[rows, cols]
+        im = axes[0, 2].imshow(gap, cmap="viridis", vmin=0.0, vmax=max(1e-3, float(gap.max())),
+                               interpolation="nearest")
+        axes[0, 2].set_title(f"height vs rotation truth: max {gap.max():.2g} deg", fontsize=7)
+        fig.colorbar(im, ax=axes[0, 2], shrink=0.7)
     images = {}
     for r, m in enumerate(cmp.methods, start=1):
         ax = axes[r, 0]
@@ -405,7 +406,7 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
             s = m.errors[t]
             ax.set_title(f"vs {t}: mean {s['mean_deg']:.2g} p99 {s['p99_deg']:.2g} deg", fontsize=7)
     for c, t in enumerate(truth_names, start=1):
-        fig.colorbar(images[t], ax=list(axes[1:, c]), shrink=0.3, label=f"error vs {t} truth (deg)")
+        fig.colorbar(images[t], ax=axes[-1, c], location="bottom", shrink=0.9, label=f"error vs {t} truth (deg)")
     y0, x0 = rows.start, cols.start
     fig.suptitle(f"{cmp.source}: crop x {x0}..{cols.stop - 1}, y {y0}..{rows.stop - 1}", fontsize=9)
     fig.canvas.draw()

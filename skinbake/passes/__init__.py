@@ -9,6 +9,7 @@ from skinbake.pipeline.pass_api import Registry
 
 #: Registration: one line per pass module, in a sensible default order.
 PASS_MODULES: list[str] = [
+    "skinbake.passes.mesh_fix",
 ]
 
 

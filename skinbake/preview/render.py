@@ -191,7 +191,10 @@ def compose_side_by_side(render: PreviewRender, *, exposure: float = 1.0, labels
 
         scale = max(0.4, h / 700.0)
         thick = max(1, int(round(scale * 1.5)))
+        ink = np.zeros(canvas.shape[:2], dtype=np.uint8)  # OpenCV draws text on 8-bit images only
         for text, x0 in (("Lambert", 8), ("skin (baked assets)", w + gap + 8)):
-            cv2.putText(canvas, text, (x0, int(24 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX, scale * 0.7,
-                        (0.85, 0.85, 0.85), thick, cv2.LINE_AA)
+            cv2.putText(ink, text, (x0, int(24 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX, scale * 0.7,
+                        255, thick, cv2.LINE_AA)
+        alpha = (ink.astype(np.float64) / 255.0)[..., None]
+        canvas = canvas * (1.0 - alpha) + 0.85 * alpha
     return np.clip(canvas, 0.0, 1.0)

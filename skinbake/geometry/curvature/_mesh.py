@@ -70,40 +70,45 @@ def _compile() -> dict[str, object]:
         # Meyer, Desbrun, Schroeder, Barr 2003, "Discrete differential-geometry
         # operators for triangulated 2-manifolds", Sec. 3.3 (Fig. 4, A_mixed):
         # Voronoi area per corner for non-obtuse triangles (Eq. 7), else half /
-        # quarter of the triangle area. Returns the (F, 3) corner areas.
+        # quarter of the triangle area; in the form of Rusinkiewicz's trimesh2
+        # (compute_pointareas). Returns the (F, 3) corner areas. Scalars only.
         nf = faces.shape[0]
         corner = np.zeros((nf, 3))
         for f in range(nf):
-            p0 = pos[faces[f, 0]]
-            p1 = pos[faces[f, 1]]
-            p2 = pos[faces[f, 2]]
-            e0 = p2 - p1
-            e1 = p0 - p2
-            e2 = p1 - p0
-            l0 = e0[0] ** 2 + e0[1] ** 2 + e0[2] ** 2
-            l1 = e1[0] ** 2 + e1[1] ** 2 + e1[2] ** 2
-            l2 = e2[0] ** 2 + e2[1] ** 2 + e2[2] ** 2
-            cx = e0[1] * e1[2] - e0[2] * e1[1]
-            cy = e0[2] * e1[0] - e0[0] * e1[2]
-            cz = e0[0] * e1[1] - e0[1] * e1[0]
+            i0 = faces[f, 0]
+            i1 = faces[f, 1]
+            i2 = faces[f, 2]
+            # e0 = p2 - p1, e1 = p0 - p2, e2 = p1 - p0
+            e0x, e0y, e0z = pos[i2, 0] - pos[i1, 0], pos[i2, 1] - pos[i1, 1], pos[i2, 2] - pos[i1, 2]
+            e1x, e1y, e1z = pos[i0, 0] - pos[i2, 0], pos[i0, 1] - pos[i2, 1], pos[i0, 2] - pos[i2, 2]
+            e2x, e2y, e2z = pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1], pos[i1, 2] - pos[i0, 2]
+            l0 = e0x * e0x + e0y * e0y + e0z * e0z
+            l1 = e1x * e1x + e1y * e1y + e1z * e1z
+            l2 = e2x * e2x + e2y * e2y + e2z * e2z
+            cx = e0y * e1z - e0z * e1y
+            cy = e0z * e1x - e0x * e1z
+            cz = e0x * e1y - e0y * e1x
             area = 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
             if not (area > 0.0):
                 continue
-            # barycentric weights of the circumcentre (Rusinkiewicz 2004, Sec. 4.1)
+            d01 = e0x * e1x + e0y * e1y + e0z * e1z
+            d12 = e1x * e2x + e1y * e2y + e1z * e2z
+            d20 = e2x * e0x + e2y * e0y + e2z * e0z
+            # barycentric weights of the circumcentre; <= 0 means that corner is obtuse
             b0 = l0 * (l1 + l2 - l0)
             b1 = l1 * (l2 + l0 - l1)
             b2 = l2 * (l0 + l1 - l2)
             if b0 <= 0.0:
-                corner[f, 1] = -0.25 * l2 * area / (e0[0] * e2[0] + e0[1] * e2[1] + e0[2] * e2[2])
-                corner[f, 2] = -0.25 * l1 * area / (e0[0] * e1[0] + e0[1] * e1[1] + e0[2] * e1[2])
+                corner[f, 1] = -0.25 * l2 * area / d20
+                corner[f, 2] = -0.25 * l1 * area / d01
                 corner[f, 0] = area - corner[f, 1] - corner[f, 2]
             elif b1 <= 0.0:
-                corner[f, 2] = -0.25 * l0 * area / (e1[0] * e0[0] + e1[1] * e0[1] + e1[2] * e0[2])
-                corner[f, 0] = -0.25 * l2 * area / (e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2])
+                corner[f, 2] = -0.25 * l0 * area / d01
+                corner[f, 0] = -0.25 * l2 * area / d12
                 corner[f, 1] = area - corner[f, 2] - corner[f, 0]
             elif b2 <= 0.0:
-                corner[f, 0] = -0.25 * l1 * area / (e2[0] * e1[0] + e2[1] * e1[1] + e2[2] * e1[2])
-                corner[f, 1] = -0.25 * l0 * area / (e2[0] * e0[0] + e2[1] * e0[1] + e2[2] * e0[2])
+                corner[f, 0] = -0.25 * l1 * area / d12
+                corner[f, 1] = -0.25 * l0 * area / d20
                 corner[f, 2] = area - corner[f, 0] - corner[f, 1]
             else:
                 s = 0.5 * area / (b0 + b1 + b2)

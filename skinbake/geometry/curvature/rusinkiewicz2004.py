@@ -56,19 +56,16 @@ def _compile() -> dict[str, object]:
         return _KERNELS
     import numba
 
+    # Written with scalars and tuples only: numba then allocates nothing per
+    # face (small temporary arrays made this kernel 10x slower).
     @numba.njit(cache=True, nogil=True, inline="always")
-    def dot(a, b):
-        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-    @numba.njit(cache=True, nogil=True, inline="always")
-    def cross(a, b):
-        return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    def dot(ax, ay, az, bx, by, bz):
+        return ax * bx + ay * by + az * bz
 
     @numba.njit(cache=True, nogil=True)
     def tensors(pos, nrm, faces, corner_area):
         nv = pos.shape[0]
         nf = faces.shape[0]
-        # vertex areas
         varea = np.zeros(nv)
         for f in range(nf):
             for c in range(3):
@@ -79,25 +76,27 @@ def _compile() -> dict[str, object]:
             for c in range(3):
                 i = faces[f, c]
                 j = faces[f, (c + 1) % 3]
-                pd1[i, 0] = pos[j, 0] - pos[i, 0]
-                pd1[i, 1] = pos[j, 1] - pos[i, 1]
-                pd1[i, 2] = pos[j, 2] - pos[i, 2]
+                for a in range(3):
+                    pd1[i, a] = pos[j, a] - pos[i, a]
         pd2 = np.zeros((nv, 3))
         valid = np.zeros(nv, dtype=np.bool_)
         for i in range(nv):
-            n = nrm[i]
-            if dot(n, n) < 0.25:
+            nx, ny, nz = nrm[i, 0], nrm[i, 1], nrm[i, 2]
+            if dot(nx, ny, nz, nx, ny, nz) < 0.25:
                 continue
-            u = cross(pd1[i], n)
-            lu = np.sqrt(dot(u, u))
-            if not (lu > 0.0):
-                # edge parallel to the normal or zero: any tangent will do
-                a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-                u = cross(a, n)
-                lu = np.sqrt(dot(u, u))
-            u = u / lu
-            pd1[i] = u
-            pd2[i] = cross(n, u)
+            ex, ey, ez = pd1[i, 0], pd1[i, 1], pd1[i, 2]
+            ux, uy, uz = ey * nz - ez * ny, ez * nx - ex * nz, ex * ny - ey * nx
+            lu = np.sqrt(dot(ux, uy, uz, ux, uy, uz))
+            if not (lu > 1e-300):
+                # edge parallel to the normal or of zero length: any tangent will do
+                if abs(nx) < 0.9:
+                    ux, uy, uz = 0.0, -nz, ny  # (1,0,0) x n
+                else:
+                    ux, uy, uz = nz, 0.0, -nx  # (0,1,0) x n
+                lu = np.sqrt(dot(ux, uy, uz, ux, uy, uz))
+            ux, uy, uz = ux / lu, uy / lu, uz / lu
+            pd1[i, 0], pd1[i, 1], pd1[i, 2] = ux, uy, uz
+            pd2[i, 0], pd2[i, 1], pd2[i, 2] = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
             valid[i] = True
         tens = np.zeros((nv, 3))  # (c1, c12, c2) in the vertex frame (pd1, pd2)
         for f in range(nf):
@@ -106,18 +105,18 @@ def _compile() -> dict[str, object]:
             i2 = faces[f, 2]
             if not (valid[i0] and valid[i1] and valid[i2]):
                 continue
-            ids = (i0, i1, i2)
-            e0 = pos[i2] - pos[i1]
-            e1 = pos[i0] - pos[i2]
-            e2 = pos[i1] - pos[i0]
-            l0 = np.sqrt(dot(e0, e0))
-            fn = cross(e0, e1)
-            lfn = np.sqrt(dot(fn, fn))
-            if not (l0 > 0.0) or not (lfn > 1e-300):
+            # edges opposite each corner: e0 = p2 - p1, e1 = p0 - p2, e2 = p1 - p0
+            e0x, e0y, e0z = pos[i2, 0] - pos[i1, 0], pos[i2, 1] - pos[i1, 1], pos[i2, 2] - pos[i1, 2]
+            e1x, e1y, e1z = pos[i0, 0] - pos[i2, 0], pos[i0, 1] - pos[i2, 1], pos[i0, 2] - pos[i2, 2]
+            e2x, e2y, e2z = pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1], pos[i1, 2] - pos[i0, 2]
+            l0 = np.sqrt(dot(e0x, e0y, e0z, e0x, e0y, e0z))
+            fx, fy, fz = e0y * e1z - e0z * e1y, e0z * e1x - e0x * e1z, e0x * e1y - e0y * e1x
+            lf = np.sqrt(dot(fx, fy, fz, fx, fy, fz))
+            if not (l0 > 0.0) or not (lf > 1e-300):
                 continue
-            t = e0 / l0
-            fn = fn / lfn
-            b = cross(fn, t)
+            tx, ty, tz = e0x / l0, e0y / l0, e0z / l0
+            fx, fy, fz = fx / lf, fy / lf, fz / lf
+            bx, by, bz = fy * tz - fz * ty, fz * tx - fx * tz, fx * ty - fy * tx
             # Rusinkiewicz 2004 Eq. 4: normal equations of the 6x3 least-squares system
             w00 = 0.0
             w01 = 0.0
@@ -127,55 +126,61 @@ def _compile() -> dict[str, object]:
             m2 = 0.0
             for j in range(3):
                 if j == 0:
-                    e = e0
-                    dn = nrm[i2] - nrm[i1]
+                    ex, ey, ez = e0x, e0y, e0z
+                    ia, ib = i2, i1
                 elif j == 1:
-                    e = e1
-                    dn = nrm[i0] - nrm[i2]
+                    ex, ey, ez = e1x, e1y, e1z
+                    ia, ib = i0, i2
                 else:
-                    e = e2
-                    dn = nrm[i1] - nrm[i0]
-                u = dot(e, t)
-                v = dot(e, b)
+                    ex, ey, ez = e2x, e2y, e2z
+                    ia, ib = i1, i0
+                dnx = nrm[ia, 0] - nrm[ib, 0]
+                dny = nrm[ia, 1] - nrm[ib, 1]
+                dnz = nrm[ia, 2] - nrm[ib, 2]
+                u = dot(ex, ey, ez, tx, ty, tz)
+                v = dot(ex, ey, ez, bx, by, bz)
                 w00 += u * u
                 w01 += u * v
                 w22 += v * v
-                dnu = dot(dn, t)
-                dnv = dot(dn, b)
+                dnu = dot(dnx, dny, dnz, tx, ty, tz)
+                dnv = dot(dnx, dny, dnz, bx, by, bz)
                 m0 += dnu * u
                 m1 += dnu * v + dnv * u
                 m2 += dnv * v
             w11 = w00 + w22
-            # solve [[w00 w01 0] [w01 w11 w01] [0 w01 w22]] x = m by Cramer's rule
+            # solve [[w00 w01 0] [w01 w11 w01] [0 w01 w22]] (e f g)^T = m by Cramer's rule
             det = w00 * (w11 * w22 - w01 * w01) - w01 * (w01 * w22)
             scale = w11 * w11 * w11
-            if not (abs(det) > 1e-12 * scale) or not (scale > 0.0):
+            if not (scale > 0.0) or not (abs(det) > 1e-12 * scale):
                 continue
             ce = (m0 * (w11 * w22 - w01 * w01) - w01 * (m1 * w22 - w01 * m2)) / det
             cf = (w00 * (m1 * w22 - w01 * m2) - m0 * (w01 * w22)) / det
             cg = (w00 * (w11 * m2 - m1 * w01) - w01 * (w01 * m2) + m0 * (w01 * w01)) / det
             for c in range(3):
-                vi = ids[c]
+                vi = faces[f, c]
                 if not (varea[vi] > 0.0):
                     continue
                 # Sec. 4.1, Eq. 6: rotate the vertex frame into the face plane ...
-                nu = pd1[vi]
-                nvv = pd2[vi]
-                vn = nrm[vi]
-                ndot = dot(vn, fn)
+                nx, ny, nz = nrm[vi, 0], nrm[vi, 1], nrm[vi, 2]
+                ax, ay, az = pd1[vi, 0], pd1[vi, 1], pd1[vi, 2]
+                cx, cy, cz = pd2[vi, 0], pd2[vi, 1], pd2[vi, 2]
+                ndot = dot(nx, ny, nz, fx, fy, fz)
                 if ndot <= -1.0 + 1e-12:
-                    ru = -nu
-                    rv = -nvv
+                    rux, ruy, ruz = -ax, -ay, -az
+                    rvx, rvy, rvz = -cx, -cy, -cz
                 else:
-                    perp = fn - ndot * vn
-                    dperp = (vn + fn) / (1.0 + ndot)
-                    ru = nu - dperp * dot(perp, nu)
-                    rv = nvv - dperp * dot(perp, nvv)
+                    px, py, pz = fx - ndot * nx, fy - ndot * ny, fz - ndot * nz
+                    s = 1.0 / (1.0 + ndot)
+                    qx, qy, qz = (nx + fx) * s, (ny + fy) * s, (nz + fz) * s
+                    pa = dot(px, py, pz, ax, ay, az)
+                    pc = dot(px, py, pz, cx, cy, cz)
+                    rux, ruy, ruz = ax - qx * pa, ay - qy * pa, az - qz * pa
+                    rvx, rvy, rvz = cx - qx * pc, cy - qy * pc, cz - qz * pc
                 # ... and express II there: II' = R^T II R with R = [[u1 u2] [v1 v2]]
-                u1 = dot(ru, t)
-                v1 = dot(ru, b)
-                u2 = dot(rv, t)
-                v2 = dot(rv, b)
+                u1 = dot(rux, ruy, ruz, tx, ty, tz)
+                v1 = dot(rux, ruy, ruz, bx, by, bz)
+                u2 = dot(rvx, rvy, rvz, tx, ty, tz)
+                v2 = dot(rvx, rvy, rvz, bx, by, bz)
                 c1 = ce * u1 * u1 + cf * (2.0 * u1 * v1) + cg * v1 * v1
                 c12 = ce * u1 * u2 + cf * (u1 * v2 + u2 * v1) + cg * v1 * v2
                 c2 = ce * u2 * u2 + cf * (2.0 * u2 * v2) + cg * v2 * v2

@@ -1,20 +1,27 @@
-"""Smoothing of per-vertex curvature over a radius in millimetres.
+"""Smoothing of per-vertex curvature over a distance in millimetres, along the surface.
 
 Ring-based smoothing (FaceWorks' neighbour passes) covers a distance that
-depends on the tessellation; a Gaussian in millimetres does not. Each vertex
-value becomes the area-weighted Gaussian average of the values within
-``3 sigma_mm`` (Euclidean distance), the discrete form of the surface
-convolution ``(G_sigma * k)(x) = int G(|x - y|) k(y) dA(y) / int G dA``::
+depends on the tessellation; heat diffusion over the surface does not. In the
+plane, the heat equation ``du/dt = Laplacian u`` turns a field into its
+convolution with a Gaussian of variance ``2 t`` per axis, so diffusing for
+``t = sigma^2 / 2`` is a Gaussian blur of standard deviation ``sigma_mm``
+measured along the surface (geodesically: heat does not jump across the gap
+between the lips or the two sides of an ear, as a Euclidean ball would).
 
-    k'_i = sum_j w_ij A_j k_j / sum_j w_ij A_j,
-    w_ij = exp(-|p_i - p_j|^2 / (2 sigma^2)) * max(n_i . n_j, 0)
+Discretisation (Desbrun, Meyer, Schroeder, Barr 1999, "Implicit fairing of
+irregular meshes", Sec. 2.2-2.3 (backward Euler) with the cotangent Laplacian,
+Pinkall and Polthier 1993, Eq. 8 / Meyer et al. 2003 Eq. 8, and the lumped
+mixed-area mass matrix ``M`` of Meyer et al. 2003 Sec. 3.3): ``steps`` backward
+Euler steps of ``tau = t / steps``::
 
-``A_j`` is the mixed Voronoi area (Meyer et al. 2003), so the result does not
-depend on how densely a region is tessellated. The normal factor keeps the
-Euclidean ball from averaging across a thin gap (upper and lower lip, the two
-sides of an ear): surfaces facing away from each other do not mix. A Euclidean
-radius equals the geodesic one to O(sigma^3 k^2) on a smooth surface, i.e.
-within 1 % for sigma below a tenth of the radius of curvature.
+    (M + tau L) u_{k+1} = M u_k,     L_jk = -1/2 (cot a_jk + cot b_jk),  L_jj = -sum_k L_jk
+
+Each step's kernel has per-axis variance ``2 tau`` exactly, so the total is
+``sigma^2`` for any ``steps``; more steps make its shape closer to a Gaussian.
+Because ``L 1 = 0`` and ``1^T L = 0``, a constant field is unchanged and the
+area integral ``sum_j A_j u_j`` is conserved (both tested). Each step is solved
+by conjugate gradients with a Jacobi preconditioner (``M + tau L`` is
+symmetric positive definite).
 """
 
 from __future__ import annotations
@@ -23,48 +30,78 @@ import numpy as np
 
 from skinbake.errors import ParameterError
 
-#: The Gaussian is truncated at this many sigmas (weight 1.1e-2 of the centre).
-TRUNCATE_SIGMAS = 3.0
+#: Backward Euler steps of the heat flow (shape of the kernel; variance is exact anyway).
+DEFAULT_STEPS = 4
+#: Relative residual at which each conjugate-gradient solve stops.
+CG_RTOL = 1e-8
 
 
-def smooth_gaussian_mm(
+def cotangent_laplacian(positions_mm: np.ndarray, faces: np.ndarray):
+    """(P, P) scipy.sparse CSR cotangent Laplacian (positive semi-definite), 1/1.
+
+    A face whose corner has ``|a x b| <= 1e-12 |a| |b|`` (degenerate) contributes nothing.
+    """
+    from scipy import sparse
+
+    pos = np.asarray(positions_mm, dtype=np.float64)
+    fac = np.asarray(faces, dtype=np.int64)
+    n = len(pos)
+    rows, cols, vals = [], [], []
+    for c in range(3):
+        i = fac[:, c]
+        j = fac[:, (c + 1) % 3]
+        k = fac[:, (c + 2) % 3]
+        a = pos[j] - pos[i]
+        b = pos[k] - pos[i]
+        cr = np.linalg.norm(np.cross(a, b), axis=1)
+        ab = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+        ok = cr > 1e-12 * ab
+        cot = np.where(ok, np.einsum("ij,ij->i", a, b) / np.where(ok, cr, 1.0), 0.0)
+        w = 0.5 * cot  # Pinkall-Polthier: the edge (j, k) opposite corner i gets cot(angle at i) / 2
+        rows += [j, k, j, k]
+        cols += [k, j, j, k]
+        vals += [-w, -w, w, w]
+    return sparse.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def smooth_heat_mm(
     values: np.ndarray,
     positions_mm: np.ndarray,
-    normals: np.ndarray,
+    faces: np.ndarray,
     areas_mm2: np.ndarray,
     sigma_mm: float,
+    *,
+    steps: int = DEFAULT_STEPS,
 ) -> np.ndarray:
-    """Area-weighted, normal-gated Gaussian average of ``values`` over ``sigma_mm``.
+    """Blur per-vertex ``values`` by a surface Gaussian of standard deviation ``sigma_mm``.
 
-    values : (P,) float; positions_mm : (P, 3); normals : (P, 3) unit (zero rows
-    allowed: such a vertex only averages with itself); areas_mm2 : (P,) >= 0.
-    sigma_mm : Gaussian standard deviation in mm; 0 returns a copy.
+    values : (P,) float; positions_mm : (P, 3); faces : (F, 3); areas_mm2 :
+    (P,) lumped vertex areas (mixed Voronoi), >= 0. sigma_mm : >= 0 (0 returns
+    a copy). Vertices with no area (isolated) keep their value.
     Returns (P,) float64, finite where ``values`` are.
     """
     from scipy import sparse
-    from scipy.spatial import cKDTree
+    from scipy.sparse.linalg import LinearOperator, cg
 
     if not np.isfinite(sigma_mm) or sigma_mm < 0:
         raise ParameterError(f"smoothing_mm must be a finite number >= 0; got {sigma_mm}")
-    vals = np.asarray(values, dtype=np.float64)
-    if sigma_mm == 0 or len(vals) == 0:
-        return vals.copy()
-    pos = np.asarray(positions_mm, dtype=np.float64)
-    nrm = np.asarray(normals, dtype=np.float64)
-    area = np.maximum(np.asarray(areas_mm2, dtype=np.float64), 0.0)
-    tree = cKDTree(pos)
-    pairs = tree.query_pairs(TRUNCATE_SIGMAS * sigma_mm, output_type="ndarray")
-    i, j = pairs[:, 0], pairs[:, 1]
-    d2 = np.einsum("ij,ij->i", pos[i] - pos[j], pos[i] - pos[j])
-    w = np.exp(-0.5 * d2 / sigma_mm**2) * np.maximum(np.einsum("ij,ij->i", nrm[i], nrm[j]), 0.0)
-    n = len(vals)
-    # symmetric kernel matrix plus the diagonal (w_ii = 1)
-    rows = np.concatenate([i, j, np.arange(n)])
-    cols = np.concatenate([j, i, np.arange(n)])
-    data = np.concatenate([w, w, np.ones(n)])
-    kernel = sparse.csr_matrix((data, (rows, cols)), shape=(n, n))
-    # a vertex of zero area (isolated, degenerate) still counts for itself
-    a = np.where(area > 0, area, 0.0)
-    num = kernel @ (a * vals)
-    den = kernel @ a
-    return np.where(den > 0, num / np.where(den > 0, den, 1.0), vals)
+    if steps < 1:
+        raise ParameterError(f"smoothing steps must be >= 1; got {steps}")
+    u = np.array(values, dtype=np.float64)
+    if sigma_mm == 0 or len(u) == 0 or len(faces) == 0:
+        return u
+    area = np.asarray(areas_mm2, dtype=np.float64)
+    floor = 1e-12 * max(float(area[area > 0].mean()) if (area > 0).any() else 1.0, 1e-300)
+    mass = np.where(area > 0, area, floor)
+    tau = 0.5 * sigma_mm**2 / steps  # t = sigma^2 / 2, split into equal backward Euler steps
+    system = (sparse.diags(mass) + tau * cotangent_laplacian(positions_mm, faces)).tocsr()
+    diag = system.diagonal()
+    inv_diag = np.where(diag > 0, 1.0 / np.where(diag > 0, diag, 1.0), 1.0)
+    jacobi = LinearOperator(system.shape, matvec=lambda x: inv_diag * x, dtype=np.float64)
+    for _ in range(steps):
+        u_next, info = cg(system, mass * u, x0=u, rtol=CG_RTOL, maxiter=2000, M=jacobi)
+        if info < 0 or not np.isfinite(u_next).all():  # pragma: no cover - SPD system
+            raise ParameterError(f"curvature smoothing did not converge (sigma {sigma_mm} mm)")
+        u = u_next
+    return u

@@ -1,0 +1,136 @@
+"""Normal maps blurred in millimetres by the diffusion profile, one per colour channel.
+
+For the diffuse term under ambient/environment light, light scatters under the
+skin before it leaves, so each colour channel sees the surface orientation
+averaged over its own scattering footprint: red (long mean free path) sees a
+smoother surface than blue. The blurred normal of channel ``c`` is the diffusion
+profile ``R_c`` applied to the normal field and renormalised:
+
+    n_c = normalize( sum_i w_ic G(v_i) * n ) / sum_i w_ic          (mode "sum_of_gaussians")
+
+with the profile's sum-of-Gaussians fit, weights ``w_ic`` and variances ``v_i``
+(mm^2), ``R_c(r) = sum_i w_ic G(v_i, r)`` (d'Eon and Luebke 2007, GPU Gems 3
+ch. 14; REFERENCE.md section 1.1). Per-channel normals for the diffuse term are
+the "pre-integrated normal maps" of Penner and Borshukov 2011 (GPU Pro 2,
+"Pre-Integrated Skin Shading", section on bumps), here blurred by the profile. The
+cheaper mode ``"variance_matched"`` uses one Gaussian per channel with the
+profile's per-axis variance ``sum_i w_ic v_ic / sum_i w_ic`` (the second moment
+of a mixture of 2D Gaussians is the weighted mean of their variances).
+
+The blur itself is :func:`skinbake.diffusion.blur.blur_mm` (stretch-corrected,
+no texel outside the chart mask contributes), applied to the unpacked vectors.
+Texels outside the mask keep their unblurred normal.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Literal
+
+import numpy as np
+
+from skinbake.errors import ParameterError, check_choice
+from skinbake.normals.codec import normalize
+
+BlurMode = Literal["sum_of_gaussians", "variance_matched"]
+BLUR_MODES: tuple[str, ...] = ("sum_of_gaussians", "variance_matched")
+CHANNELS: tuple[str, ...] = ("r", "g", "b")
+
+
+def _check_profile(variances_mm2: np.ndarray, weights_rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    v = np.asarray(variances_mm2, dtype=np.float64)
+    w = np.asarray(weights_rgb, dtype=np.float64)
+    if v.ndim != 2 or v.shape[1] != 3 or w.shape != v.shape or v.shape[0] == 0:
+        raise ParameterError(
+            f"profile variances_mm2 and weights_rgb must both be (K, 3) with K >= 1; got {v.shape} and {w.shape}")
+    if not (np.isfinite(v).all() and np.isfinite(w).all()) or (v < 0).any() or (w < 0).any():
+        raise ParameterError("profile variances_mm2 and weights_rgb must be finite and >= 0")
+    if (w.sum(axis=0) <= 0).any():
+        raise ParameterError(f"profile weights_rgb sum to zero in some channel: {w.sum(axis=0).tolist()}")
+    return v, w
+
+
+def variance_matched_sigma_mm(variances_mm2: np.ndarray, weights_rgb: np.ndarray) -> np.ndarray:
+    """(3,) per-channel sigma in mm of the single Gaussian with the profile's per-axis variance:
+    ``sqrt(sum_i w_ic v_ic / sum_i w_ic)``."""
+    v, w = _check_profile(variances_mm2, weights_rgb)
+    return np.sqrt((w * v).sum(axis=0) / w.sum(axis=0))
+
+
+def _default_blur() -> Callable[..., np.ndarray]:
+    from skinbake.diffusion.blur import blur_mm
+
+    return blur_mm
+
+
+def blur_normals_by_profile(
+    normals: np.ndarray,
+    variances_mm2: np.ndarray,
+    weights_rgb: np.ndarray,
+    stretch_mm_per_texel: np.ndarray,
+    mask: np.ndarray,
+    *,
+    mode: BlurMode = "sum_of_gaussians",
+    quality: str = "default",
+    blur: Callable[..., np.ndarray] | None = None,
+) -> dict[str, np.ndarray]:
+    """Per-channel blurred normals.
+
+    Parameters
+    ----------
+    normals : ``(H, W, 3)`` unit normals (unpacked, any convention: blurring is linear).
+    variances_mm2, weights_rgb : ``(K, 3)`` the profile's sum-of-Gaussians fit (the
+        ``"profile"`` output's keys of the same names).
+    stretch_mm_per_texel : ``(H, W, 2)`` mm per texel along U and V.
+    mask : ``(H, W)`` bool, texels inside charts.
+    mode : ``"sum_of_gaussians"`` (the profile itself) or ``"variance_matched"`` (one
+        Gaussian per channel).
+    quality : passed to the blur.
+    blur : the blur function, default :func:`skinbake.diffusion.blur.blur_mm`.
+
+    Returns
+    -------
+    ``{"r": (H, W, 3), "g": ..., "b": ...}`` float32 unit normals.
+    """
+    check_choice("normal blur mode", mode, BLUR_MODES)
+    n = normalize(np.asarray(normals, dtype=np.float32))
+    if n.ndim != 3 or n.shape[2] != 3:
+        raise ParameterError(f"normals must have shape (H, W, 3); got {n.shape}")
+    h, w = n.shape[:2]
+    stretch = np.asarray(stretch_mm_per_texel, dtype=np.float32)
+    m = np.asarray(mask, dtype=bool)
+    if stretch.shape != (h, w, 2):
+        raise ParameterError(f"stretch must have shape {(h, w, 2)}; got {stretch.shape}")
+    if m.shape != (h, w):
+        raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
+    v, wts = _check_profile(variances_mm2, weights_rgb)
+    blur_fn = _default_blur() if blur is None else blur
+    out: dict[str, np.ndarray] = {}
+    if mode == "variance_matched":
+        sigma = variance_matched_sigma_mm(v, wts)
+        stacked = np.concatenate([n, n, n], axis=-1)
+        sig = np.repeat(sigma, 3).astype(np.float64)
+        blurred = blur_fn(stacked, sig, stretch, m, quality=quality)
+        for c, name in enumerate(CHANNELS):
+            out[name] = blurred[..., 3 * c:3 * c + 3]
+    else:
+        sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
+        stacked = np.concatenate([n] * len(sigmas), axis=-1)
+        blurred = blur_fn(stacked, np.repeat(sigmas, 3), stretch, m, quality=quality)
+        index = {float(s): k for k, s in enumerate(sigmas)}
+        for c, name in enumerate(CHANNELS):
+            acc = np.zeros((h, w, 3), dtype=np.float64)
+            for i in range(v.shape[0]):
+                k = index[float(np.sqrt(v[i, c]))]
+                acc += wts[i, c] * blurred[..., 3 * k:3 * k + 3]  # R_c = sum_i w_ic G(v_i)
+            out[name] = acc / wts[:, c].sum()
+    for name in CHANNELS:
+        res = np.asarray(out[name], dtype=np.float32)
+        res = np.where(np.isfinite(res), res, 0.0)
+        res = normalize(res)
+        # zero-length averages (opposite normals cancelling) and texels outside charts keep the input
+        length = np.linalg.norm(np.asarray(out[name], dtype=np.float64), axis=-1)
+        keep = ~m | ~(length > 1e-6) | ~np.isfinite(length)
+        res[keep] = n[keep]
+        out[name] = res
+    return out

@@ -1,0 +1,142 @@
+"""Pass ``mesh_fix``: the crack-free subdivided, displaced mesh (effect ``displacement``).
+
+weld seams and stray duplicates -> subdivide (pymeshlab, uniform) ->
+displace along one normal per position by the displacement map, reconciled
+per position -> verify (seam gap exactly 0, no new boundary edges, natural
+openings kept, face count) -> write OBJ and GLB in the source mesh's units,
+with UVs, normals, tangents (when the input had them) and the per-vertex
+curvature of the ``curvature`` pass as an attribute.
+
+Settings ``[mesh_fix]``: ``scheme``, ``quality`` (``draft`` = 1 iteration,
+``default`` = 2, ``high`` = 3) or an explicit ``iterations``, and
+``weld_tolerance_mm``. Without a displacement texture the mesh is subdivided
+only (with a warning).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from skinbake.pipeline import effects as fx
+from skinbake.pipeline.pass_api import BakePass, Output
+
+#: Subdivision iterations of each quality level (faces x 4 per iteration).
+QUALITY_ITERATIONS: dict[str, int] = {"draft": 1, "default": 2, "high": 3}
+
+
+class MeshFixSettings(BaseModel):
+    """``[mesh_fix]`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    scheme: Literal["loop", "ls3_loop", "butterfly", "midpoint"] = Field(
+        "loop", description="subdivision scheme (pymeshlab)")
+    quality: Literal["draft", "default", "high"] = Field(
+        "default", description="draft = 1, default = 2, high = 3 subdivision iterations")
+    iterations: int | None = Field(None, ge=0, le=4, description="explicit iteration count (overrides quality)")
+    weld_tolerance_mm: float = Field(1e-3, gt=0, le=1.0, description="positions closer than this are one position")
+
+    @property
+    def resolved_iterations(self) -> int:
+        return QUALITY_ITERATIONS[self.quality] if self.iterations is None else int(self.iterations)
+
+
+def _settings(config) -> MeshFixSettings:
+    return config.section("mesh_fix") or MeshFixSettings()
+
+
+def _params(config) -> dict:
+    s = _settings(config)
+    return {"scheme": s.scheme, "iterations": s.resolved_iterations, "weld_tolerance_mm": s.weld_tolerance_mm,
+            "mm_per_unit": config.mesh.mm_per_unit}
+
+
+def _curvature_per_position(curv_vertex: np.ndarray, vertex_to_position: np.ndarray, n_positions: int) -> np.ndarray:
+    """(P,) mean of the per-source-vertex curvature over the copies of each position."""
+    c = np.asarray(curv_vertex, dtype=np.float64).reshape(-1)
+    total = np.bincount(vertex_to_position, weights=c, minlength=n_positions)
+    count = np.bincount(vertex_to_position, minlength=n_positions)
+    return np.divide(total, count, out=np.zeros(n_positions), where=count > 0)
+
+
+def _run(ctx) -> None:
+    from skinbake.errors import InputError
+    from skinbake.geometry.crack_check import require_crack_free, verify_crack_free
+    from skinbake.geometry.displacement import displace
+    from skinbake.geometry.mesh_export import build_export_mesh, write_glb, write_obj
+    from skinbake.geometry.seams import weld_skinmesh
+    from skinbake.geometry.subdivision import SCHEMES, subdivide
+
+    s: MeshFixSettings = ctx.settings or MeshFixSettings()
+    iterations = s.resolved_iterations
+    mesh = ctx.mesh()
+    if mesh.uv is None:
+        raise InputError(f"{mesh.source}: mesh_fix needs UVs to sample the displacement map")
+    welded = weld_skinmesh(mesh, s.weld_tolerance_mm)
+    if welded.collapsed_faces:
+        ctx.warn(f"welding at {s.weld_tolerance_mm:g} mm collapsed {welded.collapsed_faces} zero-area face(s); "
+                 "they are dropped")
+    curv_v = np.asarray(ctx.load("curvature_vertex"), dtype=np.float64).reshape(-1)
+    if len(curv_v) != len(mesh.positions_mm):
+        raise InputError(f"curvature_vertex has {len(curv_v)} values, the mesh has {len(mesh.positions_mm)} vertices")
+    curv_p = _curvature_per_position(curv_v, welded.vertex_to_position, len(welded.positions_mm))
+    sub = subdivide(welded.positions_mm, welded.faces, scheme=s.scheme, iterations=iterations,
+                    corner_uv=welded.corner_uv, vertex_values=curv_p)
+    disp_data: dict = {"displaced": False}
+    positions = sub.positions_mm
+    if ctx.has_texture("displacement"):
+        dc = ctx.config.textures.displacement
+        d = displace(sub.positions_mm, sub.faces, sub.corner_uv, ctx.texture("displacement"),
+                     scale_mm=dc.scale_mm, midlevel=dc.midlevel)
+        positions = d.positions_mm
+        disp_data = {"displaced": True, "scale_mm": dc.scale_mm, "midlevel": dc.midlevel,
+                     "offset_min_mm": float(d.offset_mm.min()), "offset_max_mm": float(d.offset_mm.max()),
+                     "seam_disagreement_mm": d.seam_spread_mm}
+    else:
+        ctx.warn("no textures.displacement: the mesh is subdivided but not displaced")
+    export = build_export_mesh(positions, sub.faces, sub.corner_uv, curvature_per_mm=sub.vertex_values[:, 0],
+                               with_tangents=mesh.tangents is not None)
+    unit_per_mm = 1.0 / ctx.config.mesh.mm_per_unit
+    # Verify what the GLB will hold: float32 vertices in the file's units, one per wedge.
+    glb_vertices = (export.positions_mm * unit_per_mm)[export.wedge_position].astype(np.float32)
+    glb_vertices_mm = glb_vertices.astype(np.float64) * ctx.config.mesh.mm_per_unit  # same bits in, same out
+    report = verify_crack_free(input_faces=welded.faces, output_vertex_positions=glb_vertices_mm,
+                               output_vertex_groups=export.wedge_position, output_faces=export.corner_wedge,
+                               iterations=iterations, face_factor=SCHEMES[s.scheme].face_factor)
+    require_crack_free(report, f"{mesh.source} after {s.scheme} x{iterations}")
+    data = {
+        "scheme": s.scheme, "iterations": iterations, "weld": welded.counts(),
+        "verification": report.as_dict(), "displacement": disp_data,
+        "positions": int(len(export.positions_mm)), "vertices": int(len(export.wedge_position)),
+        "faces": int(len(export.faces)), "units": f"source mesh units ({ctx.config.mesh.mm_per_unit:g} mm per unit)",
+        "attributes": ["uv", "normal"] + (["tangent"] if export.wedge_tangents is not None else []) + ["_CURVATURE"],
+        "curvature_units": "1/mm",
+    }
+    comment = f"{s.scheme} x{iterations}; seam gap {report.seam_gap_mm:g} mm"
+    ctx.write_file("mesh_obj", lambda p: write_obj(p, export, unit_per_mm=unit_per_mm, comment=comment),
+                   data=dict(data, format="obj", curvature_storage="'#_CURVATURE <value>' comment lines, v order"))
+    ctx.write_file("mesh_glb", lambda p: write_glb(p, export, unit_per_mm=unit_per_mm,
+                                                   extras={"scheme": s.scheme, "iterations": iterations}),
+                   data=dict(data, format="glb", curvature_storage="vertex attribute _CURVATURE (float32)"))
+
+
+PASS = BakePass(
+    name="mesh_fix",
+    version=1,
+    description="crack-free subdivided, displaced mesh (OBJ + GLB) with a curvature attribute",
+    run=_run,
+    outputs=(
+        Output("mesh_obj", "mesh/mesh_fixed.obj", "file", encoding="none", units="source mesh units",
+               description="welded, subdivided, displaced mesh; curvature in '#_CURVATURE' lines"),
+        Output("mesh_glb", "mesh/mesh_fixed.glb", "file", encoding="none", units="source mesh units",
+               description="welded, subdivided, displaced mesh; curvature in attribute _CURVATURE"),
+    ),
+    effects=frozenset({fx.DISPLACEMENT}),
+    reads=("mesh",),
+    optional_reads=("displacement",),
+    needs=("curvature",),
+    params=_params,
+    settings=MeshFixSettings,
+)

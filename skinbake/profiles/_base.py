@@ -1,0 +1,121 @@
+"""What every diffusion profile provides, and the argument checks they share.
+
+A diffusion profile ``R(r)`` (1/mm^2) is the radially symmetric reflectance
+of a point of light entering a flat, semi-infinite slab, per RGB channel.
+Besides ``R`` itself every profile gives, in closed form where one exists:
+
+- ``total_reflectance_rgb``: the 2D integral ``int 2 pi r R(r) dr`` (the
+  profile's total diffuse reflectance, its "albedo");
+- ``line_spread(t)``: the profile integrated across a line,
+  ``P(t) = int R(sqrt(t^2 + y^2)) dy`` (1/mm). This is the response to a
+  straight edge of light and the weight the pre-integrated LUTs use: light
+  that varies in one direction only (a ring around a cylinder, a shadow edge)
+  is blurred by ``P``, not by ``R``. ``int P(t) dt`` equals the 2D integral;
+- ``delta_rgb``: the part of the total reflectance concentrated at ``r = 0``
+  (a profile of zero width). ``reflectance`` and ``line_spread`` cover only
+  the rest;
+- ``normalized()``: the same shape divided by its total reflectance per
+  channel (each channel then integrates to exactly 1), defined even when the
+  total is 0 (the shape is kept, e.g. Burley with albedo 0);
+- ``scales_mm()``: the radii between which the profile has structure
+  (quadrature breakpoints are spread geometrically over this range).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+
+from skinbake.errors import ParameterError
+
+#: Smallest radius (mm) at which profiles with a 1/r singularity at 0 are evaluated.
+RADIUS_FLOOR_MM = 1e-12
+
+
+class DiffusionProfile(ABC):
+    """A radial diffusion profile per RGB channel (lengths in mm)."""
+
+    model: ClassVar[str] = ""
+
+    @abstractmethod
+    def reflectance(self, radius_mm: np.ndarray | float) -> np.ndarray:
+        """``R(r)`` in 1/mm^2 for radii ``(...)`` >= 0; returns ``(..., 3)`` float64, finite."""
+
+    @abstractmethod
+    def line_spread(self, offset_mm: np.ndarray | float) -> np.ndarray:
+        """``P(t) = int R(sqrt(t^2 + y^2)) dy`` in 1/mm for offsets ``(...)``; returns ``(..., 3)``."""
+
+    @property
+    @abstractmethod
+    def total_reflectance_rgb(self) -> np.ndarray:
+        """``(3,)`` the 2D integral of the profile including ``delta_rgb``."""
+
+    @property
+    def delta_rgb(self) -> np.ndarray:
+        """``(3,)`` reflectance concentrated at r = 0 (zero-width part)."""
+        return np.zeros(3)
+
+    @abstractmethod
+    def normalized(self) -> "DiffusionProfile":
+        """The same shape with ``total_reflectance_rgb == 1`` in every channel."""
+
+    @abstractmethod
+    def scales_mm(self) -> tuple[float, float]:
+        """``(lo, hi)``: the radii between which the profile has structure; beyond
+        ``hi`` the line-spread mass left is negligible (< 1e-9 of the total)."""
+
+    @abstractmethod
+    def parameters(self) -> dict[str, Any]:
+        """The JSON-able parameters that define the profile."""
+
+    def describe(self) -> dict[str, Any]:
+        return {"model": self.model, **self.parameters()}
+
+
+def as_rgb(name: str, value: Any, *, lo: float | None = None, hi: float | None = None,
+           lo_open: bool = False) -> np.ndarray:
+    """``value`` as a finite ``(3,)`` float64 array within ``[lo, hi]``, else ParameterError naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}: expected 3 numbers [r, g, b], got {value!r}") from None
+    if arr.ndim == 0:
+        arr = np.full(3, float(arr))
+    if arr.shape != (3,):
+        raise ParameterError(f"{name}: expected 3 numbers [r, g, b], got {value!r}")
+    check_range(name, arr, lo=lo, hi=hi, lo_open=lo_open)
+    return arr
+
+
+def check_range(name: str, arr: np.ndarray, *, lo: float | None = None, hi: float | None = None,
+                lo_open: bool = False) -> None:
+    """Raise ParameterError naming ``name`` if ``arr`` has non-finite values or leaves ``[lo, hi]``."""
+    arr = np.asarray(arr, dtype=np.float64)
+    if not np.isfinite(arr).all():
+        raise ParameterError(f"{name}: values must be finite, got {arr.tolist()}")
+    if lo is not None:
+        bad = arr <= lo if lo_open else arr < lo
+        if bad.any():
+            op = ">" if lo_open else ">="
+            raise ParameterError(f"{name}: values must be {op} {lo:g}, got {arr.tolist()}")
+    if hi is not None and (arr > hi).any():
+        raise ParameterError(f"{name}: values must be <= {hi:g}, got {arr.tolist()}")
+
+
+def radii(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Radii as float64, refusing negative or non-finite ones."""
+    arr = np.asarray(value, dtype=np.float64)
+    check_range(name, arr, lo=0.0)
+    return arr
+
+
+def safe_ratio(num: np.ndarray, den: np.ndarray, fallback: float = 0.0) -> np.ndarray:
+    """``num / den`` where ``den > 0``, ``fallback`` elsewhere (no division by zero)."""
+    num = np.asarray(num, dtype=np.float64)
+    den = np.asarray(den, dtype=np.float64)
+    out = np.full(np.broadcast(num, den).shape, fallback, dtype=np.float64)
+    np.divide(num, den, out=out, where=den > 0)
+    return out

@@ -1,0 +1,128 @@
+"""Image I/O: formats, bit depths, channel counts, sRGB decoding, metadata, errors, atomicity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.errors import InputError, OutputError
+from skinbake.io.images import read_image, read_info, read_metadata, write_image
+
+
+def srgb_to_linear(c):
+    """IEC 61966-2-1:1999 sRGB electro-optical transfer function (the independent reference)."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+@pytest.mark.parametrize("fmt, tol", [("exr-float", 0.0), ("exr-half", 1e-3), ("png16", 1 / 65535), ("png8", 1 / 255)])
+@pytest.mark.parametrize("channels", [1, 2, 3, 4])
+def test_roundtrip_formats_and_channels(tmp_path, fmt, tol, channels):
+    rng = np.random.default_rng(channels)
+    a = rng.random((5, 7, channels)).astype(np.float32)
+    path = tmp_path / ("x" + (".exr" if fmt.startswith("exr") else ".png"))
+    write_image(path, a, fmt=fmt)
+    b = read_image(path)
+    assert b.shape == (5, 7, channels) and b.dtype == np.float32
+    assert np.abs(a - b).max() <= tol + 1e-7
+
+
+def test_srgb_decode_matches_iec_formula(tmp_path):
+    levels = np.arange(256, dtype=np.float32) / 255.0
+    img = np.repeat(levels[None, :, None], 3, axis=2)
+    path = tmp_path / "ramp.png"
+    write_image(path, img, fmt="png8")  # stored values = the levels
+    lin = read_image(path, encoding="srgb")
+    assert np.abs(lin[0, :, 0] - srgb_to_linear(levels)).max() < 1e-4
+    assert np.allclose(read_image(path, encoding="linear")[0, :, 0], levels, atol=1e-6)
+
+
+def test_srgb_alpha_is_not_decoded(tmp_path):
+    img = np.full((2, 2, 4), 0.5, np.float32)
+    write_image(tmp_path / "a.png", img, fmt="png16")
+    out = read_image(tmp_path / "a.png", encoding="srgb")
+    assert abs(out[0, 0, 3] - 0.5) < 1e-4 and abs(out[0, 0, 0] - srgb_to_linear(0.5)) < 1e-4
+
+
+def test_tiff_and_jpeg_read(tmp_path):
+    import OpenImageIO as oiio
+
+    yy, xx = np.mgrid[0:6, 0:6]
+    a = np.stack([xx * 40, yy * 40, xx * 20 + yy * 20], axis=-1).astype(np.uint8)  # smooth: JPEG-friendly
+    for ext in (".tif", ".jpg"):
+        p = tmp_path / f"x{ext}"
+        out = oiio.ImageOutput.create(str(p))
+        out.open(str(p), oiio.ImageSpec(6, 6, 3, oiio.UINT8))
+        out.write_image(a)
+        out.close()
+        b = read_image(p)
+        assert b.shape == (6, 6, 3)
+        assert np.abs(b - a / 255.0).mean() < (0.002 if ext == ".tif" else 0.03)
+
+
+def test_metadata_and_encoding_recorded(tmp_path):
+    p = tmp_path / "m.exr"
+    write_image(p, np.zeros((2, 2, 3)), fmt="exr-half", metadata={"pass": "x", "weights": [0.1, 0.2]})
+    assert read_metadata(p) == {"encoding": "linear", "pass": "x", "weights": [0.1, 0.2]}
+    p2 = tmp_path / "c.png"
+    write_image(p2, np.full((2, 2, 3), 0.2), fmt="png8", encoding="srgb")
+    assert read_info(p2).colorspace.startswith("srgb")
+    assert abs(read_image(p2, encoding="srgb")[0, 0, 0] - 0.2) < 0.005
+
+
+@pytest.mark.parametrize("content, pattern", [
+    (b"", "empty"),
+    (b"\x89PNG\r\n\x1a\n" + b"\x00" * 30, "cannot"),
+    (b"not an image at all", "cannot"),
+])
+def test_corrupt_inputs_are_clear_errors(tmp_path, content, pattern):
+    p = tmp_path / "bad.png"
+    p.write_bytes(content)
+    with pytest.raises(InputError, match=pattern) as info:
+        read_image(p, what="albedo")
+    assert "bad.png" in str(info.value)
+
+
+def test_truncated_file_is_an_error(tmp_path):
+    p = tmp_path / "t.png"
+    write_image(p, np.random.default_rng(0).random((64, 64, 3)), fmt="png16")
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InputError, match="t.png"):
+        read_image(p)
+
+
+def test_wrong_channel_count(tmp_path):
+    p = tmp_path / "g.png"
+    write_image(p, np.zeros((2, 2, 1)), fmt="png8")
+    with pytest.raises(InputError, match="1 channel.*expected 3 or 4"):
+        read_image(p, channels=(3, 4), what="normal map")
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match="not found"):
+        read_image(tmp_path / "nope.png")
+
+
+def test_write_refuses_non_finite_and_leaves_nothing(tmp_path):
+    a = np.zeros((3, 3, 3), np.float32)
+    a[1, 2, 0] = np.nan
+    with pytest.raises(OutputError, match=r"x=2, y=1"):
+        write_image(tmp_path / "n.exr", a, fmt="exr-float")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_half_clamps_instead_of_overflowing_to_inf(tmp_path):
+    p = tmp_path / "h.exr"
+    write_image(p, np.full((1, 1, 1), 1e6), fmt="exr-half")
+    assert np.isfinite(read_image(p)).all()
+
+
+def test_failed_write_keeps_previous_file(tmp_path):
+    p = tmp_path / "keep.exr"
+    write_image(p, np.ones((2, 2, 1)), fmt="exr-float")
+    good = p.read_bytes()
+    with pytest.raises(OutputError):
+        write_image(p, np.full((2, 2, 1), np.inf), fmt="exr-float")
+    assert p.read_bytes() == good
+    assert [x.name for x in tmp_path.iterdir()] == ["keep.exr"]

@@ -1,0 +1,74 @@
+"""UV rasterisation, chart padding and bilinear sampling against brute-force references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.texture.padding import pad_charts
+from skinbake.texture.raster import rasterize_uv
+from skinbake.texture.sampling import sample_bilinear, texel_uv
+
+
+def brute_inside(tri_uv, w, h):
+    """Reference coverage: texel centres inside the triangle by signed areas (independent code)."""
+    uv = texel_uv(w, h).reshape(-1, 2)
+    a, b, c = tri_uv
+
+    def cross(p, q, r):
+        return (q[0] - p[0]) * (r[:, 1] - p[1]) - (q[1] - p[1]) * (r[:, 0] - p[0])
+
+    d1, d2, d3 = cross(a, b, uv), cross(b, c, uv), cross(c, a, uv)
+    neg = (d1 < 0) | (d2 < 0) | (d3 < 0)
+    pos = (d1 > 0) | (d2 > 0) | (d3 > 0)
+    return (~(neg & pos)).reshape(h, w)
+
+
+def test_coverage_matches_brute_force_and_area():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        tri = rng.random((3, 2))
+        r = rasterize_uv(tri[None], 64, 48)
+        ref = brute_inside(tri, 64, 48)
+        assert (r.mask != ref).sum() <= 2  # texels exactly on an edge may differ
+        e1, e2 = tri[1] - tri[0], tri[2] - tri[0]
+        area = 0.5 * abs(e1[0] * e2[1] - e1[1] * e2[0])
+        assert abs(r.mask.sum() - area * 64 * 48) <= 0.05 * area * 64 * 48 + 40
+
+
+def test_barycentrics_reconstruct_texel_uv():
+    tri = np.array([[0.1, 0.1], [0.9, 0.2], [0.3, 0.95]])
+    r = rasterize_uv(tri[None], 32, 32)
+    uv = r.interpolate(np.repeat(tri[None], 1, 0))
+    ref = texel_uv(32, 32)
+    m = r.mask
+    assert np.abs(uv[m] - ref[m]).max() < 1e-5
+
+
+def test_degenerate_and_nan_triangles_cover_nothing():
+    tris = np.array([[[0, 0], [1, 1], [0.5, 0.5]], [[0, 0], [np.nan, 0], [0, 1]]], float)
+    assert not rasterize_uv(tris, 16, 16).mask.any()
+
+
+def test_bad_size():
+    with pytest.raises(ValueError, match="positive"):
+        rasterize_uv(np.zeros((1, 3, 2)), 0, 4)
+
+
+def test_padding_takes_nearest_chart_value_within_margin():
+    img = np.zeros((9, 9), np.float32)
+    mask = np.zeros((9, 9), bool)
+    mask[4, 2:4] = True
+    img[4, 2], img[4, 3] = 1.0, 2.0
+    out = pad_charts(img, mask, 2, fill=-1)
+    assert out[4, 4] == 2.0 and out[4, 5] == 2.0 and out[4, 1] == 1.0 and out[4, 0] == 1.0
+    assert out[4, 6] == -1 and out[0, 0] == -1
+    assert (out[mask] == img[mask]).all()
+
+
+def test_bilinear_sampling_exact_for_linear_ramp():
+    w, h = 16, 8
+    uv = texel_uv(w, h)
+    img = (2 * uv[..., 0] + 3 * uv[..., 1]).astype(np.float32)
+    q = np.random.default_rng(0).uniform(0.1, 0.9, (100, 2))
+    assert np.allclose(sample_bilinear(img, q), 2 * q[:, 0] + 3 * q[:, 1], atol=1e-5)
