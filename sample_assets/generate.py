@@ -123,33 +123,66 @@ def build_mesh(shape: HeadShape):
     vmapping, new_faces, uv = atlas[0]
     vmapping = vmapping.astype(np.int64)
     new_faces = new_faces.astype(np.int64)
-    uv = orient_charts(new_faces, uv.astype(np.float64))
+    uv = orient_charts(new_faces, uv.astype(np.float64), padding=6.0 / shape.texture_size)
     return positions[vmapping], new_faces, uv, normals[vmapping]
 
 
-def orient_charts(faces: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Mirror (u -> umin + umax - u) every chart whose UV winding is clockwise.
-
-    xatlas may lay a chart out mirrored; tangent-space maps want counter-
-    clockwise UVs for outward (counter-clockwise) faces. Mirroring inside the
-    chart's bounding box keeps the packing, so charts still do not overlap.
-    """
+def chart_labels(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(V,) chart label of each vertex: connected components of the split mesh."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    n = len(uv)
     rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
     cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
-    _, label = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)), directed=False)
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_vertices, n_vertices))
+    return connected_components(graph, directed=False)[1]
+
+
+def orient_charts(faces: np.ndarray, uv: np.ndarray, padding: float) -> np.ndarray:
+    """Make every chart counter-clockwise, then repack the charts on shelves.
+
+    xatlas may lay a chart out mirrored; tangent-space maps want counter-
+    clockwise UVs for outward (counter-clockwise) faces, so such charts are
+    mirrored (u -> -u). Mirroring changes a chart's footprint, so the charts
+    are repacked: each turned so that it is wider than tall (a rotation keeps
+    the winding), sorted by height and placed on shelves with ``padding`` (UV
+    units) around each, at the largest common scale that fits the unit square.
+    """
+    label = chart_labels(faces, len(uv))
     t = uv[faces]
     area = (t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1]) - (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1])
     out = uv.copy()
+    charts = []
     for chart in np.unique(label):
-        in_chart = label[faces[:, 0]] == chart
-        if area[in_chart].sum() < 0:
-            verts = label == chart
-            lo, hi = uv[verts, 0].min(), uv[verts, 0].max()
-            out[verts, 0] = lo + hi - uv[verts, 0]
+        verts = np.flatnonzero(label == chart)
+        c = out[verts].copy()
+        if area[label[faces[:, 0]] == chart].sum() < 0:
+            c[:, 0] = -c[:, 0]
+        c -= c.min(axis=0)
+        if c[:, 1].max() > c[:, 0].max():
+            c = np.stack([c[:, 1], c[:, 0].max() - c[:, 0]], axis=1)  # rotate by +90 degrees
+        charts.append((verts, c))
+    charts.sort(key=lambda vc: -vc[1][:, 1].max())
+
+    def place(scale: float):
+        x = y = shelf_h = 0.0
+        spots = []
+        for _, c in charts:
+            w, h = c.max(axis=0) * scale
+            if x + w + padding > 1.0:
+                x, y, shelf_h = 0.0, y + shelf_h + padding, 0.0
+            spots.append((x + padding, y + padding))
+            x += w + padding
+            shelf_h = max(shelf_h, h)
+        return spots if y + shelf_h + 2 * padding <= 1.0 and all(
+            sx + c.max(axis=0)[0] * scale + padding <= 1.0 for (sx, _), (_, c) in zip(spots, charts)) else None
+
+    lo, hi = 0.0, 1.0 / max(max(c.max() for _, c in charts), 1e-12)
+    for _ in range(40):  # bisection on the common scale
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if place(mid) is not None else (lo, mid)
+    for (verts, c), (sx, sy) in zip(charts, place(lo)):
+        out[verts] = c * lo + np.array([sx, sy])
     return out
 
 

@@ -85,8 +85,12 @@ def naive_subdivide_displace(positions_mm, faces, uv, height_map, *, scheme: str
     """The path without welding: pymeshlab on the mesh as stored, per-vertex displacement.
 
     Returns a dict: seconds, positions_mm (displaced), undisplaced_mm, faces,
-    groups (labels of output vertices that coincided before displacement, within
-    1e-6 mm), crack_gap_mm, boundary_edges (after an exact re-weld).
+    crack_gap_mm (largest distance between output vertices that were one
+    position: the copies of a source position, which pymeshlab keeps at their
+    indices, and vertices that coincided after subdividing, within 1e-6 mm),
+    subdivision_gap_mm (the same for the copies of a source position before
+    displacement: subdividing a split mesh can tear it by itself), and
+    boundary_edges (after an exact re-weld).
     """
     import pymeshlab
 
@@ -117,10 +121,12 @@ def naive_subdivide_displace(positions_mm, faces, uv, height_map, *, scheme: str
     offset = height_to_offset_mm(sample_bilinear(img, vuv), scale_mm=scale_mm, midlevel=midlevel)
     out = pos + nrm * offset[:, None]
     seconds = time.perf_counter() - t0
-    groups = group_coincident(pos, 1e-6)
+    n_src = len(positions_mm)
+    source_groups = group_coincident(positions_mm, 1e-6)
+    crack = max(group_gap_mm(out, group_coincident(pos, 1e-6)), group_gap_mm(out[:n_src], source_groups))
     return {
-        "seconds": seconds, "positions_mm": out, "undisplaced_mm": pos, "faces": f, "groups": groups,
-        "crack_gap_mm": group_gap_mm(out, groups),
+        "seconds": seconds, "positions_mm": out, "undisplaced_mm": pos, "faces": f,
+        "crack_gap_mm": crack, "subdivision_gap_mm": group_gap_mm(pos[:n_src], source_groups),
         "boundary_edges": int(len(boundary_edges(exact_weld_faces(out, f)))),
     }
 
@@ -165,6 +171,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scale-mm", type=float, default=2.0,
                         help="displacement scale in mm for the head's map (default 2.0)")
     parser.add_argument("--head", type=Path, default=HEAD_DIR, help="folder of the Lee Perry-Smith head")
+    parser.add_argument("--no-levels", action="store_true", help="skip the table of mesh_fix quality levels")
+
+
+def _median_edge_mm(positions_mm: np.ndarray, faces: np.ndarray) -> float:
+    from skinbake.geometry.subdivision import unique_edges
+
+    e = unique_edges(faces)
+    return float(np.median(np.linalg.norm(positions_mm[e[:, 0]] - positions_mm[e[:, 1]], axis=1)))
+
+
+def _levels_table(positions, faces, uv, height, *, scheme: str, scale_mm: float, midlevel: float,
+                  extent_mm: float) -> None:
+    """Each mesh_fix quality level: time, faces, and the geometric resolution it reaches
+    (median edge length against the displacement map's texel footprint)."""
+    from skinbake.passes.mesh_fix import QUALITY_ITERATIONS
+
+    texel_mm = extent_mm / height.shape[1]
+    print()
+    print(f"quality levels ({scheme}); displacement texel ~ {texel_mm:.3f} mm (extent / map width)")
+    print(f"{'level':<10}{'iter':>5}{'faces':>10}{'median edge mm':>16}{'edge / texel':>14}{'seconds':>9}{'gap mm':>8}")
+    for level, n in QUALITY_ITERATIONS.items():
+        r = skinbake_path(positions, faces, uv, height, scheme=scheme, iterations=n, scale_mm=scale_mm,
+                          midlevel=midlevel)
+        t = r["times"]
+        sec = t["weld"] + t["subdivide"] + t["displace"]
+        edge = _median_edge_mm(r["sub"].positions_mm, r["sub"].faces)
+        print(f"{level:<10}{n:>5}{r['report'].faces_out:>10}{edge:>16.3f}{edge / texel_mm:>14.1f}{sec:>9.3f}"
+              f"{r['report'].seam_gap_mm:>8.3g}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -197,7 +231,8 @@ def run(args: argparse.Namespace) -> int:
                                      scale_mm=scale_mm, midlevel=midlevel)
     w, rep, times = ours["welded"], ours["report"], ours["times"]
     core = times["weld"] + times["subdivide"] + times["displace"]
-    print(f"skinbake bench mesh: {what}; {args.scheme} x{args.iterations}; scale {scale_mm:g} mm, midlevel {midlevel:g}")
+    print(f"skinbake bench mesh: {what}; {args.scheme} x{args.iterations}; "
+          f"scale {scale_mm:g} mm, midlevel {midlevel:g}")
     print(f"input: {len(positions)} vertices, {len(faces)} faces -> welded {len(w.positions_mm)} positions "
           f"({w.seam_splits} seam splits, {w.crease_splits} crease splits, {w.stray_duplicates} stray duplicates)")
     print(f"output: {len(ours['sub'].positions_mm)} positions, {len(ours['export'].wedge_position)} vertices, "
@@ -208,18 +243,24 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'stage':<24}{'seconds':>10}")
     for k, v in times.items():
         print(f"{k:<24}{v:>10.3f}")
-    print(f"{'weld+subdivide+displace':<24}{core:>10.3f}   target < {TARGET_S:g} s: {'PASS' if core < TARGET_S else 'FAIL'}")
+    verdict = "PASS" if core < TARGET_S else "FAIL"
+    print(f"{'weld+subdivide+displace':<24}{core:>10.3f}   target < {TARGET_S:g} s: {verdict}")
     print()
     print(f"{'path':<34}{'seconds':>9}{'crack gap mm':>15}{'open edges':>12}")
     print(f"{'skinbake (weld, reconcile)':<34}{core:>9.3f}{rep.seam_gap_mm:>15.6g}"
           f"{rep.boundary_edges_out - rep.boundary_edges_expected:>12d}")
     naive_open = naive["boundary_edges"] - rep.boundary_edges_expected
     print(f"{'naive (pymeshlab as stored)':<34}{naive['seconds']:>9.3f}{naive['crack_gap_mm']:>15.6g}{naive_open:>12d}")
+    print(f"naive: gap opened by subdividing the split mesh alone: {naive['subdivision_gap_mm']:.6g} mm")
     ratio = core / naive["seconds"] if naive["seconds"] > 0 else float("inf")
     print(f"time ratio skinbake / naive: {ratio:.2f}x; naive crack gap = "
           f"{naive['crack_gap_mm'] / max(abs(scale_mm), 1e-30) * 100:.1f} % of the scale")
     print(f"seam disagreement of the map (largest offset difference between wedges of one position): "
           f"{ours['displaced'].seam_spread_mm:.4g} mm")
     print("verification:", "ok" if rep.ok else "; ".join(rep.problems))
+    if not args.no_levels:
+        extent = float(np.ptp(positions, axis=0).max())
+        _levels_table(positions, faces, uv, height, scheme=args.scheme, scale_mm=scale_mm, midlevel=midlevel,
+                      extent_mm=extent)
     print("(timings on a shared 2-core machine are noisy and pessimistic)")
     return 0 if rep.ok else 1

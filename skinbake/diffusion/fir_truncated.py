@@ -21,11 +21,12 @@ sum of the weights used, so a constant stays constant up to the chart border
 and nothing outside the mask (background, or another chart across a gap of
 one texel or more) leaks in. Texels outside the mask are copied unchanged.
 
-Cost is proportional to sigma: this is the accurate, slow level.
+Cost is proportional to sigma: this is the accurate, slow level (and the
+exact small-sigma path of the recursive filter).
 
-Array layout of a block: the filter runs along axis 0 of ``x (N, L, C)``;
-``L`` independent lines are processed together so the inner loop is
-contiguous in memory.
+Block layout (see :mod:`skinbake.diffusion.separable`): the filter runs along
+axis 0 of ``x (N, J)`` where lane ``j`` is channel ``j % C`` of line
+``j // C``; ``m (N, L)`` is the mask of the ``L = J / C`` lines.
 """
 
 from __future__ import annotations
@@ -35,8 +36,8 @@ import numpy as np
 
 from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS, TABLE_DT, TABLE_RADIUS
 
-ROW_BLOCK = 16
-COL_BLOCK = 32
+#: Relative weight below which discrete-Gaussian taps are dropped.
+TAIL_EPS = 1e-9
 
 
 @numba.njit(cache=True, nogil=True)
@@ -48,9 +49,11 @@ def half_kernel(t: float, truncate: float, table: np.ndarray, out: np.ndarray) -
         pos = t / TABLE_DT
         i = int(pos)
         f = pos - i
-        r = min(TABLE_RADIUS, nmax)
-        for k in range(r + 1):
+        r = 0
+        for k in range(min(TABLE_RADIUS, nmax) + 1):
             out[k] = (1.0 - f) * table[i, k] + f * table[i + 1, k]
+            if out[k] > TAIL_EPS * out[0]:
+                r = k
         return r
     sigma = np.sqrt(t)
     r = min(int(np.ceil(truncate * sigma)), nmax)
@@ -61,107 +64,110 @@ def half_kernel(t: float, truncate: float, table: np.ndarray, out: np.ndarray) -
 
 
 @numba.njit(cache=True, nogil=True)
-def fir_value(x, m, n: int, l: int, c: int, w: np.ndarray, r: int) -> float:
+def fir_value(x, m, cc: int, n: int, l: int, c: int, w: np.ndarray, r: int) -> float:
     """Normalised convolution at texel ``(n, l)`` channel ``c`` over its contiguous chart run."""
     nn = x.shape[0]
-    num = w[0] * x[n, l, c]
+    j = l * cc + c
+    num = w[0] * x[n, j]
     den = w[0]
     for k in range(1, r + 1):
-        j = n + k
-        if j >= nn or not m[j, l]:
+        q = n + k
+        if q >= nn or not m[q, l]:
             break
-        num += w[k] * x[j, l, c]
+        num += w[k] * x[q, j]
         den += w[k]
     for k in range(1, r + 1):
-        j = n - k
-        if j < 0 or not m[j, l]:
+        q = n - k
+        if q < 0 or not m[q, l]:
             break
-        num += w[k] * x[j, l, c]
+        num += w[k] * x[q, j]
         den += w[k]
     return num / den
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def local_sigma(lsig: float, lsp: float, cap: float) -> float:
+    """sigma_mm / spacing from their logs, in [0, cap] texels."""
+    e = lsig - lsp
+    if e != e:  # -inf - -inf or inf - inf: no usable width
+        return 0.0
+    if e > np.log(cap):
+        return cap
+    return np.exp(e)
+
+
 @numba.njit(cache=True, nogil=True)
-def fir_block(x, m, sp, vary: int, sigma_mm, truncate: float, table, out) -> None:
+def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, table, out) -> None:
     """One 1D FIR pass along axis 0 of a block.
 
-    x : (N, L, C) float32 input; m : (N, L) bool chart mask; sp : (N, L) mm per
-    texel along the axis (read at ``[0, 0]`` when ``vary == 0``); sigma_mm : (C,)
-    float64; out : (N, L, C) float32 (must not alias ``x``).
+    x : (N, J) float32 input; m : (N, L) bool chart mask; full : every texel of
+    the block is inside the mask; lsp : (N, L) log(mm per texel) along the axis
+    (``[0, 0]`` only when ``vary == 0``); lsig : (C,) log(sigma_mm); out :
+    (N, J) float32, not aliasing ``x``.
     """
-    nn, ll, cc = x.shape
-    rmax = nn + TABLE_RADIUS + 1
-    w = np.empty(rmax + 1, dtype=np.float64)
-    if vary == 0:
-        # One kernel per channel for the whole block.
-        kern = np.zeros((cc, rmax + 1), dtype=np.float64)
-        rad = np.zeros(cc, dtype=np.int64)
-        s0 = sp[0, 0]
-        for c in range(cc):
-            st = sigma_mm[c] / s0 if s0 > 0.0 else np.inf
-            st = min(st, 2.0 * nn + 1.0)
-            rad[c] = half_kernel(st * st, truncate, table, kern[c])
+    nn, jj = x.shape
+    ll = jj // cc
+    cap = 2.0 * nn + 1.0
+    w = np.empty(nn + TABLE_RADIUS + 2, dtype=np.float64)
+    if vary:
         for n in range(nn):
             for l in range(ll):
                 if not m[n, l]:
                     for c in range(cc):
-                        out[n, l, c] = x[n, l, c]
+                        out[n, l * cc + c] = x[n, l * cc + c]
                     continue
                 for c in range(cc):
-                    out[n, l, c] = fir_value(x, m, n, l, c, kern[c], rad[c])
+                    st = local_sigma(lsig[c], lsp[n, l], cap)
+                    r = half_kernel(st * st, truncate, table, w)
+                    out[n, l * cc + c] = fir_value(x, m, cc, n, l, c, w, r)
         return
-    for n in range(nn):
+    # Uniform: one kernel per channel, expanded to lanes, applied with a
+    # vectorisable symmetric sum wherever the whole window lies in the run.
+    rad = np.zeros(cc, dtype=np.int64)
+    kern = np.zeros((cc, nn + TABLE_RADIUS + 2), dtype=np.float64)
+    for c in range(cc):
+        st = local_sigma(lsig[c], lsp[0, 0], cap)
+        rad[c] = half_kernel(st * st, truncate, table, kern[c])
+    rmax = rad.max()
+    kl = np.zeros((rmax + 1, jj), dtype=np.float64)
+    for j in range(jj):
+        c = j % cc
+        tot = kern[c, 0]
+        for k in range(1, rad[c] + 1):
+            tot += 2.0 * kern[c, k]
+        for k in range(rad[c] + 1):
+            kl[k, j] = kern[c, k] / tot
+    # run extent: texels of the same run above (up) and below (down) each texel
+    up = np.zeros((nn, ll), dtype=np.int32)
+    down = np.zeros((nn, ll), dtype=np.int32)
+    if not full:
         for l in range(ll):
-            if not m[n, l]:
+            for n in range(1, nn):
+                if m[n, l] and m[n - 1, l]:
+                    up[n, l] = up[n - 1, l] + 1
+            for n in range(nn - 2, -1, -1):
+                if m[n, l] and m[n + 1, l]:
+                    down[n, l] = down[n + 1, l] + 1
+    acc = np.empty(jj, dtype=np.float64)
+    for n in range(nn):
+        interior = n >= rmax and n + rmax < nn
+        if interior:
+            for j in range(jj):
+                acc[j] = kl[0, j] * x[n, j]
+            for k in range(1, rmax + 1):
+                for j in range(jj):
+                    acc[j] += kl[k, j] * (x[n + k, j] + x[n - k, j])
+            for j in range(jj):
+                out[n, j] = acc[j]
+        for l in range(ll):
+            if full:
+                if interior:
+                    continue
+            elif not m[n, l]:
                 for c in range(cc):
-                    out[n, l, c] = x[n, l, c]
+                    out[n, l * cc + c] = x[n, l * cc + c]
                 continue
-            s = sp[n, l]
+            elif interior and up[n, l] >= rmax and down[n, l] >= rmax:
+                continue
             for c in range(cc):
-                st = sigma_mm[c] / s if s > 0.0 else np.inf
-                st = min(st, 2.0 * nn + 1.0)
-                r = half_kernel(st * st, truncate, table, w)
-                out[n, l, c] = fir_value(x, m, n, l, c, w, r)
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def fir_rows(src, mask, sp, vary: int, sigma_mm, truncate: float, table, dst) -> None:
-    """Horizontal pass (along axis 1 of (H, W, C)); row blocks are transposed in cache."""
-    hh, ww, cc = src.shape
-    nblocks = (hh + ROW_BLOCK - 1) // ROW_BLOCK
-    for b in numba.prange(nblocks):
-        y0 = b * ROW_BLOCK
-        y1 = min(hh, y0 + ROW_BLOCK)
-        ll = y1 - y0
-        xb = np.empty((ww, ll, cc), dtype=np.float32)
-        ob = np.empty((ww, ll, cc), dtype=np.float32)
-        mb = np.empty((ww, ll), dtype=np.bool_)
-        spb = np.empty((ww if vary else 1, ll if vary else 1), dtype=np.float32)
-        for r in range(ll):
-            for xx in range(ww):
-                mb[xx, r] = mask[y0 + r, xx]
-                for c in range(cc):
-                    xb[xx, r, c] = src[y0 + r, xx, c]
-        if vary:
-            for r in range(ll):
-                for xx in range(ww):
-                    spb[xx, r] = sp[y0 + r, xx]
-        else:
-            spb[0, 0] = sp[0, 0]
-        fir_block(xb, mb, spb, vary, sigma_mm, truncate, table, ob)
-        for r in range(ll):
-            for xx in range(ww):
-                for c in range(cc):
-                    dst[y0 + r, xx, c] = ob[xx, r, c]
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def fir_cols(src, mask, sp, vary: int, sigma_mm, truncate: float, table, dst) -> None:
-    """Vertical pass (along axis 0 of (H, W, C)) on column blocks, in place in memory order."""
-    hh, ww, cc = src.shape
-    nblocks = (ww + COL_BLOCK - 1) // COL_BLOCK
-    for b in numba.prange(nblocks):
-        x0 = b * COL_BLOCK
-        x1 = min(ww, x0 + COL_BLOCK)
-        spb = sp[:, x0:x1] if vary else sp[0:1, 0:1]
-        fir_block(src[:, x0:x1, :], mask[:, x0:x1], spb, vary, sigma_mm, truncate, table, dst[:, x0:x1, :])
+                out[n, l * cc + c] = fir_value(x, m, cc, n, l, c, kern[c], rad[c])

@@ -47,7 +47,7 @@ import numba
 import numpy as np
 
 from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS, TABLE_RADIUS
-from skinbake.diffusion.fir_truncated import COL_BLOCK, ROW_BLOCK, fir_value, half_kernel
+from skinbake.diffusion.fir_truncated import fir_value, half_kernel
 
 #: Optimised unscaled poles (for q = 1) of order K = 3, 4, 5: van Vliet, Young and
 #: Verbeek 1998, table 1, as tabulated in Getreuer 2013 (``gaussian_conv_vyv.c``).
@@ -82,7 +82,7 @@ def vyv_coefficients(sigma: np.ndarray, order: int = 3) -> np.ndarray:
     (z-plane poles, |p| < 1) and ``B = prod_k (1 - p_k)`` (unit gain at DC), ``q``
     found by bisection on log q so that :func:`vyv_variance` equals sigma^2; then
     the K x K right-boundary matrix ``M`` (row-major) with
-    ``(v[e], .., v[e+K-1]) = M (u[e], u[e-1], .., u[e-K+1])`` for a run ending at
+    ``(v[e+1], .., v[e+K]) = M (u[e], u[e-1], .., u[e-K+1])`` for a run ending at
     ``e`` and zero input beyond it. ``M`` generalises Triggs and Sdika 2006 eq. (3)
     to any order: beyond ``e`` the forward output is the homogeneous solution
     ``u[e+j] = sum_k c_k p_k^j`` (``c = V^-1 u``, ``V[m, k] = p_k^-m``), and the
@@ -111,7 +111,7 @@ def vyv_coefficients(sigma: np.ndarray, order: int = 3) -> np.ndarray:
         out[i, 1 : 1 + kk] = poly[1:]
         vander = p[None, :] ** (-j[:, None])  # V[m, k] = p_k^-m
         gamma = b / np.prod(1.0 - p[:, None] * p[None, :], axis=0)
-        prop = p[None, :] ** j[:, None]  # P[j, k] = p_k^j
+        prop = p[None, :] ** (j[:, None] + 1)  # P[j, k] = p_k^(j+1)
         mat = prop @ np.diag(gamma) @ np.linalg.inv(vander)
         out[i, 1 + kk :] = np.real(mat).reshape(-1)
     return out
@@ -132,159 +132,276 @@ def coefficient_table(order: int = 3) -> np.ndarray:
     return _TABLES[order]
 
 
+_LOG_LO = float(np.log(TABLE_SIGMA_LO))
+_POS_SCALE = float((TABLE_SIZE - 1) / (np.log(TABLE_SIGMA_HI) - np.log(TABLE_SIGMA_LO)))
+
+
 @numba.njit(cache=True, nogil=True, inline="always")
-def _lookup(sigma: float, coef, out) -> None:
-    """Coefficient row for ``sigma`` (texels), linear in log(sigma) between table rows."""
-    s = min(max(sigma, TABLE_SIGMA_LO), TABLE_SIGMA_HI)
-    pos = (np.log(s) - np.log(TABLE_SIGMA_LO)) * ((TABLE_SIZE - 1) / (np.log(TABLE_SIGMA_HI) - np.log(TABLE_SIGMA_LO)))
-    i = min(int(pos), TABLE_SIZE - 2)
-    f = pos - i
-    for k in range(coef.shape[1]):
-        out[k] = (1.0 - f) * coef[i, k] + f * coef[i + 1, k]
+def _position(log_sigma: float):
+    """Table row and fraction for log(sigma texels), clamped to the table (linear in log sigma)."""
+    pos = (log_sigma - _LOG_LO) * _POS_SCALE
+    if not pos > 0.0:  # also NaN (no usable width): the narrowest row
+        pos = 0.0
+    if pos > TABLE_SIZE - 1.000001:
+        pos = TABLE_SIZE - 1.000001
+    i = int(pos)
+    return i, pos - i
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lerp(coef, i: int, f: float, q: int) -> float:
+    return (1.0 - f) * coef[i, q] + f * coef[i + 1, q]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _step3(src, srow: int, dst, n: int, st, cf, i: int) -> None:
+    """One step of eq. (9a)/(9b), order 3, for every lane of a row (ring buffer slot i % 3).
+
+    Reads ``src[srow]``, writes ``dst[n]`` and the newest state.
+    """
+    s1 = st[(i + 2) % 3]
+    s2 = st[(i + 1) % 3]
+    s3 = st[i % 3]
+    for j in range(dst.shape[1]):
+        y = cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
+        s3[j] = y
+        dst[n, j] = y
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _step5(src, srow: int, dst, n: int, st, cf, i: int) -> None:
+    """One step of eq. (9a)/(9b), order 5 (ring buffer slot i % 5)."""
+    s1 = st[(i + 4) % 5]
+    s2 = st[(i + 3) % 5]
+    s3 = st[(i + 2) % 5]
+    s4 = st[(i + 1) % 5]
+    s5 = st[i % 5]
+    for j in range(dst.shape[1]):
+        y = (cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
+             - cf[4, j] * s4[j] - cf[5, j] * s5[j])
+        s5[j] = y
+        dst[n, j] = y
 
 
 @numba.njit(cache=True, nogil=True)
-def iir_block(x, m, sp, vary: int, sigma_mm, coef, table, out) -> None:
+def _step(kk: int, src, srow: int, dst, n: int, st, cf, i: int) -> None:
+    if kk == 3:
+        _step3(src, srow, dst, n, st, cf, i)
+    else:
+        _step5(src, srow, dst, n, st, cf, i)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _step3_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
+    """:func:`_step3` writing ``y * scale[j]`` (the normalisation) while the state keeps ``y``."""
+    s1 = st[(i + 2) % 3]
+    s2 = st[(i + 1) % 3]
+    s3 = st[i % 3]
+    for j in range(dst.shape[1]):
+        y = cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
+        s3[j] = y
+        dst[n, j] = y * scale[j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True)
+def _step5_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
+    """:func:`_step5` writing ``y * scale[j]``."""
+    s1 = st[(i + 4) % 5]
+    s2 = st[(i + 3) % 5]
+    s3 = st[(i + 2) % 5]
+    s4 = st[(i + 1) % 5]
+    s5 = st[i % 5]
+    for j in range(dst.shape[1]):
+        y = (cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
+             - cf[4, j] * s4[j] - cf[5, j] * s5[j])
+        s5[j] = y
+        dst[n, j] = y * scale[j]
+
+
+@numba.njit(cache=True, nogil=True)
+def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out) -> None:
     """One 1D recursive pass along axis 0 of a block (layout as :func:`fir_truncated.fir_block`).
 
-    x : (N, L, C) float32; m : (N, L) bool; sp : (N, L) float32 mm per texel
-    (``[0, 0]`` only when ``vary == 0``); sigma_mm : (C,) float64;
-    coef : :func:`coefficient_table` of order K; table : discrete Gaussian table;
-    out : (N, L, C) float32, not aliasing ``x``.
+    x : (N, J) float32; m : (N, L) bool; full : the whole block is inside the
+    mask; lsp : (N, L) log(mm per texel) (``[0, 0]`` only when ``vary == 0``);
+    lsig : (C,) log(sigma_mm); coef : :func:`coefficient_table` of order 3 or 5;
+    table : discrete Gaussian table; out : (N, J) float32, not aliasing ``x``.
+
+    Lanes: numerators ``j = l C + c``; denominators (the same recursion on the
+    run's indicator) one per line, or one per channel when the channels'
+    sigmas differ; a uniform block inside the mask needs a single line of them.
     """
-    nn, ll, cc = x.shape
+    nn, jj = x.shape
+    ll = jj // cc
     ncoef = coef.shape[1]
-    kk = 3 if ncoef == 13 else (4 if ncoef == 21 else 5)
-    # Channels with the same sigma share one denominator lane (lane cc).
+    kk = 3 if ncoef == 13 else 5
+    log_cap = np.log(2.0 * nn + 1.0)
+    log_switch = np.log(SIGMA_SWITCH_TEXELS)
     same = True
     for c in range(1, cc):
-        if sigma_mm[c] != sigma_mm[0]:
+        if lsig[c] != lsig[0]:
             same = False
     cd = 1 if same else cc
-    nl = cc + cd  # lanes: numerators then denominators
-    fw = np.empty((nn, ll, cd), dtype=np.float32)  # forward denominators
-    st = np.zeros((ll, nl, MAX_ORDER), dtype=np.float64)  # history y[n-1], .., y[n-K]
-    co = np.empty((nl, ncoef), dtype=np.float64)
-    tmp = np.empty(ncoef, dtype=np.float64)
-    uu = np.empty(MAX_ORDER, dtype=np.float64)
+    one_line = full and not vary  # every line has the same denominator
+    nlines_d = 1 if one_line else ll
+    jd = nlines_d * cd
+    cf = np.empty((kk + 1, jj), dtype=np.float64)
+    cfd = np.empty((kk + 1, jd), dtype=np.float64)
+    st = np.zeros((kk, jj), dtype=np.float64)
+    sd = np.zeros((kk, jd), dtype=np.float64)
+    ones = np.ones((1, jd), dtype=np.float32)
+    den = np.empty((nn, jd), dtype=np.float32)
+    dinv = np.empty(jd, dtype=np.float64)
+    scale = np.empty(jj, dtype=np.float64)
+    mat = np.empty((cc, kk * kk), dtype=np.float64)  # right-boundary matrix per channel
+    lsc = np.empty(cc, dtype=np.float64)  # log local sigma per channel (uniform case)
+    wk = np.zeros((cc, TABLE_RADIUS + 2), dtype=np.float64)
+    rk = np.zeros(cc, dtype=np.int64)
+    small = np.zeros(cc, dtype=np.bool_)
     w = np.empty(TABLE_RADIUS + 2, dtype=np.float64)
-    capped = 2.0 * nn + 1.0
-    if vary == 0:
-        s0 = sp[0, 0]
-        for c in range(nl):
-            ch = c if c < cc else (0 if same else c - cc)
-            sg = min(sigma_mm[ch] / s0 if s0 > 0.0 else np.inf, capped)
-            _lookup(sg, coef, tmp)
-            for k in range(ncoef):
-                co[c, k] = tmp[k]
+    if not vary:
+        for c in range(cc):
+            e = min(lsig[c] - lsp[0, 0], log_cap)
+            lsc[c] = e
+            if not e >= log_switch:  # small sigma (or none): exact discrete Gaussian FIR
+                small[c] = True
+                sg = np.exp(e) if e == e else 0.0
+                rk[c] = half_kernel(sg * sg, 4.0, table, wk[c])
+            i0, f0 = _position(e)
+            for q in range(kk + 1):
+                v = _lerp(coef, i0, f0, q)
+                for l in range(ll):
+                    cf[q, l * cc + c] = v
+                if c < cd:
+                    for l in range(nlines_d):
+                        cfd[q, l * cd + c] = v
+            for q in range(kk * kk):
+                mat[c, q] = _lerp(coef, i0, f0, 1 + kk + q)
+    # per-texel fix-ups: small-sigma FIR texels (anywhere when the stretch varies)
+    fixups = vary != 0 or small.any()
     for sweep in range(2):
         backward = sweep == 1
+        st[:, :] = 0.0
+        sd[:, :] = 0.0
         for i in range(nn):
             n = nn - 1 - i if backward else i
-            for l in range(ll):
-                if not m[n, l]:
-                    for c in range(cc):
-                        out[n, l, c] = x[n, l, c] if backward else 0.0
-                    for c in range(nl):
-                        for k in range(kk):
-                            st[l, c, k] = 0.0
-                    continue
-                s = sp[n, l] if vary else sp[0, 0]
-                if vary:
-                    for c in range(nl):
-                        ch = c if c < cc else (0 if same else c - cc)
-                        if ch == 0 or not same:
-                            sg = min(sigma_mm[ch] / s if s > 0.0 else np.inf, capped)
-                            _lookup(sg, coef, tmp)
-                        for k in range(ncoef):
-                            co[c, k] = tmp[k]
-                run_end = backward and (n == nn - 1 or not m[n + 1, l])
-                for c in range(nl):
-                    # input of this lane: image (forward), forward output (backward)
-                    if c < cc:
-                        xin = out[n, l, c] if backward else x[n, l, c]
-                    else:
-                        xin = fw[n, l, c - cc] if backward else 1.0
-                    if run_end:
-                        # right boundary: (v[e], .., v[e+K-1]) = M (u[e], .., u[e-K+1])
-                        okp = True
-                        for k in range(kk):
-                            j = n - k
-                            okp = okp and j >= 0 and m[j, l]
-                            if okp:
-                                uu[k] = (out[j, l, c] if c < cc else fw[j, l, c - cc])
+            if vary:
+                # eq. (9) coefficients at the local sigma_mm / spacing of each line
+                for l in range(ll):
+                    for c in range(cd):
+                        e = min(lsig[c] - lsp[n, l], log_cap)
+                        i0, f0 = _position(e)
+                        for q in range(kk + 1):
+                            v = _lerp(coef, i0, f0, q)
+                            cfd[q, l * cd + c] = v
+                            if same:
+                                for c2 in range(cc):
+                                    cf[q, l * cc + c2] = v
                             else:
-                                uu[k] = 0.0
+                                cf[q, l * cc + c] = v
+            # Does this row need per-line work (texels outside the mask, run ends)?
+            clean = True
+            if not full:
+                for l in range(ll):
+                    if not m[n, l]:
+                        clean = False
+                        break
+            if backward and clean:
+                if n == nn - 1:
+                    clean = False
+                elif not full:
+                    for l in range(ll):
+                        if not m[n + 1, l]:
+                            clean = False
+                            break
+            if not clean:
+                # Lanes outside the mask restart from zero; at a run end e the
+                # backward history is the exact zero-extension state
+                # (v[e+1], .., v[e+K]) = M (u[e], .., u[e-K+1]) (Triggs and Sdika 2006).
+                for l in range(ll):
+                    if not (full or m[n, l]):
+                        for q in range(kk):
+                            for c in range(cc):
+                                st[q, l * cc + c] = 0.0
+                            for c in range(cd):
+                                sd[q, l * cd + c] = 0.0
+                        continue
+                    if not (backward and (n == nn - 1 or not m[n + 1, l])):
+                        continue
+                    for lane in range(cc + cd):
+                        isd = lane >= cc
+                        if isd and one_line and l > 0:
+                            continue
+                        c = lane - cc if isd else lane
+                        j = l * cd + c if isd else l * cc + c
+                        ch = c if (isd and not same) or not isd else 0
+                        if vary:
+                            i0, f0 = _position(min(lsig[ch] - lsp[n, l], log_cap))
                         for r in range(kk):
                             acc = 0.0
-                            for k in range(kk):
-                                acc += co[c, 1 + kk + r * kk + k] * uu[k]
-                            st[l, c, r] = acc
-                        y = st[l, c, 0]
-                    else:
-                        # eq. (9a) / (9b)
-                        y = co[c, 0] * xin
-                        for k in range(kk):
-                            y -= co[c, 1 + k] * st[l, c, k]
-                        for k in range(kk - 1, 0, -1):
-                            st[l, c, k] = st[l, c, k - 1]
-                        st[l, c, 0] = y
-                    if not backward:
-                        if c < cc:
-                            out[n, l, c] = y
-                        else:
-                            fw[n, l, c - cc] = y
-                if backward:
+                            ok = True
+                            for q in range(kk):
+                                p = n - q
+                                ok = ok and p >= 0 and (full or m[p, l])
+                                if ok:
+                                    mq = _lerp(coef, i0, f0, 1 + kk + r * kk + q) if vary else mat[ch, r * kk + q]
+                                    acc += mq * (den[p, j] if isd else out[p, j])
+                            # v[n + 1 + r] is the history read as k = r + 1 at this step
+                            slot = (i + kk - 1 - r) % kk
+                            if isd:
+                                sd[slot, j] = acc
+                            else:
+                                st[slot, j] = acc
+            if backward:
+                _step(kk, den, n, den, n, sd, cfd, i)
+                # normalised convolution: numerator * (1 / denominator), fused in the step
+                for j in range(jd):
+                    d = den[n, j]
+                    dinv[j] = 1.0 / d if d > 1e-30 else 0.0
+                if one_line and same:
+                    scale[:] = dinv[0]
+                elif same:
+                    for l in range(ll):
+                        for c in range(cc):
+                            scale[l * cc + c] = dinv[l]
+                else:
+                    for l in range(ll):
+                        base = 0 if one_line else l * cc
+                        for c in range(cc):
+                            scale[l * cc + c] = dinv[base + c]
+                if kk == 3:
+                    _step3_scaled(out, n, out, n, st, cf, i, scale)
+                else:
+                    _step5_scaled(out, n, out, n, st, cf, i, scale)
+            else:
+                _step(kk, x, n, out, n, st, cf, i)
+                _step(kk, ones, 0, den, n, sd, cfd, i)
+            if clean and not fixups:
+                continue
+            for l in range(ll):
+                if not (full or m[n, l]):
                     for c in range(cc):
-                        dval = st[l, cc + (0 if same else c), 0]
-                        sg = sigma_mm[c] / s if s > 0.0 else np.inf
-                        if sg < SIGMA_SWITCH_TEXELS:
+                        out[n, l * cc + c] = x[n, l * cc + c] if backward else 0.0
+                        st[i % kk, l * cc + c] = 0.0
+                    for c in range(cd):
+                        if not one_line:
+                            den[n, l * cd + c] = 0.0
+                            sd[i % kk, l * cd + c] = 0.0
+                    continue
+                if not backward:
+                    continue
+                base = 0 if one_line else l * cd
+                for c in range(cc):
+                    j = l * cc + c
+                    if vary:
+                        e = lsig[c] - lsp[n, l]
+                        if not e >= log_switch:
+                            sg = np.exp(e) if e == e else 0.0
                             r = half_kernel(sg * sg, 4.0, table, w)
-                            out[n, l, c] = fir_value(x, m, n, l, c, w, r)
-                        elif dval > 1e-30:
-                            out[n, l, c] = st[l, c, 0] / dval
-                        else:
-                            out[n, l, c] = x[n, l, c]
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def iir_rows(src, mask, sp, vary: int, sigma_mm, coef, table, dst) -> None:
-    """Horizontal pass (along axis 1 of (H, W, C)); row blocks are transposed in cache."""
-    hh, ww, cc = src.shape
-    nblocks = (hh + ROW_BLOCK - 1) // ROW_BLOCK
-    for b in numba.prange(nblocks):
-        y0 = b * ROW_BLOCK
-        y1 = min(hh, y0 + ROW_BLOCK)
-        ll = y1 - y0
-        xb = np.empty((ww, ll, cc), dtype=np.float32)
-        ob = np.empty((ww, ll, cc), dtype=np.float32)
-        mb = np.empty((ww, ll), dtype=np.bool_)
-        spb = np.empty((ww if vary else 1, ll if vary else 1), dtype=np.float32)
-        for r in range(ll):
-            for xx in range(ww):
-                mb[xx, r] = mask[y0 + r, xx]
-                for c in range(cc):
-                    xb[xx, r, c] = src[y0 + r, xx, c]
-        if vary:
-            for r in range(ll):
-                for xx in range(ww):
-                    spb[xx, r] = sp[y0 + r, xx]
-        else:
-            spb[0, 0] = sp[0, 0]
-        iir_block(xb, mb, spb, vary, sigma_mm, coef, table, ob)
-        for r in range(ll):
-            for xx in range(ww):
-                for c in range(cc):
-                    dst[y0 + r, xx, c] = ob[xx, r, c]
-
-
-@numba.njit(cache=True, nogil=True, parallel=True)
-def iir_cols(src, mask, sp, vary: int, sigma_mm, coef, table, dst) -> None:
-    """Vertical pass (along axis 0 of (H, W, C)) on column blocks."""
-    hh, ww, cc = src.shape
-    nblocks = (ww + COL_BLOCK - 1) // COL_BLOCK
-    for b in numba.prange(nblocks):
-        x0 = b * COL_BLOCK
-        x1 = min(ww, x0 + COL_BLOCK)
-        spb = sp[:, x0:x1] if vary else sp[0:1, 0:1]
-        iir_block(src[:, x0:x1, :], mask[:, x0:x1], spb, vary, sigma_mm, coef, table, dst[:, x0:x1, :])
+                            out[n, j] = fir_value(x, m, cc, n, l, c, w, r)
+                            continue
+                    elif small[c]:
+                        out[n, j] = fir_value(x, m, cc, n, l, c, wk[c], rk[c])
+                        continue
+                    if not (den[n, base + (0 if same else c)] > 1e-30):
+                        out[n, j] = x[n, j]

@@ -32,8 +32,10 @@ def boundary_edges(faces: np.ndarray) -> np.ndarray:
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     lo, hi = e.min(axis=1), e.max(axis=1)
     n = int(hi.max()) + 1
-    key, count = np.unique(lo * n + hi, return_counts=True)
-    key = key[count == 1]
+    key = np.sort(lo * n + hi)
+    start = np.concatenate([[True], key[1:] != key[:-1]])
+    count = np.diff(np.concatenate([np.nonzero(start)[0], [len(key)]]))
+    key = key[start][count == 1]
     return np.stack([key // n, key % n], axis=1)
 
 
@@ -69,9 +71,16 @@ def group_gap_mm(positions_mm: np.ndarray, groups: np.ndarray) -> float:
 
 def exact_weld_faces(vertex_positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Faces re-indexed so vertices with bit-identical coordinates are one vertex."""
-    pos = np.ascontiguousarray(vertex_positions)
-    _, inv = np.unique(pos, axis=0, return_inverse=True)
-    return inv.reshape(-1)[np.asarray(faces, dtype=np.int64)]
+    pos = np.asarray(vertex_positions)
+    if len(pos) == 0:
+        return np.asarray(faces, dtype=np.int64)
+    order = np.lexsort((pos[:, 2], pos[:, 1], pos[:, 0]))
+    p = pos[order]
+    start = np.ones(len(p), dtype=bool)
+    start[1:] = np.any(p[1:] != p[:-1], axis=1)  # == on floats: bit-identical up to -0.0 == 0.0
+    label = np.empty(len(p), dtype=np.int64)
+    label[order] = np.cumsum(start) - 1
+    return label[np.asarray(faces, dtype=np.int64)]
 
 
 @dataclass(frozen=True)
@@ -147,3 +156,47 @@ def require_crack_free(report: CrackReport, what: str = "mesh") -> None:
     """Raise :class:`PipelineError` listing every failed check."""
     if not report.ok:
         raise PipelineError(f"{what} failed the crack check: " + "; ".join(report.problems))
+
+
+def near_coincident_gap(vertex_positions: np.ndarray, tol: float) -> tuple[int, float]:
+    """(pairs, largest gap) of vertex pairs closer than ``tol`` that are not bit-identical.
+
+    The check for a mesh read back from a file, where no bookkeeping survives:
+    after a correct fix, copies of a position are exactly equal, so any pair
+    that is near but not equal is a crack (``tol`` well below the shortest edge).
+    """
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(vertex_positions, dtype=np.float64)
+    pairs = cKDTree(p).query_pairs(float(tol), output_type="ndarray")
+    if len(pairs) == 0:
+        return 0, 0.0
+    d = np.linalg.norm(p[pairs[:, 0]] - p[pairs[:, 1]], axis=1)
+    bad = d > 0.0
+    return int(np.count_nonzero(bad)), float(d.max())
+
+
+def check_mesh_file(path, *, tol: float) -> dict:
+    """Crack numbers of a mesh file (OBJ or GLB), for the validator.
+
+    The file is welded exactly (bit-identical coordinates). Its boundary is
+    then the natural openings plus any crack; a crack shows as boundary
+    vertices that are near (within ``tol``, in the file's length units) but
+    not equal to another boundary vertex. Returns {"vertices", "faces",
+    "boundary_edges", "boundary_loops" (both of the exact weld),
+    "crack_pairs", "max_crack_gap"}. Raises whatever trimesh raises for an
+    unreadable file.
+    """
+    import trimesh
+
+    loaded = trimesh.load(str(path), process=False)
+    meshes = list(loaded.geometry.values()) if isinstance(loaded, trimesh.Scene) else [loaded]
+    pos = np.concatenate([np.asarray(m.vertices, dtype=np.float64) for m in meshes])
+    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
+    faces = np.concatenate([np.asarray(m.faces, dtype=np.int64) + o for m, o in zip(meshes, offsets)])
+    uniq, inv = np.unique(pos, axis=0, return_inverse=True)
+    welded = inv.reshape(-1)[faces]
+    b = boundary_edges(welded)
+    n_bad, gap = near_coincident_gap(uniq[np.unique(b.reshape(-1))], tol) if len(b) else (0, 0.0)
+    return {"vertices": int(len(pos)), "faces": int(len(faces)), "boundary_edges": int(len(b)),
+            "boundary_loops": boundary_loops(welded), "crack_pairs": n_bad, "max_crack_gap": gap}

@@ -59,20 +59,36 @@ def wedges(faces: np.ndarray, corner_uv: np.ndarray) -> tuple[np.ndarray, np.nda
     Returns (wedge_position (W,), wedge_uv (W, 2), corner_wedge (F, 3)): the
     position and UV of every wedge and the wedge of every face corner.
     Corners are the same wedge when their position and UV are bit-identical.
+    Numbering: first one wedge per used position, in position order (the UV
+    of its first corner), then the extra wedges of seam positions.
     """
     f = np.asarray(faces, dtype=np.int64).reshape(-1)
     uv = np.ascontiguousarray(np.asarray(corner_uv, dtype=np.float64).reshape(-1, 2))
-    uv_bits = uv.view(np.int64)  # exact comparison of the float64 values
-    # Sort corners by (position, u bits, v bits); a new wedge starts where the key changes.
-    order = np.lexsort((uv_bits[:, 1], uv_bits[:, 0], f))
-    fs, us, vs = f[order], uv_bits[order, 0], uv_bits[order, 1]
-    start = np.ones(len(order), dtype=bool)
-    start[1:] = (fs[1:] != fs[:-1]) | (us[1:] != us[:-1]) | (vs[1:] != vs[:-1])
-    sorted_wedge = np.cumsum(start) - 1
-    corner_wedge = np.empty(len(order), dtype=np.int64)
-    corner_wedge[order] = sorted_wedge
-    first = order[start]  # one corner per wedge, wedges numbered by (position, uv)
-    return f[first], uv[first], corner_wedge.reshape(-1, 3)
+    n = len(f)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros((0, 3), np.int64)
+    bits = uv.view(np.int64)  # exact comparison of the float64 values
+    n_pos = int(f.max()) + 1
+    first = np.full(n_pos, n, dtype=np.int64)
+    np.minimum.at(first, f, np.arange(n))
+    used = first < n
+    ref = bits[first[f]]
+    same = (bits[:, 0] == ref[:, 0]) & (bits[:, 1] == ref[:, 1])
+    primary = np.cumsum(used) - 1  # wedge id of each used position's first-corner UV
+    n_primary = int(used.sum())
+    corner_wedge = primary[f]
+    odd = np.nonzero(~same)[0]  # corners of seam positions whose UV differs from the first corner's
+    extra_first = np.zeros(0, dtype=np.int64)
+    if len(odd):
+        fo, uo, vo = f[odd], bits[odd, 0], bits[odd, 1]
+        order = np.lexsort((vo, uo, fo))
+        fs, us, vs = fo[order], uo[order], vo[order]
+        start = np.ones(len(order), dtype=bool)
+        start[1:] = (fs[1:] != fs[:-1]) | (us[1:] != us[:-1]) | (vs[1:] != vs[:-1])
+        corner_wedge[odd[order]] = n_primary + np.cumsum(start) - 1
+        extra_first = odd[order][start]
+    firsts = np.concatenate([first[used], extra_first])
+    return f[firsts], uv[firsts], corner_wedge.reshape(-1, 3)
 
 
 def reconcile_per_position(wedge_position: np.ndarray, wedge_values: np.ndarray, n_positions: int) -> np.ndarray:

@@ -240,8 +240,11 @@ def write_glb(path: Path, mesh: ExportMesh, *, unit_per_mm: float = 1.0, extras:
         "scene": 0,
         "scenes": [{"nodes": [0]}],
         "nodes": [{"mesh": 0, "name": "skin"}],
+        # A plain material: readers such as trimesh load TEXCOORD_0 only for a primitive with one.
+        "materials": [{"name": "skin", "pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+                                                                 "metallicFactor": 0.0, "roughnessFactor": 0.5}}],
         "meshes": [{"name": "skin", "primitives": [{"attributes": attributes, "indices": len(accessors) - 1,
-                                                    "mode": 4}],
+                                                    "material": 0, "mode": 4}],
                     "extras": dict(extras or {}, unit_per_mm=float(unit_per_mm))}],
         "accessors": accessors,
         "bufferViews": views,

@@ -38,6 +38,7 @@ TRUTHS: dict[str, str] = {
 }
 HEIGHT_MIN_Z = 1e-3  #: base or detail z at or below this: no finite slope, left out of the height truth
 ROTATION_MIN_SIN = 1e-6  #: base within this (sin of angle) of -Z: rotation undefined, left out
+SHEET_MIN_DEG = 1e-3  #: bottom of the sheet's log error scale; smaller errors show as black
 
 
 # --- ground truths ---------------------------------------------------------------------------
@@ -118,12 +119,15 @@ class SyntheticPair:
 
     base_grad, detail_grad : ``(size, size, 2)`` float64, dh/du and dh/dv (u right, v up)
     base, detail : their unit normals, float64
+    base_height, detail_height : ``(size, size)`` the heights themselves (UV units)
     """
 
     base_grad: np.ndarray
     detail_grad: np.ndarray
     base: np.ndarray
     detail: np.ndarray
+    base_height: np.ndarray
+    detail_height: np.ndarray
 
     def height_truth(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact height truth from the analytic gradients (every texel valid)."""
@@ -146,31 +150,40 @@ def synthetic_pair(size: int = 512, *, base_max_slope: float = 2.0, detail_max_s
     tau = 2.0 * np.pi
 
     def waves(terms):
+        """(height, gradient (.., 2)) of a sum of sinusoid terms (amp, fu, fv, kind)."""
+        hgt = np.zeros_like(u)
         gu = np.zeros_like(u)
         gv = np.zeros_like(u)
         for amp, fu, fv, kind in terms:
+            su, cu = np.sin(tau * fu * u), np.cos(tau * fu * u)
+            sv, cv = np.sin(tau * fv * v), np.cos(tau * fv * v)
             if kind == "sincos":  # amp sin(tau fu u) cos(tau fv v)
-                gu += amp * tau * fu * np.cos(tau * fu * u) * np.cos(tau * fv * v)
-                gv += -amp * tau * fv * np.sin(tau * fu * u) * np.sin(tau * fv * v)
+                hgt += amp * su * cv
+                gu += amp * tau * fu * cu * cv
+                gv += -amp * tau * fv * su * sv
             elif kind == "sinsin":  # amp sin(tau fu u) sin(tau fv v)
-                gu += amp * tau * fu * np.cos(tau * fu * u) * np.sin(tau * fv * v)
-                gv += amp * tau * fv * np.sin(tau * fu * u) * np.cos(tau * fv * v)
+                hgt += amp * su * sv
+                gu += amp * tau * fu * cu * sv
+                gv += amp * tau * fv * su * cv
             elif kind == "sin":  # amp sin(tau (fu u + fv v))
+                hgt += amp * np.sin(tau * (fu * u + fv * v))
                 ph = np.cos(tau * (fu * u + fv * v))
                 gu += amp * tau * fu * ph
                 gv += amp * tau * fv * ph
             else:  # "cos": amp cos(tau (fu u + fv v))
+                hgt += amp * np.cos(tau * (fu * u + fv * v))
                 ph = -np.sin(tau * (fu * u + fv * v))
                 gu += amp * tau * fu * ph
                 gv += amp * tau * fv * ph
-        return np.stack([gu, gv], axis=-1)
+        return hgt, np.stack([gu, gv], axis=-1)
 
     # amplitudes: slope amplitude of the leading term = amp * tau * f
     a = base_max_slope / (tau * 2.0) / 1.6
     b = detail_max_slope / (tau * 24.0) / 1.6
-    base_grad = waves([(a, 2.0, 1.5, "sincos"), (a / 2.0, 1.0, 3.0, "sin")])
-    detail_grad = waves([(b, 24.0, 24.0, "sinsin"), (b / 2.0, 37.0, -19.0, "cos")])
-    return SyntheticPair(base_grad, detail_grad, normals_from_gradient(base_grad), normals_from_gradient(detail_grad))
+    base_height, base_grad = waves([(a, 2.0, 1.5, "sincos"), (a / 2.0, 1.0, 3.0, "sin")])
+    detail_height, detail_grad = waves([(b, 24.0, 24.0, "sinsin"), (b / 2.0, 37.0, -19.0, "cos")])
+    return SyntheticPair(base_grad, detail_grad, normals_from_gradient(base_grad), normals_from_gradient(detail_grad),
+                         base_height, detail_height)
 
 
 # --- the comparison ----------------------------------------------------------------------------
@@ -238,8 +251,8 @@ class Comparison:
             "truth 'height' = " + TRUTHS["height"],
             "truth 'rotation' = " + TRUTHS["rotation"],
             "",
-            f"{'method':<20}{'height mean/p99/max deg':>30}{'rotation mean/p99/max deg':>30}"
-            f"{'flat-detail shift mean/max':>28}{'ms/MP':>9}",
+            f"{'method':<19} {'height mean/p99/max deg':>30} {'rotation mean/p99/max deg':>30}"
+            f" {'flat-detail shift mean/max':>27} {'ms/MP':>8}",
         ]
         for m in self.methods:
             cells = []
@@ -247,7 +260,7 @@ class Comparison:
                 s = m.errors.get(truth)
                 cells.append("-" if s is None else f"{s['mean_deg']:.3g} / {s['p99_deg']:.3g} / {s['max_deg']:.3g}")
             shift = f"{m.flat_detail_shift['mean_deg']:.3g} / {m.flat_detail_shift['max_deg']:.3g}"
-            lines.append(f"{m.name:<20}{cells[0]:>30}{cells[1]:>30}{shift:>28}{m.ms_per_megapixel:>9.1f}")
+            lines.append(f"{m.name:<19} {cells[0]:>30} {cells[1]:>30} {shift:>27} {m.ms_per_megapixel:>8.1f}")
         lines.extend(self.notes)
         return "\n".join(lines)
 
@@ -358,10 +371,11 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
 
     Rows: the inputs and truths, then one row per method with its result (packed
     colours, OpenGL green), its angular error against the height truth and against
-    the rotation truth (heat maps, shared scale per truth: 0 to the largest p99
-    over methods), and its numbers.
+    the rotation truth (heat maps on a log scale shared per truth, from
+    :data:`SHEET_MIN_DEG` to the largest p99 over methods), and its numbers.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
     rows, cols = _crop_window(cmp, crop_px)
@@ -371,7 +385,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
 
     truth_names = [t for t in ("height", "rotation") if t in cmp.truths]
     vmax = {
-        t: max([1e-3] + [m.errors[t]["p99_deg"] for m in cmp.methods if t in m.errors]) for t in truth_names
+        t: max([10.0 * SHEET_MIN_DEG] + [m.errors[t]["p99_deg"] for m in cmp.methods if t in m.errors])
+        for t in truth_names
     }
     n_rows = 1 + len(cmp.methods)
     n_cols = 1 + len(truth_names)
@@ -401,7 +416,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
         for c, t in enumerate(truth_names, start=1):
             ax = axes[r, c]
             deg = np.degrees(m.error_maps[t][rows, cols])
-            images[t] = ax.imshow(deg, cmap="magma", vmin=0.0, vmax=vmax[t], interpolation="nearest")
+            images[t] = ax.imshow(np.maximum(deg, SHEET_MIN_DEG), cmap="magma", norm=LogNorm(SHEET_MIN_DEG, vmax[t]),
+                                  interpolation="nearest")
             ax.set_axis_off()
             s = m.errors[t]
             ax.set_title(f"vs {t}: mean {s['mean_deg']:.2g} p99 {s['p99_deg']:.2g} deg", fontsize=7)

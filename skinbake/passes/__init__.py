@@ -9,7 +9,14 @@ from skinbake.pipeline.pass_api import Registry
 
 #: Registration: one line per pass module, in a sensible default order.
 PASS_MODULES: list[str] = [
+    "skinbake.passes.profile",
+    "skinbake.passes.lut_curvature",
+    "skinbake.passes.lut_penumbra",
+    "skinbake.passes.curvature",
+    "skinbake.passes.thickness",
     "skinbake.passes.mesh_fix",
+    "skinbake.passes.detail_normals",
+    "skinbake.passes.blurred_normals",
 ]
 
 

@@ -114,17 +114,23 @@ def diffuse_weights(folder: BakeFolder) -> tuple[np.ndarray | None, str]:
 
 
 def profile_data(folder: BakeFolder) -> dict[str, Any] | None:
+    """The profile JSON (full, with radial samples) or, without the file, its manifest data."""
+    if folder.has("profile"):
+        try:
+            obj = folder.load("profile")
+        except SkinbakeError:
+            obj = None
+        if isinstance(obj, dict) and "weights_rgb" in obj:
+            return obj
     d = folder.data("profile")
     if "weights_rgb" in d and "variances_mm2" in d:
         return d
-    if folder.has("profile"):
-        obj = folder.load("profile")
-        if isinstance(obj, dict):
-            return obj
     return None
 
 
 def _is_packed(pixels: np.ndarray, data: dict[str, Any]) -> bool:
+    if "0.5" in str(data.get("packing", "")):  # "n * 0.5 + 0.5"
+        return True
     for key in ("packed", "is_packed"):
         if key in data:
             return bool(data[key])

@@ -71,11 +71,16 @@ def frame_mesh(
     margin: float = 1.08,
     zoom: float = 1.0,
 ) -> Camera:
-    """A camera on ``view_direction`` (from the mesh centre towards the eye) that fits the bounding sphere."""
+    """A camera on ``view_direction`` (from the mesh centre towards the eye) that fits the bounding sphere.
+
+    The sphere is centred on the bounding box and reaches the farthest vertex;
+    the distance makes it fill the vertical field of view (times ``margin``,
+    divided by ``zoom``).
+    """
     p = np.asarray(positions_mm, dtype=np.float64)
     lo, hi = p.min(axis=0), p.max(axis=0)
     centre = 0.5 * (lo + hi)
-    radius = max(float(np.linalg.norm(hi - lo)) * 0.5, 1e-6)
+    radius = max(float(np.linalg.norm(p - centre, axis=1).max()), 1e-6)  # sphere about the box centre
     d = np.asarray(view_direction, dtype=np.float64)
     if not np.isfinite(d).all() or np.linalg.norm(d) < 1e-12:
         raise ParameterError(f"camera direction must be a non-zero vector; got {view_direction!r}")

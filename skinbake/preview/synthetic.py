@@ -32,7 +32,10 @@ def uv_sphere(radius_mm: float, n_lon: int = 48, n_lat: int = 24):
     faces = np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d], 1)])
     p = nrm * radius_mm
     area = np.linalg.norm(np.cross(p[faces[:, 1]] - p[faces[:, 0]], p[faces[:, 2]] - p[faces[:, 0]]), axis=1)
-    return p, faces[area > 1e-12], uv, nrm
+    faces = faces[area > 1e-12]
+    used, faces = np.unique(faces, return_inverse=True)  # drop pole vertices no face references
+    faces = faces.reshape(-1, 3)
+    return p[used], faces, uv[used], nrm[used]
 
 
 def write_obj(path: Path, positions, faces, uv, normals) -> None:
@@ -160,11 +163,15 @@ def write_synthetic_bake(root: Path, *, radius_mm: float = 10.0, texture_size: i
     image("detail_normals", flat, "detail_normals", "", fmt="png16", data={"green": "opengl", "method": "rnm"})
     for ch in "rgb":
         image(f"blurred_normals_{ch}", flat, "blurred_normals", "", fmt="png16", data={"channel": ch})
-    cmp_rows = [{"method": m, "mean_deg": e, "p99_deg": 2 * e, "max_deg": 3 * e, "ms_per_mpix": t}
-                for m, e, t in (("rnm", 0.0, 12.0), ("whiteout", 1.2, 6.0), ("linear", 4.5, 3.0))]
-    (out / "normal_comparison.json").write_text(json.dumps({"truth": "rotation", "rows": cmp_rows}))
+    methods = [{"method": m, "title": m, "errors": {"height": {"mean_deg": e, "p99_deg": 2 * e, "max_deg": 3 * e},
+                                                    "rotation": {"mean_deg": e / 2, "p99_deg": e, "max_deg": 2 * e}},
+                "seconds": t / 1000, "ms_per_megapixel": t}
+               for m, e, t in (("rnm", 0.0, 12.0), ("whiteout", 1.2, 6.0), ("linear", 4.5, 3.0))]
+    cmp = {"format": "skinbake-normal-comparison", "source": "synthetic", "methods": methods,
+           "truths": {"height": {"definition": "gradients add"}, "rotation": {"definition": "rotate +Z to base"}}}
+    (out / "normal_comparison.json").write_text(json.dumps(cmp))
     outputs.append(_output("normal_comparison", "normal_comparison.json", "detail_normals", "json", None, "none", "",
-                           {"truth": "rotation", "rows": cmp_rows}))
+                           {"mean_error_deg": {m["method"]: m["errors"]["height"]["mean_deg"] for m in methods}}))
     image("normal_comparison_sheet", np.tile(np.linspace(0, 1, 64, dtype=np.float32)[None, :, None], (32, 1, 3)),
           "detail_normals", "", fmt="png8", encoding="srgb")
     write_obj(out / "mesh_fixed.obj", pos, faces, uv, nrm)

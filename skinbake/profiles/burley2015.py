@@ -46,7 +46,7 @@ from skinbake.profiles._base import RADIUS_FLOOR_MM, DiffusionProfile, as_rgb
 
 
 def s_perpendicular_mfp(albedo: np.ndarray) -> np.ndarray:
-    """``s = 1.85 - A + 7 |A - 0.8|^3`` (section 5, searchlight... perpendicular light, mean free path; 5.5 %)."""
+    """``s = 1.85 - A + 7 |A - 0.8|^3`` (section 5, perpendicular light, mean free path; 5.5 %)."""
     return 1.85 - albedo + 7.0 * np.abs(albedo - 0.8) ** 3
 
 

@@ -82,15 +82,20 @@ class SumOfGaussians(DiffusionProfile):
 
     def line_spread(self, offset_mm):
         t2 = np.square(np.asarray(offset_mm, dtype=np.float64))
+        keep = self._continuous
+        if np.all(self.variances_mm2 == self.variances_mm2[:, :1]):
+            # variances shared by the channels: one exp per term, then a (K, 3) matrix product
+            v = self.variances_mm2[:, 0]
+            terms = keep.any(axis=1)
+            v, w = v[terms], np.where(keep, self.weights_rgb, 0.0)[terms]
+            if v.size == 0:
+                return np.zeros(t2.shape + (3,))
+            g = np.exp(t2[..., None] * (-0.5 / v)) * (1.0 / np.sqrt(2.0 * np.pi * v))
+            return g @ w
         out = np.zeros(t2.shape + (3,))
-        for v, w, keep in zip(self.variances_mm2, self.weights_rgb, self._continuous):
-            if not keep.any():
-                continue
-            if np.all(v == v[0]):  # shared variance: one exp for the three channels
-                out += np.where(keep, w, 0.0) * (np.exp(-t2 / (2.0 * v[0])) / np.sqrt(2.0 * np.pi * v[0]))[..., None]
-            else:
-                vs = np.where(keep, v, 1.0)
-                out += np.where(keep, w, 0.0) * np.exp(-t2[..., None] / (2.0 * vs)) / np.sqrt(2.0 * np.pi * vs)
+        for v, w, k in zip(self.variances_mm2, self.weights_rgb, keep):
+            vs = np.where(k, v, 1.0)
+            out += np.where(k, w, 0.0) * np.exp(-t2[..., None] / (2.0 * vs)) / np.sqrt(2.0 * np.pi * vs)
         return out
 
     @property

@@ -4,8 +4,14 @@
 | --- | --- | --- |
 | ``faceworks`` | unsigned (>= 0) | NVIDIA FaceWorks edge-based estimate + neighbour passes (:mod:`.faceworks`) |
 | ``rusinkiewicz2004`` | signed mean H | per-face second fundamental form (:mod:`.rusinkiewicz2004`) |
-| ``pymeshlab_meyer2003`` | signed mean H | pymeshlab cotangent mean curvature (:mod:`.pymeshlab_filters`) |
-| ``pymeshlab_quadric`` | signed mean H | pymeshlab quadric fitting (:mod:`.pymeshlab_filters`) |
+
+pymeshlab's filters (:mod:`.pymeshlab_filters`: cotangent mean curvature and
+quadric fitting) are kept as comparison baselines (tests, ``skinbake bench
+curvature``) but are not selectable: measured here they are wrong on boundary
+vertices, noisy on irregular triangles, 6-14x slower, and VCGlib aborts the
+process on a zero-length edge or isolated vertex (quadric fitting). The own
+Rusinkiewicz implementation is exact on spheres and cylinders and finite on
+every broken mesh tested, so it is the signed estimator.
 
 Entry points: :func:`vertex_curvature` on arrays (a position-welded mesh) and
 :func:`mesh_curvature` on a :class:`~skinbake.geometry.skinmesh.SkinMesh`,
@@ -14,9 +20,9 @@ welded topology and maps the values back to every source vertex (split
 vertices on both sides of a seam get bit-identical values).
 
 Signed estimators give ``H > 0`` where the surface is convex seen from outside
-(counter-clockwise faces). ``smoothing_mm`` optionally applies an
-area-weighted Gaussian of that standard deviation in mm
-(:func:`.smoothing.smooth_gaussian_mm`) after the estimator.
+(counter-clockwise faces). ``smoothing_mm`` optionally blurs the result by a
+Gaussian of that standard deviation in mm measured along the surface (heat
+diffusion, :func:`.smoothing.smooth_heat_mm`), independent of tessellation.
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ from skinbake.geometry.curvature.rusinkiewicz2004 import (
     curvature_rusinkiewicz2004,
     curvature_tensors_rusinkiewicz2004,
 )
-from skinbake.geometry.curvature.smoothing import smooth_gaussian_mm
+from skinbake.geometry.curvature.smoothing import cotangent_laplacian, smooth_heat_mm
 
 if TYPE_CHECKING:  # pragma: no cover
     from skinbake.geometry.skinmesh import SkinMesh
@@ -54,7 +60,8 @@ __all__ = [
     "curvature_rusinkiewicz2004",
     "curvature_tensors_rusinkiewicz2004",
     "mesh_curvature",
-    "smooth_gaussian_mm",
+    "cotangent_laplacian",
+    "smooth_heat_mm",
     "vertex_areas",
     "vertex_curvature",
     "vertex_normals",
@@ -85,16 +92,6 @@ ESTIMATORS: dict[str, Estimator] = {
         signed=True,
         description="Rusinkiewicz 2004 per-face second fundamental form, signed mean curvature",
     ),
-    "pymeshlab_meyer2003": Estimator(
-        lambda p, f, n, passes: curvature_pymeshlab_meyer2003(p, f),
-        signed=True,
-        description="pymeshlab discrete (cotangent, Meyer et al. 2003) mean curvature",
-    ),
-    "pymeshlab_quadric": Estimator(
-        lambda p, f, n, passes: curvature_pymeshlab_quadric(p, f),
-        signed=True,
-        description="pymeshlab quadric-fitting mean curvature",
-    ),
 }
 
 
@@ -111,7 +108,7 @@ def vertex_curvature(
 
     positions_mm : (P, 3) float in mm; faces : (F, 3) int
     estimator : a name in :data:`ESTIMATORS`
-    smoothing_mm : Gaussian sigma in mm applied afterwards (0 = none)
+    smoothing_mm : surface Gaussian sigma in mm applied afterwards (0 = none)
     smoothing_passes : FaceWorks neighbour passes (``faceworks`` only)
     normals : (P, 3) unit normals for ``faceworks``/``rusinkiewicz2004``;
         None uses Max-weighted geometric normals
@@ -126,7 +123,7 @@ def vertex_curvature(
     nrm = vertex_normals(pos, fac) if normals is None else normals
     values = ESTIMATORS[estimator].function(pos, fac, nrm, int(smoothing_passes))
     if smoothing_mm > 0:
-        values = smooth_gaussian_mm(values, pos, vertex_normals(pos, fac), vertex_areas(pos, fac), smoothing_mm)
+        values = smooth_heat_mm(values, pos, fac, vertex_areas(pos, fac), smoothing_mm)
     return np.where(np.isfinite(values), values, 0.0)
 
 

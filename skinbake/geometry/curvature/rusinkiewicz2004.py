@@ -57,11 +57,8 @@ def _compile() -> dict[str, object]:
     import numba
 
     # Written with scalars and tuples only: numba then allocates nothing per
-    # face (small temporary arrays made this kernel 10x slower).
-    @numba.njit(cache=True, nogil=True, inline="always")
-    def dot(ax, ay, az, bx, by, bz):
-        return ax * bx + ay * by + az * bz
-
+    # face (small temporary arrays made this kernel 10x slower). No helper
+    # functions: a closure over another jitted function defeats numba's cache.
     @numba.njit(cache=True, nogil=True)
     def tensors(pos, nrm, faces, corner_area):
         nv = pos.shape[0]
@@ -82,18 +79,18 @@ def _compile() -> dict[str, object]:
         valid = np.zeros(nv, dtype=np.bool_)
         for i in range(nv):
             nx, ny, nz = nrm[i, 0], nrm[i, 1], nrm[i, 2]
-            if dot(nx, ny, nz, nx, ny, nz) < 0.25:
+            if (nx * nx + ny * ny + nz * nz) < 0.25:
                 continue
             ex, ey, ez = pd1[i, 0], pd1[i, 1], pd1[i, 2]
             ux, uy, uz = ey * nz - ez * ny, ez * nx - ex * nz, ex * ny - ey * nx
-            lu = np.sqrt(dot(ux, uy, uz, ux, uy, uz))
+            lu = np.sqrt((ux * ux + uy * uy + uz * uz))
             if not (lu > 1e-300):
                 # edge parallel to the normal or of zero length: any tangent will do
                 if abs(nx) < 0.9:
                     ux, uy, uz = 0.0, -nz, ny  # (1,0,0) x n
                 else:
                     ux, uy, uz = nz, 0.0, -nx  # (0,1,0) x n
-                lu = np.sqrt(dot(ux, uy, uz, ux, uy, uz))
+                lu = np.sqrt((ux * ux + uy * uy + uz * uz))
             ux, uy, uz = ux / lu, uy / lu, uz / lu
             pd1[i, 0], pd1[i, 1], pd1[i, 2] = ux, uy, uz
             pd2[i, 0], pd2[i, 1], pd2[i, 2] = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux
@@ -109,9 +106,9 @@ def _compile() -> dict[str, object]:
             e0x, e0y, e0z = pos[i2, 0] - pos[i1, 0], pos[i2, 1] - pos[i1, 1], pos[i2, 2] - pos[i1, 2]
             e1x, e1y, e1z = pos[i0, 0] - pos[i2, 0], pos[i0, 1] - pos[i2, 1], pos[i0, 2] - pos[i2, 2]
             e2x, e2y, e2z = pos[i1, 0] - pos[i0, 0], pos[i1, 1] - pos[i0, 1], pos[i1, 2] - pos[i0, 2]
-            l0 = np.sqrt(dot(e0x, e0y, e0z, e0x, e0y, e0z))
+            l0 = np.sqrt((e0x * e0x + e0y * e0y + e0z * e0z))
             fx, fy, fz = e0y * e1z - e0z * e1y, e0z * e1x - e0x * e1z, e0x * e1y - e0y * e1x
-            lf = np.sqrt(dot(fx, fy, fz, fx, fy, fz))
+            lf = np.sqrt((fx * fx + fy * fy + fz * fz))
             if not (l0 > 0.0) or not (lf > 1e-300):
                 continue
             tx, ty, tz = e0x / l0, e0y / l0, e0z / l0
@@ -137,13 +134,13 @@ def _compile() -> dict[str, object]:
                 dnx = nrm[ia, 0] - nrm[ib, 0]
                 dny = nrm[ia, 1] - nrm[ib, 1]
                 dnz = nrm[ia, 2] - nrm[ib, 2]
-                u = dot(ex, ey, ez, tx, ty, tz)
-                v = dot(ex, ey, ez, bx, by, bz)
+                u = (ex * tx + ey * ty + ez * tz)
+                v = (ex * bx + ey * by + ez * bz)
                 w00 += u * u
                 w01 += u * v
                 w22 += v * v
-                dnu = dot(dnx, dny, dnz, tx, ty, tz)
-                dnv = dot(dnx, dny, dnz, bx, by, bz)
+                dnu = (dnx * tx + dny * ty + dnz * tz)
+                dnv = (dnx * bx + dny * by + dnz * bz)
                 m0 += dnu * u
                 m1 += dnu * v + dnv * u
                 m2 += dnv * v
@@ -164,7 +161,7 @@ def _compile() -> dict[str, object]:
                 nx, ny, nz = nrm[vi, 0], nrm[vi, 1], nrm[vi, 2]
                 ax, ay, az = pd1[vi, 0], pd1[vi, 1], pd1[vi, 2]
                 cx, cy, cz = pd2[vi, 0], pd2[vi, 1], pd2[vi, 2]
-                ndot = dot(nx, ny, nz, fx, fy, fz)
+                ndot = (nx * fx + ny * fy + nz * fz)
                 if ndot <= -1.0 + 1e-12:
                     rux, ruy, ruz = -ax, -ay, -az
                     rvx, rvy, rvz = -cx, -cy, -cz
@@ -172,15 +169,15 @@ def _compile() -> dict[str, object]:
                     px, py, pz = fx - ndot * nx, fy - ndot * ny, fz - ndot * nz
                     s = 1.0 / (1.0 + ndot)
                     qx, qy, qz = (nx + fx) * s, (ny + fy) * s, (nz + fz) * s
-                    pa = dot(px, py, pz, ax, ay, az)
-                    pc = dot(px, py, pz, cx, cy, cz)
+                    pa = (px * ax + py * ay + pz * az)
+                    pc = (px * cx + py * cy + pz * cz)
                     rux, ruy, ruz = ax - qx * pa, ay - qy * pa, az - qz * pa
                     rvx, rvy, rvz = cx - qx * pc, cy - qy * pc, cz - qz * pc
                 # ... and express II there: II' = R^T II R with R = [[u1 u2] [v1 v2]]
-                u1 = dot(rux, ruy, ruz, tx, ty, tz)
-                v1 = dot(rux, ruy, ruz, bx, by, bz)
-                u2 = dot(rvx, rvy, rvz, tx, ty, tz)
-                v2 = dot(rvx, rvy, rvz, bx, by, bz)
+                u1 = (rux * tx + ruy * ty + ruz * tz)
+                v1 = (rux * bx + ruy * by + ruz * bz)
+                u2 = (rvx * tx + rvy * ty + rvz * tz)
+                v2 = (rvx * bx + rvy * by + rvz * bz)
                 c1 = ce * u1 * u1 + cf * (2.0 * u1 * v1) + cg * v1 * v1
                 c12 = ce * u1 * u2 + cf * (u1 * v2 + u2 * v1) + cg * v1 * v2
                 c2 = ce * u2 * u2 + cf * (2.0 * u2 * v2) + cg * v2 * v2

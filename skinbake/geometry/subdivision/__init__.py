@@ -18,6 +18,9 @@ only new vertex whose old neighbours are exactly a and b), which lets
 per-position values such as curvature follow the refinement (linear
 interpolation along the split edge) without relying on pymeshlab's vertex
 attributes, which only its midpoint filter interpolates.
+
+VCG stores texture coordinates as float32, so wedge UVs come back rounded to
+float32 (about 6e-8 of the UV square: far below a texel).
 """
 
 from __future__ import annotations
@@ -71,7 +74,8 @@ def unique_edges(faces: np.ndarray) -> np.ndarray:
     lo = e.min(axis=1)
     hi = e.max(axis=1)
     n = int(hi.max()) + 1
-    key = np.unique(lo * n + hi)  # 1-D keys: much faster than np.unique(axis=0)
+    key = np.sort(lo * n + hi)  # 1-D keys, sorted: much faster than np.unique(axis=0) or hashing
+    key = key[np.concatenate([[True], key[1:] != key[:-1]])]
     return np.stack([key // n, key % n], axis=1)
 
 
@@ -82,18 +86,23 @@ def edge_parents(faces_out: np.ndarray, n_old: int, n_out: int) -> np.ndarray:
     and b and otherwise only to new vertices. Raises :class:`PipelineError`
     when the output is not such a split.
     """
-    e = unique_edges(faces_out)
-    old_a = e[:, 0] < n_old
-    old_b = e[:, 1] < n_old
-    if np.any(old_a & old_b):
+    f = np.asarray(faces_out, dtype=np.int64)
+    a = f.reshape(-1)
+    b = f[:, [1, 2, 0]].reshape(-1)  # directed face edges a -> b
+    if np.any((a < n_old) & (b < n_old)):
         raise PipelineError("subdivision output keeps an edge between two input vertices: not a uniform 1-to-4 split")
-    mixed = e[old_a & ~old_b]  # (old, new) since e[:, 0] < e[:, 1]
-    order = np.argsort(mixed[:, 1], kind="stable")
-    mixed = mixed[order]
-    counts = np.bincount(mixed[:, 1] - n_old, minlength=n_out - n_old)
-    if len(counts) != n_out - n_old or np.any(counts != 2):
+    mixed = (a < n_old) != (b < n_old)
+    old = np.where(a < n_old, a, b)[mixed]
+    new = np.where(a < n_old, b, a)[mixed] - n_old
+    n_new = n_out - n_old
+    lo = np.full(n_new, np.iinfo(np.int64).max)
+    hi = np.full(n_new, -1, dtype=np.int64)
+    np.minimum.at(lo, new, old)
+    np.maximum.at(hi, new, old)
+    # every new vertex has exactly two distinct old neighbours: its edge's endpoints
+    if np.any(hi < 0) or np.any(lo == hi) or np.any((old != lo[new]) & (old != hi[new])):
         raise PipelineError("subdivision output has a new vertex that is not on exactly one input edge")
-    return mixed[:, 0].reshape(-1, 2)
+    return np.stack([lo, hi], axis=1)
 
 
 def _to_pymeshlab(positions_mm: np.ndarray, faces: np.ndarray, corner_uv: np.ndarray | None):
@@ -164,7 +173,8 @@ def subdivide(
         try:
             filt(iterations=1, threshold=pymeshlab.PercentageValue(0), selected=False, **dict(sch.extra_params))
         except pymeshlab.PyMeshLabException as exc:
-            raise InputError(f"{scheme} subdivision refused the mesh (iteration {it + 1}): {exc}") from None
+            detail = " ".join(str(exc).split())  # pymeshlab's message spans lines
+            raise InputError(f"{scheme} subdivision refused the mesh (iteration {it + 1}): {detail}") from None
         m = ms.current_mesh()
         out_faces = np.asarray(m.face_matrix(), dtype=np.int64)
         n_v_out = m.vertex_number()

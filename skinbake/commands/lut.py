@@ -1,0 +1,119 @@
+"""``skinbake lut``: bake one pre-integrated LUT to a file, without a character folder.
+
+    skinbake lut --profile sum_of_gaussians -o lut.exr
+    skinbake lut --profile dipole:skin1 --size 512 512 --curvature-range 0.01 1 --quality high -o lut.png
+    skinbake lut --kind penumbra --profile normalized_diffusion:skin1 --width-range 8 100 -o shadow.exr
+    skinbake lut --config character/skinbake.toml -o lut.exr     (the character's [profile])
+
+The format follows the extension (``.exr``: half float unless ``--format``,
+``.png``: 16-bit unless ``--format png8``); axes, ranges and encoding are
+written into the file's metadata (``skinbake:*`` attributes).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from skinbake.errors import ParameterError
+
+NAME = "lut"
+HELP = "bake a pre-integrated skin LUT (curvature or shadow penumbra) from a diffusion profile"
+DESCRIPTION = __doc__
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from skinbake.lut import QUALITY_LEVELS
+    from skinbake.profiles import profile_names
+
+    p.add_argument("--profile", default="sum_of_gaussians", metavar="NAME",
+                   help="MODEL or MODEL:PRESET; one of: " + ", ".join(profile_names()))
+    p.add_argument("--config", type=Path, default=None, help="take [profile] (and [lut]/[penumbra]) from this skinbake.toml")
+    p.add_argument("--kind", choices=("curvature", "penumbra"), default="curvature")
+    p.add_argument("--size", nargs=2, type=int, metavar=("W", "H"), default=None, help="texels (default 256 256)")
+    p.add_argument("--curvature-range", nargs=2, type=float, metavar=("LO", "HI"), default=None,
+                   help="curvature 1/mm at v = 0 and v = 1 (default 0.01 1.0 = radii 100 to 1 mm)")
+    p.add_argument("--width-range", nargs=2, type=float, metavar=("LO", "HI"), default=None,
+                   help="penumbra widths in mm (default 8 100)")
+    p.add_argument("--sharpening", type=float, default=None, help="penumbra sharpening (default 10)")
+    p.add_argument("--quality", choices=tuple(QUALITY_LEVELS), default=None, help="quadrature level (default: default)")
+    p.add_argument("--format", choices=("exr-half", "exr-float", "png16", "png8"), default=None,
+                   help="file format (default from the extension: exr-half or png16)")
+    p.add_argument("--delta", action="store_true",
+                   help="curvature only: store the FaceWorks delta encoding clamp(2 (D - sat(N.L)) + 0.5)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="output file (.exr or .png)")
+
+
+def _format_for(path: Path, fmt: str | None) -> str:
+    ext = path.suffix.lower()
+    if fmt is None:
+        if ext == ".exr":
+            return "exr-half"
+        if ext == ".png":
+            return "png16"
+        raise ParameterError(f"-o {path}: unknown extension {ext or '(none)'!r}; valid: .exr, .png")
+    if (ext == ".exr") != fmt.startswith("exr"):
+        raise ParameterError(f"-o {path}: format {fmt} needs the extension {'.exr' if fmt.startswith('exr') else '.png'}")
+    return fmt
+
+
+def run(args: argparse.Namespace) -> int:
+    from skinbake.io.images import write_image
+    from skinbake.lut import curvature_lut, curvature_lut_axes, encode_delta, penumbra_lut
+    from skinbake.passes.lut_curvature import LutSettings, lut_data
+    from skinbake.passes.lut_penumbra import PenumbraSettings, penumbra_data
+    from skinbake.profiles import make_profile, parse_profile_name
+
+    fmt = _format_for(args.output, args.format)
+    lut_s, pen_s = LutSettings(), PenumbraSettings()
+    if args.config is not None:
+        from skinbake.pipeline.config import load_config
+
+        cfg = load_config(args.config)
+        profile_cfg = cfg.profile.model_dump(mode="json")
+        lut_s = cfg.section("lut") if isinstance(cfg.section("lut"), LutSettings) else lut_s
+        pen_s = cfg.section("penumbra") if isinstance(cfg.section("penumbra"), PenumbraSettings) else pen_s
+    else:
+        profile_cfg = parse_profile_name(args.profile)
+    profile = make_profile(profile_cfg)
+    if args.delta and args.kind != "curvature":
+        raise ParameterError("--delta: the FaceWorks delta encoding applies to the curvature LUT only")
+    size = tuple(args.size) if args.size else None
+    if args.kind == "curvature":
+        upd = {k: v for k, v in {"size": size, "quality": args.quality,
+                                  "curvature_range_per_mm": tuple(args.curvature_range) if args.curvature_range else None
+                                  }.items() if v is not None}
+        s = _settings(LutSettings, lut_s, upd)
+        lut = curvature_lut(profile, s.size, s.curvature_range_per_mm, quality=s.quality)
+        data = lut_data(s, profile_cfg, profile.model)
+        if args.delta:
+            nl, _ = curvature_lut_axes(s.size, s.curvature_range_per_mm)
+            lut, clipped = encode_delta(lut, nl)
+            data.update(encoding_formula="E = clamp(2 (D - sat(N.L)) + 0.5, 0, 1); D = sat(N.L) + (E - 0.5) / 2",
+                        clipped_fraction=clipped)
+    else:
+        upd = {k: v for k, v in {"size": size, "quality": args.quality, "sharpening": args.sharpening,
+                                  "width_range_mm": tuple(args.width_range) if args.width_range else None
+                                  }.items() if v is not None}
+        s = _settings(PenumbraSettings, pen_s, upd)
+        lut = penumbra_lut(profile, s.size, s.width_range_mm, v_axis=s.v_axis, sharpening=s.sharpening,
+                           quality=s.quality)
+        data = penumbra_data(s, profile_cfg, profile.model)
+    write_image(args.output, lut, fmt=fmt, encoding="linear",
+                metadata={"output": f"lut_{args.kind}", "data": data})
+    print(f"wrote {args.output} ({s.size[0]}x{s.size[1]}, {fmt}, profile {profile.model}, quality {s.quality})")
+    return 0
+
+
+def _settings(model, base, updates: dict):
+    """``base`` with ``updates`` applied and validated (errors name the command-line option)."""
+    from pydantic import ValidationError
+
+    options = {"size": "--size", "quality": "--quality", "curvature_range_per_mm": "--curvature-range",
+               "width_range_mm": "--width-range", "sharpening": "--sharpening"}
+    try:
+        return model.model_validate({**base.model_dump(), **updates})
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = str(err["loc"][0]) if err["loc"] else "?"
+        raise ParameterError(f"{options.get(key, key)}: {err['msg']}") from None

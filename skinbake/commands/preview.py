@@ -1,0 +1,79 @@
+"""``skinbake preview OUT``: render the character with its baked assets beside plain Lambert."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from skinbake.errors import ParameterError
+
+NAME = "preview"
+HELP = "render the bake (skin shading with the baked assets) beside plain Lambert, to a PNG"
+
+#: Key light when neither the command line nor the config gives one: upper right, in front.
+DEFAULT_KEY_LIGHT = (0.55, 0.35, 0.75)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("out", type=Path, help="bake output folder (holds manifest.json)")
+    p.add_argument("-o", "--output", type=Path, default=None, help="PNG to write (default OUT/preview.png)")
+    p.add_argument("--light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+                   help="direction towards the key light, world space (default: the config's key light)")
+    p.add_argument("--back-light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+                   help="direction towards an optional back light (shows translucency through thin parts)")
+    p.add_argument("--light-intensity", type=float, default=1.0, help="key light intensity (default 1)")
+    p.add_argument("--back-intensity", type=float, default=1.5, help="back light intensity (default 1.5)")
+    p.add_argument("--camera", type=float, nargs=3, metavar=("X", "Y", "Z"), default=(0.0, 0.0, 1.0),
+                   help="direction from the mesh centre towards the camera (default +Z, the glTF front)")
+    p.add_argument("--up", type=float, nargs=3, metavar=("X", "Y", "Z"), default=(0.0, 1.0, 0.0))
+    p.add_argument("--fov", type=float, default=30.0, help="vertical field of view, degrees")
+    p.add_argument("--zoom", type=float, default=1.0, help="> 1 moves the camera closer")
+    p.add_argument("--size", type=int, default=512, help="height (and width) of each view in pixels")
+    p.add_argument("--exposure", type=float, default=1.0)
+    p.add_argument("--ambient", type=float, default=0.03, help="uniform ambient light (both views)")
+
+
+def _key_light(config_lights: list[dict], override) -> tuple[float, float, float]:
+    if override is not None:
+        return tuple(override)
+    for light in config_lights:
+        if light.get("role", "key") == "key" and "direction" in light:
+            return tuple(light["direction"])
+    return DEFAULT_KEY_LIGHT
+
+
+def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, back_light=None,
+                   light_intensity: float = 1.0, back_intensity: float = 1.5, camera=(0.0, 0.0, 1.0),
+                   up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,
+                   ambient: float = 0.03) -> list[str]:
+    """Render and write the side-by-side PNG; returns the notes (assets used or missing)."""
+    from skinbake.io.images import write_image
+    from skinbake.preview.assets import load_preview_assets
+    from skinbake.preview.camera import frame_mesh
+    from skinbake.preview.render import compose_side_by_side, render_preview
+    from skinbake.shading.skin_model import Light
+
+    if size < 8 or size > 8192:
+        raise ParameterError(f"--size must be 8..8192 pixels; got {size}")
+    assets = load_preview_assets(out_dir)
+    lights = [Light(_key_light(assets.config_lights, light), (light_intensity,) * 3)]
+    if back_light is not None:
+        lights.append(Light(tuple(back_light), (back_intensity,) * 3))
+    cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom)
+    render = render_preview(assets, lights, size=(size, size), camera=cam, ambient=ambient)
+    write_image(Path(output), compose_side_by_side(render, exposure=exposure), fmt="png8", encoding="srgb")
+    return render.notes
+
+
+def run(args: argparse.Namespace) -> int:
+    output = args.output or (args.out / "preview.png")
+    if output.suffix.lower() != ".png":
+        raise ParameterError(f"-o {output}: the preview is written as PNG; use a .png name")
+    notes = render_to_file(args.out, output, size=args.size, light=args.light, back_light=args.back_light,
+                           light_intensity=args.light_intensity, back_intensity=args.back_intensity,
+                           camera=args.camera, up=args.up, fov=args.fov, zoom=args.zoom,
+                           exposure=args.exposure, ambient=args.ambient)
+    for n in notes:
+        print(f"  {n}")
+    print(f"wrote {output}")
+    return 0

@@ -1,0 +1,56 @@
+"""``skinbake validate CHARACTER [--output OUT]``: findings about a character and its bake.
+
+Exit status: 0 no errors; 1 errors (or warnings with ``--warnings-as-errors``);
+2 validation itself could not run (no such folder, a check crashed, the
+report could not be written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+NAME = "validate"
+HELP = "check a character folder (and its bake output) and report findings with stable codes"
+DESCRIPTION = (
+    "Validate a character folder: config schema, textures, mesh and UVs; with --output, the bake output "
+    "folder too (complete, consistent with manifest.json, up to date, LUTs, blur weights, crack-free mesh). "
+    "Exit 0 without errors, 1 with errors, 2 when validation could not run."
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("character", type=Path, help="character folder (holds skinbake.toml)")
+    p.add_argument("--output", type=Path, default=None, metavar="OUT_DIR", help="bake output folder to check too")
+    p.add_argument("--format", choices=("text", "json", "junit"), default="text", help="report format")
+    p.add_argument("--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
+    p.add_argument("-o", "--report", type=Path, default=None, metavar="REPORT_FILE",
+                   help="write the report to this file instead of stdout")
+    p.add_argument("-v", "--verbose", action="store_true", help="text format: list info findings too")
+
+
+def run(args: argparse.Namespace) -> int:
+    from skinbake.errors import SkinbakeError
+    from skinbake.io.atomic import write_text_atomic
+    from skinbake.validate import validate_character
+    from skinbake.validate.reporters import render
+
+    try:
+        report = validate_character(args.character, args.output)
+    except SkinbakeError as exc:
+        print(f"skinbake: error: validation could not run: {exc}", file=sys.stderr)
+        return 2
+    text = render(report, args.format, warnings_as_errors=args.warnings_as_errors, verbose=args.verbose)
+    if args.report is not None:
+        try:
+            args.report.parent.mkdir(parents=True, exist_ok=True)
+            write_text_atomic(args.report, text)
+        except OSError as exc:
+            print(f"skinbake: error: cannot write report {args.report}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        if args.format != "text":
+            print(render(report, "text", warnings_as_errors=args.warnings_as_errors), end="", file=sys.stderr)
+    else:
+        sys.stdout.write(text)
+    return report.exit_code(warnings_as_errors=args.warnings_as_errors)

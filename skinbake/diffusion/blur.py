@@ -1,0 +1,255 @@
+"""Chart-safe, stretch-corrected Gaussian blur in millimetres: the texture-space diffusion entry points.
+
+d'Eon and Luebke 2007, "Advanced techniques for realistic real-time skin
+rendering", GPU Gems 3 ch. 14, section 14.4: irradiance (here the linear
+albedo or a supplied lighting map) is blurred in UV space with each Gaussian
+of the profile's sum-of-Gaussians fit, the Gaussian's width given in
+millimetres on the surface and converted to texels by a stretch map. A 2D
+Gaussian is separable, so each blur is a pass along U (texel rows) with the
+local ``stretch[..., 0]`` followed by a pass along V (columns) with
+``stretch[..., 1]``.
+
+| entry | input | output |
+| --- | --- | --- |
+| :func:`blur_mm` | image (H, W, C) float, sigma_mm float or (C,), stretch (H, W, 2) mm/texel, mask (H, W) bool | (H, W, C) float32 |
+| :func:`blur_stack` | image, variances_mm2 (M,) or (M, C), stretch, mask | list of M (H, W, C) float32 |
+
+Methods (registry :data:`METHODS`), chosen by quality level (:data:`QUALITY_LEVELS`):
+
+| method | module | cost per texel | kernel error (L2, relative) |
+| --- | --- | --- | --- |
+| ``iir_vyv3`` | :mod:`.iir_young_van_vliet`, order 3 | constant | 1.3e-2 |
+| ``iir_vyv5`` | :mod:`.iir_young_van_vliet`, order 5 | constant | 1.3e-3 |
+| ``fir`` | :mod:`.fir_truncated`, 4 sigma | ~ sigma | truncation 3e-4 |
+| ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma | ~ sigma | 2e-8 |
+| ``fft`` | :mod:`.fft_gaussian` (uniform stretch per chart) | ~ log(size) | exact discrete Gaussian |
+
+Every method is chart-safe (no texel outside ``mask``, nor of another chart
+across a gap, contributes: normalised convolution over each chart run) and
+uses Lindeberg's discrete Gaussian wherever the local sigma is below
+:data:`~skinbake.diffusion.discrete_gaussian.SIGMA_SWITCH_TEXELS` (exact
+variance for sub-texel sigmas such as the first skin Gaussian).
+
+Texels outside ``mask`` are returned unchanged (the bake pass pads them).
+Local sigmas are capped at twice the image size (a wider blur of a finite
+chart is its mean); a stretch of +inf gives no blur there, 0 the widest blur,
+and NaN or negative stretch is replaced by the median valid stretch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS
+from skinbake.errors import ParameterError, check_choice
+
+
+@dataclass(frozen=True)
+class Method:
+    """A blur method: ``run(image, sigma_mm (C,), spacing_u, spacing_v, mask) -> image``."""
+
+    name: str
+    description: str
+    run: Callable[..., np.ndarray]
+
+
+def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
+    """A method running one pass along U (rows) then one along V (columns)."""
+
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spu: np.ndarray, spv: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        from skinbake.diffusion import discrete_gaussian as dg
+        from skinbake.diffusion import iir_young_van_vliet as iir
+        from skinbake.diffusion import separable as sep
+
+        coef = iir.coefficient_table(order)
+        table = dg.table()
+        with np.errstate(divide="ignore"):
+            lsig = np.log(sigma_mm)
+        tmp = np.empty_like(img)
+        out = np.empty_like(img)
+        for spacing, driver, dst, src in ((spu, sep.pass_rows, tmp, img), (spv, sep.pass_cols, out, tmp)):
+            vary = int(spacing.shape != (1, 1))
+            with np.errstate(divide="ignore"):
+                lsp = np.log(spacing).astype(np.float32)
+            pass_mode = mode
+            if mode == sep.MODE_IIR and not vary:
+                # every channel narrower than the switch: the exact small-sigma FIR alone
+                sig_t = sigma_mm / spacing[0, 0] if spacing[0, 0] > 0 else np.full_like(sigma_mm, np.inf)
+                if np.all(sig_t < SIGMA_SWITCH_TEXELS):
+                    pass_mode = sep.MODE_FIR
+            driver(pass_mode, src, mask, lsp, vary, lsig, coef, float(truncate), table, dst)
+        return out
+
+    return run
+
+
+def _fft(img, sigma_mm, spu, spv, mask):
+    from skinbake.diffusion.fft_gaussian import fft_blur
+
+    return fft_blur(img, sigma_mm, spu, spv, mask)
+
+
+METHODS: dict[str, Method] = {}
+
+
+def _register() -> None:
+    from skinbake.diffusion.separable import MODE_FIR, MODE_IIR
+
+    METHODS["iir_vyv3"] = Method("iir_vyv3", "recursive Gaussian, order 3 (Young and van Vliet 1995)",
+                                 _separable(MODE_IIR, order=3))
+    METHODS["iir_vyv5"] = Method("iir_vyv5", "recursive Gaussian, order 5 (van Vliet, Young and Verbeek 1998)",
+                                 _separable(MODE_IIR, order=5))
+    METHODS["fir"] = Method("fir", "truncated separable FIR, 4 sigma", _separable(MODE_FIR, truncate=4.0))
+    METHODS["fir_wide"] = Method("fir_wide", "truncated separable FIR, 6 sigma", _separable(MODE_FIR, truncate=6.0))
+    METHODS["fft"] = Method("fft", "FFT per chart, uniform stretch per chart (its median)", _fft)
+
+
+_register()
+
+#: Quality level -> method. ``default`` is the level the speed targets are stated at.
+QUALITY_LEVELS: dict[str, str] = {
+    "draft": "iir_vyv3",
+    "default": "iir_vyv5",
+    "high": "fir",
+    "reference": "fir_wide",
+}
+
+
+def method_for(quality: str) -> str:
+    """The method name of a quality level, or the method itself when ``quality`` names one."""
+    if quality in METHODS:
+        return quality
+    check_choice("blur quality", quality, sorted(QUALITY_LEVELS) + sorted(METHODS))
+    return QUALITY_LEVELS[quality]
+
+
+def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> np.ndarray:
+    """float32 (H, W) spacing, or (1, 1) when uniform over the mask."""
+    sp = np.asarray(spacing, dtype=np.float32)
+    valid = mask & np.isfinite(sp) & (sp >= 0)
+    valid_inf = mask & (sp == np.inf)
+    usable = valid | valid_inf
+    if mask.any() and not usable[mask].all():
+        good = sp[valid & (sp > 0)]
+        if good.size == 0:
+            raise ParameterError(f"stretch along {axis_name} has no finite positive value inside the mask")
+        sp = np.where(usable, sp, np.float32(np.median(good)))
+    inside = sp[mask] if mask.any() else sp.reshape(-1)[:1]
+    if inside.size and np.all(inside == inside[0]):
+        return np.array([[inside[0]]], dtype=np.float32)
+    return np.ascontiguousarray(sp)
+
+
+def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.ndarray) -> tuple:
+    img = np.asarray(image)
+    if img.ndim == 2:
+        img = img[..., None]
+    if img.ndim != 3 or img.shape[0] < 1 or img.shape[1] < 1 or img.shape[2] < 1:
+        raise ParameterError(f"image must be (H, W, C); got shape {np.shape(image)}")
+    if not np.issubdtype(img.dtype, np.number) or np.issubdtype(img.dtype, np.complexfloating):
+        raise ParameterError(f"image must be real numbers; got dtype {img.dtype}")
+    if np.issubdtype(img.dtype, np.integer):
+        raise ParameterError(
+            f"image dtype {img.dtype} is integer: decode it to linear float first "
+            "(skinbake.io.images.read_image does)")
+    img = np.ascontiguousarray(img, dtype=np.float32)
+    if not np.isfinite(img).all():
+        bad = np.argwhere(~np.isfinite(img))[0]
+        raise ParameterError(f"image has a non-finite value at texel (x={bad[1]}, y={bad[0]}) channel {bad[2]}")
+    h, w = img.shape[:2]
+    st = np.asarray(stretch_mm_per_texel)
+    if st.shape != (h, w, 2):
+        raise ParameterError(f"stretch_mm_per_texel must be (H, W, 2) = ({h}, {w}, 2); got {st.shape}")
+    m = np.asarray(mask)
+    if m.shape != (h, w):
+        raise ParameterError(f"mask must be (H, W) = ({h}, {w}); got {m.shape}")
+    return img, st, np.ascontiguousarray(m, dtype=bool)
+
+
+def _sigmas(sigma_mm: float | Sequence[float] | np.ndarray, channels: int) -> np.ndarray:
+    s = np.asarray(sigma_mm, dtype=np.float64).reshape(-1)
+    if s.size == 1:
+        s = np.repeat(s, channels)
+    if s.size != channels:
+        raise ParameterError(f"sigma_mm must be one value or one per channel ({channels}); got {s.size}")
+    if not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ParameterError(f"sigma_mm must be finite and >= 0; got {s.tolist()}")
+    return s
+
+
+def blur_mm(
+    image: np.ndarray,
+    sigma_mm: float | Sequence[float] | np.ndarray,
+    stretch_mm_per_texel: np.ndarray,
+    mask: np.ndarray,
+    *,
+    quality: str = "default",
+) -> np.ndarray:
+    """Gaussian blur of standard deviation ``sigma_mm`` millimetres on the surface.
+
+    image : (H, W, C) or (H, W) linear float (any float dtype; HDR allowed)
+    sigma_mm : one sigma or one per channel, mm, >= 0 (0 = unchanged)
+    stretch_mm_per_texel : (H, W, 2) mm per texel along U (x) and V (y)
+    mask : (H, W) bool, True inside charts
+    quality : a level of :data:`QUALITY_LEVELS` or a method of :data:`METHODS`
+    Returns (H, W, C) float32 (or (H, W) for a 2D image), finite.
+    """
+    squeeze = np.ndim(image) == 2
+    img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
+    method = METHODS[method_for(quality)]
+    sig = _sigmas(sigma_mm, img.shape[2])
+    if not m.any() or np.all(sig == 0):
+        out = img.copy()
+    else:
+        spu = _sanitize_spacing(st[..., 0], m, "U")
+        spv = _sanitize_spacing(st[..., 1], m, "V")
+        out = method.run(img, sig, spu, spv, m)
+    if not np.isfinite(out).all():  # pragma: no cover - guarded by construction
+        raise ParameterError("blur produced non-finite values; check the stretch map")
+    return out[..., 0] if squeeze else out
+
+
+def blur_stack(
+    image: np.ndarray,
+    variances_mm2: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
+    stretch_mm_per_texel: np.ndarray,
+    mask: np.ndarray,
+    *,
+    quality: str = "default",
+    incremental: bool = False,
+) -> list[np.ndarray]:
+    """The M blurred maps of a sum-of-Gaussians profile (GPU Gems 3 sec. 14.4.2).
+
+    variances_mm2 : (M,) or (M, C) Gaussian variances in mm^2, ascending per channel.
+    incremental : compose each map from the previous one with the variance
+        difference ``v_i - v_(i-1)`` (Gaussians compose by adding variances,
+        d'Eon and Luebke 2007 sec. 14.4.2); exact for the discrete Gaussian
+        away from borders, it makes the FIR levels cheaper (narrower kernels)
+        but compounds the recursive filters' error and renormalises at borders
+        once per step. Default: every map from the input.
+    Returns M arrays (H, W, C) float32.
+    """
+    img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
+    v = np.asarray(variances_mm2, dtype=np.float64)
+    if v.ndim == 1:
+        v = np.repeat(v[:, None], img.shape[2], axis=1)
+    if v.ndim != 2 or v.shape[1] != img.shape[2] or v.shape[0] < 1:
+        raise ParameterError(f"variances_mm2 must be (M,) or (M, {img.shape[2]}); got {np.shape(variances_mm2)}")
+    if not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise ParameterError(f"variances_mm2 must be finite and >= 0; got {v.tolist()}")
+    if incremental and np.any(np.diff(v, axis=0) < 0):
+        raise ParameterError("incremental composition needs variances ascending per channel")
+    out: list[np.ndarray] = []
+    prev = img
+    prev_v = np.zeros(img.shape[2])
+    for row in v:
+        if incremental:
+            res = blur_mm(prev, np.sqrt(np.maximum(row - prev_v, 0.0)), st, m, quality=quality)
+            prev, prev_v = res, row
+        else:
+            res = blur_mm(img, np.sqrt(row), st, m, quality=quality)
+        out.append(res)
+    return out

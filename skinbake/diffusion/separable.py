@@ -1,0 +1,104 @@
+"""Drivers of the 1D kernels over an (H, W, C) image: one pass along rows or columns.
+
+A 2D Gaussian is the product of two 1D Gaussians, so a blur is a pass along
+texel rows (U, with the stretch along U) followed by a pass along columns (V).
+Both passes give the kernels the same block layout, ``x (N, J)`` filtered
+along axis 0 with ``J = L C`` contiguous lanes (``L`` lines of ``C``
+channels), so their inner loops run over contiguous memory:
+
+- columns: a block of ``COL_BLOCK`` image columns is already in that layout;
+- rows: a block of ``ROW_BLOCK`` image rows is transposed into a buffer that
+  stays in cache, filtered, and transposed back.
+
+Blocks are processed in parallel (numba ``prange``). A block wholly inside the
+mask takes the kernels' fast path (no per-texel mask work).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from skinbake.diffusion.fir_truncated import fir_block
+from skinbake.diffusion.iir_young_van_vliet import iir_block
+
+ROW_BLOCK = 16
+COL_BLOCK = 64
+
+MODE_IIR = 0
+MODE_FIR = 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, truncate: float, table, out) -> None:
+    full = True
+    nn, ll = m.shape
+    for n in range(nn):
+        for l in range(ll):
+            if not m[n, l]:
+                full = False
+                break
+        if not full:
+            break
+    if mode == MODE_IIR:
+        iir_block(x, m, cc, full, vary, lsp, lsig, coef, table, out)
+    else:
+        fir_block(x, m, cc, full, vary, lsp, lsig, truncate, table, out)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def pass_rows(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
+    """Filter along axis 1 of ``src (H, W, C)`` into ``dst``; ``lsp`` (H, W) or (1, 1) log mm/texel."""
+    hh, ww, cc = src.shape
+    nblocks = (hh + ROW_BLOCK - 1) // ROW_BLOCK
+    for b in numba.prange(nblocks):
+        y0 = b * ROW_BLOCK
+        y1 = min(hh, y0 + ROW_BLOCK)
+        ll = y1 - y0
+        xb = np.empty((ww, ll * cc), dtype=np.float32)
+        ob = np.empty((ww, ll * cc), dtype=np.float32)
+        mb = np.empty((ww, ll), dtype=np.bool_)
+        lb = np.empty((ww if vary else 1, ll if vary else 1), dtype=np.float32)
+        for r in range(ll):
+            for xx in range(ww):
+                mb[xx, r] = mask[y0 + r, xx]
+                for c in range(cc):
+                    xb[xx, r * cc + c] = src[y0 + r, xx, c]
+        if vary:
+            for r in range(ll):
+                for xx in range(ww):
+                    lb[xx, r] = lsp[y0 + r, xx]
+        else:
+            lb[0, 0] = lsp[0, 0]
+        _block(mode, xb, mb, cc, vary, lb, lsig, coef, truncate, table, ob)
+        for r in range(ll):
+            for xx in range(ww):
+                for c in range(cc):
+                    dst[y0 + r, xx, c] = ob[xx, r * cc + c]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def pass_cols(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
+    """Filter along axis 0 of ``src (H, W, C)`` into ``dst`` (column blocks copied to contiguous buffers)."""
+    hh, ww, cc = src.shape
+    s2 = src.reshape(hh, ww * cc)
+    d2 = dst.reshape(hh, ww * cc)
+    nblocks = (ww + COL_BLOCK - 1) // COL_BLOCK
+    for b in numba.prange(nblocks):
+        x0 = b * COL_BLOCK
+        x1 = min(ww, x0 + COL_BLOCK)
+        ll = x1 - x0
+        # contiguous copies: the kernels vectorise only on contiguous rows
+        xb = np.empty((hh, ll * cc), dtype=np.float32)
+        ob = np.empty((hh, ll * cc), dtype=np.float32)
+        mb = np.empty((hh, ll), dtype=np.bool_)
+        for y in range(hh):
+            for j in range(ll * cc):
+                xb[y, j] = s2[y, x0 * cc + j]
+            for l in range(ll):
+                mb[y, l] = mask[y, x0 + l]
+        lb = np.ascontiguousarray(lsp[:, x0:x1]) if vary else lsp[0:1, 0:1].copy()
+        _block(mode, xb, mb, cc, vary, lb, lsig, coef, truncate, table, ob)
+        for y in range(hh):
+            for j in range(ll * cc):
+                d2[y, x0 * cc + j] = ob[y, j]

@@ -1,0 +1,109 @@
+"""Quality levels and the cumulative quadrature both pre-integrated LUTs use.
+
+Both LUT integrals have kinks (``saturate(cos)`` at the terminator, the ends
+of a penumbra ramp) whose positions depend on the texel, and a weight that can
+be far narrower than the domain (a 0.08 mm Gaussian on a 300 mm ring). A
+fixed grid is slow to converge on both. Instead every LUT row is split into
+panels at
+
+- every kink position the row's texels need (so no panel contains a kink),
+- ``panels_per_octave`` geometric breakpoints over the profile's scales
+  (so every panel is small relative to the weight's local structure),
+
+each panel is integrated with ``order``-point Gauss-Legendre, and the running
+sums give the integrals from the row start to *every* breakpoint at once.
+A texel's value is then a combination of these cumulative integrals at its
+own kink positions: O(1) per texel after O(panels x order) per row.
+
+| level | Gauss-Legendre order | panels per octave |
+| --- | --- | --- |
+| draft | 1 (midpoint) | 1 |
+| default | 2 | 2 |
+| high | 3 | 4 |
+| reference | 6 | 8 |
+
+``skinbake bench lut`` measures the error of each level against an adaptive
+Gauss-Kronrod reference; "default" is the cheapest level measured under
+1e-4 max error for a 256 x 256 table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from skinbake.errors import check_choice
+
+
+@dataclass(frozen=True)
+class QuadratureLevel:
+    name: str
+    order: int
+    panels_per_octave: int
+
+
+QUALITY_LEVELS: dict[str, QuadratureLevel] = {
+    "draft": QuadratureLevel("draft", 1, 1),
+    "default": QuadratureLevel("default", 2, 2),
+    "high": QuadratureLevel("high", 3, 4),
+    "reference": QuadratureLevel("reference", 6, 8),
+}
+DEFAULT_QUALITY = "default"
+
+
+def quality_level(name: str) -> QuadratureLevel:
+    return QUALITY_LEVELS[check_choice("LUT quality", name, QUALITY_LEVELS)]
+
+
+@lru_cache(maxsize=16)
+def gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes on [-1, 1] and weights of the ``order``-point Gauss-Legendre rule."""
+    return np.polynomial.legendre.leggauss(order)
+
+
+def profile_breakpoints(lo_mm: float, hi_mm: float, panels_per_octave: int) -> np.ndarray:
+    """Geometric breakpoints from ``lo`` to ``hi`` (mm), ``panels_per_octave`` per doubling."""
+    n = max(1, int(np.ceil(np.log2(max(hi_mm / lo_mm, 2.0)) * panels_per_octave)))
+    return np.geomspace(lo_mm, hi_mm, n + 1)
+
+
+def cumulative_integrals(
+    breaks: np.ndarray,
+    integrand: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    level: QuadratureLevel,
+    *,
+    support: np.ndarray | None = None,
+) -> np.ndarray:
+    """Integrals from each row's smallest breakpoint to every breakpoint.
+
+    breaks : (H, B) breakpoints per row, any order, finite.
+    integrand : ``f(x, row)`` for nodes ``x`` (M,) of rows ``row`` (M,) -> ``(M, F)``,
+        smooth between breakpoints.
+    support : optional (H,): the integrand of row h is 0 (negligible) beyond
+        ``support[h]``; panels starting there are not evaluated.
+    Returns ``(H, B, F)``: ``out[h, b] = int_{min(breaks[h])}^{breaks[h, b]} f dx``.
+    """
+    h, nb = breaks.shape
+    order = np.argsort(breaks, axis=1, kind="stable")
+    b = np.take_along_axis(breaks, order, axis=1)
+    xi, wi = gauss_legendre(level.order)
+    half = 0.5 * (b[:, 1:] - b[:, :-1])                              # (H, B-1)
+    live = half > 0
+    if support is not None:
+        live &= b[:, :-1] < np.asarray(support, dtype=np.float64)[:, None]
+    rows, cols = np.nonzero(live)
+    hl = half[rows, cols]
+    x = (b[rows, cols] + hl)[:, None] + hl[:, None] * xi              # (M, m) Gauss-Legendre nodes
+    f = integrand(x.ravel(), np.repeat(rows, level.order))
+    nf = f.shape[-1]
+    sums = np.einsum("pmf,m->pf", f.reshape(-1, level.order, nf), wi) * hl[:, None]
+    panel = np.zeros((h, nb - 1, nf))
+    panel[rows, cols] = sums
+    cum_sorted = np.zeros((h, nb, nf))
+    np.cumsum(panel, axis=1, out=cum_sorted[:, 1:])
+    out = np.empty_like(cum_sorted)
+    np.put_along_axis(out, order[..., None], cum_sorted, axis=1)
+    return out

@@ -1,0 +1,178 @@
+"""Pre-integrated shadow penumbrae (Penner and Borshukov 2011).
+
+Penner, E. and Borshukov, G., "Pre-Integrated Skin Shading", GPU Pro 2,
+2011, section 1.4 (scattering into the penumbra of a soft shadow); the
+parameterisation follows NVIDIA FaceWorks' ``GFSDK_FaceWorks_GenerateShadowLUT``
+(penumbra width axis, ``shadow_sharpening``).
+
+Model. A filtered shadow map gives a shadow value ``p`` in [0, 1] across a
+penumbra of world-space width ``w`` (mm). The filter's transfer function is
+taken to be ``smoothstep``, so ``p`` is read as the position
+``q = smoothstep^-1(p)`` across the penumbra (exact inverse:
+``q = 1/2 - sin(asin(1 - 2p) / 3)``). The true shadow is ``sharpening``
+times narrower (``L = w / sharpening``, centred on the filter's penumbra):
+at an offset ``t`` (mm) across the edge it is
+``shadow(t) = smoothstep(clamp((t - t_lo) / L, 0, 1))`` with
+``t_lo = w (1/2 - q) - L/2``. Light scattered under the skin blurs that
+edge with the profile's line spread (the edge is straight)::
+
+    LUT(p, w) = int shadow(t) P(t) dt
+
+with the profile normalised to a total reflectance of 1 per channel. A
+zero-width profile gives ``smoothstep(clamp(sharpening (q - 1/2) + 1/2))``
+(= ``p`` with no sharpening); values lie in [0, 1] and are non-decreasing
+in ``p``.
+
+Evaluation (derived here): with ``u = t - t_lo`` and the moments
+``M_j = int t^j P dt`` over ``[t_lo, t_lo + L]``,
+``int (3u^2/L^2 - 2u^3/L^3) P dt =
+3/L^2 (M2 - 2 a M1 + a^2 M0) - 2/L^3 (M3 - 3 a M2 + 3 a^2 M1 - a^3 M0)``
+(``a = t_lo``), plus ``int_{t_lo+L} P dt`` for the lit side. The moments of
+all texels of a row come from one set of cumulative integrals over
+``[-T, T]`` (T = the profile's extent); the mass beyond ``+-T`` (exactly
+``1 - int_{-T}^{T} P``) is given the shadow value at ``+-T``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from skinbake.errors import ParameterError, check_choice
+from skinbake.lut._axes import check_range, check_size, u_centres, v_centres
+from skinbake.lut._quadrature import DEFAULT_QUALITY, cumulative_integrals, profile_breakpoints, quality_level
+from skinbake.profiles._base import DiffusionProfile
+
+#: FaceWorks' shadow LUT defaults: penumbra width 8 to 100 mm, sharpening 10.
+DEFAULT_WIDTH_RANGE_MM = (8.0, 100.0)
+DEFAULT_SHARPENING = 10.0
+V_AXES = ("inverse_width", "width")
+_CHUNK_ELEMENTS = 3_000_000
+
+
+def smoothstep_inverse(p: np.ndarray) -> np.ndarray:
+    """``q`` with ``3q^2 - 2q^3 = p`` on [0, 1]: ``q = 1/2 - sin(asin(1 - 2p) / 3)``."""
+    p = np.clip(np.asarray(p, dtype=np.float64), 0.0, 1.0)
+    return 0.5 - np.sin(np.arcsin(1.0 - 2.0 * p) / 3.0)
+
+
+def sharpened_shadow(sigma: np.ndarray) -> np.ndarray:
+    """``smoothstep(clamp(sigma, 0, 1))``."""
+    s = np.clip(sigma, 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def _check_sharpening(sharpening: float) -> float:
+    try:
+        k = float(sharpening)
+    except (TypeError, ValueError):
+        raise ParameterError(f"sharpening: expected a number >= 1, got {sharpening!r}") from None
+    if not np.isfinite(k) or k < 1.0:
+        raise ParameterError(f"sharpening: expected a number >= 1, got {sharpening!r}")
+    return k
+
+
+def preintegrate_penumbra(
+    profile: DiffusionProfile,
+    shadow: Any,
+    width_mm: Any,
+    *,
+    sharpening: float = DEFAULT_SHARPENING,
+    quality: str = DEFAULT_QUALITY,
+) -> np.ndarray:
+    """Scattered shadow for every (width, shadow value): ``(K,) x (W,) -> (K, W, 3)`` float64 in [0, 1].
+
+    shadow : (W,) unscattered shadow values in [0, 1].
+    width_mm : (K,) penumbra widths in mm, > 0.
+    sharpening : >= 1, how much narrower the true penumbra is than the filter's.
+    """
+    level = quality_level(quality)
+    k_sharp = _check_sharpening(sharpening)
+    p = np.atleast_1d(np.asarray(shadow, dtype=np.float64))
+    if p.ndim != 1 or not np.isfinite(p).all() or (p < 0).any() or (p > 1).any():
+        raise ParameterError(f"shadow: expected values in [0, 1], got {np.asarray(shadow).tolist()}")
+    width = np.atleast_1d(np.asarray(width_mm, dtype=np.float64))
+    if width.ndim != 1 or not np.isfinite(width).all() or (width <= 0).any():
+        raise ParameterError(f"width_mm: expected penumbra widths > 0 mm, got {width.tolist()}")
+    prof = profile.normalized()
+    delta = prof.delta_rgb
+    q = smoothstep_inverse(p)
+    lo, hi = prof.scales_mm()
+    s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave)
+    big_t = float(s_breaks[-1])
+    w = p.size
+    nb = 3 + 2 * w + 2 * s_breaks.size
+    out = np.empty((width.size, w, 3))
+    rows = max(1, _CHUNK_ELEMENTS // (12 * (nb - 1) * level.order))
+    for start in range(0, width.size, rows):
+        wmm = width[start:start + rows][:, None]                         # (h, 1)
+        length = wmm / k_sharp
+        t_lo = wmm * (0.5 - q[None, :]) - 0.5 * length                   # (h, W)
+        t_hi = t_lo + length
+        h = wmm.shape[0]
+        breaks = np.concatenate([
+            np.full((h, 1), -big_t), np.full((h, 1), big_t), np.zeros((h, 1)),
+            np.clip(t_lo, -big_t, big_t), np.clip(t_hi, -big_t, big_t),
+            np.broadcast_to(s_breaks, (h, s_breaks.size)), np.broadcast_to(-s_breaks, (h, s_breaks.size)),
+        ], axis=1)
+
+        def integrand(t: np.ndarray, row: np.ndarray) -> np.ndarray:
+            f = np.empty(t.shape + (12,))
+            f[:, 0:3] = prof.line_spread(t)
+            tt = t[:, None]
+            for j in range(1, 4):
+                np.multiply(f[:, 3 * (j - 1):3 * j], tt, out=f[:, 3 * j:3 * j + 3])
+            return f
+
+        cum = cumulative_integrals(breaks, integrand, level)             # (h, nb, 12), from -T
+        m_at = lambda col, j: cum[:, col, 3 * j:3 * j + 3]               # noqa: E731
+        f_lo = cum[:, 3:3 + w, :]
+        f_hi = cum[:, 3 + w:3 + 2 * w, :]
+        mom = [f_hi[..., 3 * j:3 * j + 3] - f_lo[..., 3 * j:3 * j + 3] for j in range(4)]
+        a = t_lo[..., None]
+        ln = length[..., None]
+        ramp = (3.0 / ln**2 * (mom[2] - 2 * a * mom[1] + a**2 * mom[0])
+                - 2.0 / ln**3 * (mom[3] - 3 * a * mom[2] + 3 * a**2 * mom[1] - a**3 * mom[0]))
+        mass = m_at(1, 0)[:, None, :]                                    # int_{-T}^{T} P
+        lit = mass - f_hi[..., 0:3]
+        tail = np.maximum(1.0 - delta - mass, 0.0) / 2.0
+        sh_pos = sharpened_shadow((big_t - t_lo) / length)[..., None]
+        sh_neg = sharpened_shadow((-big_t - t_lo) / length)[..., None]
+        sh_0 = sharpened_shadow((0.0 - t_lo) / length)[..., None]
+        out[start:start + rows] = ramp + lit + tail * (sh_pos + sh_neg) + delta * sh_0
+    return np.clip(out, 0.0, 1.0)
+
+
+def penumbra_lut_axes(size: Any, width_range_mm: Any = DEFAULT_WIDTH_RANGE_MM,
+                      v_axis: Literal["inverse_width", "width"] = "inverse_width") -> tuple[np.ndarray, np.ndarray]:
+    """Texel-centre axes: shadow ``p (W,) = u``; width ``(H,)`` mm per row (row 0 = top).
+
+    ``v_axis = "inverse_width"``: ``1/w = 1/hi + v (1/lo - 1/hi)`` (as FaceWorks; the narrow
+    penumbrae, where scattering shows, get most rows). ``"width"``: ``w = lo + v (hi - lo)``.
+    """
+    wdt, hgt = check_size(size)
+    lo, hi = check_range("width_range_mm", width_range_mm, lo_min=0.0)
+    if lo <= 0:
+        raise ParameterError(f"width_range_mm: lower bound must be > 0 mm, got {lo:g}")
+    check_choice("v_axis", v_axis, V_AXES)
+    v = v_centres(hgt)
+    if v_axis == "inverse_width":
+        width = 1.0 / (1.0 / hi + v * (1.0 / lo - 1.0 / hi))
+    else:
+        width = lo + v * (hi - lo)
+    return u_centres(wdt), width
+
+
+def penumbra_lut(
+    profile: DiffusionProfile,
+    size: Any = (256, 256),
+    width_range_mm: Any = DEFAULT_WIDTH_RANGE_MM,
+    *,
+    v_axis: Literal["inverse_width", "width"] = "inverse_width",
+    sharpening: float = DEFAULT_SHARPENING,
+    quality: str = DEFAULT_QUALITY,
+) -> np.ndarray:
+    """The penumbra LUT image ``(H, W, 3)`` float32, linear, in [0, 1] (axes: :func:`penumbra_lut_axes`)."""
+    p, width = penumbra_lut_axes(size, width_range_mm, v_axis)
+    return preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality).astype(np.float32)

@@ -1,0 +1,85 @@
+"""Pass ``blurred_normals``: normal maps blurred in mm by the diffusion profile, one per colour
+channel (effect ``blurred_normals``, for the diffuse ambient/environment term).
+
+base normal map -> unpack -> resample to the output resolution -> blurred per
+channel by the ``profile`` output's sum of Gaussians (``[normals] blur_profile``)
+with :func:`skinbake.diffusion.blur.blur_mm`, corrected by the ``stretch``
+output and kept inside the ``chart_mask`` -> renormalised -> packed in the output
+green convention. Outputs ``blurred_normals_r``, ``_g``, ``_b``; each records in
+its manifest data the channel it is for and the widths used.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skinbake.passes.detail_normals import NormalsSettings, read_normal_map, settings_of
+from skinbake.pipeline import effects as fx
+from skinbake.pipeline.pass_api import BakePass, Output
+
+CHANNEL_NAMES = {"r": "red", "g": "green", "b": "blue"}
+
+
+def _params(config) -> dict:
+    s = settings_of(config)
+    return {"output_green": s.output_green, "blur_profile": s.blur_profile, "blur_quality": s.blur_quality}
+
+
+def _run(ctx) -> None:
+    from skinbake.errors import PipelineError
+    from skinbake.normals.blurred import blur_normals_by_profile, variance_matched_sigma_mm
+    from skinbake.normals.codec import pack_normals
+    from skinbake.normals.tiling import resample_normals
+
+    s: NormalsSettings = ctx.settings or NormalsSettings()
+    w, h = ctx.resolution()
+    profile = ctx.load("profile")
+    variances = np.asarray(profile["variances_mm2"], dtype=np.float64)
+    weights = np.asarray(profile["weights_rgb"], dtype=np.float64)
+    stretch = np.asarray(ctx.load("stretch"), dtype=np.float32)[..., :2]
+    mask = np.asarray(ctx.load("chart_mask"), dtype=np.float32)[..., 0] > 0.5
+    if stretch.shape[:2] != (h, w) or mask.shape != (h, w):
+        raise PipelineError(
+            f"blurred_normals: stretch {stretch.shape[:2]} / chart_mask {mask.shape} do not match the output "
+            f"resolution {(h, w)}")
+    normals_raw, _ = read_normal_map(ctx, "normal")
+    normals = resample_normals(normals_raw, (w, h))
+    from skinbake.diffusion.blur import blur_mm  # provided by the texture-diffusion module
+
+    blurred = blur_normals_by_profile(normals, variances, weights, stretch, mask, mode=s.blur_profile,
+                                      quality=s.blur_quality, blur=blur_mm)
+    sigma = variance_matched_sigma_mm(variances, weights)
+    for c, name in enumerate(("r", "g", "b")):
+        data = {
+            "channel": name,
+            "channel_name": CHANNEL_NAMES[name],
+            "use": f"diffuse term of the {CHANNEL_NAMES[name]} channel",
+            "profile_model": profile.get("model"),
+            "blur_profile": s.blur_profile,
+            "variances_mm2": variances[:, c].tolist(),
+            "weights": weights[:, c].tolist(),
+            "variance_matched_sigma_mm": float(sigma[c]),
+            "green": s.output_green,
+            "packing": "n * 0.5 + 0.5, unit length before encoding",
+        }
+        ctx.write_image(f"blurred_normals_{name}", pack_normals(blurred[name], green=s.output_green), data=data)
+
+
+PASS = BakePass(
+    name="blurred_normals",
+    version=1,
+    description="normal maps blurred in mm by the diffusion profile, one per colour channel",
+    run=_run,
+    outputs=tuple(
+        Output(f"blurred_normals_{c}", f"normals/blurred_normals_{c}", "image", encoding="linear",
+               units="packed tangent-space normal (n/2 + 1/2)",
+               description=f"normals blurred by the {CHANNEL_NAMES[c]} channel's diffusion profile")
+        for c in ("r", "g", "b")
+    ),
+    effects=frozenset({fx.BLURRED_NORMALS}),
+    reads=("normal",),
+    needs=("stretch", "profile"),
+    params=_params,
+    settings=NormalsSettings,
+    section="normals",
+)

@@ -1,0 +1,181 @@
+"""Pass ``curvature``: per-vertex and per-texel surface curvature (effect ``preintegrated_skin``).
+
+mesh (mm) -> weld by position (seams are not boundaries) -> estimator
+(``[curvature] estimator``, see :mod:`skinbake.geometry.curvature`) ->
+optional surface Gaussian of ``smoothing_mm`` -> values mapped back to every
+source vertex -> barycentric rasterisation over the corner UVs -> chart padding.
+
+Outputs:
+
+- ``curvature_vertex`` (.npy, (V,) float32, 1/mm): one value per source vertex
+  of the mesh as loaded; split vertices on both sides of a seam carry the same
+  value (``mesh_fix`` stores it as a vertex attribute);
+- ``curvature_map`` (EXR float, 1 channel, 1/mm): the raw (signed for a signed
+  estimator) curvature per texel;
+- ``curvature_lut_map`` (1 channel, [0, 1]): the curvature already mapped to
+  the curvature LUT's v axis, ``v = clamp((|k| - lo) / (hi - lo), 0, 1)`` with
+  ``(lo, hi)`` = ``[lut] curvature_range_per_mm`` (the LUT pass's declared
+  range; (0.01, 1.0) when no ``[lut]`` section exists), so the shader samples
+  the LUT at ``(N.L * 0.5 + 0.5, map)`` directly. The mapping and the range are
+  recorded in the manifest ``data``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from skinbake.pipeline import effects as fx
+from skinbake.pipeline.pass_api import BakePass, Output
+
+#: LUT curvature range used when the config has no ``[lut]`` section (radii 100 mm to 1 mm).
+DEFAULT_LUT_RANGE_PER_MM: tuple[float, float] = (0.01, 1.0)
+
+#: Median radii of curvature outside this range (mm) suggest a wrong ``mesh.mm_per_unit``.
+PLAUSIBLE_MEDIAN_RADIUS_MM: tuple[float, float] = (2.0, 200.0)
+
+
+class CurvatureSettings(BaseModel):
+    """``[curvature]`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    estimator: str = Field("faceworks", description="faceworks (unsigned, as NVIDIA FaceWorks) or "
+                                                     "rusinkiewicz2004 (signed mean curvature)")
+    smoothing_passes: int = Field(2, ge=0, le=64, description="FaceWorks neighbour-averaging passes (faceworks only)")
+    smoothing_mm: float = Field(0.0, ge=0.0, le=100.0,
+                                description="surface Gaussian blur of the curvature, sigma in mm (0 = none)")
+    lut_mapping: Literal["magnitude", "convex"] = Field(
+        "magnitude", description="LUT axis value from |k| (magnitude) or max(k, 0) (convex: concave reads flat)")
+    weld_tolerance_mm: float = Field(1e-3, gt=0.0, le=1.0, description="positions closer than this are welded")
+
+    @field_validator("estimator")
+    @classmethod
+    def _known_estimator(cls, v: str) -> str:
+        from skinbake.geometry.curvature import ESTIMATORS
+
+        if v not in ESTIMATORS:
+            raise ValueError(f"unknown curvature estimator {v!r}; valid: {', '.join(sorted(ESTIMATORS))}")
+        return v
+
+
+def settings_of(config) -> CurvatureSettings:
+    s = config.section("curvature") if config is not None else None
+    return s if isinstance(s, CurvatureSettings) else CurvatureSettings()
+
+
+def lut_range_of(config) -> tuple[tuple[float, float], str]:
+    """The LUT's curvature range (1/mm) and where it came from."""
+    lut = config.section("lut") if config is not None else None
+    rng = getattr(lut, "curvature_range_per_mm", None)
+    if rng is None:
+        return DEFAULT_LUT_RANGE_PER_MM, "default (no [lut] section)"
+    return (float(rng[0]), float(rng[1])), "[lut] curvature_range_per_mm"
+
+
+def map_to_lut_axis(curvature_per_mm: np.ndarray, range_per_mm: tuple[float, float],
+                    mapping: str = "magnitude") -> np.ndarray:
+    """Curvature (1/mm) -> LUT v coordinate in [0, 1]: ``clamp((k' - lo) / (hi - lo), 0, 1)``.
+
+    ``k' = |k|`` (magnitude) or ``max(k, 0)`` (convex). Matches the LUT row
+    convention ``curvature_per_mm = lo + v (hi - lo)`` (contracts, LUT section).
+    """
+    lo, hi = range_per_mm
+    k = np.asarray(curvature_per_mm, dtype=np.float64)
+    k = np.abs(k) if mapping == "magnitude" else np.maximum(k, 0.0)
+    return np.clip((k - lo) / (hi - lo), 0.0, 1.0)
+
+
+def _params(config) -> dict[str, Any]:
+    s = settings_of(config)
+    rng, _ = lut_range_of(config)
+    return {**s.model_dump(mode="json"), "lut_curvature_range_per_mm": list(rng),
+            "mm_per_unit": config.mesh.mm_per_unit, "padding_px": config.output.padding_px,
+            "resolution": list(config.output.size)}
+
+
+OUTPUTS = (
+    Output("curvature_vertex", "curvature/curvature_vertex.npy", kind="array", encoding="none", units="1/mm",
+           description="(V,) float32 curvature per source vertex of the mesh as loaded"),
+    Output("curvature_map", "curvature/curvature_map", units="1/mm", format="exr-float",
+           description="curvature per texel (barycentric over corner UVs), padded"),
+    Output("curvature_lut_map", "curvature/curvature_lut_map", units="LUT v coordinate [0, 1]",
+           description="curvature mapped to the curvature LUT's v axis, padded"),
+)
+
+
+def _run(ctx) -> None:
+    from skinbake.errors import InputError
+    from skinbake.geometry.curvature import ESTIMATORS, mesh_curvature
+    from skinbake.texture.padding import pad_charts
+    from skinbake.texture.raster import rasterize_uv
+
+    s: CurvatureSettings = ctx.settings if isinstance(ctx.settings, CurvatureSettings) else CurvatureSettings()
+    (lo, hi), range_source = lut_range_of(ctx.config)
+    mesh = ctx.mesh()
+    if mesh.uv is None:
+        raise InputError(f"{mesh.source}: the curvature map needs UVs")
+    k_vertex = mesh_curvature(mesh, estimator=s.estimator, smoothing_mm=s.smoothing_mm,
+                              smoothing_passes=s.smoothing_passes, weld_tol_mm=s.weld_tolerance_mm)
+    magnitude = np.abs(k_vertex)
+    median_k = float(np.median(magnitude[magnitude > 0])) if (magnitude > 0).any() else 0.0
+    median_radius_mm = (1.0 / median_k) if median_k > 0 else None
+    if median_radius_mm is None or not (PLAUSIBLE_MEDIAN_RADIUS_MM[0] <= median_radius_mm
+                                        <= PLAUSIBLE_MEDIAN_RADIUS_MM[1]):
+        shown = "undefined (flat)" if median_radius_mm is None else f"{median_radius_mm:.3g} mm"
+        ctx.warn(f"median radius of curvature is {shown} (scanned heads: 10-20 mm); "
+                 f"check mesh.mm_per_unit = {ctx.config.mesh.mm_per_unit}")
+    w, h = ctx.resolution()
+    raster = rasterize_uv(mesh.corner_uv, w, h)
+    mask = raster.mask
+    if not mask.any():
+        raise InputError(f"{mesh.source}: no triangle covers a texel at {w}x{h} (UVs outside [0, 1]?)")
+    k_map = raster.interpolate(k_vertex[mesh.faces])
+    k_map = pad_charts(k_map, mask, ctx.config.output.padding_px, fill=0.0)
+    v_map = map_to_lut_axis(k_map, (lo, hi), s.lut_mapping).astype(np.float32)
+    covered = pad_charts(mask.astype(np.float32), mask, ctx.config.output.padding_px, fill=0.0) > 0.5
+    v_map[~covered] = 0.0
+    inside = np.abs(k_map[mask]) if s.lut_mapping == "magnitude" else np.maximum(k_map[mask], 0.0)
+    common = {
+        "estimator": s.estimator,
+        "estimator_description": ESTIMATORS[s.estimator].description,
+        "signed": ESTIMATORS[s.estimator].signed,
+        "sign_convention": "positive = convex seen from outside" if ESTIMATORS[s.estimator].signed
+        else "unsigned (>= 0)",
+        "smoothing_passes": s.smoothing_passes if s.estimator == "faceworks" else 0,
+        "smoothing_mm": s.smoothing_mm,
+        "median_radius_mm": median_radius_mm,
+        "units": "1/mm",
+    }
+    ctx.write_array("curvature_vertex", k_vertex.astype(np.float32),
+                    data={**common, "vertices": int(len(k_vertex)),
+                          "per": "source vertex of the mesh as loaded (seam copies carry equal values)"})
+    ctx.write_image("curvature_map", k_map[..., None].astype(np.float32),
+                    data={**common, "interpolation": "barycentric over corner UVs",
+                          "padding_px": ctx.config.output.padding_px, "outside_charts": 0.0,
+                          "range_per_mm": [float(k_map[mask].min()), float(k_map[mask].max())]})
+    ctx.write_image("curvature_lut_map", v_map[..., None],
+                    data={**common,
+                          "curvature_range_per_mm": [lo, hi],
+                          "range_source": range_source,
+                          "mapping": ("v = clamp((|k| - lo) / (hi - lo), 0, 1)" if s.lut_mapping == "magnitude"
+                                      else "v = clamp((max(k, 0) - lo) / (hi - lo), 0, 1)"),
+                          "lut_mapping": s.lut_mapping,
+                          "shader": "sample lut_curvature at (N.L * 0.5 + 0.5, curvature_lut_map) with clamp",
+                          "fraction_below_range": float((inside < lo).mean()),
+                          "fraction_above_range": float((inside > hi).mean()),
+                          "padding_px": ctx.config.output.padding_px})
+
+
+PASS = BakePass(
+    name="curvature",
+    version=1,
+    description="per-vertex and per-texel curvature (1/mm), and the map on the curvature LUT's axis",
+    run=_run,
+    outputs=OUTPUTS,
+    effects=frozenset({fx.PREINTEGRATED_SKIN}),
+    reads=("mesh",),
+    params=_params,
+    settings=CurvatureSettings,
+)

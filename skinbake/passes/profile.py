@@ -1,0 +1,72 @@
+"""Pass ``profile``: the character's diffusion profile and its six-Gaussian fit, as JSON.
+
+Serves no effect itself: the LUT and blur passes ``need`` it. Output
+``profile.json`` (and its manifest ``data``) has the contract keys:
+
+| key | meaning |
+| --- | --- |
+| model | profile model name |
+| variances_mm2 | K lists [r, g, b] of Gaussian variances, ascending |
+| weights_rgb | K lists [r, g, b]: blend weights of the blurred maps |
+| fit_relative_error_rgb | relative L2 error of the fit of ``2 pi r R(r)`` |
+| total_reflectance_rgb | the profile's 2D integral as configured (its albedo) |
+| radial_mm, profile_rgb, fit_rgb | R(r) of the normalised profile and of the fit |
+
+The fit is of the *normalised* profile (each channel divided by its total
+reflectance), so each channel's weights sum to about 1 and the albedo map
+carries the colour; ``normalization`` in the JSON says so.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from skinbake.pipeline.pass_api import BakePass, Output
+
+NORMALIZATION = ("profile_rgb, fit_rgb and weights_rgb describe the profile divided by total_reflectance_rgb "
+                 "per channel (each channel integrates to 1 over the plane); multiply by the albedo map, not by "
+                 "total_reflectance_rgb")
+
+
+def profile_record(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The JSON record of the profile ``[profile]`` describes (pure: no I/O)."""
+    from skinbake.profiles import fit_for_config, make_profile
+
+    profile = make_profile(cfg)
+    fit = fit_for_config(profile, cfg)
+    norm = profile.normalized()
+    lo, hi = norm.scales_mm()
+    radial = np.geomspace(max(lo, 1e-3 * hi), hi, 64)
+    return {
+        "model": profile.model,
+        "parameters": profile.parameters(),
+        "variances_mm2": fit.variances_mm2.tolist(),
+        "weights_rgb": fit.weights_rgb.tolist(),
+        "fit_relative_error_rgb": fit.relative_error_rgb.tolist(),
+        "fit_variances": cfg.get("fit_variances", "deon2007"),
+        "total_reflectance_rgb": profile.total_reflectance_rgb.tolist(),
+        "delta_rgb": norm.delta_rgb.tolist(),
+        "radial_mm": radial.tolist(),
+        "profile_rgb": norm.reflectance(radial).tolist(),
+        "fit_rgb": fit.as_profile().reflectance(radial).tolist(),
+        "units": {"variances_mm2": "mm^2", "radial_mm": "mm", "profile_rgb": "1/mm^2"},
+        "normalization": NORMALIZATION,
+    }
+
+
+def _run(ctx) -> None:
+    record = profile_record(ctx.config.profile.model_dump(mode="json"))
+    ctx.write_json("profile", record, data=record)
+
+
+PASS = BakePass(
+    name="profile",
+    version=1,
+    description="diffusion profile, total reflectance and its sum-of-Gaussians fit (blend weights)",
+    run=_run,
+    outputs=(Output("profile", "profile.json", kind="json", encoding="none", units="1/mm^2",
+                    description="diffusion profile and six-Gaussian fit"),),
+    params=lambda config: {"profile": config.profile.model_dump(mode="json")},
+)

@@ -1,0 +1,119 @@
+"""A profile given as samples, e.g. measured data.
+
+``R(r)`` is piecewise linear between the given radii and 0 beyond the last
+one. Everything else follows exactly from that interpolant:
+
+- total reflectance: per segment ``[r0, r1]`` with ``R = a + b r``,
+  ``int 2 pi r (a + b r) dr = 2 pi (a (r1^2 - r0^2)/2 + b (r1^3 - r0^3)/3)``;
+- line spread ``P(t) = 2 int_0^inf R(sqrt(t^2 + y^2)) dy``: with
+  ``y_j = sqrt(max(r_j^2 - t^2, 0))`` and ``m_j = max(r_j, |t|)``,
+  ``int (a + b sqrt(t^2 + y^2)) dy = a y + b/2 (y m + t^2 ln(y + m))``
+  between ``y_0`` and ``y_1``. ``P`` is evaluated exactly on a dense grid once
+  and interpolated linearly (relative error below 1e-4 of its peak).
+
+| input | shape | range |
+| --- | --- | --- |
+| radius_mm | (N,) | >= 0, strictly increasing, N >= 2 |
+| reflectance_rgb | (N, 3) | >= 0 (1/mm^2) |
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from skinbake.errors import ParameterError
+from skinbake.profiles._base import DiffusionProfile, check_range, safe_ratio
+
+KEYS = ("radius_mm", "reflectance_rgb")
+PRESETS: dict[str, dict[str, Any]] = {}
+
+
+def _segment_line_spread(t: np.ndarray, r: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """Exact ``P(t)`` of the piecewise-linear profile, ``t`` (M,) -> (M, 3)."""
+    t = np.abs(t)[:, None]                                  # (M, 1)
+    r0, r1 = r[:-1][None, :], r[1:][None, :]                # (1, S)
+    v0, v1 = value[:-1], value[1:]                          # (S, 3)
+    slope = (v1 - v0) / (r[1:] - r[:-1])[:, None]           # b per segment
+    icpt = v0 - slope * r[:-1, None]                        # a per segment
+    y0 = np.sqrt(np.maximum(r0**2 - t**2, 0.0))
+    y1 = np.sqrt(np.maximum(r1**2 - t**2, 0.0))
+    m0, m1 = np.maximum(r0, t), np.maximum(r1, t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        logs = np.where(t > 0, np.log(np.maximum(y1 + m1, 1e-300)) - np.log(np.maximum(y0 + m0, 1e-300)), 0.0)
+    i0 = y1 - y0                                            # int dy
+    i1 = 0.5 * (y1 * m1 - y0 * m0 + t**2 * logs)            # int sqrt(t^2 + y^2) dy
+    return 2.0 * (i0[..., None] * icpt[None] + i1[..., None] * slope[None]).sum(axis=1)
+
+
+class Tabulated(DiffusionProfile):
+    """Piecewise-linear ``R(r)`` through samples, 0 beyond the last radius."""
+
+    model = "tabulated"
+
+    def __init__(self, radius_mm: Any, reflectance_rgb: Any):
+        r = np.asarray(radius_mm, dtype=np.float64)
+        v = np.asarray(reflectance_rgb, dtype=np.float64)
+        if r.ndim != 1 or r.size < 2:
+            raise ParameterError(f"radius_mm: expected at least 2 radii, got {np.shape(radius_mm)}")
+        check_range("radius_mm", r, lo=0.0)
+        if (np.diff(r) <= 0).any():
+            i = int(np.argmax(np.diff(r) <= 0))
+            raise ParameterError(f"radius_mm: radii must increase strictly; r[{i}] = {r[i]:g}, r[{i+1}] = {r[i+1]:g}")
+        if v.ndim == 1 and v.size == r.size:
+            v = np.repeat(v[:, None], 3, axis=1)
+        if v.shape != (r.size, 3):
+            raise ParameterError(f"reflectance_rgb: expected {r.size} lists of 3 numbers, got shape {v.shape}")
+        check_range("reflectance_rgb", v, lo=0.0)
+        self.radius_mm, self.values = r, v
+        ext = r[-1]
+        self._grid = np.unique(np.concatenate([r, np.linspace(0.0, ext, 2049), ext * np.geomspace(1e-6, 1.0, 512)]))
+        self._p = _segment_line_spread(self._grid, r, v)
+
+    def reflectance(self, radius_mm):
+        rr = np.asarray(radius_mm, dtype=np.float64)
+        out = np.stack([np.interp(rr, self.radius_mm, self.values[:, c], right=0.0) for c in range(3)], axis=-1)
+        return out
+
+    def line_spread(self, offset_mm):
+        t = np.abs(np.asarray(offset_mm, dtype=np.float64))
+        return np.stack([np.interp(t, self._grid, self._p[:, c], right=0.0) for c in range(3)], axis=-1)
+
+    def line_spread_exact(self, offset_mm) -> np.ndarray:
+        """``P(t)`` from the closed form (no interpolation), ``(M,) -> (M, 3)``."""
+        return _segment_line_spread(np.atleast_1d(np.asarray(offset_mm, float)), self.radius_mm, self.values)
+
+    @property
+    def total_reflectance_rgb(self) -> np.ndarray:
+        r0, r1 = self.radius_mm[:-1], self.radius_mm[1:]
+        v0, v1 = self.values[:-1], self.values[1:]
+        b = (v1 - v0) / (r1 - r0)[:, None]
+        a = v0 - b * r0[:, None]
+        seg = a * ((r1**2 - r0**2) / 2)[:, None] + b * ((r1**3 - r0**3) / 3)[:, None]
+        return 2.0 * np.pi * seg.sum(axis=0)
+
+    def normalized(self) -> "Tabulated":
+        total = self.total_reflectance_rgb
+        if (total <= 0).any():
+            c = "rgb"[int(np.argmax(total <= 0))]
+            raise ParameterError(f"reflectance_rgb: channel {c} integrates to 0; cannot normalise the profile")
+        return Tabulated(self.radius_mm, safe_ratio(self.values, total[None, :]))
+
+    def scales_mm(self) -> tuple[float, float]:
+        pos = self.radius_mm[self.radius_mm > 0]
+        step = float(np.diff(self.radius_mm).min())
+        return (min(float(pos.min()), step) / 4.0, float(self.radius_mm[-1]))
+
+    def parameters(self) -> dict[str, Any]:
+        return {"radius_mm": self.radius_mm.tolist(), "reflectance_rgb": self.values.tolist()}
+
+
+def make(cfg: dict[str, Any]) -> Tabulated:
+    """From a ``[profile]`` section with ``radius_mm`` and ``reflectance_rgb``."""
+    if cfg.get("preset") is not None:
+        raise ParameterError(f"preset: the tabulated model has no presets, got {cfg['preset']!r}")
+    for k in KEYS:
+        if k not in cfg:
+            raise ParameterError(f"{k}: required for a tabulated profile")
+    return Tabulated(cfg["radius_mm"], cfg["reflectance_rgb"])

@@ -1,0 +1,179 @@
+"""Checks of ``skinbake.toml``: syntax, schema, paths, and what the scene asks for.
+
+Unlike :func:`skinbake.pipeline.config.load_config`, which stops at the first
+error, these checks report every schema error (pydantic collects them all),
+every bad path, and then the semantic problems a schema cannot see (a zero
+light direction, an explicitly requested effect that cannot be baked, a
+power-of-two requirement the resolution breaks).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from skinbake.errors import SkinbakeError
+from skinbake.validate.context import Validation
+from skinbake.validate.findings import at_key, at_line
+
+CONFIG_NAME = "skinbake.toml"
+TEXTURE_KEYS = ("albedo", "irradiance", "normal", "detail_normal", "displacement", "specular")
+
+#: Displacement scales beyond this are not skin relief (mm per unit map value).
+MAX_PLAUSIBLE_DISPLACEMENT_MM = 20.0
+
+
+def _key_of(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _strip_key_prefix(message: str) -> str:
+    return re.sub(r"^key '[^']*': ", "", message)
+
+
+def referenced_paths(raw: dict[str, Any]) -> list[tuple[str, str]]:
+    """(config key, relative path) of every file the raw config names."""
+    out: list[tuple[str, str]] = []
+    mesh = raw.get("mesh")
+    if isinstance(mesh, dict) and isinstance(mesh.get("path"), str):
+        out.append(("mesh.path", mesh["path"]))
+    textures = raw.get("textures")
+    if isinstance(textures, dict):
+        for key in TEXTURE_KEYS:
+            tc = textures.get(key)
+            if isinstance(tc, dict):
+                for field in ("path", "mask"):
+                    if isinstance(tc.get(field), str):
+                        out.append((f"textures.{key}.{field}", tc[field]))
+    return out
+
+
+def check_syntax(v: Validation) -> None:
+    file = v.root / CONFIG_NAME
+    if not file.is_file():
+        v.add("SB-CFG-001", f"no {CONFIG_NAME} in {v.root}", file=CONFIG_NAME)
+        return
+    try:
+        v.raw = tomllib.loads(file.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        v.add("SB-CFG-002", "not UTF-8 text", file=CONFIG_NAME)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        loc = at_line(int(m.group(1))) if m else at_key("")
+        v.add("SB-CFG-002", f"not valid TOML: {exc}", file=CONFIG_NAME, location=loc)
+
+
+def check_schema(v: Validation) -> bool:
+    """Every schema error; True when the raw config satisfies the schema."""
+    from pydantic import ValidationError
+
+    from skinbake.pipeline.config import _describe_error, _schema
+
+    try:
+        _schema(v.registry).model_validate(v.raw)
+    except ValidationError as exc:
+        for err in exc.errors():
+            key = _key_of(err["loc"])
+            code = {"extra_forbidden": "SB-CFG-003", "missing": "SB-CFG-004"}.get(err["type"], "SB-CFG-005")
+            v.add(code, _strip_key_prefix(_describe_error(err)), file=CONFIG_NAME, location=at_key(key))
+        return False
+    return True
+
+
+def check_paths(v: Validation) -> bool:
+    """Paths stay inside the folder and name existing files; True when all do."""
+    ok = True
+    for key, rel in referenced_paths(v.raw or {}):
+        if Path(rel).is_absolute():
+            v.add("SB-CFG-006", f"path {rel!r} must be relative to the character folder",
+                  file=CONFIG_NAME, location=at_key(key))
+            ok = False
+            continue
+        target = (v.root / rel).resolve()
+        try:
+            target.relative_to(v.root)
+        except ValueError:
+            v.add("SB-CFG-006", f"path {rel!r} leaves the character folder", file=CONFIG_NAME, location=at_key(key))
+            ok = False
+            continue
+        if not target.is_file():
+            v.add("SB-CFG-007", f"file not found: {rel}", file=CONFIG_NAME, location=at_key(key))
+            ok = False
+    return ok
+
+
+def check_load(v: Validation) -> None:
+    """Load the validated config (runs the profile's own parameter checks)."""
+    from skinbake.pipeline.config import load_config
+
+    try:
+        v.config = load_config(v.root, v.registry)
+    except SkinbakeError as exc:
+        msg = str(exc).split(": ", 1)[-1]
+        code = "SB-CFG-008" if "key 'profile'" in str(exc) else "SB-CFG-005"
+        v.add(code, _strip_key_prefix(msg), file=CONFIG_NAME, location=at_key("profile" if code == "SB-CFG-008" else ""))
+
+
+def _is_power_of_two(n: int) -> bool:
+    return n > 0 and (n & (n - 1)) == 0
+
+
+def check_semantics(v: Validation) -> None:
+    cfg = v.config
+    w, h = cfg.output.size
+    if cfg.output.power_of_two and not (_is_power_of_two(w) and _is_power_of_two(h)):
+        v.add("SB-CFG-009", f"resolution {w}x{h} is not a power of two (output.power_of_two = true)",
+              file=CONFIG_NAME, location=at_key("output.resolution"))
+    for i, light in enumerate(cfg.scene.lights):
+        if math.hypot(*light.direction) == 0.0:
+            v.add("SB-CFG-013", "light direction [0, 0, 0] has no direction; give a vector towards the light",
+                  file=CONFIG_NAME, location=at_key(f"scene.lights[{i}].direction"))
+    disp = cfg.textures.displacement
+    if disp is not None:
+        if disp.scale_mm == 0:
+            v.add("SB-CFG-014", "scale_mm = 0: the displacement map has no effect",
+                  file=CONFIG_NAME, location=at_key("textures.displacement.scale_mm"))
+        elif abs(disp.scale_mm) > MAX_PLAUSIBLE_DISPLACEMENT_MM:
+            v.add("SB-CFG-014", f"scale_mm = {disp.scale_mm} mm is not skin relief "
+                  f"(expected |scale_mm| <= {MAX_PLAUSIBLE_DISPLACEMENT_MM}); check the units",
+                  file=CONFIG_NAME, location=at_key("textures.displacement.scale_mm"))
+
+
+def check_plan(v: Validation) -> None:
+    from skinbake.pipeline.planner import make_plan
+
+    try:
+        v.plan = make_plan(v.config, v.registry)
+    except SkinbakeError as exc:
+        v.add("SB-CFG-010", _strip_key_prefix(str(exc).split(": ", 1)[-1] if str(exc).startswith(str(v.root))
+                                               else str(exc)), file=CONFIG_NAME, location=at_key("scene"))
+        return
+    for effect, reason in v.plan.skipped:
+        v.add("SB-CFG-011", f"effect {effect} not baked: {reason}", file=CONFIG_NAME, location=at_key("scene"))
+    if not v.plan.effects:
+        v.add("SB-CFG-012", "no lights, no effects, no environment: nothing would be baked",
+              file=CONFIG_NAME, location=at_key("scene"))
+    elif v.plan.passes:
+        v.add("SB-CFG-015", f"{len(v.plan.passes)} pass(es): {', '.join(v.plan.names)}", file=CONFIG_NAME)
+
+
+def check_config(v: Validation) -> None:
+    """All config checks, in order; leaves ``v.config`` set when the config is valid."""
+    v.run("config.syntax", CONFIG_NAME, check_syntax)
+    if v.raw is None:
+        return
+    schema_ok = v.run("config.schema", CONFIG_NAME, check_schema)
+    paths_ok = v.run("config.paths", CONFIG_NAME, check_paths)
+    if not (schema_ok and paths_ok):
+        return
+    v.run("config.load", CONFIG_NAME, check_load)
+    if v.config is None:
+        return
+    v.run("config.semantics", CONFIG_NAME, check_semantics)
+    v.run("config.plan", CONFIG_NAME, check_plan)

@@ -1,0 +1,307 @@
+"""Checks of the mesh and its UV layout.
+
+Topology is judged on the position-welded mesh (:meth:`SkinMesh.weld`), so
+vertices split at UV seams do not look like open boundaries; UV checks on the
+mesh as stored. Vertex and face numbers in findings are 0-based indices into
+the mesh as loaded (an OBJ's ``v`` lines in order; OBJ itself counts from 1).
+
+UV charts are the connected components of faces sharing an edge whose two
+corners have the same position *and* the same UV on both faces.
+
+"Natural openings" of a head mesh (neck, eyes, mouth, nostrils) are boundary
+loops of at least :data:`HOLE_PERIMETER_MM` and :data:`HOLE_MAX_EDGES` + 1
+edges; shorter loops (a missing face or two, a scan gap) are holes. More
+than :data:`MAX_NATURAL_OPENINGS` long loops is also
+reported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from skinbake.errors import SkinbakeError
+from skinbake.validate.config_checks import CONFIG_NAME
+from skinbake.validate.context import Validation
+from skinbake.validate.findings import at_edge, at_face, at_key, at_pixel, at_vertex
+
+#: Weld tolerance for topology (mm).
+WELD_TOL_MM = 1e-4
+#: UVs may exceed the 0..1 tile by this much (float round-off).
+UV_TILE_TOL = 1e-6
+#: UV triangles with |area| below this (in UV units squared) have no area.
+UV_ZERO_AREA = 1e-14
+#: Faces with 3D area below this (mm^2) are degenerate.
+ZERO_AREA_MM2 = 1e-10
+#: A plausible head: largest bounding-box extent, mm.
+HEAD_EXTENT_MM = (100.0, 400.0)
+#: A typical head's largest extent, to suggest a mm_per_unit (mm).
+TYPICAL_HEAD_MM = 230.0
+#: Units a mesh is commonly stored in: mm per unit.
+COMMON_UNITS = {"mm": 1.0, "cm": 10.0, "inch": 25.4, "dm": 100.0, "m": 1000.0}
+#: Boundary loops shorter than this are holes, not natural openings (mm).
+HOLE_PERIMETER_MM = 20.0
+#: Boundary loops of at most this many edges are holes (a missing face or two).
+HOLE_MAX_EDGES = 5
+#: Neck, two eyes, mouth, two nostrils, two ear canals.
+MAX_NATURAL_OPENINGS = 8
+#: Resolution cap of the overlap raster (texels a side).
+MAX_OVERLAP_RASTER = 2048
+
+
+def check_load(v: Validation) -> None:
+    from skinbake.io.meshes import load_mesh
+
+    cfg = v.config
+    path = cfg.path(cfg.mesh.path)
+    try:
+        v.mesh = load_mesh(path, cfg.mesh.mm_per_unit, unwrap=False)
+    except SkinbakeError as exc:
+        v.add("SB-MSH-001", str(exc).split(": ", 1)[-1], file=path)
+        return
+    if v.mesh.uv is None:
+        if cfg.mesh.unwrap_if_missing:
+            v.add("SB-MSH-002", "no texture coordinates: skinbake will unwrap it with xatlas "
+                  "(textures painted for another layout will not fit)", file=path)
+        else:
+            v.add("SB-MSH-003", "no texture coordinates and mesh.unwrap_if_missing = false",
+                  file=CONFIG_NAME, location=at_key("mesh.unwrap_if_missing"))
+
+
+def _edges(faces: np.ndarray) -> np.ndarray:
+    """(3F, 2) directed edges (a -> b) of each face, in face order."""
+    return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+
+
+def check_scale(v: Validation) -> None:
+    mesh, cfg = v.mesh, v.config
+    extent = np.ptp(mesh.positions_mm, axis=0)
+    largest = float(extent.max())
+    lo, hi = HEAD_EXTENT_MM
+    if lo <= largest <= hi:
+        return
+    per_unit = cfg.mesh.mm_per_unit
+    wanted = per_unit * TYPICAL_HEAD_MM / max(largest, 1e-30)
+    unit = min(COMMON_UNITS, key=lambda u: abs(np.log(COMMON_UNITS[u] / wanted)))
+    hint = (f"; the mesh looks like it is in {unit} (mm_per_unit = {COMMON_UNITS[unit]:g})"
+            if abs(np.log(COMMON_UNITS[unit] / wanted)) < np.log(2.5) else f"; about {wanted:.4g} would fit a head")
+    v.add("SB-MSH-015", f"the head is {largest:.4g} mm across its largest extent with mm_per_unit = {per_unit:g}; "
+          f"a head is {lo:g}-{hi:g} mm{hint}", file=CONFIG_NAME, location=at_key("mesh.mm_per_unit"))
+
+
+def _obj_unreferenced(path) -> np.ndarray | None:
+    """0-based indices of an OBJ's ``v`` lines that no ``f`` line uses (the loader drops them silently)."""
+    try:
+        text = open(path, encoding="utf-8", errors="replace").read()
+    except OSError:
+        return None
+    n_v = 0
+    used: set[int] = set()
+    for line in text.splitlines():
+        if line.startswith("v "):
+            n_v += 1
+        elif line.startswith("f "):
+            for corner in line.split()[1:]:
+                try:
+                    i = int(corner.split("/")[0])
+                except ValueError:
+                    return None
+                used.add(i - 1 if i > 0 else n_v + i)
+    return np.array(sorted(set(range(n_v)) - used), dtype=np.int64)
+
+
+def check_topology(v: Validation) -> None:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    mesh = v.mesh
+    path = mesh.source
+    faces = mesh.faces
+    welded = mesh.weld(WELD_TOL_MM)
+    wf = welded.faces
+    pos = welded.positions_mm
+    # a source vertex for each welded position, to report indices the user can find
+    source_of = np.zeros(len(pos), np.int64)
+    source_of[welded.vertex_to_position[::-1]] = np.arange(len(welded.vertex_to_position))[::-1]
+
+    unused = _obj_unreferenced(path) if str(path).lower().endswith(".obj") else None
+    if unused is None:
+        used = np.zeros(len(mesh.positions_mm), bool)
+        used[faces.reshape(-1)] = True
+        unused = np.flatnonzero(~used)
+    if len(unused):
+        v.add("SB-MSH-017", f"{len(unused)} vertices are not used by any face",
+              file=path, location=at_vertex(int(unused[0])), count=len(unused))
+
+    p = pos[wf]
+    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    repeated = (wf[:, 0] == wf[:, 1]) | (wf[:, 1] == wf[:, 2]) | (wf[:, 2] == wf[:, 0])
+    degenerate = repeated | (0.5 * area2 < ZERO_AREA_MM2)
+    if degenerate.any():
+        first = int(np.argmax(degenerate))
+        v.add("SB-MSH-010", f"{int(degenerate.sum())} face(s) have a repeated vertex or zero area",
+              file=path, location=at_face(first), count=int(degenerate.sum()))
+    good = wf[~degenerate]
+
+    keyed = np.sort(good, axis=1)
+    _, dup_inv, dup_counts = np.unique(keyed, axis=0, return_inverse=True, return_counts=True)
+    dups = dup_counts[dup_inv.reshape(-1)] > 1
+    if dups.any():
+        first = int(np.flatnonzero(~degenerate)[np.argmax(dups)])
+        n = int(dup_counts[dup_counts > 1].sum() - (dup_counts > 1).sum())
+        v.add("SB-MSH-016", f"{n} face(s) repeat another face's vertices", file=path,
+              location=at_face(first), count=n)
+
+    directed = _edges(good)
+    undirected = np.sort(directed, axis=1)
+    uniq, inv, counts = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    nonmanifold = counts > 2
+    if nonmanifold.any():
+        a, b = uniq[np.argmax(nonmanifold)]
+        v.add("SB-MSH-011", f"{int(nonmanifold.sum())} edge(s) are shared by more than two faces "
+              f"(first by {int(counts[np.argmax(nonmanifold)])})",
+              file=path, location=at_edge(source_of[a], source_of[b]), count=int(nonmanifold.sum()))
+    # winding: an interior edge must be traversed once in each direction
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    inconsistent = int((dcounts > 1).sum())
+    manifold_pairs = counts == 2
+    if inconsistent:
+        dir_uniq, dir_counts = np.unique(directed, axis=0, return_counts=True)
+        a, b = dir_uniq[np.argmax(dir_counts > 1)]
+        v.add("SB-MSH-014", f"{inconsistent} edge(s) are traversed in the same direction by two faces: "
+              "neighbouring faces are wound oppositely", file=path,
+              location=at_edge(source_of[a], source_of[b]), count=inconsistent)
+
+    boundary = uniq[counts == 1]
+    if len(boundary):
+        n = len(pos)
+        g = coo_matrix((np.ones(len(boundary)), (boundary[:, 0], boundary[:, 1])), shape=(n, n))
+        _, label = connected_components(g, directed=False)
+        loop_of_edge = label[boundary[:, 0]]
+        lengths = np.linalg.norm(pos[boundary[:, 0]] - pos[boundary[:, 1]], axis=1)
+        loops = np.unique(loop_of_edge)
+        perimeter = {int(lp): float(lengths[loop_of_edge == lp].sum()) for lp in loops}
+        n_edges = {int(lp): int((loop_of_edge == lp).sum()) for lp in loops}
+        holes = [lp for lp in perimeter if perimeter[lp] < HOLE_PERIMETER_MM or n_edges[lp] <= HOLE_MAX_EDGES]
+        openings = [lp for lp in perimeter if lp not in holes]
+        if holes:
+            lp = holes[0]
+            first = source_of[boundary[np.argmax(loop_of_edge == lp), 0]]
+            v.add("SB-MSH-012", f"{len(holes)} hole(s): open boundaries under {HOLE_PERIMETER_MM:g} mm or of at most "
+                  f"{HOLE_MAX_EDGES} edges (first: {n_edges[lp]} edges, {perimeter[lp]:.3g} mm); "
+                  "close them or they bake as thin, open surface",
+                  file=path, location=at_vertex(first), count=len(holes))
+        if len(openings) > MAX_NATURAL_OPENINGS:
+            v.add("SB-MSH-013", f"{len(openings)} open boundaries longer than {HOLE_PERIMETER_MM:g} mm; "
+                  f"a head has at most {MAX_NATURAL_OPENINGS} natural openings", file=path,
+                  count=len(openings))
+    elif not nonmanifold.any() and inconsistent == 0 and manifold_pairs.all():
+        # closed and consistently wound: the signed volume tells the orientation
+        q = pos[good]
+        volume = float(np.einsum("ij,ij->i", q[:, 0], np.cross(q[:, 1], q[:, 2])).sum() / 6.0)
+        if volume < 0:
+            v.add("SB-MSH-018", f"signed volume {volume:.4g} mm^3 < 0: faces are wound inward, normals point in",
+                  file=path)
+    v.report.info["mesh"] = {
+        "vertices": int(len(mesh.positions_mm)),
+        "faces": int(len(faces)),
+        "positions": int(len(pos)),
+        "extent_mm": [round(float(e), 3) for e in np.ptp(mesh.positions_mm, axis=0)],
+        "boundary_edges": int(len(boundary)),
+        "has_uv": mesh.uv is not None,
+    }
+
+
+def uv_charts(mesh, welded_v2p: np.ndarray) -> np.ndarray:
+    """(F,) chart label of each face (see the module docstring)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = mesh.faces
+    quant = np.round(mesh.uv * (1 << 24)).astype(np.int64)
+    key = np.stack([welded_v2p, quant[:, 0], quant[:, 1]], axis=1)
+    _, uvvert = np.unique(key, axis=0, return_inverse=True)
+    uvvert = uvvert.reshape(-1)
+    fu = uvvert[faces]
+    edges = np.sort(_edges(fu), axis=1)
+    face_of = np.tile(np.arange(len(faces)), 3)
+    _, einv = np.unique(edges, axis=0, return_inverse=True)
+    einv = einv.reshape(-1)
+    order = np.argsort(einv, kind="stable")
+    e_sorted, f_sorted = einv[order], face_of[order]
+    same = e_sorted[1:] == e_sorted[:-1]
+    a, b = f_sorted[:-1][same], f_sorted[1:][same]
+    n = len(faces)
+    g = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    _, label = connected_components(g, directed=False)
+    return label
+
+
+def check_uvs(v: Validation) -> None:
+    mesh, cfg = v.mesh, v.config
+    path = mesh.source
+    uv = mesh.uv
+    outside = ((uv < -UV_TILE_TOL) | (uv > 1 + UV_TILE_TOL)).any(axis=1)
+    if outside.any():
+        first = int(np.argmax(outside))
+        v.add("SB-MSH-004", f"{int(outside.sum())} vertices have UVs outside the 0..1 tile "
+              f"(first: ({uv[first, 0]:.4g}, {uv[first, 1]:.4g})); skinbake bakes one tile",
+              file=path, location=at_vertex(first), count=int(outside.sum()))
+    welded = mesh.weld(WELD_TOL_MM)
+    t = mesh.corner_uv
+    area = 0.5 * ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
+                  - (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1]))
+    p = welded.positions_mm[welded.faces]
+    area3d = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    zero = (np.abs(area) < UV_ZERO_AREA) & (area3d >= ZERO_AREA_MM2)
+    if zero.any():
+        v.add("SB-MSH-007", f"{int(zero.sum())} face(s) have zero UV area: they get no texels",
+              file=path, location=at_face(int(np.argmax(zero))), count=int(zero.sum()))
+    label = uv_charts(mesh, welded.vertex_to_position)
+    n_charts = int(label.max()) + 1
+    chart_area = np.bincount(label, weights=area, minlength=n_charts)
+    chart_sign = np.where(chart_area < 0, -1.0, 1.0)
+    flipped = (np.sign(area) * chart_sign[label] < 0) & ~zero & (np.abs(area) >= UV_ZERO_AREA)
+    if flipped.any():
+        v.add("SB-MSH-005", f"{int(flipped.sum())} face(s) are flipped in UV space against their chart",
+              file=path, location=at_face(int(np.argmax(flipped))), count=int(flipped.sum()))
+    mirrored = np.flatnonzero(chart_area < 0)
+    if len(mirrored):
+        first = int(np.argmax(label == mirrored[0]))
+        v.add("SB-MSH-006", f"{len(mirrored)} of {n_charts} UV chart(s) are mirrored (clockwise)",
+              file=path, location=at_face(first), count=len(mirrored))
+    # overlaps, on a texel grid like the bake's
+    from skinbake.validate.uv_overlap import uv_coverage
+
+    w, h = cfg.output.size
+    scale = min(1.0, MAX_OVERLAP_RASTER / max(w, h))
+    w, h = max(int(w * scale), 1), max(int(h * scale), 1)
+    count, first, second = uv_coverage(t, w, h)
+    over = count >= 2
+    if over.any():
+        ys, xs = np.nonzero(over)
+        fa, fb = first[ys, xs], second[ys, xs]
+        between = label[fa] != label[fb]
+        for code, sel, what in (("SB-MSH-008", between, "charts overlap"),
+                                ("SB-MSH-009", ~between, "a chart folds over itself")):
+            if sel.any():
+                i = int(np.argmax(sel))
+                v.add(code, f"{what} on {int(sel.sum())} texel(s) at {w}x{h} "
+                      f"(first: faces {int(fa[i])} and {int(fb[i])}); a bake can store only one of them",
+                      file=path, location=at_pixel(xs[i], ys[i]), count=int(sel.sum()))
+    v.report.info.setdefault("mesh", {})["uv_charts"] = n_charts
+
+
+def check_mesh(v: Validation) -> None:
+    path = v.config.path(v.config.mesh.path)
+    v.run("mesh.load", path, check_load)
+    if v.mesh is None:
+        return
+    v.run("mesh.scale", path, check_scale)
+    v.run("mesh.topology", path, check_topology)
+    if v.mesh.uv is not None:
+        v.run("mesh.uv", path, check_uvs)
+    info = v.report.info.get("mesh", {})
+    if info:
+        v.add("SB-MSH-019", f"{info.get('vertices')} vertices, {info.get('faces')} faces, "
+              f"{info.get('uv_charts', 0)} UV chart(s), extent {info.get('extent_mm')} mm", file=path)

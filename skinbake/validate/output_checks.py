@@ -1,0 +1,385 @@
+"""Checks of a bake output folder against its ``manifest.json``.
+
+The manifest format is the runner's (:mod:`skinbake.pipeline.manifest`). The
+folder is complete when every pass the current plan needs is in it with every
+declared output; consistent when every listed file exists and hashes to its
+recorded content hash (BLAKE2b, :func:`skinbake.io.atomic.file_hash`); up to
+date when every input a pass read still hashes as recorded and the pass's
+version and parameters are those of the code now; compatible when its
+``skinbake_version`` has this skinbake's major version (and, before 1.0, its
+minor version).
+
+Content checks: images decode at the recorded size and hold finite values;
+LUTs are within [0, 1] and non-decreasing along N.L (x, the axis convention
+of the LUT contract); the profile's blur weights sum, per channel, to its
+total reflectance (the recombined diffuse of a white albedo then equals the
+profile's 2D integral: d'Eon, Luebke & Enderton 2007, "Efficient rendering of
+human skin", EGSR, section 5); the seam-fixed mesh welds exactly (bit-identical
+positions), with no boundary edges that a 1 micrometre weld would close.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skinbake.errors import SkinbakeError
+from skinbake.validate.context import Validation
+from skinbake.validate.findings import Severity, at_key, at_output, at_pixel, at_vertex
+
+MANIFEST_NAME = "manifest.json"
+SUPPORTED_FORMAT_VERSIONS = (1,)
+#: Half floats near 1 are spaced ~5e-4 apart: LUT tolerance for range and monotonicity.
+LUT_TOLERANCE = 2e-3
+#: Blur weights must reproduce the total reflectance to this relative error.
+WEIGHT_RTOL = 1e-3
+#: Positions closer than this (mm) but not identical are a crack.
+CRACK_WELD_MM = 1e-3
+
+
+def _parse_version(text: str) -> tuple[int, ...] | None:
+    try:
+        return tuple(int(p) for p in str(text).split("+")[0].split(".")[:3])
+    except ValueError:
+        return None
+
+
+def check_manifest(v: Validation) -> None:
+    out = v.output_dir
+    path = out / MANIFEST_NAME
+    if not out.is_dir():
+        v.add("SB-OUT-001", f"output folder {out} does not exist (not baked yet?)", file=str(out))
+        return
+    if not path.is_file():
+        v.add("SB-OUT-001", f"no {MANIFEST_NAME} in {out}: not a skinbake output folder, or the bake never finished",
+              file=path)
+        return
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        v.add("SB-OUT-002", f"cannot read the manifest: {exc}", file=path)
+        return
+    if not isinstance(manifest, dict) or manifest.get("format") != "skinbake-manifest":
+        v.add("SB-OUT-002", "not a skinbake manifest (\"format\" is not \"skinbake-manifest\")", file=path,
+              location=at_key("format"))
+        return
+    if manifest.get("format_version") not in SUPPORTED_FORMAT_VERSIONS:
+        v.add("SB-OUT-002", f"format_version {manifest.get('format_version')!r} is not supported "
+              f"(this skinbake reads {', '.join(map(str, SUPPORTED_FORMAT_VERSIONS))})", file=path,
+              location=at_key("format_version"))
+        return
+    for key, kind in (("outputs", list), ("passes", dict)):
+        if not isinstance(manifest.get(key), kind):
+            v.add("SB-OUT-002", f"\"{key}\" is missing or not a {kind.__name__}", file=path, location=at_key(key))
+            return
+    v.manifest = manifest
+
+
+def check_version(v: Validation) -> None:
+    from skinbake import __version__
+
+    path = v.output_dir / MANIFEST_NAME
+    made = v.manifest.get("skinbake_version")
+    theirs, ours = _parse_version(made), _parse_version(__version__)
+    if theirs is None or ours is None or len(theirs) < 2:
+        v.add("SB-OUT-003", f"skinbake_version {made!r} is not a version", file=path,
+              location=at_key("skinbake_version"))
+        return
+    if theirs[0] != ours[0] or (ours[0] == 0 and theirs[1] != ours[1]):
+        v.add("SB-OUT-003", f"baked by skinbake {made}; this is {__version__} (a different "
+              f"{'major' if theirs[0] != ours[0] else 'pre-1.0 minor'} version): rebake", file=path,
+              location=at_key("skinbake_version"))
+    elif theirs > ours:
+        v.add("SB-OUT-003", f"baked by a newer skinbake ({made} > {__version__})", file=path,
+              location=at_key("skinbake_version"), severity=Severity.WARNING)
+    cfg = v.config
+    if cfg is not None and v.manifest.get("character") not in (None, cfg.name):
+        v.add("SB-OUT-015", f"manifest is for character {v.manifest.get('character')!r}, not {cfg.name!r}",
+              file=path, location=at_key("character"))
+
+
+def _output_path(v: Validation, entry: dict[str, Any]) -> Path | None:
+    rel = entry.get("path")
+    if not isinstance(rel, str):
+        return None
+    p = (v.output_dir / rel).resolve()
+    try:
+        p.relative_to(v.output_dir)
+    except ValueError:
+        return None
+    return p
+
+
+def check_files(v: Validation) -> None:
+    """Every listed output exists, hashes as recorded, decodes and is finite."""
+    from skinbake.io.atomic import file_hash
+
+    mpath = v.output_dir / MANIFEST_NAME
+    v.output_ok = {}
+    for i, entry in enumerate(v.manifest["outputs"]):
+        name = entry.get("name", f"outputs[{i}]")
+        path = _output_path(v, entry)
+        if path is None:
+            v.add("SB-OUT-002", f"output {name!r} has no valid path (must be inside the output folder)",
+                  file=mpath, location=at_key(f"outputs[{i}].path"))
+            continue
+        if not path.is_file():
+            v.add("SB-OUT-004", f"output {name!r} is listed but {entry.get('path')} is missing", file=path,
+                  location=at_output(name))
+            continue
+        if file_hash(path) != entry.get("hash"):
+            v.add("SB-OUT-005", f"output {name!r} changed since the bake (hash differs from the manifest)",
+                  file=path, location=at_output(name))
+            continue
+        v.output_ok[name] = (entry, path)
+        v.run(f"outputs.content[{name}]", path, _check_content, entry, path)
+
+
+def _check_content(v: Validation, entry: dict[str, Any], path: Path) -> None:
+    name = entry.get("name")
+    kind = entry.get("kind")
+    if kind == "image":
+        from skinbake.io.images import read_image, read_info
+
+        try:
+            info = read_info(path)
+            pixels = read_image(path, encoding="linear", what=f"output {name}")
+        except SkinbakeError as exc:
+            v.add("SB-OUT-010", f"output {name!r} does not decode: {str(exc).split(': ', 1)[-1]}", file=path,
+                  location=at_output(name))
+            return
+        want = (entry.get("width"), entry.get("height"), entry.get("channels"))
+        got = (info.width, info.height, info.channels)
+        if all(x is not None for x in want) and tuple(want) != got:
+            v.add("SB-OUT-010", f"output {name!r} is {got[0]}x{got[1]}x{got[2]}, the manifest says "
+                  f"{want[0]}x{want[1]}x{want[2]}", file=path, location=at_output(name))
+        bad = ~np.isfinite(pixels)
+        if bad.any():
+            y, x, c = np.argwhere(bad)[0]
+            v.add("SB-OUT-011", f"output {name!r} has {int(bad.any(axis=2).sum())} non-finite texel(s)", file=path,
+                  location=at_pixel(x, y, c), count=int(bad.any(axis=2).sum()))
+    elif kind == "array":
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except (OSError, ValueError) as exc:
+            v.add("SB-OUT-010", f"output {name!r} is not a readable .npy: {exc}", file=path, location=at_output(name))
+            return
+        if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
+            v.add("SB-OUT-011", f"output {name!r} has {int((~np.isfinite(arr)).sum())} non-finite value(s)",
+                  file=path, location=at_output(name), count=int((~np.isfinite(arr)).sum()))
+    elif kind == "json":
+        try:
+            json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            v.add("SB-OUT-010", f"output {name!r} is not valid JSON: {exc}", file=path, location=at_output(name))
+
+
+def check_freshness(v: Validation) -> None:
+    """Inputs, parameters and pass versions unchanged since the bake; nothing the plan needs is missing."""
+    from skinbake.io.atomic import file_hash
+
+    mpath = v.output_dir / MANIFEST_NAME
+    passes: dict[str, Any] = v.manifest["passes"]
+    for pname, pentry in passes.items():
+        for key, rec in (pentry.get("inputs") or {}).items():
+            src = (v.root / str(rec.get("path", ""))).resolve()
+            if not src.is_file():
+                v.add("SB-OUT-006", f"pass {pname!r} read input {key!r} ({rec.get('path')}), which no longer exists",
+                      file=mpath, location=at_key(f"passes.{pname}.inputs.{key}"))
+            elif file_hash(src) != rec.get("hash"):
+                v.add("SB-OUT-006", f"input {key!r} ({rec.get('path')}) changed since pass {pname!r} baked: rebake",
+                      file=mpath, location=at_key(f"passes.{pname}.inputs.{key}"))
+    cfg = v.config
+    if cfg is not None and v.manifest.get("config_hash") not in (None, file_hash(cfg.file)):
+        v.add("SB-OUT-007", "skinbake.toml changed since the bake", file=mpath, location=at_key("config_hash"))
+    if cfg is None or v.registry is None:
+        return
+    from skinbake.pipeline.runner import to_jsonable
+
+    for p in v.registry:
+        if p.name not in passes:
+            continue
+        recorded = passes[p.name]
+        if recorded.get("version") != p.version:
+            v.add("SB-OUT-009", f"pass {p.name!r} baked by its version {recorded.get('version')}, the code is "
+                  f"version {p.version}: rebake", file=mpath, location=at_key(f"passes.{p.name}.version"))
+        try:
+            params = to_jsonable(p.params(cfg))
+        except Exception:  # noqa: BLE001 - a pass that cannot compute params is not this check's concern
+            continue
+        if "params" in recorded and recorded.get("params") != params:
+            v.add("SB-OUT-006", f"parameters of pass {p.name!r} changed since the bake: rebake",
+                  file=mpath, location=at_key(f"passes.{p.name}.params"))
+    if v.plan is None:
+        return
+    listed = {o.get("name") for o in v.manifest["outputs"]}
+    for pp in v.plan.passes:
+        if pp.name not in passes:
+            v.add("SB-OUT-008", f"pass {pp.name!r} ({pp.reason}) has not been baked", file=mpath,
+                  location=at_key(f"passes.{pp.name}"))
+            continue
+        for o in pp.bake_pass.outputs_for(cfg):
+            if o.name not in listed:
+                v.add("SB-OUT-008", f"output {o.name!r} of pass {pp.name!r} is not in the manifest", file=mpath,
+                      location=at_output(o.name))
+
+
+def check_leftovers(v: Validation) -> None:
+    from skinbake.io.atomic import TMP_PREFIX
+
+    listed = {(v.output_dir / str(o.get("path", ""))).resolve() for o in v.manifest["outputs"]}
+    temps, unlisted = [], []
+    for p in sorted(v.output_dir.rglob("*")):
+        if not p.is_file() or p.name == MANIFEST_NAME:
+            continue
+        if p.name.startswith(TMP_PREFIX):
+            temps.append(p)
+        elif p.resolve() not in listed:
+            unlisted.append(p)
+    if temps:
+        v.add("SB-OUT-012", f"{len(temps)} temporary file(s) of an interrupted bake (the next bake removes them)",
+              file=temps[0], count=len(temps))
+    for p in unlisted:
+        v.add("SB-OUT-013", "not produced by this bake (not in the manifest)", file=p)
+    for w in v.manifest.get("warnings") or []:
+        v.add("SB-OUT-014", f"pass {w.get('pass')!r}: {w.get('message')}", file=v.output_dir / MANIFEST_NAME)
+
+
+# ------------------------------------------------------------------ content checks
+
+
+def check_lut(v: Validation, name: str) -> None:
+    from skinbake.io.images import read_image
+
+    entry, path = v.output_ok[name]
+    lut = read_image(path, encoding="linear", what=name)[..., :3]
+    bad = ~np.isfinite(lut)
+    if bad.any():
+        y, x, c = np.argwhere(bad)[0]
+        v.add("SB-LUT-001", f"{name} has {int(bad.sum())} non-finite value(s)", file=path,
+              location=at_pixel(x, y, c), count=int(bad.sum()))
+        lut = np.where(bad, 0.0, lut)
+    out = (lut < -LUT_TOLERANCE) | (lut > 1 + LUT_TOLERANCE)
+    if out.any():
+        y, x, c = np.argwhere(out)[0]
+        v.add("SB-LUT-002", f"{name} has {int(out.sum())} value(s) outside [0, 1] (first {float(lut[y, x, c]):.4g})",
+              file=path, location=at_pixel(x, y, c), count=int(out.sum()))
+    data = entry.get("data") or {}
+    if data.get("monotone_x", True):
+        drop = np.diff(lut, axis=1) < -LUT_TOLERANCE  # column x <-> N.L = 2 (x + 0.5) / W - 1
+        if drop.any():
+            y, x, c = np.argwhere(drop)[0]
+            v.add("SB-LUT-003", f"{name} decreases with N.L in {int(drop.any(axis=(1, 2)).sum())} row(s) "
+                  f"(first: {float(lut[y, x, c]):.4g} -> {float(lut[y, x + 1, c]):.4g})", file=path,
+                  location=at_pixel(x + 1, y, c), count=int(drop.any(axis=(1, 2)).sum()))
+    mpath = v.output_dir / MANIFEST_NAME
+    if name == "lut_curvature":
+        rng = data.get("curvature_range_per_mm")
+        if not (isinstance(rng, (list, tuple)) and len(rng) == 2 and all(isinstance(r, (int, float)) for r in rng)
+                and rng[0] < rng[1]):
+            v.add("SB-LUT-004", f"{name} has no valid data.curvature_range_per_mm ([lo, hi], lo < hi); got {rng!r}",
+                  file=mpath, location=at_output(name))
+            return
+        section = v.config.section("lut") if v.config is not None else None
+        want = getattr(section, "curvature_range_per_mm", None)
+        if want is not None and not np.allclose(rng, want, rtol=1e-6, atol=0):
+            v.add("SB-LUT-004", f"{name} was baked for curvature {list(rng)} 1/mm; the config asks for "
+                  f"{list(want)}", file=mpath, location=at_output(name))
+    elif not data:
+        v.add("SB-LUT-004", f"{name} records no axis ranges in its manifest data", file=mpath, location=at_output(name))
+
+
+def check_profile_weights(v: Validation) -> None:
+    entry, path = v.output_ok["profile"]
+    data = entry.get("data") or {}
+    mpath = v.output_dir / MANIFEST_NAME
+    try:
+        weights = np.asarray(data["weights_rgb"], dtype=np.float64)
+        total = np.asarray(data["total_reflectance_rgb"], dtype=np.float64)
+        variances = np.asarray(data["variances_mm2"], dtype=np.float64)
+    except (KeyError, TypeError, ValueError) as exc:
+        v.add("SB-BLR-002", f"profile data lacks weights_rgb / total_reflectance_rgb / variances_mm2 ({exc})",
+              file=mpath, location=at_output("profile"))
+        return
+    if (weights.ndim != 2 or weights.shape[1] != 3 or total.shape != (3,) or variances.shape != weights.shape
+            or not (np.isfinite(weights).all() and np.isfinite(total).all() and np.isfinite(variances).all())):
+        v.add("SB-BLR-002", f"profile weights {weights.shape}, variances {variances.shape} and total "
+              f"{total.shape} must be finite (N, 3), (N, 3), (3,)", file=mpath, location=at_output("profile"))
+        return
+    if (weights < 0).any():
+        i, c = np.argwhere(weights < 0)[0]
+        v.add("SB-BLR-002", f"blur weight {i} channel {'rgb'[c]} is negative ({weights[i, c]:.4g})",
+              file=mpath, location=at_output("profile"))
+    if (np.diff(variances, axis=0) <= 0).any():
+        v.add("SB-BLR-002", "profile variances are not strictly ascending", file=mpath, location=at_output("profile"))
+    sums = weights.sum(axis=0)
+    if not np.allclose(sums, total, rtol=WEIGHT_RTOL, atol=1e-6):
+        v.add("SB-BLR-001", f"blur weights sum to {np.round(sums, 5).tolist()} per channel, the profile's total "
+              f"reflectance is {np.round(total, 5).tolist()}", file=mpath, location=at_output("profile"))
+    for k in range(len(weights)):
+        name = f"diffuse_blur_{k + 1}"
+        blur = next((o for o in v.manifest["outputs"] if o.get("name") == name), None)
+        if blur is None:
+            continue
+        bdata = blur.get("data") or {}
+        w = bdata.get("weight_rgb", bdata.get("weights_rgb"))
+        if w is not None and not np.allclose(np.asarray(w, dtype=np.float64).reshape(-1)[:3], weights[k],
+                                             rtol=WEIGHT_RTOL, atol=1e-6):
+            v.add("SB-BLR-003", f"{name} records weight {w}, the profile's weight {k + 1} is "
+                  f"{np.round(weights[k], 6).tolist()}", file=mpath, location=at_output(name))
+
+
+def check_seam_mesh(v: Validation, name: str) -> None:
+    from skinbake.io.meshes import load_mesh
+
+    entry, path = v.output_ok[name]
+    mm_per_unit = v.config.mesh.mm_per_unit if v.config is not None else 1.0
+    try:
+        mesh = load_mesh(path, mm_per_unit, unwrap=False)
+    except SkinbakeError as exc:
+        v.add("SB-SEAM-002", f"{name}: {str(exc).split(': ', 1)[-1]}", file=path, location=at_output(name))
+        return
+    verification = (entry.get("data") or {}).get("verification") or {}
+    if verification.get("ok") is False:
+        v.add("SB-SEAM-001", f"{name}: the bake's own verification failed: {verification}", file=path,
+              location=at_output(name))
+    from skinbake.geometry.crack_check import boundary_edges, exact_weld_faces
+
+    exact = boundary_edges(exact_weld_faces(mesh.positions_mm, mesh.faces))
+    loose_weld = mesh.weld(CRACK_WELD_MM)
+    loose = boundary_edges(loose_weld.faces)
+    if len(exact) > len(loose):
+        # vertices on exact-weld boundaries that the loose weld merges with another copy
+        bverts = np.unique(exact.reshape(-1))
+        exact_ids = np.unique(mesh.positions_mm, axis=0, return_inverse=True)[1].reshape(-1)
+        first = int(np.flatnonzero(np.isin(exact_ids, bverts))[0]) if len(bverts) else 0
+        v.add("SB-SEAM-001", f"{name}: {len(exact) - len(loose)} boundary edge(s) are cracks: their vertices lie "
+              f"within {CRACK_WELD_MM:g} mm of another copy without being identical", file=path,
+              location=at_vertex(first), count=len(exact) - len(loose))
+    expected = verification.get("boundary_edges_expected")
+    if isinstance(expected, int) and len(exact) != expected:
+        v.add("SB-SEAM-001", f"{name}: {len(exact)} boundary edges, the bake verified {expected}", file=path,
+              location=at_output(name))
+
+
+def check_outputs(v: Validation) -> None:
+    v.manifest = None
+    v.run("outputs.manifest", v.output_dir / MANIFEST_NAME, check_manifest)
+    if v.manifest is None:
+        return
+    mpath = v.output_dir / MANIFEST_NAME
+    v.run("outputs.version", mpath, check_version)
+    v.run("outputs.files", mpath, check_files)
+    v.run("outputs.freshness", mpath, check_freshness)
+    v.run("outputs.leftovers", v.output_dir, check_leftovers)
+    for name in sorted(v.output_ok):
+        entry, path = v.output_ok[name]
+        if name.startswith("lut_") and entry.get("kind") == "image":
+            v.run(f"outputs.lut[{name}]", path, check_lut, name)
+        elif name in ("mesh_obj", "mesh_glb"):
+            v.run(f"outputs.seams[{name}]", path, check_seam_mesh, name)
+    if "profile" in v.output_ok:
+        v.run("outputs.blur_weights", v.output_dir / MANIFEST_NAME, check_profile_weights)

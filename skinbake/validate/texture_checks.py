@@ -1,0 +1,279 @@
+"""Checks of the input textures a config declares.
+
+Per texture: it opens and decodes; channel count fits its role; resolution
+within limits (and a power of two where ``output.power_of_two`` asks); no
+NaN/Inf; values in range for the role; declared colour encoding plausible;
+normal maps are unit vectors, face outwards and follow the declared green
+convention; a tiling detail map tiles; a displacement map has enough bits and
+is not clipped.
+
+Statistics are taken over the texels inside the mesh's UV charts when the mesh
+loaded with UVs (the background beyond the chart padding is arbitrary in real
+assets), else over the whole image. Tiling detail maps are always whole.
+
+The green-convention test uses integrability (Frankot & Chellappa 1988, "A
+method for enforcing integrability in shape from shading", IEEE PAMI 10(4)):
+a tangent-space normal map is the slope field (h_x, h_y) of a height h, whose
+curl h_xy - h_yx vanishes. With OpenGL convention (green = +v = up the image)
+``n ~ (-h_x, +h_y, 1)`` in image axes (x right, y down); reading it with the
+wrong green sign flips h_y and leaves a curl of 2 h_xy. The hypothesis with
+the smaller mean squared curl is the map's convention.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from skinbake.errors import SkinbakeError
+from skinbake.validate.config_checks import CONFIG_NAME
+from skinbake.validate.context import Validation
+from skinbake.validate.findings import at_key, at_pixel
+
+#: Largest side a texture may have (the config schema's output limit too).
+MAX_SIDE = 16384
+#: Smaller sides carry no useful detail.
+MIN_USEFUL_SIDE = 16
+#: A unit normal decoded from 8 bits is within ~0.01 of length 1; 0.1 means it is not normalised.
+UNIT_TOLERANCE = 0.1
+#: Above this fraction of off-unit texels the image is not a normal map at all.
+NOT_A_NORMAL_MAP_FRACTION = 0.2
+#: Fraction of texels that may break a rule before it is reported (noise, padding).
+TOLERATED_FRACTION = 0.01
+#: Linear green reflectance above this is brighter than measured skin
+#: (light skin ~0.35-0.45 in linear sRGB primaries): the file is likely sRGB-encoded.
+LINEAR_SKIN_GREEN_MAX = 0.5
+#: The wrong green convention must give this many times the curl energy of the right one.
+GREEN_DECISION_RATIO = 2.0
+#: Fraction of texels at 0 or 1 above which a displacement map is clipped.
+CLIPPED_FRACTION = 0.02
+
+
+@dataclass(frozen=True)
+class Role:
+    channels: tuple[int, ...]
+    kind: str  # color | normal | height | scalar
+    tiling: bool = False
+
+
+ROLES: dict[str, Role] = {
+    "albedo": Role((3, 4), "color"),
+    "irradiance": Role((3, 4), "color"),
+    "normal": Role((3, 4), "normal"),
+    "detail_normal": Role((3, 4), "normal", tiling=True),
+    "displacement": Role((1, 2, 3, 4), "height"),
+    "specular": Role((1, 2, 3, 4), "scalar"),
+    "detail_normal.mask": Role((1, 2, 3, 4), "scalar"),
+}
+
+
+def _is_power_of_two(n: int) -> bool:
+    return n > 0 and (n & (n - 1)) == 0
+
+
+def chart_mask(v: Validation, width: int, height: int) -> np.ndarray | None:
+    """(H, W) bool texels inside UV charts, or None without a mesh with UVs."""
+    if v.mesh is None or v.mesh.uv is None:
+        return None
+    cache = v.__dict__.setdefault("_chart_masks", {})
+    if (width, height) not in cache:
+        from skinbake.texture.raster import rasterize_uv
+
+        mask = rasterize_uv(v.mesh.corner_uv, width, height).mask
+        cache[(width, height)] = mask if mask.any() else None
+    return cache[(width, height)]
+
+
+def _first_pixel(bad: np.ndarray) -> tuple[int, int, int | None]:
+    idx = np.argwhere(bad)[0]
+    return int(idx[1]), int(idx[0]), (int(idx[2]) if len(idx) > 2 else None)
+
+
+def check_texture(v: Validation, key: str) -> None:
+    from skinbake.io.images import read_image, read_info
+
+    cfg = v.config
+    tex_key = key.split(".")[0]
+    tc = cfg.texture_config(tex_key)
+    path = cfg.path(tc.mask if key.endswith(".mask") else tc.path)
+    cfg_key = f"textures.{tex_key}." + ("mask" if key.endswith(".mask") else "path")
+    role = ROLES[key]
+    declared = "linear" if key.endswith(".mask") else tc.encoding
+    what = key.replace("_", " ")
+    try:
+        info = read_info(path)
+    except SkinbakeError as exc:
+        v.add("SB-TEX-001", f"cannot open {what}: {str(exc).split(': ', 1)[-1]}", file=path)
+        return
+    w, h, nc = info.width, info.height, info.channels
+    if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
+        v.add("SB-TEX-003", f"{what} is {w}x{h}; each side must be 1..{MAX_SIDE}", file=path)
+        return
+    if min(w, h) < MIN_USEFUL_SIDE:
+        v.add("SB-TEX-004", f"{what} is only {w}x{h} texels", file=path)
+    if cfg.output.power_of_two and not (_is_power_of_two(w) and _is_power_of_two(h)):
+        v.add("SB-TEX-005", f"{what} is {w}x{h}, not a power of two (output.power_of_two = true)", file=path)
+    if nc not in role.channels:
+        v.add("SB-TEX-002", f"{what} has {nc} channel(s); expected {' or '.join(map(str, role.channels))}",
+              file=path)
+        return
+    is_float = info.pixel_type in ("half", "float", "double")
+    file_encoding = str(info.attributes.get("skinbake:encoding", ""))
+    if role.kind != "color" and declared == "srgb":
+        v.add("SB-TEX-014", f"{what} holds data, not colour: declare encoding = \"linear\"",
+              file=CONFIG_NAME, location=at_key(f"textures.{tex_key}.encoding"))
+    try:
+        # Read as stored (linear): the checks below reason about stored values.
+        pixels = read_image(path, encoding="linear", what=what)
+    except SkinbakeError as exc:
+        v.add("SB-TEX-001", f"cannot decode {what}: {str(exc).split(': ', 1)[-1]}", file=path)
+        return
+    bad = ~np.isfinite(pixels)
+    if bad.any():
+        x, y, c = _first_pixel(bad)
+        v.add("SB-TEX-006", f"{what} has {int(bad.any(axis=2).sum())} texel(s) with NaN or Inf",
+              file=path, location=at_pixel(x, y, c), count=int(bad.any(axis=2).sum()))
+        pixels = np.where(bad, 0.0, pixels)
+    mask = None if role.tiling else chart_mask(v, w, h)
+    region = np.ones((h, w), bool) if mask is None else mask
+    values = pixels[region]
+    ncolor = min(nc, 3)
+    if values[:, :ncolor].std(axis=0).max() < 1e-4:
+        v.add("SB-TEX-016", f"{what} is constant ({np.round(values[0, :ncolor], 4).tolist()})", file=path)
+    if role.kind == "color":
+        _check_color(v, path, what, pixels, values, region, declared, is_float, file_encoding, info.colorspace)
+    elif role.kind == "normal":
+        _check_normal(v, path, what, pixels, region, tex_key, role.tiling)
+    elif role.kind == "scalar":
+        _check_range(v, path, what, pixels[..., :1], region, 0.0, 1.0)
+    elif role.kind == "height":
+        _check_height(v, path, what, pixels[..., 0], region, info.pixel_type)
+
+
+def _check_range(v, path, what, pixels, region, lo, hi, tol=1e-3) -> None:
+    out = ((pixels < lo - tol) | (pixels > hi + tol)) & region[..., None]
+    if out.any():
+        x, y, c = _first_pixel(out)
+        n = int(out.any(axis=2).sum())
+        v.add("SB-TEX-007", f"{what} has {n} texel(s) outside [{lo}, {hi}] (first: {float(pixels[y, x, c]):.4g})",
+              file=path, location=at_pixel(x, y, c), count=n)
+
+
+def _check_color(v, path, what, pixels, values, region, declared, is_float, file_encoding, colorspace) -> None:
+    if declared == "srgb":
+        if is_float or file_encoding == "linear" or colorspace.startswith("lin"):
+            why = "it is a floating-point file" if is_float else f"the file says it is linear ({colorspace or file_encoding})"
+            v.add("SB-TEX-008", f"{what} is declared sRGB but {why}; declare encoding = \"linear\" if so",
+                  file=path)
+        from skinbake.io.images import read_image
+
+        linear = read_image(path, encoding="srgb", what=what)
+        _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0)[..., :3], region, 0.0, 1.0)
+        return
+    _check_range(v, path, what, pixels[..., :3], region, 0.0, 1.0)
+    if file_encoding == "srgb":
+        v.add("SB-TEX-009", f"{what} is declared linear but the file says it is sRGB-encoded", file=path)
+    elif not is_float and len(values) and float(np.median(values[:, 1])) > LINEAR_SKIN_GREEN_MAX:
+        v.add("SB-TEX-009", f"{what} is declared linear but its median green {float(np.median(values[:, 1])):.2f} "
+              f"is brighter than skin reflectance (<= {LINEAR_SKIN_GREEN_MAX} linear): probably sRGB-encoded",
+              file=path)
+
+
+def green_curl_energies(normal: np.ndarray, region: np.ndarray) -> tuple[float, float, float]:
+    """Mean squared curl of the slope field under the OpenGL and DirectX readings.
+
+    normal : (H, W, 3) decoded vectors in [-1, 1]; region : (H, W) bool.
+    Returns (E_opengl, E_directx, mean squared slope derivative) over interior texels
+    (the 3x3 neighbourhood inside ``region``). See the module docstring.
+    """
+    from scipy import ndimage
+
+    nz = np.maximum(normal[..., 2], 0.05)
+    gx = -normal[..., 0] / nz  # h_x (both conventions)
+    gy_gl = normal[..., 1] / nz  # h_y (y down) if green is up (OpenGL)
+    interior = ndimage.binary_erosion(region, np.ones((3, 3), bool), border_value=0)
+    a = np.gradient(gy_gl, axis=1)  # d(gy_gl)/dx
+    b = np.gradient(gx, axis=0)  # d(gx)/dy
+    a, b = a[interior], b[interior]
+    if a.size == 0:
+        return 0.0, 0.0, 0.0
+    return float(np.mean((a - b) ** 2)), float(np.mean((a + b) ** 2)), float(np.mean(a * a + b * b))
+
+
+def _check_normal(v, path, what, pixels, region, tex_key, tiling) -> None:
+    n = pixels[..., :3] * 2.0 - 1.0
+    length = np.linalg.norm(n, axis=2)
+    off = (np.abs(length - 1.0) > UNIT_TOLERANCE) & region
+    total = max(int(region.sum()), 1)
+    frac = off.sum() / total
+    if frac > TOLERATED_FRACTION:
+        x, y, _ = _first_pixel(off)
+        code = "SB-TEX-010" if frac > NOT_A_NORMAL_MAP_FRACTION else "SB-TEX-011"
+        v.add(code, f"{100 * frac:.1f}% of {what} texels are not unit vectors "
+              f"(|n| = {float(length[y, x]):.3f} at the first; tolerance {UNIT_TOLERANCE}); "
+              "tangent-space normal maps store n * 0.5 + 0.5",
+              file=path, location=at_pixel(x, y), count=int(off.sum()))
+        if code == "SB-TEX-010":
+            return
+    inward = (n[..., 2] < 0) & region
+    if inward.sum() / total > TOLERATED_FRACTION:
+        x, y, _ = _first_pixel(inward)
+        v.add("SB-TEX-012", f"{100 * inward.sum() / total:.1f}% of {what} texels point into the surface (z < 0)",
+              file=path, location=at_pixel(x, y), count=int(inward.sum()))
+    declared = v.config.texture_config(tex_key).green
+    e_gl, e_dx, signal = green_curl_energies(n / np.maximum(length, 1e-6)[..., None], region)
+    if signal > 1e-8:
+        if declared == "opengl" and e_gl > GREEN_DECISION_RATIO * e_dx:
+            looks, other = "DirectX (green down)", "directx"
+        elif declared == "directx" and e_dx > GREEN_DECISION_RATIO * e_gl:
+            looks, other = "OpenGL (green up)", "opengl"
+        else:
+            looks = None
+        if looks:
+            v.add("SB-TEX-013", f"{what} is declared green = \"{declared}\" but its slopes integrate only as "
+                  f"{looks} (curl energy {min(e_gl, e_dx):.3g} vs {max(e_gl, e_dx):.3g}); "
+                  f"set green = \"{other}\" or flip the green channel",
+                  file=path)
+    if tiling:
+        img = pixels[..., :3]
+        inner_x = np.abs(np.diff(img, axis=1)).mean()
+        inner_y = np.abs(np.diff(img, axis=0)).mean()
+        seam_x = np.abs(img[:, 0] - img[:, -1]).mean()
+        seam_y = np.abs(img[0, :] - img[-1, :]).mean()
+        if seam_x > 3 * inner_x + 0.02 or seam_y > 3 * inner_y + 0.02:
+            v.add("SB-TEX-015", f"{what} edges do not match (edge difference {max(seam_x, seam_y):.3f} vs "
+                  f"{max(inner_x, inner_y):.3f} between neighbours): it will show seams every tile", file=path)
+
+
+def _check_height(v, path, what, height, region, pixel_type) -> None:
+    if pixel_type == "uint8":
+        scale = v.config.textures.displacement.scale_mm
+        v.add("SB-TEX-017", f"{what} is 8-bit: steps of {abs(scale) / 255:.4f} mm; use 16-bit or float", file=path)
+    if pixel_type in ("uint8", "uint16"):
+        vals = height[region]
+        frac = float(((vals <= 0.0) | (vals >= 1.0)).mean()) if vals.size else 0.0
+        if frac > CLIPPED_FRACTION:
+            v.add("SB-TEX-018", f"{100 * frac:.1f}% of {what} texels are at 0 or 1: the relief is clipped", file=path)
+
+
+def texture_keys(v: Validation) -> list[str]:
+    keys = []
+    for key in ROLES:
+        base = key.split(".")[0]
+        tc = v.config.texture_config(base)
+        if tc is None:
+            continue
+        if key.endswith(".mask") and not getattr(tc, "mask", None):
+            continue
+        keys.append(key)
+    return keys
+
+
+def check_textures(v: Validation) -> None:
+    for key in texture_keys(v):
+        base = key.split(".")[0]
+        tc = v.config.texture_config(base)
+        path: Path = v.config.path(tc.mask if key.endswith(".mask") else tc.path)
+        v.run(f"textures.{key}", path, check_texture, key)

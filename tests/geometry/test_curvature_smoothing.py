@@ -1,0 +1,71 @@
+"""Curvature smoothing in millimetres (surface heat diffusion): invariants and width."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.errors import ParameterError
+from skinbake.geometry.curvature import smooth_heat_mm, vertex_areas, vertex_curvature
+from skinbake.geometry.curvature.surfaces import height_field, latlong_sphere, torus
+
+
+def test_constant_field_is_unchanged():
+    pos, faces, _ = torus(60.0, 20.0, 60, 20)
+    out = smooth_heat_mm(np.full(len(pos), 0.25), pos, faces, vertex_areas(pos, faces), 5.0)
+    np.testing.assert_allclose(out, 0.25, rtol=1e-7)
+
+
+def test_area_integral_is_conserved():
+    pos, faces, _ = torus(60.0, 20.0, 60, 20)
+    area = vertex_areas(pos, faces)
+    rng = np.random.default_rng(1)
+    u = rng.uniform(0, 1, len(pos))
+    out = smooth_heat_mm(u, pos, faces, area, 12.0)
+    assert np.sum(area * out) == pytest.approx(np.sum(area * u), rel=1e-7)
+    assert out.std() < 0.5 * u.std()  # and it does smooth
+
+
+@pytest.mark.parametrize("sigma_mm", [2.0, 4.0])
+def test_point_source_spreads_with_variance_sigma_squared_per_axis(sigma_mm):
+    # a unit impulse at the centre of an irregular plane: the heat kernel at
+    # t = sigma^2 / 2 has E[x^2] = E[y^2] = sigma^2 (exact for backward Euler, any steps)
+    pos, faces = height_field(lambda x, y: 0.0 * x, 40.0, 81, jitter=0.5)
+    area = vertex_areas(pos, faces)
+    c = int(np.argmin(np.linalg.norm(pos[:, :2], axis=1)))
+    u = np.zeros(len(pos))
+    u[c] = 1.0 / area[c]
+    out = smooth_heat_mm(u, pos, faces, area, sigma_mm)
+    mass = area * out
+    d = pos[:, :2] - pos[c, :2]
+    var = (mass[:, None] * d**2).sum(axis=0) / mass.sum()
+    np.testing.assert_allclose(var, sigma_mm**2, rtol=0.05)
+
+
+def test_smoothing_is_independent_of_tessellation_density():
+    # the same noisy field sampled on a coarse and a fine sphere: after a 5 mm
+    # blur both agree to 3 % of the field's range at the shared directions
+    fields = []
+    for n_lat, n_lon in [(30, 60), (60, 120)]:
+        pos, faces = latlong_sphere(40.0, n_lat, n_lon)
+        field = np.sin(pos[:, 0] / 6.0) * np.cos(pos[:, 1] / 7.0)
+        out = smooth_heat_mm(field, pos, faces, vertex_areas(pos, faces), 5.0)
+        fields.append((pos, out))
+    (pc, oc), (pf, of) = fields
+    from scipy.spatial import cKDTree
+
+    _, idx = cKDTree(pf).query(pc)
+    assert np.abs(oc - of[idx]).max() < 0.03 * (oc.max() - oc.min())
+
+
+def test_sphere_curvature_survives_smoothing():
+    pos, faces = latlong_sphere(20.0, 30, 60, jitter=0.3)
+    for name in ["faceworks", "rusinkiewicz2004"]:
+        k = vertex_curvature(pos, faces, estimator=name, smoothing_mm=3.0)
+        np.testing.assert_allclose(k * 20.0, 1.0, rtol=1e-5)
+
+
+def test_negative_sigma_is_rejected():
+    pos, faces = latlong_sphere(1.0, 4, 8)
+    with pytest.raises(ParameterError, match="smoothing_mm"):
+        smooth_heat_mm(np.zeros(len(pos)), pos, faces, vertex_areas(pos, faces), -1.0)

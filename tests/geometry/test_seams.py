@@ -1,0 +1,112 @@
+"""Welding seams and stray duplicates: counts from the asset's README, wedge attributes kept."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.bench.mesh import uv_sphere
+from skinbake.errors import ParameterError
+from skinbake.geometry.crack_check import boundary_edges, boundary_loops
+from skinbake.geometry.seams import group_coincident, weld_seams, weld_skinmesh
+from skinbake.io.meshes import load_mesh
+
+
+@pytest.fixture(scope="module")
+def head(lee_perry_smith):
+    return load_mesh(lee_perry_smith / "LeePerrySmith.glb", 50.35)
+
+
+def test_head_counts_match_the_measured_splits(head):
+    # README of the asset: 8,844 positions; 362 seam-split positions, 52 stray duplicates.
+    w = weld_skinmesh(head)
+    assert len(head.positions_mm) == 9279
+    assert len(w.positions_mm) == 8844
+    assert w.seam_splits == 362
+    assert w.stray_duplicates == 52
+    assert w.crease_splits == 0
+    assert w.collapsed_faces == 0 and len(w.faces) == 17684
+
+
+def test_head_welds_into_one_closed_piece(head):
+    # README: 858 open edges in 22 loops as stored; merged by position, closed and watertight.
+    assert len(boundary_edges(head.faces)) == 858
+    assert boundary_loops(head.faces) == 22
+    w = weld_skinmesh(head)
+    assert len(boundary_edges(w.faces)) == 0
+    assert boundary_loops(w.faces) == 0
+
+
+def test_head_wedge_attributes_are_the_source_corners(head):
+    w = weld_skinmesh(head)
+    np.testing.assert_array_equal(w.corner_uv, head.uv[head.faces])
+    np.testing.assert_array_equal(w.corner_normals, head.normals[head.faces])
+    # every welded position is bit-identical to each source vertex mapped to it
+    np.testing.assert_array_equal(w.positions_mm[w.vertex_to_position], head.positions_mm)
+
+
+def test_head_weld_is_stable_across_tolerances(head):
+    # The shortest real edge is far above 1e-3 mm and the duplicates are exact.
+    for tol in (0.0, 1e-6, 1e-2):
+        assert len(weld_skinmesh(head, tol).positions_mm) == 8844
+
+
+def test_bunny_seams(bunny_obj):
+    m = load_mesh(bunny_obj, 1.0)
+    w = weld_skinmesh(m)
+    # Brute force: distinct positions and, per position, distinct UVs.
+    uniq, inv = np.unique(m.positions_mm, axis=0, return_inverse=True)
+    assert len(w.positions_mm) == len(uniq)
+    n_uv = np.array([len(np.unique(m.uv[inv.reshape(-1) == p], axis=0)) for p in range(len(uniq))])
+    assert w.seam_splits == int(np.count_nonzero(n_uv > 1))
+    n_split = int(np.count_nonzero(np.bincount(inv.reshape(-1)) > 1))
+    assert w.seam_splits + w.stray_duplicates + w.crease_splits == n_split
+    # The bunny has natural holes (its base): welding must not close them, and must close all UV seams.
+    assert boundary_loops(w.faces) > 0
+    assert len(boundary_edges(w.faces)) < len(boundary_edges(m.faces))
+
+
+def test_sphere_seam_and_poles():
+    n_lat, n_lon = 6, 10
+    pos, faces, uv = uv_sphere(n_lat, n_lon)
+    w = weld_seams(pos, faces, uv=uv)
+    assert w.seam_splits == (n_lat - 1) + 2  # seam column + two poles
+    assert w.stray_duplicates == 0
+    assert len(w.positions_mm) == (n_lat - 1) * n_lon + 2
+    assert len(boundary_edges(w.faces)) == 0
+
+
+def test_stray_duplicate_and_crease_are_told_apart():
+    # Two triangles sharing an edge stored twice. Vertex 2/3 duplicate with the same UV
+    # (stray); vertex 1/4 duplicate with the same UV and a different normal (crease).
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0]], float)
+    uv = np.array([[0, 0], [1, 0], [0, 1], [0, 1], [1, 0], [1, 1]], float)
+    nrm = np.tile([0.0, 0.0, 1.0], (6, 1))
+    nrm[4] = (0.0, 0.6, 0.8)
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    w = weld_seams(pos, faces, uv=uv, normals=nrm)
+    assert (w.seam_splits, w.crease_splits, w.stray_duplicates) == (0, 1, 1)
+    assert w.corner_normals[1, 1, 1] == 0.6  # the crease normal stays on its corner
+
+
+def test_near_duplicates_across_a_grid_line_merge():
+    # Rounding to a 1e-3 grid would split these (they straddle 0.0005); the radius test merges them.
+    pos = np.array([[0.00049999, 0, 0], [0.00050001, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    labels = group_coincident(pos, 1e-3)
+    assert labels[0] == labels[1] and len(set(labels.tolist())) == 3
+
+
+def test_collapsed_face_is_dropped_and_counted():
+    pos = np.array([[0, 0, 0], [1e-5, 0, 0], [0, 1, 0], [1, 1, 0]], float)
+    faces = np.array([[0, 1, 2], [1, 3, 2]])
+    w = weld_seams(pos, faces, tol_mm=1e-3)
+    assert w.collapsed_faces == 1 and len(w.faces) == 1
+    np.testing.assert_array_equal(w.kept_faces, [1])
+
+
+def test_bad_arguments():
+    pos = np.zeros((3, 3))
+    with pytest.raises(ParameterError, match="tolerance"):
+        weld_seams(pos, np.array([[0, 1, 2]]), tol_mm=-1.0)
+    with pytest.raises(ParameterError, match="uv"):
+        weld_seams(pos, np.array([[0, 1, 2]]), uv=np.zeros((2, 2)))

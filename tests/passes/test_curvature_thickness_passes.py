@@ -1,0 +1,197 @@
+"""The curvature and thickness passes end to end through the runner.
+
+A sphere of radius 20 mm (UV seam along a meridian, per-corner UVs) has
+curvature 1/20 /mm everywhere and thickness R = 20 mm (see
+skinbake.geometry.thickness), so every covered texel of every map is known.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skinbake.errors import ConfigError
+from skinbake.geometry.curvature.surfaces import latlong_sphere
+from skinbake.io.images import read_image
+from skinbake.passes import default_registry
+from skinbake.pipeline.runner import bake
+
+RADIUS_MM = 20.0
+HEAD = Path(__file__).resolve().parents[3] / "shared" / "assets" / "lee_perry_smith"
+
+
+def write_sphere_obj(path: Path, n_lat: int = 24, n_lon: int = 48, units_per_mm: float = 1.0) -> None:
+    """Lat-long sphere with a UV seam: each face corner gets its own vt (u = lon / 2 pi, v = lat / pi + 1/2)."""
+    pos, faces = latlong_sphere(RADIUS_MM, n_lat, n_lon, seam=True)
+    n_ring = n_lat * (n_lon + 1)
+    lat = np.arcsin(np.clip(pos[:, 2] / RADIUS_MM, -1, 1))
+    col = np.arange(len(pos)) % (n_lon + 1)
+    u = np.where(np.arange(len(pos)) < n_ring, col / n_lon, 0.0)
+    v = lat / np.pi + 0.5
+    corner_u = u[faces]
+    pole = faces >= n_ring
+    # a pole corner takes the mean u of the face's other two corners
+    other = (corner_u.sum(axis=1, keepdims=True) - corner_u) / 2.0
+    corner_u = np.where(pole, other, corner_u)
+    corner_v = v[faces]
+    vt = np.stack([corner_u, corner_v], -1).reshape(-1, 2)
+    lines = [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in pos * units_per_mm]
+    lines += [f"vt {a:.17g} {b:.17g}" for a, b in vt]
+    lines += [f"f {a + 1}/{3 * i + 1} {b + 1}/{3 * i + 2} {c + 1}/{3 * i + 3}" for i, (a, b, c) in enumerate(faces)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def make_character(root: Path, extra: str = "", mm_per_unit: float = 1.0) -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    write_sphere_obj(root / "sphere.obj", units_per_mm=1.0 / mm_per_unit)
+    (root / "skinbake.toml").write_text(
+        f'name = "sphere"\n[mesh]\npath = "sphere.obj"\nmm_per_unit = {mm_per_unit}\n'
+        '[output]\nresolution = 64\npadding_px = 4\n'
+        '[scene]\neffects = ["preintegrated_skin", "translucency"]\n' + extra)
+    return root
+
+
+def _manifest(out: Path) -> dict:
+    return json.loads((out / "manifest.json").read_text())
+
+
+def _output(manifest: dict, name: str) -> dict:
+    return next(o for o in manifest["outputs"] if o["name"] == name)
+
+
+def _covered(out: Path) -> np.ndarray:
+    from skinbake.io.meshes import load_mesh
+    from skinbake.texture.raster import rasterize_uv
+
+    mesh = load_mesh(out.parent / "char" / "sphere.obj", 1.0)
+    return rasterize_uv(mesh.corner_uv, 64, 64).mask
+
+
+@pytest.fixture(scope="module")
+def baked(tmp_path_factory) -> Path:
+    root = make_character(tmp_path_factory.mktemp("sphere") / "char",
+                          '[lut]\ncurvature_range_per_mm = [0.0, 0.1]\n[thickness]\nquality = "draft"\n')
+    out = root.parent / "out"
+    bake(root, out, only=["curvature", "thickness"], echo=lambda line: None)
+    return out
+
+
+def test_curvature_outputs_per_contract(baked):
+    m = _manifest(baked)
+    k_vertex = np.load(baked / _output(m, "curvature_vertex")["path"])
+    assert k_vertex.dtype == np.float32 and k_vertex.ndim == 1
+    np.testing.assert_allclose(k_vertex, 1 / RADIUS_MM, rtol=0.01)
+    cmap = read_image(baked / _output(m, "curvature_map")["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(baked)
+    np.testing.assert_allclose(cmap[mask], 1 / RADIUS_MM, rtol=0.01)
+    assert _output(m, "curvature_map")["format"] == "exr-float"
+    assert _output(m, "curvature_map")["units"] == "1/mm"
+
+
+def test_curvature_lut_map_uses_the_lut_range_and_records_it(baked):
+    m = _manifest(baked)
+    entry = _output(m, "curvature_lut_map")
+    data = entry["data"]
+    assert data["curvature_range_per_mm"] == [0.0, 0.1]
+    assert data["range_source"] == "[lut] curvature_range_per_mm"
+    assert "clamp" in data["mapping"]
+    v = read_image(baked / entry["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(baked)
+    # (0.05 - 0) / (0.1 - 0) = 0.5, stored as half float
+    np.testing.assert_allclose(v[mask], 0.5, atol=0.01)
+
+
+def test_padding_extends_charts_without_new_values(baked):
+    m = _manifest(baked)
+    cmap = read_image(baked / _output(m, "curvature_map")["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(baked)
+    from scipy import ndimage
+
+    ring = ndimage.binary_dilation(mask, iterations=3) & ~mask
+    assert ring.any()
+    np.testing.assert_allclose(cmap[ring], 1 / RADIUS_MM, rtol=0.01)
+    assert np.isfinite(cmap).all()
+
+
+def test_thickness_outputs_and_polarity(baked):
+    m = _manifest(baked)
+    t_entry, n_entry = _output(m, "thickness_mm"), _output(m, "thickness_map")
+    t = read_image(baked / t_entry["path"], encoding="linear", channels=(1,))[..., 0]
+    n = read_image(baked / n_entry["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(baked)
+    np.testing.assert_allclose(t[mask], RADIUS_MM, rtol=0.02)  # sphere of radius R reads R
+    assert n_entry["data"]["polarity"] == "bright_thin"
+    assert n_entry["data"]["polarity_text"] == "bright = thin"
+    np.testing.assert_allclose(n[mask], 1 - RADIUS_MM / 50.0, atol=0.01)
+    assert t_entry["data"]["rays_per_sample"] == 16
+    assert t_entry["format"] == "exr-float" and t_entry["units"] == "mm"
+
+
+def test_bright_thick_polarity_and_vertex_sampling(tmp_path):
+    root = make_character(tmp_path / "char", '[thickness]\npolarity = "bright_thick"\nsampling = "vertex"\n'
+                                              'rays = 32\nmax_distance_mm = 40\n')
+    out = tmp_path / "out"
+    bake(root, out, only=["thickness"], echo=lambda line: None)
+    entry = _output(_manifest(out), "thickness_map")
+    assert entry["data"]["polarity_text"] == "bright = thick"
+    n = read_image(out / entry["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(out)
+    np.testing.assert_allclose(n[mask], RADIUS_MM / 40.0, atol=0.01)
+
+
+def test_signed_estimator_and_smoothing_through_the_config(tmp_path):
+    root = make_character(tmp_path / "char", '[curvature]\nestimator = "rusinkiewicz2004"\nsmoothing_mm = 2.0\n',
+                          mm_per_unit=25.0)
+    out = tmp_path / "out"
+    bake(root, out, only=["curvature"], echo=lambda line: None)
+    m = _manifest(out)
+    k = np.load(out / _output(m, "curvature_vertex")["path"])
+    np.testing.assert_allclose(k, 1 / RADIUS_MM, rtol=0.01)  # mm_per_unit applied
+    assert _output(m, "curvature_map")["data"]["signed"] is True
+
+
+def test_unknown_estimator_is_a_config_error(tmp_path):
+    root = make_character(tmp_path / "char", '[curvature]\nestimator = "gauss"\n')
+    with pytest.raises(ConfigError, match="faceworks"):
+        bake(root, tmp_path / "out", only=["curvature"], echo=lambda line: None)
+
+
+def test_wrong_scale_warns(tmp_path):
+    # the sphere declared in metres per unit although stored in mm: radius 20 m
+    root = make_character(tmp_path / "char", mm_per_unit=1.0)
+    text = (root / "skinbake.toml").read_text().replace("mm_per_unit = 1.0", "mm_per_unit = 1000.0")
+    (root / "skinbake.toml").write_text(text)
+    lines: list[str] = []
+    bake(root, tmp_path / "out", only=["curvature"], echo=lines.append)
+    assert any("mm_per_unit" in line for line in lines), lines
+
+
+def test_passes_are_registered_for_their_effects():
+    reg = default_registry()
+    assert "preintegrated_skin" in reg["curvature"].effects
+    assert "translucency" in reg["thickness"].effects
+
+
+def test_real_head_curvature_pass(tmp_path):
+    if not (HEAD / "LeePerrySmith.glb").is_file():
+        pytest.skip(f"real head asset absent: {HEAD}")
+    import shutil
+
+    root = tmp_path / "head"  # a temporary copy, outside the repository
+    root.mkdir()
+    shutil.copyfile(HEAD / "LeePerrySmith.glb", root / "head.glb")
+    (root / "skinbake.toml").write_text(
+        'name = "lps"\n[mesh]\npath = "head.glb"\nmm_per_unit = 50.35\n[output]\nresolution = 128\n'
+        '[scene]\neffects = ["preintegrated_skin"]\n')
+    out = tmp_path / "out"
+    bake(root, out, only=["curvature"], echo=lambda line: None)
+    m = _manifest(out)
+    data = _output(m, "curvature_vertex")["data"]
+    assert 10.0 <= data["median_radius_mm"] <= 20.0
+    k = np.load(out / _output(m, "curvature_vertex")["path"])
+    assert len(k) == 9279 and np.isfinite(k).all()
+    lut = read_image(out / _output(m, "curvature_lut_map")["path"], encoding="linear", channels=(1,))
+    assert np.isfinite(lut).all() and lut.min() >= 0 and lut.max() <= 1

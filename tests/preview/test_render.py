@@ -1,0 +1,113 @@
+"""The preview on a synthetic bake (a sphere with every asset): where SSS must differ from Lambert, and
+that broken assets change the image measurably."""
+
+import numpy as np
+import pytest
+
+from skinbake.preview.assets import load_preview_assets
+from skinbake.preview.render import compose_side_by_side, render_preview
+from skinbake.preview.synthetic import write_synthetic_bake
+from skinbake.shading.skin_model import Light
+
+SIZE = (96, 96)
+
+
+@pytest.fixture(scope="module")
+def bake_dir(tmp_path_factory):
+    return write_synthetic_bake(tmp_path_factory.mktemp("synthetic"), radius_mm=6.0, texture_size=96, lut_size=48)
+
+
+@pytest.fixture(scope="module")
+def assets(bake_dir):
+    return load_preview_assets(bake_dir)
+
+
+def _geometric_ndl(render, light):
+    p = render.surface.position_mm
+    n = p / np.linalg.norm(p, axis=1, keepdims=True)  # sphere at the origin
+    return n @ (np.asarray(light) / np.linalg.norm(light))
+
+
+def test_every_asset_is_found_and_images_are_finite(assets):
+    assert assets.lut is not None and assets.mapping.curvature_range_per_mm == (0.01, 1.0)
+    assert assets.diffuse_blurs is not None and assets.diffuse_weights.shape == (6, 3)
+    assert assets.detail_normal is not None and len(assets.blurred_normals) == 3
+    assert assets.curvature_map is not None and assets.thickness_map is not None
+    r = render_preview(assets, [Light((1, 0.3, 0.6)), Light((0, 0, -1))], size=SIZE)
+    for img in (r.lambert, r.skin, compose_side_by_side(r)):
+        assert np.isfinite(img).all()
+    assert 0.5 < r.mask.mean() < 0.8  # a framed sphere covers about pi/4 of the frame
+
+
+def test_light_wraps_past_the_terminator(assets):
+    light = (1.0, 0.0, 0.0)
+    r = render_preview(assets, [Light(light)], size=SIZE, ambient=0.0)
+    ndl = _geometric_ndl(r, light)
+    past = (ndl < -0.02) & (ndl > -0.25)
+    lam = r.lambert[r.mask][past]
+    skin = r.terms.diffuse[past]
+    assert past.sum() > 30
+    assert np.abs(lam).max() < 1e-9  # Lambert is black beyond the terminator
+    # pre-integrated light wraps (radius 6 mm; the red profile's widest term is 2.7 mm): small but never zero
+    assert skin[:, 0].min() > 1e-4 and skin[:, 0].mean() > 1e-3
+
+
+def test_red_shift_in_the_penumbra(assets):
+    # Around the terminator the light that reaches a point has travelled through the skin, red farthest:
+    # the irradiance (shaded colour divided by the diffuse albedo) turns red, where Lambert's stays white.
+    light = (1.0, 0.0, 0.0)
+    r = render_preview(assets, [Light(light)], size=SIZE, ambient=0.0)
+    ndl = _geometric_ndl(r, light)
+    band = (ndl > -0.1) & (ndl < 0.2)
+    assert band.sum() > 50
+    lit_skin = r.terms.diffuse[band] / r.surface.diffuse_albedo[band]
+    lit_lam = r.lambert[r.mask][band] / r.surface.albedo[band]
+    np.testing.assert_allclose(lit_lam[:, 0], lit_lam[:, 1], atol=1e-12)  # white light stays white
+    red, green, blue = lit_skin.sum(axis=0)
+    assert red > 1.05 * green and green > blue
+
+
+def test_thin_parts_are_brighter_under_a_back_light(assets):
+    # The synthetic thickness map is 0.5 mm on the upper hemisphere and 30 mm below.
+    r = render_preview(assets, [Light((0.0, 0.0, -1.0), (2.0, 2.0, 2.0))], size=SIZE, ambient=0.0)
+    y = r.surface.position_mm[:, 1]
+    upper, lower = y > 1.0, y < -1.0
+    trans = r.terms.translucency
+    lam = r.lambert[r.mask]
+    assert np.abs(lam).max() < 1e-9  # the visible side faces away from the light
+    assert trans[upper].mean() > 0.05 and trans[lower].mean() < 1e-6
+    skin = r.skin[r.mask]
+    assert skin[upper].mean() > 10 * (skin[lower].mean() + 1e-6)
+
+
+def _diff(a, b):
+    return float(np.abs(a - b).mean())
+
+
+def test_transposed_lut_changes_the_render(assets):
+    lights = [Light((1.0, 0.2, 0.4))]
+    base = render_preview(assets, lights, size=SIZE)
+    import copy
+
+    bad = copy.copy(assets)
+    bad.lut = np.ascontiguousarray(assets.lut.transpose(1, 0, 2))
+    other = render_preview(bad, lights, size=SIZE)
+    m = base.mask
+    assert _diff(base.skin[m], other.skin[m]) > 0.02
+
+
+def test_dropped_blur_weights_change_the_render(assets):
+    import copy
+
+    lights = [Light((1.0, 0.2, 0.4))]
+    base = render_preview(assets, lights, size=SIZE)
+    bad = copy.copy(assets)
+    w = np.zeros((6, 3))
+    w[0] = 1.0  # only the narrowest map: the profile's wide terms dropped
+    bad.diffuse_weights = w
+    other = render_preview(bad, lights, size=SIZE)
+    m = base.mask
+    assert _diff(base.skin[m], other.skin[m]) > 2e-3
+    # and the blurred recombination is smoother: less texel-to-texel contrast across the stripes
+    assert np.abs(np.diff(base.surface.diffuse_albedo[:, 0])).mean() < np.abs(
+        np.diff(other.surface.diffuse_albedo[:, 0])).mean()

@@ -1,0 +1,107 @@
+"""The HTML report: every manifest output appears, every image and link resolves, every section is there."""
+
+import json
+import shutil
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from skinbake.cli import main
+from skinbake.errors import InputError
+from skinbake.preview.synthetic import write_synthetic_bake
+from skinbake.report import build_report
+
+
+class _Collector(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.imgs, self.links, self.text = set(), [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "id" in a:
+            self.ids.add(a["id"])
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        if tag == "a" and "href" in a:
+            self.links.append(a["href"])
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def _parse(path: Path) -> _Collector:
+    c = _Collector()
+    c.feed(path.read_text(encoding="utf-8"))
+    c.close()
+    return c
+
+
+@pytest.fixture(scope="module")
+def bake_dir(tmp_path_factory):
+    return write_synthetic_bake(tmp_path_factory.mktemp("report"), texture_size=48, lut_size=24)
+
+
+@pytest.fixture(scope="module")
+def report(bake_dir):
+    return build_report(bake_dir, render_preview=True)
+
+
+def test_every_output_appears_and_every_reference_resolves(bake_dir, report):
+    assert report == bake_dir / "report.html"
+    page = _parse(report)
+    manifest = json.loads((bake_dir / "manifest.json").read_text())
+    for out in manifest["outputs"]:
+        assert f"out-{out['name']}" in page.ids, out["name"]
+    assert page.imgs, "no images"
+    for src in page.imgs:
+        assert not src.startswith(("http:", "https:", "/")), src  # self-contained
+        assert (bake_dir / src).is_file(), src
+    for href in page.links:
+        if href.startswith("#"):
+            assert href[1:] in page.ids, href
+        else:
+            assert (bake_dir / href).is_file(), href
+    images = [o for o in manifest["outputs"] if o["kind"] == "image"]
+    assert all(f"report_files/thumb_{o['name']}.png" in page.imgs for o in images)
+
+
+def test_sections_and_their_content(bake_dir, report):
+    page = _parse(report)
+    text = " ".join(page.text)
+    for section in ("timings", "warnings", "outputs", "luts", "profile", "curvature", "normals", "seams",
+                    "accuracy", "shaders", "preview"):
+        assert section in page.ids, section
+    for figure in ("lut_curvature.png", "lut_penumbra.png", "profile.png", "curvature_hist.png", "timings.png",
+                   "preview.png"):
+        assert f"report_files/{figure}" in page.imgs, figure
+    assert "1 cache hit" in text  # lut_curvature is recorded as cached
+    assert "sharper than the LUT range" in text  # the manifest warning
+    assert "seam gap 0 mm" in text
+    assert "clamped above" in text
+    assert any(s.startswith("report_files/accuracy_") for s in page.imgs)  # the quality-level table, plotted
+    assert (bake_dir / "shaders" / "shader_constants.glsl").is_file()
+    assert "could not be drawn" not in text and "failed" not in text
+
+
+def test_missing_output_file_is_reported_not_fatal(bake_dir, tmp_path):
+    out = tmp_path / "broken"
+    shutil.copytree(bake_dir, out)
+    (out / "stretch.exr").unlink()
+    path = build_report(out, render_preview=False)
+    text = " ".join(_parse(path).text)
+    assert "stretch.exr listed in the manifest is missing" in text
+
+
+def test_no_manifest_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="manifest"):
+        build_report(tmp_path)
+
+
+def test_report_command(bake_dir, tmp_path, capsys):
+    out = tmp_path / "cmd"
+    shutil.copytree(bake_dir, out)
+    assert main(["report", str(out), "--no-preview"]) == 0
+    assert (out / "report.html").is_file()
+    assert "report.html" in capsys.readouterr().out

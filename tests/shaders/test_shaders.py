@@ -1,0 +1,149 @@
+"""The reference shaders: generated constants match the manifest, both languages compile with
+glslangValidator, and the generated shader code maps (N.L, curvature) to the same LUT coordinates as the
+preview renderer.
+
+How the mapping check works (and why it is honest): the test re-reads the GENERATED header files
+(the text a GPU compiles, after generation), extracts the body of ``skinLutCoord`` and the constant
+definitions with regular expressions, and evaluates those extracted GLSL/HLSL expressions with the
+restricted evaluator of :mod:`skinbake.shading.expressions` (arithmetic and ``clamp`` have the same meaning
+in all three languages). Separately, glslangValidator compiles the same files, so the text evaluated is text
+that compiles. The result must equal :func:`skinbake.shading.lut_mapping.lut_coordinates` (what the preview
+samples with) on a grid that includes out-of-range values. A tampered shader is shown to fail the check.
+The GPU's float32 arithmetic is not executed: the comparison is of the formulas and constants in float64.
+"""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skinbake.preview.assets import load_preview_assets
+from skinbake.preview.synthetic import write_synthetic_bake
+from skinbake.report.bake_folder import BakeFolder
+from skinbake.shaders.generate import generate_constants, write_shader_files
+from skinbake.shading.expressions import evaluate
+from skinbake.shading.lut_mapping import LutMapping, lut_coordinates
+from skinbake.shading.preintegrated import preintegrated_diffuse
+
+GLSLANG = shutil.which("glslangValidator")
+
+
+@pytest.fixture(scope="module")
+def bake_dir(tmp_path_factory):
+    out = write_synthetic_bake(tmp_path_factory.mktemp("shaders"), texture_size=32, lut_size=16,
+                               curvature_range_per_mm=(0.02, 0.8))
+    write_shader_files(out)
+    return out
+
+
+def _glslang():
+    assert GLSLANG, "glslangValidator not found: install the Debian package glslang-tools (CI's .ci/run does)"
+    return GLSLANG
+
+
+def _compile(args, cwd):
+    r = subprocess.run([_glslang(), *args], cwd=cwd, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_glsl_compiles(bake_dir, tmp_path):
+    _compile(["-V", "-o", str(tmp_path / "f.spv"), "skin_example.frag"], bake_dir / "shaders")
+
+
+def test_glsl_compiles_with_flipped_v(bake_dir, tmp_path):
+    _compile(["-V", "-DSKIN_LUT_FLIP_V=1", "-o", str(tmp_path / "f.spv"), "skin_example.frag"], bake_dir / "shaders")
+
+
+def test_hlsl_compiles(bake_dir, tmp_path):
+    _compile(["-V", "-D", "-e", "main", "-S", "frag", "-o", str(tmp_path / "h.spv"), "skin_example.hlsl"],
+             bake_dir / "shaders")
+
+
+def _constants(text: str) -> dict[str, float]:
+    return {m.group(1): float(m.group(2))
+            for m in re.finditer(r"(?:static\s+)?const\s+float\s+(\w+)\s*=\s*([-+0-9.eE]+)\s*;", text)}
+
+
+def _lut_function(text: str) -> tuple[str, str]:
+    body = re.search(r"skinLutCoord\s*\(\s*float\s+n_dot_l\s*,\s*float\s+curvature_per_mm\s*\)\s*\{(.*?)\n\}",
+                     text, re.S)
+    assert body, "skinLutCoord not found in the generated header"
+    u = re.search(r"float\s+u\s*=\s*(.*?);", body.group(1)).group(1)
+    v = re.search(r"float\s+v\s*=\s*(.*?);", body.group(1)).group(1)
+    return u, v
+
+
+def _shader_mapping(text: str, ndl, k):
+    names = {"n_dot_l": ndl, "curvature_per_mm": k, **_constants(text)}
+    u_expr, v_expr = _lut_function(text)
+    return evaluate(u_expr, names), evaluate(v_expr, names)
+
+
+NDL, K = np.meshgrid(np.linspace(-1.5, 1.5, 61), np.concatenate([[0.0, 1e-4], np.linspace(0.01, 1.2, 60), [5.0]]))
+
+
+@pytest.mark.parametrize("lang", ["glsl", "hlsl"])
+def test_generated_shader_and_preview_use_the_same_lut_mapping(bake_dir, lang):
+    text = (bake_dir / "shaders" / f"shader_constants.{lang}").read_text()
+    assets = load_preview_assets(bake_dir)  # the preview's own reading of the LUT range
+    su, sv = _shader_mapping(text, NDL, K)
+    pu, pv = lut_coordinates(NDL, K, assets.mapping)
+    np.testing.assert_array_equal(su, pu)
+    np.testing.assert_array_equal(sv, pv)
+    assert assets.mapping.curvature_range_per_mm == (0.02, 0.8)
+
+
+def test_a_tampered_shader_mapping_is_detected(bake_dir):
+    text = (bake_dir / "shaders" / "shader_constants.glsl").read_text()
+    tampered = text.replace("n_dot_l * 0.5 + 0.5", "n_dot_l * 0.5 + 0.45")
+    assert tampered != text
+    su, _ = _shader_mapping(tampered, NDL, K)
+    pu, _ = lut_coordinates(NDL, K, LutMapping((0.02, 0.8)))
+    assert np.abs(su - pu).max() > 0.04
+
+
+def test_preview_sampling_lands_on_the_shader_coordinates(bake_dir):
+    # A LUT that stores, in each texel, its own texel-centre coordinates (u in R, v in G): the preview's
+    # bilinear lookup must return exactly the shader's (u, v) inside the texel-centre hull.
+    w, h = 16, 8
+    uu, vv = np.meshgrid((np.arange(w) + 0.5) / w, 1 - (np.arange(h) + 0.5) / h)
+    lut = np.stack([uu, vv, np.zeros_like(uu)], -1)
+    text = (bake_dir / "shaders" / "shader_constants.glsl").read_text()
+    ndl = np.linspace(-1 + 2 / w, 1 - 2 / w, 25)
+    k = np.linspace(0.02 + 0.78 / h, 0.8 - 0.78 / h, 25)
+    su, sv = _shader_mapping(text, ndl, k)
+    got = preintegrated_diffuse(lut, np.stack([ndl, np.zeros(25), np.zeros(25)], 1), k, LutMapping((0.02, 0.8)))
+    got_v = preintegrated_diffuse(lut, np.stack([np.zeros(25), ndl, np.zeros(25)], 1), k, LutMapping((0.02, 0.8)))
+    np.testing.assert_allclose(got[:, 0], su, atol=1e-12)
+    np.testing.assert_allclose(got_v[:, 1], sv, atol=1e-12)
+
+
+def test_constants_come_from_the_manifest(bake_dir):
+    folder = BakeFolder.open(bake_dir)
+    text = generate_constants(folder, "glsl")
+    c = _constants(text)
+    assert c["SKIN_LUT_CURVATURE_MIN_PER_MM"] == 0.02
+    assert c["SKIN_LUT_CURVATURE_MAX_PER_MM"] == 0.8
+    assert c["SKIN_LUT_CURVATURE_INV_RANGE_MM"] == pytest.approx(1 / 0.78, rel=1e-15)
+    block = re.search(r"SKIN_DIFFUSE_WEIGHTS\[6\] = vec3\[6\]\((.*?)\);", text, re.S).group(1)
+    rows = np.array([[float(x) for x in r.split(",")] for r in re.findall(r"vec3\(([^)]*)\)", block)])
+    recorded = np.array([folder.data(f"diffuse_blur_{i}")["weight_rgb"] for i in range(1, 7)])
+    np.testing.assert_allclose(rows, recorded / recorded.sum(0), rtol=1e-15)
+    assert "#define SKIN_HAS_THICKNESS 1" in text
+
+
+def test_changing_the_manifest_changes_the_constants(bake_dir, tmp_path):
+    import json
+
+    out = tmp_path / "copy"
+    shutil.copytree(bake_dir, out)
+    m = json.loads((out / "manifest.json").read_text())
+    for o in m["outputs"]:
+        if o["name"] == "lut_curvature":
+            o["data"]["curvature_range_per_mm"] = [0.005, 0.5]
+    (out / "manifest.json").write_text(json.dumps(m))
+    c = _constants(generate_constants(out, "hlsl"))
+    assert (c["SKIN_LUT_CURVATURE_MIN_PER_MM"], c["SKIN_LUT_CURVATURE_MAX_PER_MM"]) == (0.005, 0.5)

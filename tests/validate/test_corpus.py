@@ -1,0 +1,95 @@
+"""Every folder of the broken-character corpus gives its specific finding code.
+
+Validated with an empty pass registry, so the result depends only on the
+validator (not on which passes exist yet); the pipeline-dependent findings are
+covered in test_outputs.py and test_command.py.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from skinbake.pipeline.pass_api import Registry
+from skinbake.validate import CODES, Severity, validate_character
+
+CORPUS = Path(__file__).resolve().parent / "corpus"
+FOLDERS = sorted(p for p in CORPUS.iterdir() if (p / "EXPECT").is_file())
+DEFECTS = [p for p in FOLDERS if (p / "EXPECT").read_text().strip()]
+
+
+def test_corpus_is_large_enough():
+    assert len(DEFECTS) >= 30
+    assert len({(p / "EXPECT").read_text().strip() for p in DEFECTS}) >= 30  # distinct codes, not only folders
+
+
+@pytest.mark.parametrize("folder", DEFECTS, ids=[p.name for p in DEFECTS])
+def test_defect_gives_its_code(folder: Path):
+    code = (folder / "EXPECT").read_text().strip()
+    report = validate_character(folder, registry=Registry())
+    found = report.by_code(code)
+    assert found, f"{folder.name}: expected {code}; got " + "; ".join(f.describe() for f in report.findings)
+    assert found[0].severity == CODES[code].severity or code == "SB-OUT-003"
+    assert found[0].file, "every finding names its file"
+    assert not report.crashed, [f.describe() for f in report.by_code("SB-VAL-001")]
+    if found[0].severity == Severity.ERROR:
+        assert report.exit_code() == 1
+
+
+def test_clean_character_has_no_errors_or_warnings():
+    report = validate_character(CORPUS / "clean", registry=Registry())
+    assert not report.errors and not report.warnings, [f.describe() for f in report.findings]
+    assert report.exit_code() == 0
+    assert report.info["mesh"]["uv_charts"] == 2
+
+
+def test_locations_point_at_the_defect():
+    r = validate_character(CORPUS / "cfg_wrong_type", registry=Registry())
+    f = r.by_code("SB-CFG-005")[0]
+    assert (f.location.kind, f.location.value, f.location.pointer()) == ("key", "mesh.mm_per_unit", "/mesh/mm_per_unit")
+    r = validate_character(CORPUS / "tex_nan", registry=Registry())
+    f = r.by_code("SB-TEX-006")[0]
+    assert f.location.kind == "pixel" and f.location.value == (7, 5) and f.count == 2
+    r = validate_character(CORPUS / "msh_degenerate_face", registry=Registry())
+    f = r.by_code("SB-MSH-010")[0]
+    assert f.location.kind == "face" and f.location.value == 168  # the appended face (0-based)
+    r = validate_character(CORPUS / "msh_unreferenced_vertex", registry=Registry())
+    f = r.by_code("SB-MSH-017")[0]
+    assert f.location.kind == "vertex" and f.location.value == 122  # the appended v line (0-based)
+
+
+def test_scale_finding_suggests_the_unit():
+    r = validate_character(CORPUS / "msh_scale_wrong", registry=Registry())
+    assert "cm (mm_per_unit = 10)" in r.by_code("SB-MSH-015")[0].message
+    r = validate_character(CORPUS / "msh_scale_metres", registry=Registry())
+    assert "cm (mm_per_unit = 10)" in r.by_code("SB-MSH-015")[0].message
+
+
+def test_every_schema_error_is_reported(tmp_path):
+    import shutil
+
+    d = tmp_path / "c"
+    shutil.copytree(CORPUS / "clean", d)
+    toml = d / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("mm_per_unit = 10.0", 'mm_per_unit = "x"\ncolour = 1')
+                    + "\n[output2]\nx = 1\n")
+    codes = [f.code for f in validate_character(d, registry=Registry()).findings]
+    assert codes.count("SB-CFG-003") == 2 and codes.count("SB-CFG-005") == 1
+
+
+def test_corpus_matches_its_generator(tmp_path):
+    """The committed corpus is what make_corpus.py writes (same folders, configs and expectations)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_corpus", CORPUS.parent / "make_corpus.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    made = mod.generate(tmp_path / "corpus")
+    assert sorted(p.name for p in made) == [p.name for p in FOLDERS]
+    for p in made:
+        committed = CORPUS / p.name
+        assert sorted(f.name for f in p.iterdir()) == sorted(f.name for f in committed.iterdir()), p.name
+        for name in ("EXPECT", "skinbake.toml", "mesh.obj"):
+            if (p / name).exists():
+                assert (p / name).read_bytes() == (committed / name).read_bytes(), f"{p.name}/{name}"

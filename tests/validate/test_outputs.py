@@ -1,0 +1,221 @@
+"""Output-folder checks against bakes made by the real runner with small fake passes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skinbake.pipeline.runner import bake
+from skinbake.validate import validate_character
+from . import fake_bake
+
+
+def _bake(tmp_path: Path, fake: str = "", reg=None) -> tuple[Path, Path]:
+    char = fake_bake.character(tmp_path, fake)
+    out = tmp_path / "out"
+    bake(char, out, registry=reg or fake_bake.registry(), echo=lambda line: None, progress=False)
+    return char, out
+
+
+def _codes(char: Path, out: Path, reg=None) -> set[str]:
+    report = validate_character(char, out, registry=reg or fake_bake.registry())
+    return {f.code for f in report.findings if f.severity < 2}
+
+
+def _rewrite_manifest(out: Path, edit) -> None:
+    m = json.loads((out / "manifest.json").read_text())
+    edit(m)
+    (out / "manifest.json").write_text(json.dumps(m))
+
+
+def _entry(out: Path, name: str) -> dict:
+    m = json.loads((out / "manifest.json").read_text())
+    return next(o for o in m["outputs"] if o["name"] == name)
+
+
+def test_fresh_bake_has_no_findings(tmp_path):
+    char, out = _bake(tmp_path)
+    report = validate_character(char, out, registry=fake_bake.registry())
+    assert not report.errors and not report.warnings, [f.describe() for f in report.findings]
+    assert not report.crashed
+    assert any(c.name.startswith("outputs.lut") for c in report.checks)
+    assert any(c.name.startswith("outputs.seams") for c in report.checks)
+    assert any(c.name == "outputs.blur_weights" for c in report.checks)
+
+
+def test_missing_folder_and_manifest(tmp_path):
+    char = fake_bake.character(tmp_path)
+    assert "SB-OUT-001" in _codes(char, tmp_path / "nowhere")
+    (tmp_path / "empty").mkdir()
+    assert "SB-OUT-001" in _codes(char, tmp_path / "empty")
+
+
+@pytest.mark.parametrize("edit", [
+    lambda m: m.update(format="something-else"),
+    lambda m: m.update(format_version=99),
+    lambda m: m.pop("outputs"),
+])
+def test_unsupported_manifest(tmp_path, edit):
+    char, out = _bake(tmp_path)
+    _rewrite_manifest(out, edit)
+    assert "SB-OUT-002" in _codes(char, out)
+
+
+def test_unreadable_manifest(tmp_path):
+    char, out = _bake(tmp_path)
+    (out / "manifest.json").write_text("{not json")
+    assert "SB-OUT-002" in _codes(char, out)
+
+
+@pytest.mark.parametrize("version, severity", [("9.0.0", 0), ("0.99.0", 0), ("0.1.99", 1)])
+def test_incompatible_version(tmp_path, version, severity):
+    char, out = _bake(tmp_path)
+    _rewrite_manifest(out, lambda m: m.update(skinbake_version=version))
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-003")
+    assert found and found[0].severity == severity
+
+
+def test_missing_and_modified_outputs(tmp_path):
+    char, out = _bake(tmp_path)
+    (out / _entry(out, "profile")["path"]).unlink()
+    img = out / _entry(out, "diffuse_blur_1")["path"]
+    img.write_bytes(img.read_bytes() + b"\0")
+    report = validate_character(char, out, registry=fake_bake.registry())
+    missing, changed = report.by_code("SB-OUT-004"), report.by_code("SB-OUT-005")
+    assert missing and missing[0].location.value == "profile"
+    assert changed and changed[0].location.value == "diffuse_blur_1"
+
+
+def test_stale_input(tmp_path):
+    char, out = _bake(tmp_path)
+    from skinbake.io.images import read_image, write_image
+
+    a = read_image(char / "albedo.png", encoding="srgb")
+    write_image(char / "albedo.png", a * 0.9, fmt="png8", encoding="srgb")
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-006")
+    assert found and "albedo" in found[0].message
+
+
+def test_changed_parameters_and_config(tmp_path):
+    char, out = _bake(tmp_path, "weight_error = 0.0")
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("weight_error = 0.0", "weight_error = 0.0\nlut_scale = 0.9"))
+    codes = _codes(char, out)
+    assert {"SB-OUT-006", "SB-OUT-007"} <= codes
+
+
+def test_pass_version_changed(tmp_path):
+    char, out = _bake(tmp_path)
+    import dataclasses
+
+    newer = dataclasses.replace(fake_bake.LUT, version=2)
+    reg = fake_bake.registry(newer, fake_bake.PROFILE, fake_bake.BLUR, fake_bake.MESH)
+    assert "SB-OUT-009" in _codes(char, out, reg)
+
+
+def test_incomplete_bake(tmp_path):
+    char, out = _bake(tmp_path, reg=fake_bake.registry(fake_bake.PROFILE))
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-008")
+    assert {"lut_curvature", "mesh_fix", "diffuse_blur"} <= {f.location.value.split(".")[-1] for f in found}
+
+
+def test_wrong_character(tmp_path):
+    char, out = _bake(tmp_path)
+    _rewrite_manifest(out, lambda m: m.update(character="someone_else"))
+    assert "SB-OUT-015" in _codes(char, out)
+
+
+def test_leftovers_and_unlisted(tmp_path):
+    char, out = _bake(tmp_path)
+    from skinbake.io.atomic import TMP_PREFIX
+
+    (out / "lut" / f"{TMP_PREFIX}x.exr").write_bytes(b"partial")
+    (out / "notes.txt").write_text("hello")
+    report = validate_character(char, out, registry=fake_bake.registry())
+    assert report.by_code("SB-OUT-012") and report.by_code("SB-OUT-012")[0].severity == 1
+    assert [f.file for f in report.by_code("SB-OUT-013")] == ["notes.txt"]
+
+
+def _replace_output(out: Path, name: str, pixels: np.ndarray) -> None:
+    """Overwrite an image output with arbitrary values (NaN allowed) and fix its manifest hash."""
+    import OpenImageIO as oiio
+
+    from skinbake.io.atomic import file_hash
+
+    path = out / _entry(out, name)["path"]
+    spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], "float")
+    o = oiio.ImageOutput.create(str(path))
+    o.open(str(path), spec)
+    o.write_image(np.ascontiguousarray(pixels, dtype=np.float32))
+    o.close()
+    h = file_hash(path)
+    _rewrite_manifest(out, lambda m: [e.update(hash=h) for e in m["outputs"] if e["name"] == name])
+
+
+def test_lut_non_finite(tmp_path):
+    char, out = _bake(tmp_path)
+    lut = np.full((8, 16, 3), 0.5, np.float32)
+    lut[2, 3, 1] = np.nan
+    _replace_output(out, "lut_curvature", lut)
+    report = validate_character(char, out, registry=fake_bake.registry())
+    f = report.by_code("SB-LUT-001")
+    assert f and f[0].location.value == (3, 2) and f[0].location.channel == 1
+    assert report.by_code("SB-OUT-011")
+
+
+def test_lut_out_of_range(tmp_path):
+    char, out = _bake(tmp_path, "lut_scale = 1.5")
+    assert "SB-LUT-002" in _codes(char, out)
+
+
+def test_lut_not_monotone(tmp_path):
+    char, out = _bake(tmp_path, "lut_decreasing = true")
+    codes = _codes(char, out)
+    assert "SB-LUT-003" in codes and "SB-LUT-002" not in codes
+
+
+def test_lut_axis_range(tmp_path):
+    char, out = _bake(tmp_path, "lut_range = [1.0, 0.01]")
+    assert "SB-LUT-004" in _codes(char, out)
+
+
+def test_blur_weights_do_not_sum_to_total(tmp_path):
+    char, out = _bake(tmp_path, "weight_error = 0.05")
+    assert "SB-BLR-001" in _codes(char, out)
+
+
+def test_negative_blur_weight(tmp_path):
+    char, out = _bake(tmp_path, "negative_weight = true")
+    assert "SB-BLR-002" in _codes(char, out)
+
+
+def test_blur_map_weight_mismatch(tmp_path):
+    char, out = _bake(tmp_path, "blur_weight_error = 0.1")
+    assert _codes(char, out) & {"SB-BLR-001", "SB-BLR-003"} == {"SB-BLR-003"}
+
+
+def test_cracked_mesh(tmp_path):
+    char, out = _bake(tmp_path, "crack_mm = 0.0005")
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-SEAM-001")
+    assert found and found[0].count >= 1
+
+
+def test_failed_verification_recorded(tmp_path):
+    char, out = _bake(tmp_path)
+    _rewrite_manifest(out, lambda m: [e.update(data={"verification": {"ok": False}}) for e in m["outputs"]
+                                      if e["name"] == "mesh_obj"])
+    assert "SB-SEAM-001" in _codes(char, out)
+
+
+def test_unloadable_fixed_mesh(tmp_path):
+    char, out = _bake(tmp_path)
+    from skinbake.io.atomic import file_hash
+
+    path = out / _entry(out, "mesh_obj")["path"]
+    path.write_text("garbage\n")
+    h = file_hash(path)
+    _rewrite_manifest(out, lambda m: [e.update(hash=h) for e in m["outputs"] if e["name"] == "mesh_obj"])
+    assert "SB-SEAM-002" in _codes(char, out)
