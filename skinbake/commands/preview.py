@@ -20,11 +20,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
                    help="direction towards the key light, world space (default: the config's key light)")
     p.add_argument("--back-light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
-                   help="direction towards an optional back light (shows translucency through thin parts)")
+                   help="direction towards an optional back light (shows translucency through thin parts); "
+                        "default: the config's back light, if any")
+    p.add_argument("--no-back-light", action="store_true", help="ignore the config's back light")
     p.add_argument("--light-intensity", type=float, default=1.0, help="key light intensity (default 1)")
     p.add_argument("--back-intensity", type=float, default=1.5, help="back light intensity (default 1.5)")
     p.add_argument("--camera", type=float, nargs=3, metavar=("X", "Y", "Z"), default=(0.0, 0.0, 1.0),
                    help="direction from the mesh centre towards the camera (default +Z, the glTF front)")
+    p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+                   help="point to look at, mm in world space (default: the mesh's bounding-box centre)")
     p.add_argument("--up", type=float, nargs=3, metavar=("X", "Y", "Z"), default=(0.0, 1.0, 0.0))
     p.add_argument("--fov", type=float, default=30.0, help="vertical field of view, degrees")
     p.add_argument("--zoom", type=float, default=1.0, help="> 1 moves the camera closer")
@@ -33,20 +37,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ambient", type=float, default=0.03, help="uniform ambient light (both views)")
 
 
-def _key_light(config_lights: list[dict], override) -> tuple[float, float, float]:
-    if override is not None:
-        return tuple(override)
+def _config_light(config_lights: list[dict], role: str) -> tuple[float, float, float] | None:
+    """Direction of the config's first light with ``role`` (intensities stay the command's)."""
     for light in config_lights:
-        if light.get("role", "key") == "key" and "direction" in light:
+        if light.get("role", "key") == role and "direction" in light:
             return tuple(light["direction"])
-    return DEFAULT_KEY_LIGHT
+    return None
 
 
 def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, back_light=None,
                    light_intensity: float = 1.0, back_intensity: float = 1.5, camera=(0.0, 0.0, 1.0),
                    up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,
-                   ambient: float = 0.03) -> list[str]:
-    """Render and write the side-by-side PNG; returns the notes (assets used or missing)."""
+                   ambient: float = 0.03, target=None, use_config_back_light: bool = True) -> list[str]:
+    """Render and write the side-by-side PNG; returns the notes (assets used or missing).
+
+    Light directions not given come from the character's ``[[scene.lights]]`` (roles ``key``
+    and ``back``), else the default key light and no back light.
+    """
     from skinbake.io.images import write_image
     from skinbake.preview.assets import load_preview_assets
     from skinbake.preview.camera import frame_mesh
@@ -56,10 +63,14 @@ def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, 
     if size < 8 or size > 8192:
         raise ParameterError(f"--size must be 8..8192 pixels; got {size}")
     assets = load_preview_assets(out_dir)
-    lights = [Light(_key_light(assets.config_lights, light), (light_intensity,) * 3)]
+    key = tuple(light) if light is not None else _config_light(assets.config_lights, "key") or DEFAULT_KEY_LIGHT
+    lights = [Light(key, (light_intensity,) * 3)]
+    if back_light is None and use_config_back_light:
+        back_light = _config_light(assets.config_lights, "back")
     if back_light is not None:
         lights.append(Light(tuple(back_light), (back_intensity,) * 3))
-    cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom)
+    cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom,
+                     target_mm=None if target is None else tuple(target))
     render = render_preview(assets, lights, size=(size, size), camera=cam, ambient=ambient)
     write_image(Path(output), compose_side_by_side(render, exposure=exposure), fmt="png8", encoding="srgb")
     return render.notes
@@ -72,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
     notes = render_to_file(args.out, output, size=args.size, light=args.light, back_light=args.back_light,
                            light_intensity=args.light_intensity, back_intensity=args.back_intensity,
                            camera=args.camera, up=args.up, fov=args.fov, zoom=args.zoom,
-                           exposure=args.exposure, ambient=args.ambient)
+                           exposure=args.exposure, ambient=args.ambient, target=args.target,
+                           use_config_back_light=not args.no_back_light)
     for n in notes:
         print(f"  {n}")
     print(f"wrote {output}")

@@ -21,13 +21,14 @@ DESCRIPTION = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("character", type=Path, help="character folder (holds skinbake.toml)")
+    p.add_argument("character", type=Path, nargs="?", help="character folder (holds skinbake.toml)")
     p.add_argument("--output", type=Path, default=None, metavar="OUT_DIR", help="bake output folder to check too")
     p.add_argument("--format", choices=("text", "json", "junit"), default="text", help="report format")
     p.add_argument("--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
     p.add_argument("-o", "--report", type=Path, default=None, metavar="REPORT_FILE",
                    help="write the report to this file instead of stdout")
     p.add_argument("-v", "--verbose", action="store_true", help="text format: list info findings too")
+    p.add_argument("--list-codes", action="store_true", help="print every finding code with its severity and exit")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -36,6 +37,15 @@ def run(args: argparse.Namespace) -> int:
     from skinbake.validate import validate_character
     from skinbake.validate.reporters import render
 
+    if args.list_codes:
+        from skinbake.validate.codes import CODES
+
+        for c in CODES.values():
+            print(f"{c.code}  {c.severity.label:7s}  {c.title}")
+        return 0
+    if args.character is None:
+        print("skinbake validate: error: the CHARACTER folder is required", file=sys.stderr)
+        return 2
     try:
         report = validate_character(args.character, args.output)
     except SkinbakeError as exc:

@@ -40,7 +40,7 @@ from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS, TABLE_DT, 
 TAIL_EPS = 1e-9
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def half_kernel(t: float, truncate: float, table: np.ndarray, out: np.ndarray) -> int:
     """Fill ``out[0..R]`` with the unnormalised half kernel for variance ``t`` (texels^2); return R."""
     nmax = out.shape[0] - 1
@@ -63,7 +63,7 @@ def half_kernel(t: float, truncate: float, table: np.ndarray, out: np.ndarray) -
     return r
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def fir_value(x, m, cc: int, n: int, l: int, c: int, w: np.ndarray, r: int) -> float:
     """Normalised convolution at texel ``(n, l)`` channel ``c`` over its contiguous chart run."""
     nn = x.shape[0]
@@ -85,7 +85,7 @@ def fir_value(x, m, cc: int, n: int, l: int, c: int, w: np.ndarray, r: int) -> f
     return num / den
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def local_sigma(lsig: float, lsp: float, cap: float) -> float:
     """sigma_mm / spacing from their logs, in [0, cap] texels."""
     e = lsig - lsp
@@ -96,7 +96,7 @@ def local_sigma(lsig: float, lsp: float, cap: float) -> float:
     return np.exp(e)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, table, out) -> None:
     """One 1D FIR pass along axis 0 of a block.
 

@@ -136,7 +136,7 @@ _LOG_LO = float(np.log(TABLE_SIGMA_LO))
 _POS_SCALE = float((TABLE_SIZE - 1) / (np.log(TABLE_SIGMA_HI) - np.log(TABLE_SIGMA_LO)))
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _position(log_sigma: float):
     """Table row and fraction for log(sigma texels), clamped to the table (linear in log sigma)."""
     pos = (log_sigma - _LOG_LO) * _POS_SCALE
@@ -148,12 +148,12 @@ def _position(log_sigma: float):
     return i, pos - i
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _lerp(coef, i: int, f: float, q: int) -> float:
     return (1.0 - f) * coef[i, q] + f * coef[i + 1, q]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _step3(src, srow: int, dst, n: int, st, cf, i: int) -> None:
     """One step of eq. (9a)/(9b), order 3, for every lane of a row (ring buffer slot i % 3).
 
@@ -168,7 +168,7 @@ def _step3(src, srow: int, dst, n: int, st, cf, i: int) -> None:
         dst[n, j] = y
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _step5(src, srow: int, dst, n: int, st, cf, i: int) -> None:
     """One step of eq. (9a)/(9b), order 5 (ring buffer slot i % 5)."""
     s1 = st[(i + 4) % 5]
@@ -183,7 +183,7 @@ def _step5(src, srow: int, dst, n: int, st, cf, i: int) -> None:
         dst[n, j] = y
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _step(kk: int, src, srow: int, dst, n: int, st, cf, i: int) -> None:
     if kk == 3:
         _step3(src, srow, dst, n, st, cf, i)
@@ -191,7 +191,7 @@ def _step(kk: int, src, srow: int, dst, n: int, st, cf, i: int) -> None:
         _step5(src, srow, dst, n, st, cf, i)
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _step3_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
     """:func:`_step3` writing ``y * scale[j]`` (the normalisation) while the state keeps ``y``."""
     s1 = st[(i + 2) % 3]
@@ -203,7 +203,7 @@ def _step3_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
         dst[n, j] = y * scale[j]
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _step5_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
     """:func:`_step5` writing ``y * scale[j]``."""
     s1 = st[(i + 4) % 5]
@@ -218,7 +218,7 @@ def _step5_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
         dst[n, j] = y * scale[j]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out) -> None:
     """One 1D recursive pass along axis 0 of a block (layout as :func:`fir_truncated.fir_block`).
 

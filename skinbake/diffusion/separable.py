@@ -29,7 +29,7 @@ MODE_IIR = 0
 MODE_FIR = 1
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, truncate: float, table, out) -> None:
     full = True
     nn, ll = m.shape
@@ -46,7 +46,7 @@ def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, truncate: float
         fir_block(x, m, cc, full, vary, lsp, lsig, truncate, table, out)
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def pass_rows(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
     """Filter along axis 1 of ``src (H, W, C)`` into ``dst``; ``lsp`` (H, W) or (1, 1) log mm/texel."""
     hh, ww, cc = src.shape
@@ -77,7 +77,7 @@ def pass_rows(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float,
                     dst[y0 + r, xx, c] = ob[xx, r * cc + c]
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def pass_cols(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
     """Filter along axis 0 of ``src (H, W, C)`` into ``dst`` (column blocks copied to contiguous buffers)."""
     hh, ww, cc = src.shape

@@ -130,7 +130,10 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path), process=False, maintain_order=True)
+            # maintain_order=False: trimesh then splits vertices per distinct (v, vt, vn)
+            # index combination, which keeps every corner's UV when an OBJ indexes
+            # positions and UVs separately (maintain_order=True loses seam UVs).
+            loaded = trimesh.load(str(path), process=False, maintain_order=False)
         positions, faces, uv, normals = _concatenate(_scene_parts(loaded, path))
     except InputError:
         raise

@@ -9,18 +9,20 @@ panels at
 - every kink position the row's texels need (so no panel contains a kink),
 - ``panels_per_octave`` geometric breakpoints over the profile's scales
   (so every panel is small relative to the weight's local structure),
+- ``uniform_panels`` evenly spaced breakpoints over the whole domain (so no
+  panel is large, however few texels a row has),
 
 each panel is integrated with ``order``-point Gauss-Legendre, and the running
 sums give the integrals from the row start to *every* breakpoint at once.
 A texel's value is then a combination of these cumulative integrals at its
 own kink positions: O(1) per texel after O(panels x order) per row.
 
-| level | Gauss-Legendre order | panels per octave |
-| --- | --- | --- |
-| draft | 1 (midpoint) | 1 |
-| default | 2 | 2 |
-| high | 3 | 4 |
-| reference | 6 | 8 |
+| level | Gauss-Legendre order | panels per octave | uniform panels |
+| --- | --- | --- | --- |
+| draft | 1 (midpoint) | 1 | 16 |
+| default | 2 | 2 | 32 |
+| high | 3 | 4 | 64 |
+| reference | 6 | 8 | 128 |
 
 ``skinbake bench lut`` measures the error of each level against an adaptive
 Gauss-Kronrod reference; "default" is the cheapest level measured under
@@ -43,13 +45,14 @@ class QuadratureLevel:
     name: str
     order: int
     panels_per_octave: int
+    uniform_panels: int
 
 
 QUALITY_LEVELS: dict[str, QuadratureLevel] = {
-    "draft": QuadratureLevel("draft", 1, 1),
-    "default": QuadratureLevel("default", 2, 2),
-    "high": QuadratureLevel("high", 3, 4),
-    "reference": QuadratureLevel("reference", 6, 8),
+    "draft": QuadratureLevel("draft", 1, 1, 16),
+    "default": QuadratureLevel("default", 2, 2, 32),
+    "high": QuadratureLevel("high", 3, 4, 64),
+    "reference": QuadratureLevel("reference", 6, 8, 128),
 }
 DEFAULT_QUALITY = "default"
 

@@ -81,6 +81,14 @@ def check_curvature(curvature_per_mm: Any) -> np.ndarray:
     return arr
 
 
+def _chord_angle(kappa_d: np.ndarray) -> np.ndarray:
+    """Ring angle ``x`` at which the chord ``2 r sin(x/2)`` reaches ``d``, given ``kappa d``
+    (``pi`` where the chord never gets that long). Breakpoints go at chord distances, because
+    the weight is a function of the chord."""
+    half = 0.5 * np.asarray(kappa_d, dtype=np.float64)
+    return np.where(half < 1.0, 2.0 * np.arcsin(np.minimum(half, 1.0)), np.pi)
+
+
 def preintegrate_ring(
     profile: DiffusionProfile,
     nl: Any,
@@ -109,8 +117,9 @@ def preintegrate_ring(
     phi = np.arcsin(np.abs(nl))
     lo, hi = prof.scales_mm()
     s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave)
+    uniform = np.linspace(0.0, np.pi, level.uniform_panels + 1)[1:-1]
     w = nl.size
-    nb = 2 + 2 * w + s_breaks.size
+    nb = 2 + 2 * w + s_breaks.size + uniform.size
     rows = max(1, _CHUNK_ELEMENTS // (9 * (nb - 1) * level.order))
     for start in range(0, curved.size, rows):
         idx = curved[start:start + rows]
@@ -118,7 +127,7 @@ def preintegrate_ring(
         breaks = np.concatenate([
             np.zeros((idx.size, 1)), np.full((idx.size, 1), np.pi),
             np.broadcast_to(phi, (idx.size, w)), np.broadcast_to(np.pi - phi, (idx.size, w)),
-            np.minimum(k * s_breaks[None, :], np.pi),
+            _chord_angle(k * s_breaks[None, :]), np.broadcast_to(uniform, (idx.size, uniform.size)),
         ], axis=1)
 
         kr = kappa[idx]
@@ -133,8 +142,8 @@ def preintegrate_ring(
             np.multiply(p, np.sin(x)[:, None], out=f[:, 6:9])
             return f
 
-        # beyond the profile's extent (arc length hi) the weight is negligible: skip those panels
-        cum = cumulative_integrals(breaks, integrand, level, support=np.minimum(kr * hi, np.pi))
+        # where the chord exceeds the profile's extent the weight is negligible: skip those panels
+        cum = cumulative_integrals(breaks, integrand, level, support=_chord_angle(kr * hi))
         mass, c_pi, s_pi = cum[:, 1, 0:3], cum[:, 1, 3:6], cum[:, 1, 6:9]
         c_phi, s_phi = cum[:, 2:2 + w, 3:6], cum[:, 2:2 + w, 6:9]
         c_rev, s_rev = cum[:, 2 + w:2 + 2 * w, 3:6], cum[:, 2 + w:2 + 2 * w, 6:9]

@@ -28,9 +28,11 @@ Evaluation (derived here): with ``u = t - t_lo`` and the moments
 ``int (3u^2/L^2 - 2u^3/L^3) P dt =
 3/L^2 (M2 - 2 a M1 + a^2 M0) - 2/L^3 (M3 - 3 a M2 + 3 a^2 M1 - a^3 M0)``
 (``a = t_lo``), plus ``int_{t_lo+L} P dt`` for the lit side. The moments of
-all texels of a row come from one set of cumulative integrals over
-``[-T, T]`` (T = the profile's extent); the mass beyond ``+-T`` (exactly
-``1 - int_{-T}^{T} P``) is given the shadow value at ``+-T``.
+all texels of a row come from one set of cumulative integrals
+``F_j(a) = int_0^a t^j P dt`` on ``[0, T]`` (T = the profile's extent;
+``P`` is even, so ``int_0^{-a} = (-1)^(j+1) F_j(a)``; starting at 0 keeps
+the moments small near the edge); the mass beyond ``+-T`` (exactly
+``1/2 - F_0(T)`` on each side) is given the shadow value at ``+-T``.
 """
 
 from __future__ import annotations
@@ -101,20 +103,21 @@ def preintegrate_penumbra(
     lo, hi = prof.scales_mm()
     s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave)
     big_t = float(s_breaks[-1])
+    uniform = np.linspace(0.0, big_t, level.uniform_panels + 1)[1:-1]
     w = p.size
-    nb = 3 + 2 * w + 2 * s_breaks.size
+    nb = 2 + 2 * w + s_breaks.size + uniform.size
     out = np.empty((width.size, w, 3))
     rows = max(1, _CHUNK_ELEMENTS // (12 * (nb - 1) * level.order))
     for start in range(0, width.size, rows):
         wmm = width[start:start + rows][:, None]                         # (h, 1)
         length = wmm / k_sharp
-        t_lo = wmm * (0.5 - q[None, :]) - 0.5 * length                   # (h, W)
-        t_hi = t_lo + length
+        t_lo = np.clip(wmm * (0.5 - q[None, :]) - 0.5 * length, -big_t, big_t)   # (h, W)
+        t_hi = np.clip(wmm * (0.5 - q[None, :]) + 0.5 * length, -big_t, big_t)
         h = wmm.shape[0]
+        # P is even: integrate on [0, T] from 0 (keeps the moments small near the edge)
         breaks = np.concatenate([
-            np.full((h, 1), -big_t), np.full((h, 1), big_t), np.zeros((h, 1)),
-            np.clip(t_lo, -big_t, big_t), np.clip(t_hi, -big_t, big_t),
-            np.broadcast_to(s_breaks, (h, s_breaks.size)), np.broadcast_to(-s_breaks, (h, s_breaks.size)),
+            np.zeros((h, 1)), np.full((h, 1), big_t), np.abs(t_lo), np.abs(t_hi),
+            np.broadcast_to(s_breaks, (h, s_breaks.size)), np.broadcast_to(uniform, (h, uniform.size)),
         ], axis=1)
 
         def integrand(t: np.ndarray, row: np.ndarray) -> np.ndarray:
@@ -125,21 +128,27 @@ def preintegrate_penumbra(
                 np.multiply(f[:, 3 * (j - 1):3 * j], tt, out=f[:, 3 * j:3 * j + 3])
             return f
 
-        cum = cumulative_integrals(breaks, integrand, level)             # (h, nb, 12), from -T
-        m_at = lambda col, j: cum[:, col, 3 * j:3 * j + 3]               # noqa: E731
-        f_lo = cum[:, 3:3 + w, :]
-        f_hi = cum[:, 3 + w:3 + 2 * w, :]
-        mom = [f_hi[..., 3 * j:3 * j + 3] - f_lo[..., 3 * j:3 * j + 3] for j in range(4)]
-        a = t_lo[..., None]
+        cum = cumulative_integrals(breaks, integrand, level)             # (h, nb, 12), from 0
+
+        def signed(block: np.ndarray, t: np.ndarray) -> list[np.ndarray]:
+            # G_j(t) = int_0^t x^j P dx = sign(t)^(j+1) F_j(|t|)
+            sg = np.sign(t)[..., None]
+            return [block[..., 3 * j:3 * j + 3] * (sg if j % 2 == 0 else 1.0) for j in range(4)]
+
+        g_lo = signed(cum[:, 2:2 + w, :], t_lo)
+        g_hi = signed(cum[:, 2 + w:2 + 2 * w, :], t_hi)
+        mom = [g_hi[j] - g_lo[j] for j in range(4)]                      # M_j over [t_lo, t_hi]
+        a = (wmm * (0.5 - q[None, :]) - 0.5 * length)[..., None]         # unclipped ramp start
         ln = length[..., None]
         ramp = (3.0 / ln**2 * (mom[2] - 2 * a * mom[1] + a**2 * mom[0])
                 - 2.0 / ln**3 * (mom[3] - 3 * a * mom[2] + 3 * a**2 * mom[1] - a**3 * mom[0]))
-        mass = m_at(1, 0)[:, None, :]                                    # int_{-T}^{T} P
-        lit = mass - f_hi[..., 0:3]
-        tail = np.maximum(1.0 - delta - mass, 0.0) / 2.0
-        sh_pos = sharpened_shadow((big_t - t_lo) / length)[..., None]
-        sh_neg = sharpened_shadow((-big_t - t_lo) / length)[..., None]
-        sh_0 = sharpened_shadow((0.0 - t_lo) / length)[..., None]
+        half_mass = cum[:, 1, 0:3][:, None, :]                           # int_0^T P
+        lit = half_mass - g_hi[0]                                        # int_{t_hi}^{T} P
+        tail = np.maximum(0.5 * (1.0 - delta) - half_mass, 0.0)          # mass beyond T on each side
+        a2 = a[..., 0]
+        sh_pos = sharpened_shadow((big_t - a2) / length)[..., None]
+        sh_neg = sharpened_shadow((-big_t - a2) / length)[..., None]
+        sh_0 = sharpened_shadow((0.0 - a2) / length)[..., None]
         out[start:start + rows] = ramp + lit + tail * (sh_pos + sh_neg) + delta * sh_0
     return np.clip(out, 0.0, 1.0)
 

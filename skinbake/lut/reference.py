@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import integrate
 
-from skinbake.lut.penner2011 import check_curvature, check_nl
+from skinbake.lut.penner2011 import _chord_angle, check_curvature, check_nl
 from skinbake.lut.penumbra import sharpened_shadow, smoothstep_inverse
 from skinbake.lut._quadrature import profile_breakpoints
 from skinbake.profiles._base import DiffusionProfile
@@ -44,7 +44,8 @@ def ring_reference(profile: DiffusionProfile, nl, curvature_per_mm, *, tol: floa
             lit = np.maximum(np.cos(theta - x), 0.0) + np.maximum(np.cos(theta + x), 0.0)
             return np.concatenate([(lit[:, None] * w).ravel(), 2.0 * w])
 
-        pts = np.concatenate([np.abs(np.pi / 2 - theta), np.pi - np.abs(np.pi / 2 - theta), k * s_pts])
+        pts = np.concatenate([np.abs(np.pi / 2 - theta), np.pi - np.abs(np.pi / 2 - theta), k * s_pts,
+                              _chord_angle(k * s_pts)])
         pts = np.unique(pts[(pts > 0) & (pts < np.pi)])
         val, _ = integrate.quad_vec(f, 0.0, np.pi, epsabs=tol, epsrel=tol, points=pts, limit=200000)
         num = val[:-3].reshape(nl.size, 3) + delta * lam[:, None]

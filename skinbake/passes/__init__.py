@@ -12,6 +12,8 @@ PASS_MODULES: list[str] = [
     "skinbake.passes.profile",
     "skinbake.passes.lut_curvature",
     "skinbake.passes.lut_penumbra",
+    "skinbake.passes.stretch",
+    "skinbake.passes.diffuse_blur",
     "skinbake.passes.curvature",
     "skinbake.passes.thickness",
     "skinbake.passes.mesh_fix",

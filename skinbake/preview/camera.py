@@ -70,12 +70,13 @@ def frame_mesh(
     fov_y_deg: float = 30.0,
     margin: float = 1.08,
     zoom: float = 1.0,
+    target_mm: tuple[float, float, float] | None = None,
 ) -> Camera:
     """A camera on ``view_direction`` (from the mesh centre towards the eye) that fits the bounding sphere.
 
     The sphere is centred on the bounding box and reaches the farthest vertex;
     the distance makes it fill the vertical field of view (times ``margin``,
-    divided by ``zoom``).
+    divided by ``zoom``). ``target_mm`` aims at another point (same distance).
     """
     p = np.asarray(positions_mm, dtype=np.float64)
     lo, hi = p.min(axis=0), p.max(axis=0)
@@ -88,5 +89,7 @@ def frame_mesh(
         raise ParameterError(f"camera zoom must be > 0; got {zoom}")
     d = d / np.linalg.norm(d)
     distance = margin * radius / np.sin(np.radians(fov_y_deg) / 2.0) / zoom
+    if target_mm is not None:
+        centre = np.asarray(target_mm, dtype=np.float64)
     eye = centre + d * distance
     return Camera(tuple(eye), tuple(centre), tuple(up), fov_y_deg)

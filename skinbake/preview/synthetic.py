@@ -140,7 +140,8 @@ def write_synthetic_bake(root: Path, *, radius_mm: float = 10.0, texture_size: i
           data={"curvature_range_per_mm": list(curvature_range_per_mm), "n_dot_l_range": [-1.0, 1.0]})
     pen = np.clip(np.linspace(0, 1, lut_size)[None, :, None] ** np.array([0.8, 1.0, 1.1]), 0, 1)
     image("lut_penumbra", np.repeat(pen, lut_size, 0).astype(np.float32), "lut_penumbra", "reflectance",
-          data={"penumbra_width_range_mm": [8.0, 100.0], "position_range": [0.0, 1.0]})
+          data={"width_range_mm": [8.0, 100.0], "inverse_width_range_per_mm": [0.01, 0.125],
+                "v_axis": "inverse_width", "shadow_range": [0.0, 1.0]})
     texel_mm = 2 * np.pi * radius_mm / n
     stretch = np.full((n, n, 2), texel_mm, np.float32)
     image("stretch", stretch, "stretch", "mm/texel")

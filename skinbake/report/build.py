@@ -144,7 +144,15 @@ class _Report:
 # --------------------------------------------------------------------------- outputs
 
 
-def _display(arr: np.ndarray, encoding: str) -> tuple[np.ndarray, str]:
+def _is_colour(out: dict[str, Any]) -> bool:
+    """Outputs holding linear colour (shown sRGB-encoded, as a viewer would): albedo blurs, LUTs, sRGB files."""
+    name = str(out.get("name", ""))
+    units = str(out.get("units", "")).lower()
+    return (out.get("encoding") == "srgb" or name.startswith(("diffuse_blur", "lut_"))
+            or any(w in units for w in ("reflectance", "irradiance", "shadow")))
+
+
+def _display(arr: np.ndarray, colour: bool) -> tuple[np.ndarray, str]:
     """A displayable RGB [0,1] version of an image and how it was made."""
     a = np.asarray(arr, dtype=np.float64)
     a = np.where(np.isfinite(a), a, 0.0)
@@ -156,9 +164,11 @@ def _display(arr: np.ndarray, encoding: str) -> tuple[np.ndarray, str]:
     a = a[..., :3]
     lo, hi = float(a.min()), float(a.max())
     if lo >= -1e-6 and hi <= 1.0 + 1e-6:
-        return np.clip(a, 0, 1), ("sRGB-encoded colour" if encoding == "srgb" else "stored values")
-    span = hi - lo if hi > lo else 1.0
-    return np.clip((a - lo) / span, 0, 1), f"normalised {lo:.4g}..{hi:.4g}"
+        return np.clip(a, 0, 1), ("sRGB-encoded for display" if colour else "stored values")
+    plo, phi = (float(x) for x in np.percentile(a, [0.5, 99.5]))
+    if not phi > plo:
+        plo, phi = lo, (hi if hi > lo else lo + 1.0)
+    return np.clip((a - plo) / (phi - plo), 0, 1), f"normalised {plo:.4g}..{phi:.4g} (0.5-99.5 percentile)"
 
 
 def _thumbnail(arr: np.ndarray) -> np.ndarray:
@@ -191,11 +201,11 @@ def _output_card(rep: _Report, out: dict[str, Any]) -> str:
                 rows["size"] = f"{arr.shape[1]} x {arr.shape[0]} x {arr.shape[2]}"
                 rows["range"] = "; ".join(f"{float(arr[..., c].min()):.4g}..{float(arr[..., c].max()):.4g}"
                                           for c in range(arr.shape[2]))
-                disp, how = _display(arr, str(out.get("encoding")))
+                colour = _is_colour(out)
+                disp, how = _display(arr, colour)
                 rows["thumbnail"] = how
                 rel = f"{FILES_DIR}/thumb_{name}.png"
-                write_image(folder.root / rel, _thumbnail(disp), fmt="png8",
-                            encoding="srgb" if out.get("encoding") == "srgb" else "linear")
+                write_image(folder.root / rel, _thumbnail(disp), fmt="png8", encoding="srgb" if colour else "linear")
                 thumb = rep.img(rel, f"thumbnail of {name}", cls="thumb")
             elif kind == "array":
                 arr = np.asarray(folder.load(name))
@@ -288,9 +298,12 @@ def _section_luts(rep: _Report) -> None:
         data = folder.data("lut_penumbra")
         ranges = [(k, v) for k, v in data.items() if isinstance(v, (list, tuple)) and len(v) == 2
                   and all(isinstance(x, (int, float)) for x in v)]
-        x_name, x_rng = next(((k, v) for k, v in ranges if "position" in k or "shadow" in k or "x" == k[:1]),
+        # the v axis may be named by the pass ("v_axis": "inverse_width" -> "inverse_width_range_per_mm")
+        v_axis = str(data.get("v_axis", "width"))
+        x_name, x_rng = next(((k, v) for k, v in ranges if "position" in k or "shadow" in k),
                              ("penumbra position (u)", (0.0, 1.0)))
-        y_name, y_rng = next(((k, v) for k, v in ranges if "width" in k), ("penumbra width (v)", (0.0, 1.0)))
+        y_name, y_rng = next(((k, v) for k, v in ranges if k.startswith(v_axis)),
+                             next(((k, v) for k, v in ranges if "width" in k), ("penumbra width (v)", (0.0, 1.0))))
         lut = folder.load("lut_penumbra")
         rep.add(f"<h3>Shadow-penumbra LUT</h3><p>axes from its manifest data: x = {_e(x_name)} "
                 f"{_fmt(list(x_rng))}, y = {_e(y_name)} {_fmt(list(y_rng))}.</p>")

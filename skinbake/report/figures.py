@@ -49,7 +49,7 @@ def lut_figure(path: Path, lut: np.ndarray, *, x_label: str, y_label: str, x_ran
         yval = y_range[0] + frac * (y_range[1] - y_range[0])
         for c in range(3):
             ax1.plot(xs, np.asarray(lut)[row, :, min(c, lut.shape[2] - 1)], style, color=CHANNEL_COLORS[c],
-                     lw=1.2, label=f"{y_label.split(' ')[0]} = {yval:.3g}" if c == 0 else None)
+                     lw=1.2, label=f"{y_label} = {yval:.3g}" if c == 0 else None)
     ax1.set_xlabel(x_label)
     ax1.set_ylabel("stored value (linear)")
     ax1.set_title("rows (R, G, B)")
@@ -70,11 +70,11 @@ def profile_figure(path: Path, radial_mm: Sequence[float], profile_rgb: np.ndarr
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(9.5, 3.6))
     for c, name in enumerate("RGB"):
         ax0.semilogy(r, np.maximum(prof[:, c], 1e-12), color=CHANNEL_COLORS[c], lw=1.5, label=f"{name} profile")
-        ax1.plot(r, r * prof[:, c], color=CHANNEL_COLORS[c], lw=1.5, label=f"{name} profile")
+        ax1.semilogx(r[r > 0], (r * prof[:, c])[r > 0], color=CHANNEL_COLORS[c], lw=1.5, label=f"{name} profile")
         if fit is not None:
             ax0.semilogy(r, np.maximum(fit[:, c], 1e-12), "--", color="k", lw=0.8,
                          label="sum-of-Gaussians fit" if c == 0 else None)
-            ax1.plot(r, r * fit[:, c], "--", color="k", lw=0.8, label="fit" if c == 0 else None)
+            ax1.semilogx(r[r > 0], (r * fit[:, c])[r > 0], "--", color="k", lw=0.8, label="fit" if c == 0 else None)
     ax0.set_xlabel("radius r (mm)")
     ax0.set_ylabel("R(r) (1/mm^2)")
     ax0.set_title(title)

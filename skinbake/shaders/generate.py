@@ -28,7 +28,15 @@ from skinbake.io.atomic import atomic_path
 from skinbake.report.bake_folder import BakeFolder
 from skinbake.shading import kelemen_szirmay_kalos as ks
 from skinbake.shading.jimenez2010 import BACK_WRAP
-from skinbake.shading.lut_mapping import LUT_INPUTS, LUT_U_EXPRESSION, LUT_V_EXPRESSION, LutMapping
+from skinbake.shading.lut_mapping import (
+    LUT_INPUTS,
+    LUT_U_EXPRESSION,
+    LUT_V_EXPRESSION,
+    PENUMBRA_INPUTS,
+    PENUMBRA_U_EXPRESSION,
+    LutMapping,
+    PenumbraMapping,
+)
 
 SHADER_DIR = Path(__file__).parent
 LANGUAGES = ("glsl", "hlsl")
@@ -76,13 +84,10 @@ def shader_constants(folder: BakeFolder) -> dict[str, Any]:
     if var.ndim == 1:
         var = np.repeat(var[:, None], 3, axis=1)
     flags = {f"SKIN_HAS_{k}": int(all(folder.has(n) for n in names)) for k, names in ASSET_FLAGS.items()}
-    penumbra = {}
-    for key, value in sorted(folder.data("lut_penumbra").items()):
-        if isinstance(value, (list, tuple)) and len(value) == 2 and all(isinstance(v, (int, float)) for v in value):
-            base = "SKIN_PENUMBRA_" + "".join(c if c.isalnum() else "_" for c in key).upper()
-            penumbra[base + "_MIN"], penumbra[base + "_MAX"] = float(value[0]), float(value[1])
+    penumbra = PenumbraMapping.from_data(folder.data("lut_penumbra")) if folder.has("lut_penumbra") else None
     return {
-        "scalars": {**mapping.constants, **penumbra, "SKIN_SPEC_ROUGHNESS": ks.SKIN_ROUGHNESS_M,
+        "penumbra": penumbra,
+        "scalars": {**mapping.constants, **(penumbra.constants if penumbra else {}), "SKIN_SPEC_ROUGHNESS": ks.SKIN_ROUGHNESS_M,
                     "SKIN_SPEC_RHO_S": ks.SKIN_RHO_S, "SKIN_SPEC_F0": ks.SKIN_F0, "SKIN_BACK_WRAP": BACK_WRAP},
         "defines": {"SKIN_LUT_STORAGE_DELTA": int(lut_storage(folder) == "faceworks_delta"),
                     "SKIN_PROFILE_TERMS": int(len(var)), **flags},
@@ -141,6 +146,25 @@ def generate_constants(folder: BakeFolder | Path | str, language: str) -> str:
         "#endif",
         f"    return {vec2}(u, v);",
         "}",
+    ]
+    pen = c["penumbra"]
+    if pen is not None:
+        s_name, w_name = PENUMBRA_INPUTS
+        lines += [
+            "",
+            f"// Shadow-penumbra LUT coordinates (v axis: {pen.v_axis}); same expressions as",
+            "// skinbake.shading.lut_mapping.penumbra_coordinates.",
+            f"{vec2} skinPenumbraCoord(float {s_name}, float {w_name})",
+            "{",
+            f"    float u = {PENUMBRA_U_EXPRESSION};",
+            f"    float v = {pen.v_expression};",
+            "#if SKIN_LUT_FLIP_V",
+            "    v = 1.0 - v;",
+            "#endif",
+            f"    return {vec2}(u, v);",
+            "}",
+        ]
+    lines += [
         "",
         f"#endif // {guard}",
         "",

@@ -46,6 +46,15 @@ vec3 skinPreintegratedDiffuse(sampler2D curvatureLut, vec3 nDotL, float curvatur
 #endif
 }
 
+#if SKIN_HAS_PENUMBRA_LUT
+// Pre-integrated soft shadow (Penner and Borshukov 2011): the unscattered shadow value (0 = shadowed,
+// 1 = lit, e.g. a filtered shadow-map lookup) and the penumbra width projected on the skin, in mm.
+vec3 skinPenumbraShadow(sampler2D penumbraLut, float shadow, float penumbraWidthMm)
+{
+    return texture(penumbraLut, skinPenumbraCoord(shadow, penumbraWidthMm)).rgb;
+}
+#endif
+
 // sum_i w_i blur_i per channel (GPU Gems 3 eq. 14-3), weights from the manifest.
 vec3 skinRecombineBlurs(vec3 b1, vec3 b2, vec3 b3, vec3 b4, vec3 b5, vec3 b6)
 {

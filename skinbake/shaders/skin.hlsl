@@ -38,6 +38,14 @@ float3 SkinPreintegratedDiffuse(Texture2D curvatureLut, SamplerState lutSampler,
 #endif
 }
 
+#if SKIN_HAS_PENUMBRA_LUT
+// Pre-integrated soft shadow (Penner and Borshukov 2011): unscattered shadow value and penumbra width in mm.
+float3 SkinPenumbraShadow(Texture2D penumbraLut, SamplerState lutSampler, float shadow, float penumbraWidthMm)
+{
+    return penumbraLut.SampleLevel(lutSampler, skinPenumbraCoord(shadow, penumbraWidthMm), 0).rgb;
+}
+#endif
+
 float3 SkinRecombineBlurs(float3 b1, float3 b2, float3 b3, float3 b4, float3 b5, float3 b6)
 {
     return SKIN_DIFFUSE_WEIGHTS[0] * b1 + SKIN_DIFFUSE_WEIGHTS[1] * b2 + SKIN_DIFFUSE_WEIGHTS[2] * b3

@@ -92,3 +92,83 @@ def lut_coordinates(
     v = evaluate(LUT_V_EXPRESSION, names)
     u, v = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
     return u.copy(), v.copy()
+
+
+# --------------------------------------------------------------------------- shadow-penumbra LUT
+# Penner and Borshukov 2011, section on shadows: the penumbra LUT is indexed by the unscattered shadow value
+# (u) and the penumbra width in world units (v). skinbake's LUT pass records its axes in the manifest data:
+# "shadow_range" for u, and for v either "inverse_width_range_per_mm" with v_axis "inverse_width"
+# (1/width linear in v, so narrow penumbrae get more rows) or "width_range_mm" with v_axis "width".
+
+PENUMBRA_INPUTS: tuple[str, str] = ("shadow", "penumbra_width_mm")
+
+PENUMBRA_U_EXPRESSION = "clamp((shadow - SKIN_PENUMBRA_SHADOW_MIN) * SKIN_PENUMBRA_SHADOW_INV_RANGE, 0.0, 1.0)"
+
+#: v for ``v_axis = "inverse_width"``: the width is clamped to the table first, so 1/width is finite.
+PENUMBRA_V_INVERSE_WIDTH_EXPRESSION = (
+    "clamp((1.0 / clamp(penumbra_width_mm, SKIN_PENUMBRA_WIDTH_MIN_MM, SKIN_PENUMBRA_WIDTH_MAX_MM)"
+    " - SKIN_PENUMBRA_V_MIN) * SKIN_PENUMBRA_V_INV_RANGE, 0.0, 1.0)"
+)
+#: v for ``v_axis = "width"``.
+PENUMBRA_V_WIDTH_EXPRESSION = (
+    "clamp((penumbra_width_mm - SKIN_PENUMBRA_V_MIN) * SKIN_PENUMBRA_V_INV_RANGE, 0.0, 1.0)"
+)
+
+
+@dataclass(frozen=True)
+class PenumbraMapping:
+    """Axes of the penumbra LUT: shadow range (u), width range in mm, and which quantity is linear in v."""
+
+    shadow_range: tuple[float, float]
+    width_range_mm: tuple[float, float]
+    v_axis: str = "inverse_width"
+
+    def __post_init__(self) -> None:
+        s0, s1 = self.shadow_range
+        w0, w1 = self.width_range_mm
+        if not (s1 > s0) or not (0 < w0 < w1) or not np.isfinite([s0, s1, w0, w1]).all():
+            raise ParameterError(f"penumbra LUT axes must be increasing ranges with widths > 0; got shadow "
+                                 f"{self.shadow_range!r}, width {self.width_range_mm!r}")
+        if self.v_axis not in ("inverse_width", "width"):
+            raise ParameterError(f"penumbra v_axis must be 'inverse_width' or 'width'; got {self.v_axis!r}")
+
+    @classmethod
+    def from_data(cls, data: dict) -> "PenumbraMapping | None":
+        """From the lut_penumbra manifest data; None when the axes are not recorded."""
+        try:
+            shadow = tuple(float(x) for x in data.get("shadow_range", (0.0, 1.0)))
+            width = tuple(float(x) for x in data["width_range_mm"])
+        except (KeyError, TypeError, ValueError):
+            return None
+        return cls(shadow, width, str(data.get("v_axis", "inverse_width")))  # type: ignore[arg-type]
+
+    @property
+    def v_expression(self) -> str:
+        return PENUMBRA_V_INVERSE_WIDTH_EXPRESSION if self.v_axis == "inverse_width" else PENUMBRA_V_WIDTH_EXPRESSION
+
+    @property
+    def constants(self) -> dict[str, float]:
+        s0, s1 = (float(x) for x in self.shadow_range)
+        w0, w1 = (float(x) for x in self.width_range_mm)
+        v0, v1 = (1.0 / w1, 1.0 / w0) if self.v_axis == "inverse_width" else (w0, w1)
+        return {
+            "SKIN_PENUMBRA_SHADOW_MIN": s0,
+            "SKIN_PENUMBRA_SHADOW_INV_RANGE": 1.0 / (s1 - s0),
+            "SKIN_PENUMBRA_WIDTH_MIN_MM": w0,
+            "SKIN_PENUMBRA_WIDTH_MAX_MM": w1,
+            "SKIN_PENUMBRA_V_MIN": v0,
+            "SKIN_PENUMBRA_V_INV_RANGE": 1.0 / (v1 - v0),
+        }
+
+
+def penumbra_coordinates(shadow, penumbra_width_mm, mapping: PenumbraMapping) -> tuple[np.ndarray, np.ndarray]:
+    """Penumbra-LUT ``(u, v)`` in [0, 1] from the unscattered shadow value and the penumbra width in mm."""
+    s = np.asarray(shadow, dtype=np.float64)
+    w = np.asarray(penumbra_width_mm, dtype=np.float64)
+    s = np.where(np.isfinite(s), s, 1.0)
+    w = np.where(np.isfinite(w), w, mapping.width_range_mm[1])
+    names = {"shadow": s, "penumbra_width_mm": w, **mapping.constants}
+    u = evaluate(PENUMBRA_U_EXPRESSION, names)
+    v = evaluate(mapping.v_expression, names)
+    u, v = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
+    return u.copy(), v.copy()

@@ -15,7 +15,7 @@ def sample_bilinear(image: np.ndarray, uv: np.ndarray, *, wrap: bool = False) ->
     ``wrap=True`` repeats the texture (tiling maps); otherwise addresses are
     clamped to the edge texels. Returns (N,) or (N, C) float64.
     """
-    img = np.asarray(image, dtype=np.float64)
+    img = np.asarray(image)  # taps are gathered in the stored dtype, then widened (no full-image copy)
     squeeze = img.ndim == 2
     if squeeze:
         img = img[..., None]
@@ -36,11 +36,12 @@ def sample_bilinear(image: np.ndarray, uv: np.ndarray, *, wrap: bool = False) ->
     else:
         x0, x1 = np.clip(x0, 0, w - 1), np.clip(x1, 0, w - 1)
         y0, y1 = np.clip(y0, 0, h - 1), np.clip(y1, 0, h - 1)
+    f64 = np.float64
     out = (
-        img[y0, x0] * (1 - fx) * (1 - fy)
-        + img[y0, x1] * fx * (1 - fy)
-        + img[y1, x0] * (1 - fx) * fy
-        + img[y1, x1] * fx * fy
+        img[y0, x0].astype(f64) * (1 - fx) * (1 - fy)
+        + img[y0, x1].astype(f64) * fx * (1 - fy)
+        + img[y1, x0].astype(f64) * (1 - fx) * fy
+        + img[y1, x1].astype(f64) * fx * fy
     )
     return out[:, 0] if squeeze else out
 

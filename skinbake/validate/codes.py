@@ -65,7 +65,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-MSH-003", E, "mesh has no UVs and mesh.unwrap_if_missing is false"),
     ("SB-MSH-004", E, "UVs outside the 0..1 tile"),
     ("SB-MSH-005", E, "flipped UV triangles (winding opposite to the rest of their chart)"),
-    ("SB-MSH-006", W, "mirrored UV chart (clockwise): tangent frame handedness flips"),
+    ("SB-MSH-006", W, "UV chart mirrored against the rest of the layout: tangent handedness flips"),
     ("SB-MSH-007", E, "zero-area UV triangles"),
     ("SB-MSH-008", E, "overlapping UV charts"),
     ("SB-MSH-009", E, "UV fold-over inside a chart (texels covered twice)"),

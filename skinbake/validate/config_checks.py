@@ -37,6 +37,12 @@ def _strip_key_prefix(message: str) -> str:
     return re.sub(r"^key '[^']*': ", "", message)
 
 
+def _without_file(message: str) -> str:
+    """A backbone error message without its leading ``<file>: `` (the finding names the file)."""
+    head, sep, tail = message.partition(": ")
+    return tail if sep and (head.endswith(CONFIG_NAME) or "/" in head) else message
+
+
 def referenced_paths(raw: dict[str, Any]) -> list[tuple[str, str]]:
     """(config key, relative path) of every file the raw config names."""
     out: list[tuple[str, str]] = []
@@ -115,9 +121,9 @@ def check_load(v: Validation) -> None:
     try:
         v.config = load_config(v.root, v.registry)
     except SkinbakeError as exc:
-        msg = str(exc).split(": ", 1)[-1]
         code = "SB-CFG-008" if "key 'profile'" in str(exc) else "SB-CFG-005"
-        v.add(code, _strip_key_prefix(msg), file=CONFIG_NAME, location=at_key("profile" if code == "SB-CFG-008" else ""))
+        v.add(code, _strip_key_prefix(_without_file(str(exc))), file=CONFIG_NAME,
+              location=at_key("profile" if code == "SB-CFG-008" else ""))
 
 
 def _is_power_of_two(n: int) -> bool:
@@ -151,8 +157,7 @@ def check_plan(v: Validation) -> None:
     try:
         v.plan = make_plan(v.config, v.registry)
     except SkinbakeError as exc:
-        v.add("SB-CFG-010", _strip_key_prefix(str(exc).split(": ", 1)[-1] if str(exc).startswith(str(v.root))
-                                               else str(exc)), file=CONFIG_NAME, location=at_key("scene"))
+        v.add("SB-CFG-010", _strip_key_prefix(_without_file(str(exc))), file=CONFIG_NAME, location=at_key("scene"))
         return
     for effect, reason in v.plan.skipped:
         v.add("SB-CFG-011", f"effect {effect} not baked: {reason}", file=CONFIG_NAME, location=at_key("scene"))

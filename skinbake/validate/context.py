@@ -29,6 +29,7 @@ class Validation:
         self.mesh: Any = None  # SkinMesh (no automatic unwrap) when the mesh loaded
         self.plan: Any = None  # the bake plan when the config validated
         self.manifest: dict[str, Any] | None = None  # the output folder's manifest when it read
+        self.chart_masks: dict[tuple[int, int], Any] = {}  # (W, H) -> texels inside UV charts
         self.output_ok: dict[str, Any] = {}  # output name -> (manifest entry, path) of files that hash right
         self._check = ""
 

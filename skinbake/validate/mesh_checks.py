@@ -32,8 +32,8 @@ UV_TILE_TOL = 1e-6
 UV_ZERO_AREA = 1e-14
 #: Faces with 3D area below this (mm^2) are degenerate.
 ZERO_AREA_MM2 = 1e-10
-#: A plausible head: largest bounding-box extent, mm.
-HEAD_EXTENT_MM = (100.0, 400.0)
+#: A plausible head (a bust with shoulders reaches ~450 mm): largest bounding-box extent, mm.
+HEAD_EXTENT_MM = (100.0, 600.0)
 #: A typical head's largest extent, to suggest a mm_per_unit (mm).
 TYPICAL_HEAD_MM = 230.0
 #: Units a mesh is commonly stored in: mm per unit.
@@ -120,8 +120,8 @@ def check_topology(v: Validation) -> None:
     wf = welded.faces
     pos = welded.positions_mm
     # a source vertex for each welded position, to report indices the user can find
-    source_of = np.zeros(len(pos), np.int64)
-    source_of[welded.vertex_to_position[::-1]] = np.arange(len(welded.vertex_to_position))[::-1]
+    source_of = np.full(len(pos), len(welded.vertex_to_position), np.int64)
+    np.minimum.at(source_of, welded.vertex_to_position, np.arange(len(welded.vertex_to_position)))
 
     unused = _obj_unreferenced(path) if str(path).lower().endswith(".obj") else None
     if unused is None:
@@ -265,11 +265,16 @@ def check_uvs(v: Validation) -> None:
     if flipped.any():
         v.add("SB-MSH-005", f"{int(flipped.sum())} face(s) are flipped in UV space against their chart",
               file=path, location=at_face(int(np.argmax(flipped))), count=int(flipped.sum()))
-    mirrored = np.flatnonzero(chart_area < 0)
+    # Mirrored charts: wound against the layout's dominant orientation (by UV area).
+    # Counter-clockwise is the OBJ/glTF norm, but a layout that is clockwise throughout
+    # is consistent (tangent handedness is then -1 everywhere) and only noted.
+    dominant = 1.0 if chart_area.sum() >= 0 else -1.0
+    mirrored = np.flatnonzero(chart_area * dominant < 0)
     if len(mirrored):
         first = int(np.argmax(label == mirrored[0]))
-        v.add("SB-MSH-006", f"{len(mirrored)} of {n_charts} UV chart(s) are mirrored (clockwise)",
+        v.add("SB-MSH-006", f"{len(mirrored)} of {n_charts} UV chart(s) are mirrored against the rest of the layout",
               file=path, location=at_face(first), count=len(mirrored))
+    v.report.info.setdefault("mesh", {})["uv_winding"] = "counter-clockwise" if dominant > 0 else "clockwise"
     # overlaps, on a texel grid like the bake's
     from skinbake.validate.uv_overlap import uv_coverage
 

@@ -38,6 +38,14 @@ LUT_TOLERANCE = 2e-3
 WEIGHT_RTOL = 1e-3
 #: Positions closer than this (mm) but not identical are a crack.
 CRACK_WELD_MM = 1e-3
+#: LUT outputs checked for range and monotonicity along x, and the data key holding their y-axis range.
+#: (Encoded variants such as ``lut_curvature_delta8`` are not monotone by design and are left out.)
+LUT_OUTPUTS: dict[str, str | None] = {
+    "lut_curvature": "curvature_range_per_mm",
+    "lut_curvature_png16": "curvature_range_per_mm",
+    "lut_penumbra": None,
+    "lut_penumbra_png16": None,
+}
 
 
 def _parse_version(text: str) -> tuple[int, ...] | None:
@@ -272,11 +280,12 @@ def check_lut(v: Validation, name: str) -> None:
         drop = np.diff(lut, axis=1) < -LUT_TOLERANCE  # column x <-> N.L = 2 (x + 0.5) / W - 1
         if drop.any():
             y, x, c = np.argwhere(drop)[0]
-            v.add("SB-LUT-003", f"{name} decreases with N.L in {int(drop.any(axis=(1, 2)).sum())} row(s) "
+            axis = "N.L" if LUT_OUTPUTS.get(name) else "its x axis"
+            v.add("SB-LUT-003", f"{name} decreases along {axis} in {int(drop.any(axis=(1, 2)).sum())} row(s) "
                   f"(first: {float(lut[y, x, c]):.4g} -> {float(lut[y, x + 1, c]):.4g})", file=path,
                   location=at_pixel(x + 1, y, c), count=int(drop.any(axis=(1, 2)).sum()))
     mpath = v.output_dir / MANIFEST_NAME
-    if name == "lut_curvature":
+    if LUT_OUTPUTS.get(name) == "curvature_range_per_mm":
         rng = data.get("curvature_range_per_mm")
         if not (isinstance(rng, (list, tuple)) and len(rng) == 2 and all(isinstance(r, (int, float)) for r in rng)
                 and rng[0] < rng[1]):
@@ -377,7 +386,7 @@ def check_outputs(v: Validation) -> None:
     v.run("outputs.leftovers", v.output_dir, check_leftovers)
     for name in sorted(v.output_ok):
         entry, path = v.output_ok[name]
-        if name.startswith("lut_") and entry.get("kind") == "image":
+        if name in LUT_OUTPUTS and entry.get("kind") == "image":
             v.run(f"outputs.lut[{name}]", path, check_lut, name)
         elif name in ("mesh_obj", "mesh_glb"):
             v.run(f"outputs.seams[{name}]", path, check_seam_mesh, name)

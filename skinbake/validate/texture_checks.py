@@ -77,13 +77,12 @@ def chart_mask(v: Validation, width: int, height: int) -> np.ndarray | None:
     """(H, W) bool texels inside UV charts, or None without a mesh with UVs."""
     if v.mesh is None or v.mesh.uv is None:
         return None
-    cache = v.__dict__.setdefault("_chart_masks", {})
-    if (width, height) not in cache:
+    if (width, height) not in v.chart_masks:
         from skinbake.texture.raster import rasterize_uv
 
         mask = rasterize_uv(v.mesh.corner_uv, width, height).mask
-        cache[(width, height)] = mask if mask.any() else None
-    return cache[(width, height)]
+        v.chart_masks[(width, height)] = mask if mask.any() else None
+    return v.chart_masks[(width, height)]
 
 
 def _first_pixel(bad: np.ndarray) -> tuple[int, int, int | None]:
@@ -140,7 +139,7 @@ def check_texture(v: Validation, key: str) -> None:
     region = np.ones((h, w), bool) if mask is None else mask
     values = pixels[region]
     ncolor = min(nc, 3)
-    if values[:, :ncolor].std(axis=0).max() < 1e-4:
+    if len(values) and values[:, :ncolor].std(axis=0).max() < 1e-4:
         v.add("SB-TEX-016", f"{what} is constant ({np.round(values[0, :ncolor], 4).tolist()})", file=path)
     if role.kind == "color":
         _check_color(v, path, what, pixels, values, region, declared, is_float, file_encoding, info.colorspace)

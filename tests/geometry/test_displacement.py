@@ -119,7 +119,9 @@ def test_head_real_map_crack_free(lee_perry_smith):
     assert report.faces_out == 17684 * 4
     naive = naive_subdivide_displace(m.positions_mm, m.faces, m.uv, height, scheme="loop", iterations=1,
                                      scale_mm=2.0, midlevel=0.5)
-    assert naive["crack_gap_mm"] > 0.05  # measured ~0.8 mm: the scan's charts disagree at seams
+    assert naive["crack_gap_mm"] > 0.05
+    # Loop's boundary rule alone tears the split scan where three or four charts meet (measured 6.1 mm)
+    assert naive["subdivision_gap_mm"] > 1.0
     assert naive["boundary_edges"] == 2 * 858  # every stored open edge stays open
 
 

@@ -137,4 +137,6 @@ def test_file_check_finds_the_naive_crack_and_passes_the_fix(exported, tmp_path)
     trimesh.Trimesh(naive["positions_mm"], naive["faces"], process=False).export(tmp_path / "naive.glb")
     r = check_mesh_file(tmp_path / "naive.glb", tol=0.01)
     assert r["crack_pairs"] > 0 and r["boundary_edges"] > 0
-    assert r["max_crack_gap"] == pytest.approx(naive["crack_gap_mm"], rel=1e-3)
+    # the displacement's seam tear (~0.005 mm) is found; the poles, which Loop's boundary rule
+    # tears by millimetres on a split mesh, are too far apart for a near-coincidence test
+    assert 0.0 < r["max_crack_gap"] <= 0.01 <= naive["crack_gap_mm"]

@@ -70,6 +70,23 @@ def test_loop_matches_loops_stencils(sphere):
         np.testing.assert_allclose(s.positions_mm[v], expect, atol=1e-12)
 
 
+def test_butterfly_matches_the_8_point_stencil(sphere):
+    # Dyn, Levin, Gregory 1990, w = 1/16: (a + b)/2 + (c + d)/8 - (wings)/16, by brute force.
+    x, f = sphere.positions_mm, sphere.faces
+    p = len(x)
+    s = subdivide(x, f, scheme="butterfly", iterations=1)
+    opp = _opposites(f)
+
+    def wing(u, v, not_this):
+        return next(w for w in opp[(min(u, v), max(u, v))] if w != not_this)
+
+    for i, (a, b) in enumerate(edge_parents(s.faces, p, len(s.positions_mm))):
+        c, d = opp[(a, b)]
+        wings = [wing(a, c, b), wing(b, c, a), wing(a, d, b), wing(b, d, a)]
+        expect = (x[a] + x[b]) / 2 + (x[c] + x[d]) / 8 - x[wings].sum(axis=0) / 16
+        np.testing.assert_allclose(s.positions_mm[p + i], expect, atol=1e-12)
+
+
 @pytest.mark.parametrize("scheme", ["midpoint", "butterfly"])
 def test_interpolating_schemes_keep_input_vertices(sphere, scheme):
     s = subdivide(sphere.positions_mm, sphere.faces, scheme=scheme, iterations=2)
@@ -163,3 +180,16 @@ def test_isolated_position_is_kept_and_non_manifold_is_refused():
     three_on_one_edge = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
     with pytest.raises(InputError, match="manifold"):
         subdivide(fin, three_on_one_edge, scheme="loop", iterations=1)
+
+
+def test_ls3_stays_on_the_sphere_where_loop_shrinks():
+    # Boyé et al. 2010: LS3 fits a sphere to each stencil, so points on a sphere stay close to it;
+    # Loop's averaging shrinks it (measured: r = 9.76-9.81 for Loop, 9.991-10.003 for LS3).
+    import trimesh
+
+    ico = trimesh.creation.icosphere(subdivisions=2, radius=10.0)
+    x, f = np.asarray(ico.vertices), np.asarray(ico.faces, dtype=np.int64)
+    r_loop = np.linalg.norm(subdivide(x, f, scheme="loop", iterations=2).positions_mm, axis=1)
+    r_ls3 = np.linalg.norm(subdivide(x, f, scheme="ls3_loop", iterations=2).positions_mm, axis=1)
+    assert r_loop.max() < 9.9
+    assert np.abs(r_ls3 - 10.0).max() < 0.02

@@ -68,3 +68,15 @@ def test_non_finite_vertex(tmp_path):
     p.write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n")
     with pytest.raises(InputError, match="vertex 1 has a non-finite"):
         load_mesh(p, 1.0)
+
+
+def test_obj_with_separate_position_and_uv_indices_keeps_seam_uvs(tmp_path):
+    p = tmp_path / "sep.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+                 "vt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvt 0.5 0.5\n"
+                 "f 1/1 2/2 3/3\nf 2/5 4/4 3/3\n")
+    m = load_mesh(p, 1.0)
+    assert len(m.positions_mm) == 5  # position 2 is split by its two UVs
+    expect = np.array([[[0, 0], [1, 0], [0, 1]], [[0.5, 0.5], [1, 1], [0, 1]]])
+    assert np.allclose(m.corner_uv, expect)
+    assert len(m.weld().positions_mm) == 4

@@ -163,3 +163,17 @@ def test_real_head_two_loop_iterations(tmp_path, lee_perry_smith):
     assert v["ok"] and v["seam_gap_mm"] == 0.0 and v["boundary_edges_out"] == 0 and v["boundary_loops_out"] == 0
     assert v["faces_out"] == 17684 * 16
     assert data["displacement"]["seam_disagreement_mm"] > 0.1  # the scan's map does disagree across seams
+
+
+def test_with_the_registered_curvature_pass(tmp_path):
+    from skinbake.passes import default_registry
+
+    root = make_sphere_character(tmp_path / "c", section='[mesh_fix]\nquality = "draft"\n')
+    out = tmp_path / "out"
+    res = bake(root, out, registry=default_registry(), only=["mesh_fix"], echo=lambda s: None)
+    assert "curvature" in res.baked and "mesh_fix" in res.baked
+    entry = manifest_output(out, "mesh_glb")
+    assert entry["data"]["verification"]["ok"]
+    _, attrs = read_glb_attributes(out / entry["path"])
+    # a sphere of radius 10 mm: curvature 1/r = 0.1 / mm wherever the estimator is accurate
+    assert np.median(attrs[CURVATURE_ATTRIBUTE]) == pytest.approx(1.0 / RADIUS_MM, rel=0.1)

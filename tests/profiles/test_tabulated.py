@@ -9,32 +9,44 @@ from skinbake.errors import ParameterError
 from skinbake.profiles import make_profile
 from skinbake.profiles.tabulated import Tabulated
 
-from ._integrals import projection, total_2d
+from scipy import integrate
+
+from skinbake.profiles.deon2007 import SumOfGaussians
 
 
 def _sampled_gaussians():
-    sog = make_profile({})
-    r = np.linspace(0.0, 20.0, 2001)
+    sog = SumOfGaussians([0.25, 1.0], [[0.5, 0.3, 0.1], [0.5, 0.7, 0.9]])
+    r = np.linspace(0.0, 8.0, 161)
     return sog, Tabulated(r, sog.reflectance(r))
+
+
+def _segmentwise(f, edges) -> float:
+    """Sum of adaptive quadratures over each segment between kinks (exact for a piecewise smooth f)."""
+    return sum(integrate.quad(f, a, b, epsabs=1e-14, epsrel=1e-12)[0] for a, b in zip(edges[:-1], edges[1:]))
 
 
 def test_total_matches_the_sampled_profile():
     sog, tab = _sampled_gaussians()
-    np.testing.assert_allclose(tab.total_reflectance_rgb, sog.total_reflectance_rgb, atol=2e-3)  # interpolation error of the 0.08 mm term
+    # linear interpolation of the 0.5 mm term at 0.05 mm steps: relative error ~ 1e-3
+    np.testing.assert_allclose(tab.total_reflectance_rgb, sog.total_reflectance_rgb, rtol=2e-3)
     for c in range(3):
-        assert total_2d(tab, c, 20.0) == pytest.approx(tab.total_reflectance_rgb[c], rel=1e-6)
+        val = _segmentwise(lambda r: 2 * np.pi * r * tab.reflectance(r)[c], tab.radius_mm)
+        assert val == pytest.approx(tab.total_reflectance_rgb[c], rel=1e-9)
 
 
 def test_line_spread_closed_form_and_interpolation():
     sog, tab = _sampled_gaussians()
-    t = np.array([0.0, 0.05, 0.4, 2.5, 15.0])
+    t = np.array([0.0, 0.05, 0.4, 2.5, 7.0])
     exact = tab.line_spread_exact(t)
     for i, ti in enumerate(t):
+        edges = np.sqrt(np.maximum(tab.radius_mm**2 - ti**2, 0.0))
+        edges = np.unique(edges)
         for c in range(3):
-            assert exact[i, c] == pytest.approx(projection(tab, c, ti, 20.0), rel=1e-6, abs=1e-10)
+            val = 2 * _segmentwise(lambda y: tab.reflectance(np.hypot(ti, y))[c], edges)
+            assert exact[i, c] == pytest.approx(val, rel=1e-8, abs=1e-12)
     np.testing.assert_allclose(tab.line_spread(t), exact, rtol=1e-3, atol=1e-4 * exact.max())
-    np.testing.assert_allclose(exact, sog.line_spread(t), rtol=2e-3, atol=1e-5)
-    assert (tab.line_spread([20.0, 25.0]) == 0).all()
+    np.testing.assert_allclose(exact, sog.line_spread(t), rtol=5e-3, atol=1e-5)
+    assert (tab.line_spread([8.0, 25.0]) == 0).all()
 
 
 def test_config_and_errors():

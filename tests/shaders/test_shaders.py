@@ -147,3 +147,28 @@ def test_changing_the_manifest_changes_the_constants(bake_dir, tmp_path):
     (out / "manifest.json").write_text(json.dumps(m))
     c = _constants(generate_constants(out, "hlsl"))
     assert (c["SKIN_LUT_CURVATURE_MIN_PER_MM"], c["SKIN_LUT_CURVATURE_MAX_PER_MM"]) == (0.005, 0.5)
+
+
+def _penumbra_function(text: str) -> tuple[str, str]:
+    body = re.search(r"skinPenumbraCoord\s*\(\s*float\s+shadow\s*,\s*float\s+penumbra_width_mm\s*\)\s*\{(.*?)\n\}",
+                     text, re.S)
+    assert body, "skinPenumbraCoord not found in the generated header"
+    return (re.search(r"float\s+u\s*=\s*(.*?);", body.group(1)).group(1),
+            re.search(r"float\s+v\s*=\s*(.*?);", body.group(1)).group(1))
+
+
+@pytest.mark.parametrize("lang", ["glsl", "hlsl"])
+def test_penumbra_mapping_agrees_and_matches_the_recorded_axes(bake_dir, lang):
+    from skinbake.shading.lut_mapping import PenumbraMapping, penumbra_coordinates
+
+    text = (bake_dir / "shaders" / f"shader_constants.{lang}").read_text()
+    mapping = PenumbraMapping.from_data(BakeFolder.open(bake_dir).data("lut_penumbra"))
+    s, w = np.meshgrid(np.linspace(-0.2, 1.2, 29), np.concatenate([[0.0, 1.0], np.linspace(8, 100, 40), [1e4]]))
+    u_expr, v_expr = _penumbra_function(text)
+    names = {"shadow": s, "penumbra_width_mm": w, **_constants(text)}
+    pu, pv = penumbra_coordinates(s, w, mapping)
+    np.testing.assert_array_equal(evaluate(u_expr, names), pu)
+    np.testing.assert_array_equal(evaluate(v_expr, names), pv)
+    # the recorded axes (contract rows: 1/width = lo + v (hi - lo), lo = 1/100, hi = 1/8)
+    _, v = penumbra_coordinates(0.5, np.array([100.0, 8.0, 1 / (0.01 + 0.25 * (0.125 - 0.01))]), mapping)
+    np.testing.assert_allclose(v, [0.0, 1.0, 0.25], atol=1e-12)

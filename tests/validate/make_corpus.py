@@ -412,12 +412,13 @@ defect("msh_uv_outside_tile", "SB-MSH-004")(lambda d: _mesh_edit(d, _udim))
 defect("msh_flipped_uv", "SB-MSH-005")(lambda d: _mesh_edit(d, lambda p, f, uv: _drag_uv(p, f, uv, 0.12)))
 
 
-def _mirror_all(p, f, uv):
-    uv[:, 0] = 1.0 - uv[:, 0]
+def _mirror_back(p, f, uv):
+    back = uv[:, 0] > 0.5
+    uv[back, 0] = 1.5 - uv[back, 0]  # mirrored inside its own rectangle [0.5, 1]
     return obj_text(p, f, uv)
 
 
-defect("msh_mirrored_charts", "SB-MSH-006")(lambda d: _mesh_edit(d, _mirror_all))
+defect("msh_mirrored_chart", "SB-MSH-006")(lambda d: _mesh_edit(d, _mirror_back))
 
 
 def _zero_uv(p, f, uv):

@@ -84,3 +84,13 @@ def test_output_folder_option(tmp_path, capsys):
 
 def test_bad_format_is_usage_error():
     assert main(["validate", str(CORPUS / "clean"), "--format", "yaml"]) == 2
+
+
+def test_list_codes(capsys):
+    assert main(["validate", "--list-codes"]) == 0
+    out = capsys.readouterr().out
+    assert "SB-CFG-001  error" in out and "SB-MSH-019  info" in out
+
+
+def test_character_required_without_list_codes():
+    assert main(["validate"]) == 2

@@ -30,7 +30,7 @@ def test_defect_gives_its_code(folder: Path):
     report = validate_character(folder, registry=Registry())
     found = report.by_code(code)
     assert found, f"{folder.name}: expected {code}; got " + "; ".join(f.describe() for f in report.findings)
-    assert found[0].severity == CODES[code].severity or code == "SB-OUT-003"
+    assert found[0].severity == CODES[code].severity
     assert found[0].file, "every finding names its file"
     assert not report.crashed, [f.describe() for f in report.by_code("SB-VAL-001")]
     if found[0].severity == Severity.ERROR:

@@ -21,7 +21,9 @@ Each step's kernel has per-axis variance ``2 tau`` exactly, so the total is
 Because ``L 1 = 0`` and ``1^T L = 0``, a constant field is unchanged and the
 area integral ``sum_j A_j u_j`` is conserved (both tested). Each step is solved
 by conjugate gradients with a Jacobi preconditioner (``M + tau L`` is
-symmetric positive definite).
+symmetric positive definite), matrix-free: ``L x`` is a numba loop over the
+faces' cotangent weights. :func:`cotangent_laplacian` assembles the same
+operator as a sparse matrix (used by the tests).
 """
 
 from __future__ import annotations
@@ -32,37 +34,134 @@ from skinbake.errors import ParameterError
 
 #: Backward Euler steps of the heat flow (shape of the kernel; variance is exact anyway).
 DEFAULT_STEPS = 4
-#: Relative residual at which each conjugate-gradient solve stops.
-CG_RTOL = 1e-8
+#: Relative residual at which each conjugate-gradient solve stops (ample for a blur).
+CG_RTOL = 1e-6
+#: Conjugate-gradient iterations per step before giving up.
+MAX_CG_ITERATIONS = 5000
+
+
+_KERNELS: dict[str, object] = {}
+
+
+def _cot_kernel():
+    if "cot" in _KERNELS:
+        return _KERNELS["cot"]
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def half_cotangents(pos, faces):
+        # w[f, c] = cot(angle at corner c) / 2, the weight of the edge opposite corner c
+        # (Pinkall and Polthier 1993, Eq. 8); 0 for a degenerate corner.
+        nf = faces.shape[0]
+        w = np.zeros((nf, 3))
+        for f in range(nf):
+            for c in range(3):
+                i = faces[f, c]
+                j = faces[f, (c + 1) % 3]
+                k = faces[f, (c + 2) % 3]
+                ax = pos[j, 0] - pos[i, 0]
+                ay = pos[j, 1] - pos[i, 1]
+                az = pos[j, 2] - pos[i, 2]
+                bx = pos[k, 0] - pos[i, 0]
+                by = pos[k, 1] - pos[i, 1]
+                bz = pos[k, 2] - pos[i, 2]
+                cx = ay * bz - az * by
+                cy = az * bx - ax * bz
+                cz = ax * by - ay * bx
+                cr = np.sqrt(cx * cx + cy * cy + cz * cz)
+                ab = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+                if cr > 1e-12 * ab:
+                    w[f, c] = 0.5 * (ax * bx + ay * by + az * bz) / cr
+        return w
+
+    @numba.njit(cache=True, nogil=True)
+    def apply_laplacian(w, faces, x, out):
+        # out = L x without assembling L: each face adds w (x_j - x_k) to j and the opposite to k
+        out[:] = 0.0
+        for f in range(faces.shape[0]):
+            for c in range(3):
+                j = faces[f, (c + 1) % 3]
+                k = faces[f, (c + 2) % 3]
+                d = w[f, c] * (x[j] - x[k])
+                out[j] += d
+                out[k] -= d
+        return out
+
+    @numba.njit(cache=True, nogil=True)
+    def heat_step_pcg(w, faces, mass, tau, inv_diag, b, x, rtol, maxiter):
+        # Solve (M + tau L) x = b by conjugate gradients with a Jacobi
+        # preconditioner (Saad 2003, "Iterative Methods for Sparse Linear
+        # Systems", Algorithm 9.1), x holding the start value. One fused loop
+        # per vector operation; returns the iterations used (-1: no convergence).
+        n = b.shape[0]
+        lx = np.zeros(n)
+        apply_laplacian(w, faces, x, lx)
+        r = np.empty(n)
+        z = np.empty(n)
+        bn = 0.0
+        for i in range(n):
+            r[i] = b[i] - (mass[i] * x[i] + tau * lx[i])
+            z[i] = inv_diag[i] * r[i]
+            bn += b[i] * b[i]
+        bn = np.sqrt(bn)
+        if bn == 0.0:
+            bn = 1.0
+        p = z.copy()
+        rz = 0.0
+        for i in range(n):
+            rz += r[i] * z[i]
+        ap = np.zeros(n)
+        for it in range(maxiter):
+            rn = 0.0
+            for i in range(n):
+                rn += r[i] * r[i]
+            if np.sqrt(rn) <= rtol * bn:
+                return it
+            apply_laplacian(w, faces, p, ap)
+            pap = 0.0
+            for i in range(n):
+                ap[i] = mass[i] * p[i] + tau * ap[i]
+                pap += p[i] * ap[i]
+            if not (pap > 0.0):
+                return -1
+            alpha = rz / pap
+            rz_new = 0.0
+            for i in range(n):
+                x[i] += alpha * p[i]
+                r[i] -= alpha * ap[i]
+                z[i] = inv_diag[i] * r[i]
+                rz_new += r[i] * z[i]
+            beta = rz_new / rz
+            rz = rz_new
+            for i in range(n):
+                p[i] = z[i] + beta * p[i]
+        return -1
+
+    _KERNELS["cot"] = half_cotangents
+    _KERNELS["apply"] = apply_laplacian
+    _KERNELS["pcg"] = heat_step_pcg
+    return half_cotangents
 
 
 def cotangent_laplacian(positions_mm: np.ndarray, faces: np.ndarray):
-    """(P, P) scipy.sparse CSR cotangent Laplacian (positive semi-definite), 1/1.
+    """(P, P) scipy.sparse CSR cotangent Laplacian ``L`` (positive semi-definite, ``L 1 = 0``).
 
-    A face whose corner has ``|a x b| <= 1e-12 |a| |b|`` (degenerate) contributes nothing.
+    ``L_jk = -1/2 (cot a_jk + cot b_jk)`` for each edge, ``L_jj = -sum_k L_jk``;
+    a face whose corner has ``|a x b| <= 1e-12 |a| |b|`` (degenerate) contributes nothing there.
     """
     from scipy import sparse
 
-    pos = np.asarray(positions_mm, dtype=np.float64)
-    fac = np.asarray(faces, dtype=np.int64)
+    pos = np.ascontiguousarray(positions_mm, dtype=np.float64)
+    fac = np.ascontiguousarray(faces, dtype=np.int64)
     n = len(pos)
-    rows, cols, vals = [], [], []
-    for c in range(3):
-        i = fac[:, c]
-        j = fac[:, (c + 1) % 3]
-        k = fac[:, (c + 2) % 3]
-        a = pos[j] - pos[i]
-        b = pos[k] - pos[i]
-        cr = np.linalg.norm(np.cross(a, b), axis=1)
-        ab = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
-        ok = cr > 1e-12 * ab
-        cot = np.where(ok, np.einsum("ij,ij->i", a, b) / np.where(ok, cr, 1.0), 0.0)
-        w = 0.5 * cot  # Pinkall-Polthier: the edge (j, k) opposite corner i gets cot(angle at i) / 2
-        rows += [j, k, j, k]
-        cols += [k, j, j, k]
-        vals += [-w, -w, w, w]
-    return sparse.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    w = _cot_kernel()(pos, fac)
+    j = fac[:, [1, 2, 0]].reshape(-1)  # the edge opposite corner c joins corners c+1 and c+2
+    k = fac[:, [2, 0, 1]].reshape(-1)
+    wv = w.reshape(-1)
+    off = sparse.csr_matrix((np.concatenate([-wv, -wv]), (np.concatenate([j, k]), np.concatenate([k, j]))),
+                            shape=(n, n))
+    diag = np.bincount(j, weights=wv, minlength=n) + np.bincount(k, weights=wv, minlength=n)
+    return (off + sparse.diags(diag)).tocsr()
 
 
 def smooth_heat_mm(
@@ -81,9 +180,6 @@ def smooth_heat_mm(
     a copy). Vertices with no area (isolated) keep their value.
     Returns (P,) float64, finite where ``values`` are.
     """
-    from scipy import sparse
-    from scipy.sparse.linalg import LinearOperator, cg
-
     if not np.isfinite(sigma_mm) or sigma_mm < 0:
         raise ParameterError(f"smoothing_mm must be a finite number >= 0; got {sigma_mm}")
     if steps < 1:
@@ -95,13 +191,16 @@ def smooth_heat_mm(
     floor = 1e-12 * max(float(area[area > 0].mean()) if (area > 0).any() else 1.0, 1e-300)
     mass = np.where(area > 0, area, floor)
     tau = 0.5 * sigma_mm**2 / steps  # t = sigma^2 / 2, split into equal backward Euler steps
-    system = (sparse.diags(mass) + tau * cotangent_laplacian(positions_mm, faces)).tocsr()
-    diag = system.diagonal()
+    pos = np.ascontiguousarray(positions_mm, dtype=np.float64)
+    fac = np.ascontiguousarray(faces, dtype=np.int64)
+    w = _cot_kernel()(pos, fac)
+    n = len(u)
+    diag = mass + tau * (np.bincount(fac[:, [1, 2, 0]].reshape(-1), weights=w.reshape(-1), minlength=n)
+                         + np.bincount(fac[:, [2, 0, 1]].reshape(-1), weights=w.reshape(-1), minlength=n))
     inv_diag = np.where(diag > 0, 1.0 / np.where(diag > 0, diag, 1.0), 1.0)
-    jacobi = LinearOperator(system.shape, matvec=lambda x: inv_diag * x, dtype=np.float64)
     for _ in range(steps):
-        u_next, info = cg(system, mass * u, x0=u, rtol=CG_RTOL, maxiter=2000, M=jacobi)
-        if info < 0 or not np.isfinite(u_next).all():  # pragma: no cover - SPD system
-            raise ParameterError(f"curvature smoothing did not converge (sigma {sigma_mm} mm)")
-        u = u_next
+        # matrix-free: assembling L in scipy costs more than the whole solve
+        iterations = _KERNELS["pcg"](w, fac, mass, tau, inv_diag, mass * u, u, CG_RTOL, MAX_CG_ITERATIONS)
+        if iterations < 0 or not np.isfinite(u).all():  # pragma: no cover - SPD system
+            raise ParameterError(f"curvature smoothing did not converge (sigma {sigma_mm} mm, {steps} steps)")
     return u

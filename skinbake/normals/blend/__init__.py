@@ -11,8 +11,9 @@
 | ``rnm`` | reoriented normal mapping | rotation truth |
 
 Source for all: Barre-Brisebois and Hill 2012, "Blending in Detail"
-(REFERENCE.md section 4). Adding a method is one module defining ``METHOD`` and
-one line in :data:`BLEND_METHODS`.
+(REFERENCE.md section 4). Adding a method is one module defining its ``texel``
+formula and ``METHOD``, one line in :data:`BLEND_METHODS` and one branch in
+:mod:`skinbake.normals.blend._kernel` (the single compiled kernel).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from skinbake.normals.blend import (
     unity_basis,
     whiteout,
 )
+from skinbake.normals.blend._kernel import KERNEL_ORDER, blend_kernel
 from skinbake.normals.blend._method import BlendMethod
 
 BLEND_METHODS: dict[str, BlendMethod] = {
@@ -37,6 +39,9 @@ BLEND_METHODS: dict[str, BlendMethod] = {
 }
 
 DEFAULT_METHOD = "rnm"
+
+if tuple(BLEND_METHODS) != KERNEL_ORDER:  # pragma: no cover - a registration mistake
+    raise ImportError(f"blend registry {tuple(BLEND_METHODS)} and kernel order {KERNEL_ORDER} differ")
 
 
 def _first_bad(arr: np.ndarray) -> tuple[int, ...]:
@@ -99,7 +104,7 @@ def blend_normals(
             raise ParameterError(f"mask contains a non-finite value at flat index {_first_bad(m)}")
     out = np.empty_like(b)
     if b.shape[0]:
-        BLEND_METHODS[method].kernel(b, d, float(strength), m, out)
+        blend_kernel(KERNEL_ORDER.index(method), b, d, float(strength), m, out)
     return out.reshape(np.shape(base))
 
 

@@ -15,8 +15,9 @@ class BlendMethod:
     name : registry key (``"rnm"``)
     title : human name for tables
     source : where the formula comes from (paper, section, equation)
-    kernel : numba kernel ``kernel(base (N,3) f32, detail (N,3) f32, strength float,
-        mask (N,) or (1,) f32, out (N,3) f32)``, see :mod:`skinbake.normals.blend._texel`
+    texel : the formula for one texel, ``texel(x1, y1, z1, x2, y2, z2) -> (rx, ry, rz)``
+        (unit inputs, float64, result not yet normalised): a numba function inlined
+        into the shared kernel :func:`skinbake.normals.blend._kernel.blend_kernel`
     reference : plain numpy version of the formula on unit ``(..., 3)`` float64 arrays
         (no strength, no mask) -- what a user would write; the bench baseline
     keeps_flat_detail : a flat detail normal (0, 0, 1) leaves the base unchanged, in theory
@@ -26,7 +27,7 @@ class BlendMethod:
     name: str
     title: str
     source: str
-    kernel: Callable[..., None]
+    texel: Callable[..., tuple[float, float, float]]
     reference: Callable[[np.ndarray, np.ndarray], np.ndarray]
     keeps_flat_detail: bool
     exact_for: str | None = None

@@ -1,12 +1,12 @@
-"""Per-texel steps every blend kernel shares (numba, inlined into each method's kernel).
+"""Per-texel steps every blend method shares (numba, inlined into :mod:`._kernel`).
 
-Each blend kernel runs, for every texel ``i``:
+The blend kernel runs, for every texel ``i``:
 
 1. base ``n1`` normalised (zero length -> ``(0, 0, 1)``);
 2. detail ``n2`` normalised, its z clamped to the horizon (``z >= 0``: a tangent-space
    detail normal cannot point into the surface), then scaled by the detail strength
    ``s`` as a *slope* scale, see :func:`detail_with_strength`;
-3. the method's formula ``r = f(n1, n2)``;
+3. the method's formula ``r = f(n1, n2)`` (its module's ``texel``);
 4. ``r`` normalised (zero length -> ``n1``);
 5. the mask ``m`` in [0, 1]: ``normalize((1 - m) n1 + m r)`` (normalised linear
    interpolation on the sphere; ``m = 0`` gives ``n1`` exactly for every method;

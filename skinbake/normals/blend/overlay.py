@@ -10,10 +10,9 @@ a flat detail map (packed blue 1) pushes every base z to 1 where N1.z >= 0.5.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from skinbake.normals.blend._method import BlendMethod, normalize_reference
-from skinbake.normals.blend._texel import detail_with_strength, finish, normalize3
 
 
 @njit(inline="always", cache=True)
@@ -24,20 +23,14 @@ def _overlay(a: float, b: float) -> float:
     return 1.0 - 2.0 * (1.0 - a) * (1.0 - b)
 
 
-@njit(parallel=True, cache=True)
-def _kernel(base, detail, strength, mask, out):
-    per_texel = mask.shape[0] == base.shape[0]
-    for i in prange(base.shape[0]):
-        x1, y1, z1 = normalize3(np.float64(base[i, 0]), np.float64(base[i, 1]), np.float64(base[i, 2]), 0.0, 0.0, 1.0)
-        x2, y2, z2 = detail_with_strength(
-            np.float64(detail[i, 0]), np.float64(detail[i, 1]), np.float64(detail[i, 2]), strength)
-        m = np.float64(mask[i] if per_texel else mask[0])
-        # pack (n/2 + 1/2), overlay per channel, unpack (2N - 1)
-        rx = 2.0 * _overlay(0.5 * x1 + 0.5, 0.5 * x2 + 0.5) - 1.0
-        ry = 2.0 * _overlay(0.5 * y1 + 0.5, 0.5 * y2 + 0.5) - 1.0
-        rz = 2.0 * _overlay(0.5 * z1 + 0.5, 0.5 * z2 + 0.5) - 1.0
-        rx, ry, rz = finish(rx, ry, rz, x1, y1, z1, m)
-        out[i, 0], out[i, 1], out[i, 2] = rx, ry, rz
+@njit(inline="always", cache=True)
+def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
+    """Pack (n/2 + 1/2), overlay per channel, unpack (2N - 1)."""
+    return (
+        2.0 * _overlay(0.5 * x1 + 0.5, 0.5 * x2 + 0.5) - 1.0,
+        2.0 * _overlay(0.5 * y1 + 0.5, 0.5 * y2 + 0.5) - 1.0,
+        2.0 * _overlay(0.5 * z1 + 0.5, 0.5 * z2 + 0.5) - 1.0,
+    )
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
@@ -51,7 +44,7 @@ METHOD = BlendMethod(
     name="overlay",
     title="Overlay",
     source="Barre-Brisebois & Hill 2012, Blending in Detail, 'Overlay Blending'",
-    kernel=_kernel,
+    texel=texel,
     reference=reference,
     keeps_flat_detail=False,
 )

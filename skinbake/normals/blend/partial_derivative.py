@@ -15,23 +15,15 @@ height-field ground truth (composed heights).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from skinbake.normals.blend._method import BlendMethod, normalize_reference
-from skinbake.normals.blend._texel import detail_with_strength, finish, normalize3
 
 
-@njit(parallel=True, cache=True)
-def _kernel(base, detail, strength, mask, out):
-    per_texel = mask.shape[0] == base.shape[0]
-    for i in prange(base.shape[0]):
-        x1, y1, z1 = normalize3(np.float64(base[i, 0]), np.float64(base[i, 1]), np.float64(base[i, 2]), 0.0, 0.0, 1.0)
-        x2, y2, z2 = detail_with_strength(
-            np.float64(detail[i, 0]), np.float64(detail[i, 1]), np.float64(detail[i, 2]), strength)
-        m = np.float64(mask[i] if per_texel else mask[0])
-        # PD: (n1.xy n2.z + n2.xy n1.z, n1.z n2.z)
-        rx, ry, rz = finish(x1 * z2 + x2 * z1, y1 * z2 + y2 * z1, z1 * z2, x1, y1, z1, m)
-        out[i, 0], out[i, 1], out[i, 2] = rx, ry, rz
+@njit(inline="always", cache=True)
+def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
+    """PD: (n1.xy n2.z + n2.xy n1.z, n1.z n2.z)."""
+    return x1 * z2 + x2 * z1, y1 * z2 + y2 * z1, z1 * z2
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
@@ -43,7 +35,7 @@ METHOD = BlendMethod(
     name="partial_derivative",
     title="Partial derivative",
     source="Barre-Brisebois & Hill 2012, Blending in Detail, 'Partial Derivative Blending'",
-    kernel=_kernel,
+    texel=texel,
     reference=reference,
     keeps_flat_detail=True,
     exact_for="height",

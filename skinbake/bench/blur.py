@@ -1,0 +1,267 @@
+"""``skinbake bench blur``: the six-map texture-space diffusion stack, time and error per quality level.
+
+Input: an RGB float32 image of uniform white noise in [0, 1] (the worst case
+for blur error: every frequency present) at each ``--sizes`` N x N, blurred by
+the six published skin Gaussians (d'Eon and Luebke 2007, variances 0.0064 ..
+7.41 mm^2; REFERENCE 1.1) at ``--texels-per-mm`` (default 10: sigmas 0.8 to
+27 texels), i.e. 18 single-channel blurs.
+
+Tables:
+
+1. each skinbake method / quality level: time of the whole stack, and error
+   against the brute-force 2D convolution (:mod:`skinbake.diffusion.brute_force`)
+   at sample texels away from the borders: RMS and max over maps 2-6 (sigma >= 2
+   texels, sampled Gaussian) and over map 1 (sigma 0.8 texel, against the
+   discrete Gaussian, skinbake's sub-texel treatment);
+2. the alternatives a user would call, in the same run: OpenCV ``GaussianBlur``
+   (``cv2``), ``scipy.ndimage.gaussian_filter``, ``skimage.filters.gaussian``
+   (each 4 sigma truncation), with the same errors;
+3. ratios: default level / OpenCV (target <= 0.3), stretch-corrected / uniform
+   (target <= 2: a smoothly varying stretch map), masked (real head chart mask
+   when the shared asset is present, else synthetic charts) / uniform; cost
+   against sigma (one blur at several sigmas); time per texel against size
+   (linearity); peak memory (process peak RSS after the default stack).
+
+The FIR levels cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
+skipped (printed as such). ``--quick`` runs 128 and 256 px in a few seconds.
+Timings on the shared 2-core development machine are noisy and pessimistic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+PUBLISHED_VARIANCES_MM2 = (0.0064, 0.0484, 0.187, 0.567, 1.99, 7.41)
+TARGET_VS_OPENCV = 0.3
+TARGET_STRETCH_VS_UNIFORM = 2.0
+TARGET_PEAK_GIB = 3.0
+HEAD = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "lee_perry_smith" / "LeePerrySmith.glb"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048, 4096], help="image sizes N (N x N)")
+    parser.add_argument("--quick", action="store_true", help="sizes 128 and 256, few samples (smoke test)")
+    parser.add_argument("--texels-per-mm", type=float, default=10.0, help="uniform texel density (default 10)")
+    parser.add_argument("--samples", type=int, default=64, help="brute-force sample texels per map (default 64)")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per timing; the best is reported")
+    parser.add_argument("--fir-max-size", type=int, default=2048, help="largest size for the FIR levels")
+    parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
+    parser.add_argument("--slow-baselines-max-size", type=int, default=4096,
+                        help="largest size for scipy.ndimage and skimage (slow)")
+    parser.add_argument("--plot", type=Path, default=None, help="write a time-vs-size plot (PNG) here")
+
+
+def _best(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
+    best, out = np.inf, None
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _peak_rss_gib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
+
+
+def _sample_points(n: int, margin: int, count: int, seed: int = 1) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = margin, max(margin + 1, n - margin)
+    return rng.integers(lo, hi, size=(count, 2))
+
+
+def _errors(maps, img, sigmas_mm, stretch, mask, pts_by_map) -> tuple[float, float, float, float]:
+    """(rms, max) over maps 2..6 and (rms, max) of map 1 against the brute force."""
+    from skinbake.diffusion.brute_force import brute_force_at
+
+    errs_hi, errs_1 = [], []
+    for i, (m, s) in enumerate(zip(maps, sigmas_mm)):
+        pts = pts_by_map[i]
+        ref = brute_force_at(img, s, stretch, mask, pts, labels=np.ones(mask.shape, np.int32))
+        got = np.asarray(m, dtype=np.float64)[pts[:, 0], pts[:, 1]]
+        (errs_1 if i == 0 else errs_hi).append((got - ref).reshape(-1))
+    hi = np.concatenate(errs_hi)
+    one = np.concatenate(errs_1)
+    return (float(np.sqrt(np.mean(hi**2))), float(np.abs(hi).max()),
+            float(np.sqrt(np.mean(one**2))), float(np.abs(one).max()))
+
+
+def _varying_stretch(n: int, base: float) -> np.ndarray:
+    """A smooth stretch field: U spacing 0.6x..1.4x and V 0.7x..1.3x of ``base`` across the image."""
+    y, x = np.mgrid[0:n, 0:n] / max(n - 1, 1)
+    su = base * (1.0 + 0.4 * np.sin(2 * np.pi * x) * np.cos(np.pi * y))
+    sv = base * (1.0 + 0.3 * np.cos(2 * np.pi * y + 1.0))
+    return np.stack([su, sv], axis=-1).astype(np.float32)
+
+
+def _chart_mask(n: int) -> tuple[np.ndarray, str]:
+    if HEAD.is_file():
+        try:
+            from skinbake.diffusion.stretch import stretch_map
+            from skinbake.io.meshes import load_mesh
+
+            mesh = load_mesh(HEAD, 50.35)
+            return stretch_map(mesh, n, n).mask, "Lee Perry-Smith head charts"
+        except Exception:  # noqa: BLE001 - fall back to synthetic charts
+            pass
+    yy, xx = np.mgrid[0:n, 0:n] / n
+    m = ((xx - 0.3) ** 2 + (yy - 0.35) ** 2 < 0.25**2) | ((xx > 0.6) & (xx < 0.95) & (yy > 0.1) & (yy < 0.9))
+    return m, "synthetic charts (disc + rectangle)"
+
+
+def run(args: argparse.Namespace) -> int:
+    import cv2
+
+    from skinbake.diffusion.blur import METHODS, QUALITY_LEVELS, blur_mm, blur_stack
+
+    sizes = [128, 256] if args.quick else sorted(args.sizes)
+    samples = 8 if args.quick else args.samples
+    tpm = args.texels_per_mm
+    spacing = 1.0 / tpm
+    sigmas_mm = np.sqrt(PUBLISHED_VARIANCES_MM2)
+    level_of = {m: q for q, m in QUALITY_LEVELS.items()}
+    methods = [QUALITY_LEVELS[q] for q in ("draft", "default", "high", "reference")]
+    methods += [m for m in METHODS if m not in methods]
+
+    t0 = time.perf_counter()
+    tiny = np.random.default_rng(0).random((32, 32, 3)).astype(np.float32)
+    tst = np.full((32, 32, 2), spacing, np.float32)
+    for m in methods:
+        for s in (0.05, 0.5):
+            blur_mm(tiny, s, tst, np.ones((32, 32), bool), quality=m)
+            blur_mm(tiny, s, _varying_stretch(32, spacing), np.ones((32, 32), bool), quality=m)
+            blur_mm(tiny, s, tst, np.eye(32, dtype=bool) | np.tri(32, dtype=bool), quality=m)
+    warm = time.perf_counter() - t0
+    print(f"skinbake bench blur: RGB float32 white noise, six published Gaussians at {tpm:g} texels/mm "
+          f"(sigma {sigmas_mm[0] * tpm:.2f} .. {sigmas_mm[-1] * tpm:.1f} texels), 18 single-channel blurs per stack")
+    print(f"(numba compile / cache load on 32x32 first: {warm:.2f} s, not counted)")
+    print("errors vs brute-force 2D convolution at sample texels >= 4 sigma from borders, signal range 1;")
+    print("  maps 2-6: sampled Gaussian; map 1 (sub-texel): discrete Gaussian (Lindeberg 1990), skinbake's treatment")
+    print()
+    results: dict[int, dict[str, float]] = {}
+    summary_rows = []
+    for n in sizes:
+        rng = np.random.default_rng(n)
+        img = rng.random((n, n, 3), dtype=np.float32)
+        st = np.full((n, n, 2), spacing, np.float32)
+        full = np.ones((n, n), bool)
+        margin = int(np.ceil(4 * sigmas_mm * tpm).max()) + 1
+        pts = [_sample_points(n, min(int(np.ceil(4 * s * tpm)) + 1, n // 2 - 1), samples, seed=i)
+               for i, s in enumerate(sigmas_mm)]
+        res: dict[str, float] = {}
+        rows = []
+        print(f"== {n} x {n} ({n * n / 1e6:.1f} Mtexel), border margin up to {margin} texels")
+        print(f"{'method':<34}{'seconds':>9}{'rms 2-6':>10}{'max 2-6':>10}{'rms 1':>10}{'max 1':>10}")
+        for m in methods:
+            label = f"{m} ({level_of[m]})" if m in level_of else m
+            if m.startswith("fir") and n > args.fir_max_size:
+                print(f"{label:<34}{'skipped (cost ~ sigma; --fir-max-size)':>49}")
+                continue
+            sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), args.repeat)
+            if m == QUALITY_LEVELS["default"]:
+                res["peak_rss_gib"] = _peak_rss_gib()
+            e = _errors(maps, img, sigmas_mm, st, full, pts)
+            del maps
+            res[m] = sec
+            rows.append((label, sec, *e))
+            print(f"{label:<34}{sec:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}", flush=True)
+        default = QUALITY_LEVELS["default"]
+        sec_inc, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=default,
+                                                 incremental=True), args.repeat)
+        e = _errors(maps, img, sigmas_mm, st, full, pts)
+        del maps
+        res["incremental"] = sec_inc
+        print(f"{default + ' incremental':<34}{sec_inc:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}")
+        # stretch-corrected and masked versions of the default level
+        vst = _varying_stretch(n, spacing)
+        sec_v, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default), args.repeat)
+        res["stretch"] = sec_v
+        mask, mask_name = _chart_mask(n)
+        sec_m, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
+        res["masked"] = sec_m
+        print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}   (smooth stretch field 0.6x..1.4x)")
+        print(f"{default + ' masked':<34}{sec_m:>9.3f}   ({mask_name}, {mask.mean() * 100:.0f} % of texels)")
+        if not args.no_baselines:
+            def cv2_stack():
+                return [cv2.GaussianBlur(img, (0, 0), float(s * tpm), borderType=cv2.BORDER_REFLECT)
+                        for s in sigmas_mm]
+
+            base = [("opencv GaussianBlur", cv2_stack)]
+            if n <= args.slow_baselines_max_size:
+                from scipy import ndimage
+                from skimage.filters import gaussian
+
+                base.append(("scipy.ndimage.gaussian_filter", lambda: [
+                    ndimage.gaussian_filter(img, (s * tpm, s * tpm, 0), truncate=4.0, mode="reflect")
+                    for s in sigmas_mm]))
+                base.append(("skimage.filters.gaussian", lambda: [
+                    gaussian(img, sigma=s * tpm, channel_axis=-1, truncate=4.0, mode="reflect",
+                             preserve_range=True) for s in sigmas_mm]))
+            for label, fn in base:
+                sec, maps = _best(fn, args.repeat)
+                e = _errors(maps, img, sigmas_mm, st, full, pts)
+                del maps
+                res[label] = sec
+                print(f"{label:<34}{sec:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}", flush=True)
+        results[n] = res
+        summary_rows.append(n)
+        print()
+    # sigma independence at the smallest size
+    n0 = sizes[0]
+    img0 = np.random.default_rng(0).random((n0, n0, 3), dtype=np.float32)
+    st0 = np.full((n0, n0, 2), spacing, np.float32)
+    print(f"cost vs sigma ({QUALITY_LEVELS['default']}, one RGB blur, {n0} x {n0}):")
+    for s_tex in (2.0, 4.0, 8.0, 16.0, 32.0, 64.0):
+        sec, _ = _best(lambda: blur_mm(img0, s_tex * spacing, st0, np.ones((n0, n0), bool)), max(2, args.repeat))
+        print(f"  sigma {s_tex:>5.1f} texels: {sec:.4f} s")
+    print()
+    default = QUALITY_LEVELS["default"]
+    print("ratios (same run):")
+    for n in sizes:
+        r = results[n]
+        parts = [f"{n}:"]
+        if "opencv GaussianBlur" in r:
+            ratio = r[default] / r["opencv GaussianBlur"]
+            ok = "met" if ratio <= TARGET_VS_OPENCV else "NOT met"
+            parts.append(f"default/opencv {ratio:.2f} (target <= {TARGET_VS_OPENCV}: {ok})")
+            for label in ("scipy.ndimage.gaussian_filter", "skimage.filters.gaussian"):
+                if label in r:
+                    parts.append(f"{label.split('.')[0]}/default {r[label] / r[default]:.1f}x")
+        ratio_s = r["stretch"] / r[default]
+        parts.append(f"stretch/uniform {ratio_s:.2f} (target <= {TARGET_STRETCH_VS_UNIFORM}: "
+                     f"{'met' if ratio_s <= TARGET_STRETCH_VS_UNIFORM else 'NOT met'})")
+        parts.append(f"masked/uniform {r['masked'] / r[default]:.2f}")
+        parts.append(f"incremental/direct {r['incremental'] / r[default]:.2f}")
+        print("  " + "; ".join(parts))
+    print("time per texel of the default stack (linear in texel count if constant):")
+    for n in sizes:
+        print(f"  {n}: {results[n][default] / (n * n) * 1e9:.1f} ns/texel")
+    big = sizes[-1]
+    peak = results[big].get("peak_rss_gib", float("nan"))
+    print(f"peak memory (process peak RSS after the default stack at {big}): {peak:.2f} GiB "
+          f"(target < {TARGET_PEAK_GIB:g} GiB at 4096: {'met' if peak < TARGET_PEAK_GIB else 'NOT met'})")
+    print("(timings on a shared machine are noisy; the targets are stated for an idle 2-core machine)")
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for key in [*methods, "opencv GaussianBlur", "scipy.ndimage.gaussian_filter", "skimage.filters.gaussian"]:
+            xs = [n for n in sizes if key in results[n]]
+            if xs:
+                ax.loglog([n * n for n in xs], [results[n][key] for n in xs], "o-", label=key)
+        ax.set_xlabel("texels")
+        ax.set_ylabel("seconds (six-map RGB stack)")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=120)
+        print(f"plot: {args.plot}")
+    return 0

@@ -1,0 +1,157 @@
+"""UV stretch map: millimetres of surface per texel along U and V, and the chart mask.
+
+d'Eon and Luebke 2007 (GPU Gems 3 ch. 14, section 14.4.2, "Correcting for
+UV distortion"): per texel, ``stretch_u = |dP/du|`` and ``stretch_v = |dP/dv|``
+scaled to one texel (their shader stores the inverse and computes it from
+screen-space derivatives; a bake has the mesh and computes it exactly). On a
+triangle the surface position is affine in (u, v):
+
+    P(u, v) = P0 + J [u - u0, v - v0]^T,  J = [P1 - P0, P2 - P0] [uv1 - uv0, uv2 - uv0]^-1
+
+so ``J``'s columns ``dP/du``, ``dP/dv`` (mm per unit UV) are constant per face and
+
+    stretch_u = |dP/du| / W,   stretch_v = |dP/dv| / H     (mm per texel)
+    area per texel = |dP/du x dP/dv| / (W H)                (mm^2)
+
+Degenerate faces: a triangle with zero UV area covers no texel (the
+rasteriser skips it); one with zero surface area gives stretch 0 (the blur
+treats it as the widest, capped). Non-finite positions give NaN, which the
+blur replaces by the median stretch.
+
+Check (:func:`chart_areas`): summing the area per texel over a chart's
+texels gives the chart's surface area up to rasterisation error (texels along
+the chart border); ``stretch_u * stretch_v`` integrates to the same area where
+the UV map is orthogonal (no shear) and to more where it shears
+(``|a x b| <= |a| |b|``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skinbake.errors import InputError, ParameterError
+
+
+@dataclass(frozen=True)
+class StretchMap:
+    """Result of :func:`stretch_map`.
+
+    stretch_mm_per_texel : (H, W, 2) float32, mm per texel along U (x) and V (y); 0 outside charts
+    mask : (H, W) bool, texels covered by a triangle (the chart mask)
+    area_mm2_per_texel : (H, W) float32, surface area each texel stands for
+    face : (H, W) int32, covering face (-1 outside)
+    face_stretch : (F, 2) float64 mm per texel of each face; face_area_mm2 : (F,) float64
+    """
+
+    stretch_mm_per_texel: np.ndarray
+    mask: np.ndarray
+    area_mm2_per_texel: np.ndarray
+    face: np.ndarray
+    face_stretch: np.ndarray
+    face_area_mm2: np.ndarray
+
+
+def face_jacobians(corner_positions_mm: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
+    """(F, 3, 2) ``J = [dP/du, dP/dv]`` per face in mm per UV unit (NaN for zero UV area).
+
+    corner_positions_mm : (F, 3, 3); corner_uv : (F, 3, 2).
+    """
+    p = np.asarray(corner_positions_mm, dtype=np.float64)
+    t = np.asarray(corner_uv, dtype=np.float64)
+    e = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=2)  # (F, 3, 2)
+    d = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], axis=2)  # (F, 2, 2) columns: uv edges
+    det = d[:, 0, 0] * d[:, 1, 1] - d[:, 0, 1] * d[:, 1, 0]
+    ok = np.abs(det) > 1e-20
+    safe = np.where(ok, det, 1.0)
+    inv = np.empty_like(d)
+    inv[:, 0, 0] = d[:, 1, 1] / safe
+    inv[:, 0, 1] = -d[:, 0, 1] / safe
+    inv[:, 1, 0] = -d[:, 1, 0] / safe
+    inv[:, 1, 1] = d[:, 0, 0] / safe
+    jac = np.einsum("fij,fjk->fik", e, inv)
+    jac[~ok] = np.nan
+    return jac
+
+
+def stretch_map(mesh, width: int, height: int) -> StretchMap:
+    """Bake the stretch map and chart mask of ``mesh`` (a :class:`~skinbake.geometry.skinmesh.SkinMesh`)."""
+    from skinbake.texture.raster import rasterize_uv
+
+    if width < 1 or height < 1:
+        raise ParameterError(f"stretch map size must be positive; got {width}x{height}")
+    if mesh.uv is None:
+        raise InputError(f"{mesh.source or 'mesh'}: has no UVs; the stretch map needs a UV layout")
+    cuv = mesh.corner_uv
+    jac = face_jacobians(mesh.corner_positions_mm, cuv)
+    du = np.linalg.norm(jac[:, :, 0], axis=1)
+    dv = np.linalg.norm(jac[:, :, 1], axis=1)
+    cross = np.linalg.norm(np.cross(jac[:, :, 0], jac[:, :, 1]), axis=1)
+    face_stretch = np.stack([du / width, dv / height], axis=1)
+    face_area_density = cross / (width * height)
+    p = mesh.corner_positions_mm
+    face_area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    raster = rasterize_uv(cuv, width, height)
+    mask = raster.mask
+    f = raster.face
+    stretch = np.zeros((height, width, 2), dtype=np.float32)
+    area = np.zeros((height, width), dtype=np.float32)
+    stretch[mask] = face_stretch[f[mask]].astype(np.float32)
+    area[mask] = face_area_density[f[mask]].astype(np.float32)
+    return StretchMap(stretch, mask, area, f, face_stretch, face_area)
+
+
+@dataclass(frozen=True)
+class ChartAreas:
+    """Per-chart area check of :func:`chart_areas` (arrays indexed by chart, label - 1).
+
+    labels : (H, W) int32 chart label per texel (0 outside)
+    mesh_mm2 : surface area of the faces of each chart
+    raster_mm2 : sum of the area per texel over the chart's texels
+    stretch_mm2 : sum of stretch_u * stretch_v over the chart's texels
+    texels : number of texels of each chart
+    """
+
+    labels: np.ndarray
+    mesh_mm2: np.ndarray
+    raster_mm2: np.ndarray
+    stretch_mm2: np.ndarray
+    texels: np.ndarray
+
+    @property
+    def relative_error(self) -> np.ndarray:
+        """|raster - mesh| / mesh per chart (0 for a chart of zero area)."""
+        m = self.mesh_mm2
+        return np.where(m > 0, np.abs(self.raster_mm2 - m) / np.where(m > 0, m, 1.0), 0.0)
+
+
+def chart_areas(smap: StretchMap, mesh) -> ChartAreas:
+    """Compare each chart's rasterised area with its mesh area (charts = 4-connected texel components).
+
+    Each face is assigned to the chart under its UV centroid (or the nearest
+    chart texel when the centroid texel is empty).
+    """
+    from scipy import ndimage
+
+    h, w = smap.mask.shape
+    labels, count = ndimage.label(smap.mask)
+    cuv = mesh.corner_uv
+    cen = np.nanmean(cuv, axis=1)
+    cen = np.where(np.isfinite(cen), cen, 0.0)
+    x = np.clip(np.floor(cen[:, 0] * w).astype(np.int64), 0, w - 1)
+    y = np.clip(np.floor((1.0 - cen[:, 1]) * h).astype(np.int64), 0, h - 1)
+    if count and not smap.mask.all():
+        _, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+        lab_at = labels[iy, ix]
+    else:
+        lab_at = labels
+    face_label = lab_at[y, x] if count else np.zeros(len(cuv), dtype=np.int64)
+    fa = np.where(np.isfinite(smap.face_area_mm2), smap.face_area_mm2, 0.0)
+    mesh_mm2 = np.bincount(face_label, weights=fa, minlength=count + 1)[1:]
+    raster_mm2 = ndimage.sum(smap.area_mm2_per_texel.astype(np.float64), labels, np.arange(1, count + 1))
+    s = smap.stretch_mm_per_texel.astype(np.float64)
+    stretch_mm2 = ndimage.sum(s[..., 0] * s[..., 1], labels, np.arange(1, count + 1))
+    texels = np.bincount(labels.reshape(-1), minlength=count + 1)[1:]
+    return ChartAreas(labels.astype(np.int32), mesh_mm2, np.asarray(raster_mm2, dtype=np.float64),
+                      np.asarray(stretch_mm2, dtype=np.float64), texels)

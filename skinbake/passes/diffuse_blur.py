@@ -1,0 +1,162 @@
+"""Pass ``diffuse_blur``: the six blurred diffuse maps of texture-space diffusion.
+
+Effect ``texture_space_diffusion`` (d'Eon and Luebke 2007, GPU Gems 3 ch. 14,
+section 14.4). Input: ``textures.irradiance`` when declared, else the albedo
+(decoded from sRGB to linear by the runner before any filtering), resampled to
+``output.resolution`` when its size differs. Each map ``i`` is that image
+blurred by the i-th Gaussian of the ``profile`` output's fit, per channel
+(``variances_mm2[i]`` = [r, g, b] in mm^2), converted to texels by the
+``stretch`` map and restricted to the ``chart_mask`` charts
+(:func:`skinbake.diffusion.blur.blur_stack`), then padded by
+``output.padding_px`` texels beyond the charts.
+
+Outputs ``diffuse_blur_1`` .. ``diffuse_blur_6`` (one per Gaussian of the fit),
+linear, in ``output.color_format``. Manifest ``data`` and image metadata of
+each map: its Gaussian's variance and sigma per channel and the shader weights
+per channel from the profile JSON; the shader computes
+``diffuse = sum_i weights_rgb[i] * diffuse_blur_i`` per channel.
+
+Settings ``[diffuse_blur]``: ``quality`` (blur quality level, see
+``skinbake bench blur``) and ``incremental`` (compose each map from the
+previous one).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from skinbake.pipeline import effects as fx
+from skinbake.pipeline.pass_api import BakePass, Output
+
+#: Maps written: one per Gaussian of the profile's fit (the published fit has six).
+MAP_COUNT = 6
+
+
+class DiffuseBlurSettings(BaseModel):
+    """``[diffuse_blur]`` section."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    quality: Literal["draft", "default", "high", "reference"] = Field(
+        "default", description="blur quality level (time vs error: skinbake bench blur)")
+    incremental: bool = Field(False, description="blur map i from map i-1 by the variance difference")
+
+
+def _settings(ctx) -> DiffuseBlurSettings:
+    s = ctx.settings
+    return s if isinstance(s, DiffuseBlurSettings) else DiffuseBlurSettings()
+
+
+def _outputs(config) -> tuple[Output, ...]:
+    fmt = config.output.color_format
+    return tuple(
+        Output(f"diffuse_blur_{i}", f"diffusion/diffuse_blur_{i}", "image", encoding="linear", units="reflectance",
+               description=f"input blurred by Gaussian {i} of the profile fit (linear)", format=fmt)
+        for i in range(1, MAP_COUNT + 1)
+    )
+
+
+def _params(config) -> dict[str, Any]:
+    s = config.section("diffuse_blur") or DiffuseBlurSettings()
+    return {"quality": s.quality, "incremental": s.incremental, "size": list(config.output.size),
+            "padding_px": config.output.padding_px, "color_format": config.output.color_format}
+
+
+def resample(image: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Resize (H, W, C) float32 to (height, width, C): area averaging when shrinking, bilinear when enlarging.
+
+    Both use texel-centre alignment (OpenCV's convention, the same as
+    :mod:`skinbake.texture.raster`).
+    """
+    import cv2
+
+    h, w = image.shape[:2]
+    if (w, h) == (width, height):
+        return image
+    interp = cv2.INTER_AREA if width <= w and height <= h else cv2.INTER_LINEAR
+    out = cv2.resize(np.ascontiguousarray(image, dtype=np.float32), (width, height), interpolation=interp)
+    return out[..., None] if out.ndim == 2 else out
+
+
+def _input_rgb(ctx) -> tuple[np.ndarray, str]:
+    from skinbake.errors import InputError
+
+    key = "irradiance" if ctx.has_texture("irradiance") else "albedo"
+    img = np.asarray(ctx.texture(key), dtype=np.float32)
+    if img.ndim == 2:
+        img = img[..., None]
+    if img.shape[2] == 1 or img.shape[2] == 2:
+        img = np.repeat(img[..., :1], 3, axis=2)
+    img = img[..., :3]
+    if not np.isfinite(img).all():
+        y, x, c = np.argwhere(~np.isfinite(img))[0]
+        raise InputError(f"textures.{key}: non-finite value at texel (x={x}, y={y}) channel {c}")
+    return img, key
+
+
+def _run(ctx) -> None:
+    from skinbake.diffusion.blur import blur_stack, method_for
+    from skinbake.errors import InputError, PipelineError
+    from skinbake.texture.padding import pad_charts
+
+    s = _settings(ctx)
+    width, height = ctx.resolution()
+    profile = ctx.load("profile")
+    variances = np.asarray(profile["variances_mm2"], dtype=np.float64)
+    weights = np.asarray(profile["weights_rgb"], dtype=np.float64)
+    if variances.shape != (MAP_COUNT, 3) or weights.shape != (MAP_COUNT, 3):
+        raise PipelineError(f"profile output: expected {MAP_COUNT} Gaussians with [r, g, b] variances and weights; "
+                            f"got variances {variances.shape}, weights {weights.shape}")
+    stretch = np.asarray(ctx.load("stretch"), dtype=np.float32)[..., :2]
+    mask = np.asarray(ctx.load("chart_mask"))[..., 0] > 0.5
+    if stretch.shape[:2] != (height, width) or mask.shape != (height, width):
+        raise PipelineError(f"stretch {stretch.shape[:2]} / chart_mask {mask.shape} do not match the output size "
+                            f"{height}x{width}: rerun the stretch pass")
+    image, key = _input_rgb(ctx)
+    source_size = [int(image.shape[1]), int(image.shape[0])]
+    if image.shape[:2] != (height, width):
+        image = resample(image, width, height)
+    if not mask.any():
+        raise InputError("the chart mask is empty: no UV chart covers a texel; nothing to blur")
+    blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental)
+    inside = stretch[mask]
+    common = {
+        "source": f"textures.{key}",
+        "source_size": source_size,
+        "quality": s.quality,
+        "method": method_for(s.quality),
+        "incremental": s.incremental,
+        "maps": MAP_COUNT,
+        "combine": "diffuse = sum_i weights_rgb[i] * diffuse_blur_i, per channel",
+        "weights_rgb_all": weights.tolist(),
+        "variances_mm2_all": variances.tolist(),
+        "median_mm_per_texel_uv": np.median(inside, axis=0).tolist(),
+        "padding_px": ctx.config.output.padding_px,
+    }
+    for i, blurred in enumerate(blurs, start=1):
+        padded = pad_charts(blurred, mask, ctx.config.output.padding_px)
+        data = dict(common)
+        data.update({
+            "index": i,
+            "variance_mm2_rgb": variances[i - 1].tolist(),
+            "sigma_mm_rgb": np.sqrt(np.maximum(variances[i - 1], 0.0)).tolist(),
+            "weights_rgb": weights[i - 1].tolist(),
+        })
+        ctx.write_image(f"diffuse_blur_{i}", padded, data=data)
+
+
+PASS = BakePass(
+    name="diffuse_blur",
+    version=1,
+    description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
+    run=_run,
+    outputs=_outputs,
+    effects=frozenset({fx.TEXTURE_SPACE_DIFFUSION}),
+    reads=("albedo",),
+    optional_reads=("irradiance",),
+    needs=("stretch", "profile"),
+    params=_params,
+    settings=DiffuseBlurSettings,
+)

@@ -1,0 +1,99 @@
+"""Pass ``stretch``: UV stretch map (mm per texel along U and V) and chart mask.
+
+Serves no effect itself; ``diffuse_blur`` and ``blurred_normals`` need it.
+Outputs, at ``output.resolution``:
+
+| output | channels | units | meaning |
+| --- | --- | --- | --- |
+| stretch | 2 (U, V) | mm/texel | surface distance of one texel step along U (x) and V (y); 0 outside charts |
+| chart_mask | 1 | 1 | 1 inside charts (texel centre covered by a triangle), 0 elsewhere |
+
+Check: per chart, the area each texel stands for summed over the chart equals
+the chart's surface area in mm^2 (:func:`skinbake.diffusion.stretch.chart_areas`);
+a chart off by more than its rasterisation tolerance (border texels) gets a
+warning, which usually means overlapping UVs. The manifest ``data`` records
+the per-chart areas, and the integral of ``stretch_u * stretch_v``, which
+equals the area where the UV map has no shear and exceeds it where it does.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from skinbake.pipeline.pass_api import BakePass, Output
+
+#: Relative area error allowed beyond the border-texel bound before a warning.
+AREA_TOLERANCE = 0.02
+
+
+def area_report(smap, mesh) -> dict[str, Any]:
+    """Per-chart area check as JSON-able data, with each chart's tolerance and pass/fail."""
+    from scipy import ndimage
+
+    from skinbake.diffusion.stretch import chart_areas
+
+    ca = chart_areas(smap, mesh)
+    interior = ndimage.binary_erosion(smap.mask, border_value=0)
+    border = np.bincount(ca.labels[smap.mask & ~interior], minlength=len(ca.texels) + 1)[1:]
+    # Border texels are covered or not by where their centre falls: up to half of
+    # each may be missing or extra.
+    tol = AREA_TOLERANCE + 0.5 * border / np.maximum(ca.texels, 1)
+    rel = ca.relative_error
+    ok = rel <= tol
+    return {
+        "charts": int(len(ca.texels)),
+        "chart_texels": ca.texels.tolist(),
+        "chart_area_mesh_mm2": ca.mesh_mm2.tolist(),
+        "chart_area_raster_mm2": ca.raster_mm2.tolist(),
+        "chart_area_stretch_product_mm2": ca.stretch_mm2.tolist(),
+        "chart_area_relative_error": rel.tolist(),
+        "chart_area_tolerance": tol.tolist(),
+        "chart_area_ok": ok.tolist(),
+        "total_area_mesh_mm2": float(ca.mesh_mm2.sum()),
+        "total_area_raster_mm2": float(ca.raster_mm2.sum()),
+    }
+
+
+def _run(ctx) -> None:
+    from skinbake.diffusion.stretch import stretch_map
+
+    mesh = ctx.mesh()
+    width, height = ctx.resolution()
+    smap = stretch_map(mesh, width, height)
+    if not smap.mask.any():
+        ctx.warn(f"no triangle of {mesh.source or 'the mesh'} covers a texel centre at {width}x{height}: "
+                 "the chart mask is empty (UVs outside [0, 1] or degenerate)")
+    report = area_report(smap, mesh)
+    for k, good in enumerate(report["chart_area_ok"]):
+        if not good:
+            ctx.warn(f"chart {k + 1}: rasterised area {report['chart_area_raster_mm2'][k]:.1f} mm^2 differs from its "
+                     f"mesh area {report['chart_area_mesh_mm2'][k]:.1f} mm^2 by "
+                     f"{100 * report['chart_area_relative_error'][k]:.1f} % (tolerance "
+                     f"{100 * report['chart_area_tolerance'][k]:.1f} %): overlapping or flipped UVs?")
+    stretch = np.where(np.isfinite(smap.stretch_mm_per_texel), smap.stretch_mm_per_texel, 0.0).astype(np.float32)
+    inside = stretch[smap.mask]
+    data = dict(report)
+    data["median_mm_per_texel_uv"] = (np.median(inside, axis=0).tolist() if inside.size else [0.0, 0.0])
+    data["texels_per_mm_uv"] = [1.0 / v if v > 0 else 0.0 for v in data["median_mm_per_texel_uv"]]
+    ctx.write_image("stretch", stretch, data=data)
+    ctx.write_image("chart_mask", smap.mask.astype(np.float32)[..., None],
+                    data={"coverage": float(smap.mask.mean()), "charts": report["charts"]})
+
+
+PASS = BakePass(
+    name="stretch",
+    version=1,
+    description="UV stretch map (mm per texel along U and V) and chart mask, checked against chart areas",
+    run=_run,
+    outputs=(
+        Output("stretch", "diffusion/stretch", "image", encoding="linear", units="mm/texel",
+               description="mm of surface per texel step along U (channel 0) and V (channel 1)",
+               format="exr-float"),
+        Output("chart_mask", "diffusion/chart_mask", "image", encoding="linear", units="1",
+               description="1 inside UV charts, 0 outside"),
+    ),
+    reads=("mesh",),
+    params=lambda config: {"size": list(config.output.size)},
+)

@@ -1,0 +1,87 @@
+"""Shadow-penumbra LUT: limits, hard cases, adaptive reference."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.errors import ParameterError
+from skinbake.lut import penumbra_lut, penumbra_lut_axes, preintegrate_penumbra
+from skinbake.lut.penumbra import sharpened_shadow, smoothstep_inverse
+from skinbake.lut.reference import penumbra_reference
+from skinbake.profiles import make_profile
+from skinbake.profiles.burley2015 import NormalizedDiffusion
+from skinbake.profiles.deon2007 import SumOfGaussians
+from skinbake.profiles.jensen2001 import Dipole
+
+P = np.concatenate([[0.0], np.linspace(0.01, 0.99, 21), [1.0]])
+PROFILES = {
+    "sum_of_gaussians": make_profile({}),
+    "burley": make_profile({"model": "normalized_diffusion"}),
+    "dipole_sigma_a0": Dipole([0.0, 0.0, 0.0], [1.0, 1.5, 2.0]),
+    "burley_albedo0": NormalizedDiffusion([0.0] * 3, [1.0, 0.5, 0.2]),
+}
+
+
+def test_smoothstep_inverse_round_trip():
+    q = smoothstep_inverse(P)
+    np.testing.assert_allclose(3 * q**2 - 2 * q**3, P, atol=1e-14)
+    assert q[0] == pytest.approx(0.0) and q[-1] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("sharpening", [1.0, 10.0])
+def test_zero_width_profile_gives_the_sharpened_shadow(sharpening):
+    p = SumOfGaussians([0.0], [[1.0, 1.0, 1.0]])
+    d = preintegrate_penumbra(p, P, [0.5, 8.0, 100.0], sharpening=sharpening)
+    expect = sharpened_shadow(sharpening * (smoothstep_inverse(P) - 0.5) + 0.5)
+    np.testing.assert_allclose(d, np.broadcast_to(expect[None, :, None], d.shape), atol=1e-14)
+    if sharpening == 1.0:
+        np.testing.assert_allclose(d[0, :, 0], P, atol=1e-14)
+
+
+def test_wide_penumbra_hardly_scatters():
+    d = preintegrate_penumbra(PROFILES["sum_of_gaussians"], P, [1e4], sharpening=1.0)
+    np.testing.assert_allclose(d[0], np.repeat(P[:, None], 3, axis=1), atol=1e-4)
+
+
+@pytest.mark.parametrize("name", list(PROFILES))
+def test_bounded_finite_and_monotone(name):
+    d = preintegrate_penumbra(PROFILES[name], P, [0.1, 8.0, 100.0])
+    assert np.isfinite(d).all() and (d >= 0).all() and (d <= 1).all()
+    assert (np.diff(d, axis=1) >= -1e-12).all()
+
+
+def test_scattering_softens_a_sharp_shadow_most_in_red():
+    d = preintegrate_penumbra(PROFILES["sum_of_gaussians"], [0.02], [8.0], sharpening=10.0)[0, 0]
+    assert d[0] > d[1] > d[2] > 0
+
+
+@pytest.mark.parametrize("name", ["sum_of_gaussians", "burley"])
+def test_default_quality_against_adaptive_reference(name):
+    p, w = penumbra_lut_axes((32, 32))
+    rows = [0, 15, 31]
+    ref = penumbra_reference(PROFILES[name], p, w[rows], sharpening=10.0)
+    d = preintegrate_penumbra(PROFILES[name], p, w[rows], sharpening=10.0)
+    assert np.abs(d - ref).max() < 1e-4
+
+
+def test_axes():
+    p, w = penumbra_lut_axes((4, 2), (10.0, 20.0), "width")
+    np.testing.assert_allclose(p, [0.125, 0.375, 0.625, 0.875])
+    np.testing.assert_allclose(w, [17.5, 12.5])
+    _, w = penumbra_lut_axes((4, 2), (10.0, 20.0))
+    np.testing.assert_allclose(1 / w, [1 / 20 + 0.75 * (1 / 10 - 1 / 20), 1 / 20 + 0.25 * (1 / 10 - 1 / 20)])
+    lut = penumbra_lut(PROFILES["sum_of_gaussians"], (8, 4))
+    assert lut.shape == (4, 8, 3) and lut.dtype == np.float32
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    ({"size": (0, 4)}, "size"),
+    ({"width_range_mm": (0.0, 10.0)}, "width_range_mm"),
+    ({"width_range_mm": (10.0, 10.0)}, "empty range"),
+    ({"sharpening": 0.5}, "sharpening"),
+    ({"v_axis": "log"}, "v_axis"),
+])
+def test_bad_parameters(kwargs, key):
+    with pytest.raises(ParameterError, match=key):
+        penumbra_lut(PROFILES["sum_of_gaussians"], **kwargs)
