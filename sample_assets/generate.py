@@ -22,7 +22,7 @@ files are committed so the main command runs out of the box.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +36,7 @@ from skinbake.texture.raster import rasterize_uv  # noqa: E402
 
 MM_PER_UNIT = 10.0  # the mesh is stored in centimetres
 PADDING_PX = 16  # chart padding of the painted textures
+DISPLACEMENT_SCALE_MM = 2.0  # displacement map: mm per unit above the 0.5 midlevel
 
 
 @dataclass(frozen=True)
@@ -63,8 +64,7 @@ class HeadShape:
     textures: tuple[str, ...] = ("albedo", "normal", "detail_normal", "displacement", "specular")
     skin_srgb: tuple[float, float, float] = (0.87, 0.68, 0.58)
     red_srgb: tuple[float, float, float] = (0.80, 0.42, 0.38)
-    toml: str = ""
-    extra: dict = field(default_factory=dict)
+    toml: str = ""  # the [scene] part of skinbake.toml
 
 
 def _face_bumps(nose_mm: float, ears_mm: float) -> tuple[Bump, ...]:
@@ -219,10 +219,10 @@ class Field3D:
         return self.pore_depth[i] * np.exp(-0.5 * (d / self.pore_radius_mm) ** 2)
 
     def height_mm(self, p: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """Medium-scale relief: bumps, forehead wrinkles, pores (mm, about +-0.5)."""
+        """Medium-scale relief: bumps, forehead wrinkles, pores (mm, about +-0.3)."""
         forehead = np.exp(-0.5 * ((dirs[:, 1] - 0.45) / 0.08) ** 2) * np.clip(dirs[:, 2], 0, 1) ** 2
         wrinkles = 0.12 * forehead * np.sin(2 * np.pi * p[:, 1] / 6.0 + 0.8 * self.noise(p, 0))
-        return 0.18 * self.noise(p, 1) + 0.07 * self.noise(p, 2) + wrinkles - 0.10 * self.pore(p)
+        return 0.10 * self.noise(p, 1) + 0.04 * self.noise(p, 2) + wrinkles - 0.10 * self.pore(p)
 
 
 def _gauss(dirs: np.ndarray, centre, sigma) -> np.ndarray:
@@ -282,7 +282,8 @@ def detail_normal_map(rng: np.random.Generator, size: int = 256) -> np.ndarray:
     freq = np.fft.fftfreq(size)
     fr = np.sqrt(freq[None, :] ** 2 + freq[:, None] ** 2)
     pit_radius_px = 1.7
-    pit_kernel = np.exp(-2.0 * (np.pi * fr * pit_radius_px) ** 2)  # Fourier transform of exp(-r^2 / 2 sigma^2), up to scale
+    # Fourier transform of exp(-r^2 / (2 sigma^2)), up to scale: exp(-2 pi^2 sigma^2 f^2)
+    pit_kernel = np.exp(-2.0 * (np.pi * fr * pit_radius_px) ** 2)
     pits = np.real(np.fft.ifft2(np.fft.fft2(impulses) * pit_kernel))
     h = -pits / max(pits.max(), 1e-9)
     spectrum = np.fft.fft2(rng.normal(size=(size, size))) * np.exp(-0.5 * (fr / 0.08) ** 2)
@@ -296,7 +297,9 @@ def detail_normal_map(rng: np.random.Generator, size: int = 256) -> np.ndarray:
     return (0.5 * n + 0.5).astype(np.float32)
 
 
-def paint_textures(shape: HeadShape, positions_mm, faces, uv, rng) -> dict[str, np.ndarray]:
+def paint_textures(shape: HeadShape, positions_mm: np.ndarray, faces: np.ndarray, uv: np.ndarray,
+                   rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Every texture of ``shape``, painted from 3D fields at each texel's surface point, padded."""
     size = shape.texture_size
     raster = rasterize_uv(uv[faces], size, size)
     mask = raster.mask
@@ -310,14 +313,14 @@ def paint_textures(shape: HeadShape, positions_mm, faces, uv, rng) -> dict[str, 
     h = fields.height_mm(p, dirs)
     eps_mm = 0.15
 
-    def h_at(q):
+    def h_at(q: np.ndarray) -> np.ndarray:
         return fields.height_mm(q, q / np.linalg.norm(q, axis=1, keepdims=True))
+
     dh_dt = (h_at(p + eps_mm * tt[fidx]) - h_at(p - eps_mm * tt[fidx])) / (2 * eps_mm)
     dh_db = (h_at(p + eps_mm * bb[fidx]) - h_at(p - eps_mm * bb[fidx])) / (2 * eps_mm)
     n_ts = np.stack([-dh_dt, -dh_db, np.ones_like(h)], axis=1)
     n_ts /= np.linalg.norm(n_ts, axis=1, keepdims=True)
 
-    scale_mm = 2.0
     out: dict[str, np.ndarray] = {}
 
     from scipy import ndimage
@@ -334,7 +337,7 @@ def paint_textures(shape: HeadShape, positions_mm, faces, uv, rng) -> dict[str, 
         padded[far] = np.asarray(background, dtype=np.float32)
         return padded
 
-    out["displacement"] = to_image(np.clip(0.5 + h / scale_mm, 0, 1), [0.5])
+    out["displacement"] = to_image(np.clip(0.5 + h / DISPLACEMENT_SCALE_MM, 0, 1), [0.5])
     out["normal"] = to_image(0.5 * n_ts + 0.5, [0.5, 0.5, 1.0])
 
     # Albedo: base tone, low-frequency variation, redness, pores, a few freckles.
@@ -354,15 +357,16 @@ def paint_textures(shape: HeadShape, positions_mm, faces, uv, rng) -> dict[str, 
     albedo = (skin[None] * (1 - redness[:, None]) + red[None] * redness[:, None]) * tone[:, None]
     albedo *= (1.0 - 0.22 * pore)[:, None]
     freckle = np.clip(fields.noise(p, 2) - 1.6, 0, None)
-    albedo *= (1.0 - 0.5 * freckle)[:, None] * np.array([1.0, 0.93, 0.9])[None] ** (freckle[:, None] > 0)
+    tint = np.where(freckle[:, None] > 0, np.array([1.0, 0.93, 0.9])[None], 1.0)  # freckles are browner
+    albedo *= (1.0 - 0.5 * freckle)[:, None] * tint
     out["albedo"] = to_image(np.clip(albedo, 0, 1), skin)
 
-    tzone = np.maximum(_gauss(dirs, (0.0, 0.45, 0.9), (0.3, 0.12, 1.0)), _gauss(dirs, (0.0, -0.05, 1.0), (0.08, 0.2, 1.0)))
+    forehead = _gauss(dirs, (0.0, 0.45, 0.9), (0.3, 0.12, 1.0))
+    tzone = np.maximum(forehead, _gauss(dirs, (0.0, -0.05, 1.0), (0.08, 0.2, 1.0)))  # forehead and nose
     spec = 0.35 + 0.35 * tzone + 0.05 * fields.noise(p, 1) - 0.25 * pore
     out["specular"] = to_image(np.clip(spec, 0, 1), [0.35])
     if "detail_normal" in shape.textures:
         out["detail_normal"] = detail_normal_map(rng, 256)
-    out["_mask"] = mask
     return out
 
 
@@ -409,7 +413,8 @@ TEXTURE_TOML = {
     "detail_normal": (
         '[textures.detail_normal]\npath = "detail_normal.png"\ngreen = "opengl"\ntiling = 24.0\nstrength = 0.6\n'
     ),
-    "displacement": '[textures.displacement]\npath = "displacement.png"\nscale_mm = 2.0\nmidlevel = 0.5\n',
+    "displacement": f'[textures.displacement]\npath = "displacement.png"\nscale_mm = {DISPLACEMENT_SCALE_MM}\n'
+                    'midlevel = 0.5\n',
     "specular": '[textures.specular]\npath = "specular.png"\n',
 }
 
@@ -455,7 +460,7 @@ def write_obj(path: Path, positions_cm, faces, uv, normals) -> None:
         process=False,
     )
     text = trimesh.exchange.obj.export_obj(
-        mesh, include_normals=True, include_texture=True, write_texture=False, mtl_name=None, digits=6
+        mesh, include_normals=True, include_texture=True, write_texture=False, mtl_name=None, digits=5
     )
     if isinstance(text, tuple):  # (obj text, {mtl name: bytes}) when a material is present
         text = text[0]

@@ -23,7 +23,7 @@ Tables:
    (linearity); peak memory (process peak RSS after the default stack).
 
 The FIR levels cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
-skipped (printed as such). ``--quick`` runs 128 and 256 px in a few seconds.
+skipped (printed as such). ``--quick`` runs 64 and 128 px in a few seconds.
 Timings on the shared 2-core development machine are noisy and pessimistic.
 """
 
@@ -46,7 +46,7 @@ HEAD = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "lee_p
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048, 4096], help="image sizes N (N x N)")
-    parser.add_argument("--quick", action="store_true", help="sizes 128 and 256, few samples (smoke test)")
+    parser.add_argument("--quick", action="store_true", help="sizes 64 and 128, few samples (smoke test)")
     parser.add_argument("--texels-per-mm", type=float, default=10.0, help="uniform texel density (default 10)")
     parser.add_argument("--samples", type=int, default=64, help="brute-force sample texels per map (default 64)")
     parser.add_argument("--repeat", type=int, default=1, help="runs per timing; the best is reported")
@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
 
     from skinbake.diffusion.blur import METHODS, QUALITY_LEVELS, blur_mm, blur_stack
 
-    sizes = [128, 256] if args.quick else sorted(args.sizes)
+    sizes = [64, 128] if args.quick else sorted(args.sizes)
     samples = 8 if args.quick else args.samples
     tpm = args.texels_per_mm
     spacing = 1.0 / tpm

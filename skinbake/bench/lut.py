@@ -1,7 +1,7 @@
 """Pre-integrated LUTs: every quality level's time and error against a converged reference.
 
 For each LUT (curvature, shadow penumbra) and each quality level: wall time
-(best of ``--repeat`` runs) and the max and RMS error against a reference
+(best of ``--repeat`` round-robin runs) and the max and RMS error against a reference
 computed a different way (adaptive Gauss-Kronrod on the integral as written,
 :mod:`skinbake.lut.reference`) on ``--reference-rows`` evenly spaced rows
 (all columns; first and last rows included; 0 = every row). In the same run,
@@ -22,12 +22,13 @@ TARGET_ERROR = 1e-4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--quick", action="store_true", help="small sizes (a few seconds): 32x32, 4 reference rows")
+    p.add_argument("--quick", action="store_true", help="small sizes (a few seconds): 16x16, 3 reference rows")
     p.add_argument("--size", nargs=2, type=int, default=None, metavar=("W", "H"), help="LUT size (default 256 256)")
     p.add_argument("--profile", default="sum_of_gaussians", help="MODEL or MODEL:PRESET (default sum_of_gaussians)")
     p.add_argument("--kind", choices=("both", "curvature", "penumbra"), default="both")
     p.add_argument("--reference-rows", type=int, default=None, help="rows checked against the reference (default 32)")
-    p.add_argument("--repeat", type=int, default=None, help="timing runs per level, best is kept (default 5)")
+    p.add_argument("--repeat", type=int, default=None,
+                   help="timing runs per level, round-robin, best is kept (default 7)")
     p.add_argument("--plot", type=Path, default=Path("bench_lut.png"), help="plot file (default bench_lut.png)")
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")
 
@@ -68,10 +69,16 @@ def _bench_kind(kind: str, profile, size: tuple[int, int], ref_rows: int, repeat
         truth = ref.penumbra_reference(profile, u_ax, v_ax[rows], sharpening=10.0)
     t_ref = time.perf_counter() - t0
     out = []
+    # round-robin over the levels so that load from other processes hits them alike; best time kept
+    best = {name: np.inf for name in QUALITY_LEVELS}
+    luts = {}
+    for _ in range(repeat):
+        for name in QUALITY_LEVELS:
+            t, luts[name] = _best_time(lambda: fast(name), 1)
+            best[name] = min(best[name], t)
     for name in QUALITY_LEVELS:
-        t, lut = _best_time(lambda: fast(name), repeat)
-        err = np.abs(lut[rows] - truth)
-        out.append({"kind": kind, "method": name, "seconds": t, "max": float(err.max()),
+        err = np.abs(luts[name][rows] - truth)
+        out.append({"kind": kind, "method": name, "seconds": best[name], "max": float(err.max()),
                     "rms": float(np.sqrt(np.mean(err**2)))})
     for n in (200, 2000):
         t, lut = _best_time(lambda: naive(n), max(1, repeat // 2) if n == 200 else 1)
@@ -87,9 +94,9 @@ def run(args: argparse.Namespace) -> int:
     from skinbake.lut import DEFAULT_QUALITY, QUALITY_LEVELS
     from skinbake.profiles import make_profile, parse_profile_name
 
-    size = tuple(args.size) if args.size else ((32, 32) if args.quick else (256, 256))
-    ref_rows = args.reference_rows if args.reference_rows is not None else (4 if args.quick else 32)
-    repeat = args.repeat if args.repeat is not None else (1 if args.quick else 5)
+    size = tuple(args.size) if args.size else ((16, 16) if args.quick else (256, 256))
+    ref_rows = args.reference_rows if args.reference_rows is not None else (3 if args.quick else 32)
+    repeat = args.repeat if args.repeat is not None else (1 if args.quick else 7)
     profile = make_profile(parse_profile_name(args.profile))
     kinds = ("curvature", "penumbra") if args.kind == "both" else (args.kind,)
     print(f"skinbake bench lut: profile {args.profile}, size {size[0]}x{size[1]}, error on {ref_rows or 'all'} rows "

@@ -37,13 +37,17 @@ def _pair(size: int) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(base), np.ascontiguousarray(detail)
 
 
-def _best(fn, repeats: int) -> float:
+def _best(fn, repeats: int) -> tuple[float, float]:
+    """(best wall seconds, best CPU seconds summed over threads) over ``repeats`` calls."""
     best = np.inf
+    best_cpu = np.inf
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
-    return float(best)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return float(best), float(best_cpu)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,20 +67,21 @@ def run(args: argparse.Namespace) -> int:
     accuracy = {m.name: m.errors for m in compare_synthetic(128 if args.quick else 512).methods}
     print(f"detail normal blending, {size}x{size} pair ({mp:.1f} MP), numba threads {numba.get_num_threads()}, "
           f"best of {repeats}; numpy baseline on {np_size}x{np_size}")
-    print("timings on a shared machine are noisy and pessimistic")
-    print(f"{'method':<19} {'seconds':>8} {'ms/MP':>7} {'numpy ms/MP':>12} {'speed-up':>9} {'< 1 s':>6}"
+    print("wall timings on a shared machine are noisy and pessimistic; 'cpu s' is CPU time summed over")
+    print("threads (on 2 idle cores the wall time is about half of it)")
+    print(f"{'method':<19} {'seconds':>8} {'cpu s':>6} {'ms/MP':>7} {'numpy ms/MP':>12} {'speed-up':>9} {'< 1 s':>6}"
           f" {'mean err vs height':>19} {'mean err vs rotation':>21}")
     for name, method in BLEND_METHODS.items():
         blend_normals(base[:2, :2], detail[:2, :2], name)  # compile / load from cache
-        t = _best(lambda: blend_normals(base, detail, name), repeats)
-        t_np = _best(lambda: method.reference(nb, nd), repeats)
+        t, cpu = _best(lambda: blend_normals(base, detail, name), repeats)
+        t_np, _ = _best(lambda: method.reference(nb, nd), repeats)
         e = accuracy[name]
-        print(f"{name:<19} {t:>8.3f} {1000 * t / mp:>7.1f} {1000 * t_np / np_mp:>12.1f}"
+        print(f"{name:<19} {t:>8.3f} {cpu:>6.2f} {1000 * t / mp:>7.1f} {1000 * t_np / np_mp:>12.1f}"
               f" {(t_np / np_mp) / (t / mp):>8.1f}x {'yes' if t * (4096 * 4096 / 1e6) / mp < 1.0 else 'NO':>6}"
               f" {e['height']['mean_deg']:>17.3g} deg {e['rotation']['mean_deg']:>17.3g} deg")
     tile_detail(detail[:8, :8], 8.0, (16, 16))
     src = detail[: max(1, size // 8), : max(1, size // 8)]
-    t = _best(lambda: tile_detail(src, 8.0, (size, size)), repeats)
-    print(f"{'(tile_detail x8)':<19} {t:>8.3f} {1000 * t / mp:>7.1f}")
+    t, cpu = _best(lambda: tile_detail(src, 8.0, (size, size)), repeats)
+    print(f"{'(tile_detail x8)':<19} {t:>8.3f} {cpu:>6.2f} {1000 * t / mp:>7.1f}")
     print("'< 1 s' extrapolates the measured ms/MP to 4096x4096 when --size is smaller")
     return 0

@@ -28,7 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--profile", default="sum_of_gaussians", metavar="NAME",
                    help="MODEL or MODEL:PRESET; one of: " + ", ".join(profile_names()))
-    p.add_argument("--config", type=Path, default=None, help="take [profile] (and [lut]/[penumbra]) from this skinbake.toml")
+    p.add_argument("--config", type=Path, default=None,
+                   help="take [profile] (and [lut] / [penumbra]) from this skinbake.toml")
     p.add_argument("--kind", choices=("curvature", "penumbra"), default="curvature")
     p.add_argument("--size", nargs=2, type=int, metavar=("W", "H"), default=None, help="texels (default 256 256)")
     p.add_argument("--curvature-range", nargs=2, type=float, metavar=("LO", "HI"), default=None,
@@ -53,7 +54,8 @@ def _format_for(path: Path, fmt: str | None) -> str:
             return "png16"
         raise ParameterError(f"-o {path}: unknown extension {ext or '(none)'!r}; valid: .exr, .png")
     if (ext == ".exr") != fmt.startswith("exr"):
-        raise ParameterError(f"-o {path}: format {fmt} needs the extension {'.exr' if fmt.startswith('exr') else '.png'}")
+        want = ".exr" if fmt.startswith("exr") else ".png"
+        raise ParameterError(f"-o {path}: format {fmt} needs the extension {want}")
     return fmt
 
 
@@ -80,9 +82,9 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("--delta: the FaceWorks delta encoding applies to the curvature LUT only")
     size = tuple(args.size) if args.size else None
     if args.kind == "curvature":
-        upd = {k: v for k, v in {"size": size, "quality": args.quality,
-                                  "curvature_range_per_mm": tuple(args.curvature_range) if args.curvature_range else None
-                                  }.items() if v is not None}
+        krange = tuple(args.curvature_range) if args.curvature_range else None
+        upd = {k: v for k, v in {"size": size, "quality": args.quality, "curvature_range_per_mm": krange}.items()
+               if v is not None}
         s = _settings(LutSettings, lut_s, upd)
         lut = curvature_lut(profile, s.size, s.curvature_range_per_mm, quality=s.quality)
         data = lut_data(s, profile_cfg, profile.model)
@@ -92,9 +94,9 @@ def run(args: argparse.Namespace) -> int:
             data.update(encoding_formula="E = clamp(2 (D - sat(N.L)) + 0.5, 0, 1); D = sat(N.L) + (E - 0.5) / 2",
                         clipped_fraction=clipped)
     else:
+        wrange = tuple(args.width_range) if args.width_range else None
         upd = {k: v for k, v in {"size": size, "quality": args.quality, "sharpening": args.sharpening,
-                                  "width_range_mm": tuple(args.width_range) if args.width_range else None
-                                  }.items() if v is not None}
+                                  "width_range_mm": wrange}.items() if v is not None}
         s = _settings(PenumbraSettings, pen_s, upd)
         lut = penumbra_lut(profile, s.size, s.width_range_mm, v_axis=s.v_axis, sharpening=s.sharpening,
                            quality=s.quality)

@@ -35,6 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=int, default=512, help="height (and width) of each view in pixels")
     p.add_argument("--exposure", type=float, default=1.0)
     p.add_argument("--ambient", type=float, default=0.03, help="uniform ambient light (both views)")
+    p.add_argument("--no-difference", action="store_true", help="omit the third panel, 4 |skin - Lambert|")
 
 
 def _config_light(config_lights: list[dict], role: str) -> tuple[float, float, float] | None:
@@ -48,7 +49,8 @@ def _config_light(config_lights: list[dict], role: str) -> tuple[float, float, f
 def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, back_light=None,
                    light_intensity: float = 1.0, back_intensity: float = 1.5, camera=(0.0, 0.0, 1.0),
                    up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,
-                   ambient: float = 0.03, target=None, use_config_back_light: bool = True) -> list[str]:
+                   ambient: float = 0.03, target=None, use_config_back_light: bool = True,
+                   difference: bool = True) -> list[str]:
     """Render and write the side-by-side PNG; returns the notes (assets used or missing).
 
     Light directions not given come from the character's ``[[scene.lights]]`` (roles ``key``
@@ -72,7 +74,7 @@ def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, 
     cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom,
                      target_mm=None if target is None else tuple(target))
     render = render_preview(assets, lights, size=(size, size), camera=cam, ambient=ambient)
-    write_image(Path(output), compose_side_by_side(render, exposure=exposure), fmt="png8", encoding="srgb")
+    write_image(Path(output), compose_side_by_side(render, exposure=exposure, difference=difference), fmt="png8", encoding="srgb")
     return render.notes
 
 
@@ -84,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
                            light_intensity=args.light_intensity, back_intensity=args.back_intensity,
                            camera=args.camera, up=args.up, fov=args.fov, zoom=args.zoom,
                            exposure=args.exposure, ambient=args.ambient, target=args.target,
-                           use_config_back_light=not args.no_back_light)
+                           use_config_back_light=not args.no_back_light, difference=not args.no_difference)
     for n in notes:
         print(f"  {n}")
     print(f"wrote {output}")

@@ -28,29 +28,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--report", type=Path, default=None, metavar="REPORT_FILE",
                    help="write the report to this file instead of stdout")
     p.add_argument("-v", "--verbose", action="store_true", help="text format: list info findings too")
+    p.add_argument("--ignore", action="append", default=[], metavar="CODE[,CODE]",
+                   help="drop findings with these codes (repeatable), e.g. a known defect of a scanned asset")
     p.add_argument("--list-codes", action="store_true", help="print every finding code with its severity and exit")
 
 
 def run(args: argparse.Namespace) -> int:
-    from skinbake.errors import SkinbakeError
+    from skinbake.errors import SkinbakeError, check_choice
     from skinbake.io.atomic import write_text_atomic
     from skinbake.validate import validate_character
+    from skinbake.validate.codes import CODES
     from skinbake.validate.reporters import render
 
     if args.list_codes:
-        from skinbake.validate.codes import CODES
-
         for c in CODES.values():
             print(f"{c.code}  {c.severity.label:7s}  {c.title}")
         return 0
     if args.character is None:
         print("skinbake validate: error: the CHARACTER folder is required", file=sys.stderr)
         return 2
+    ignored = {c.strip() for item in args.ignore for c in item.split(",") if c.strip()}
     try:
+        for code in ignored:
+            check_choice("finding code", code, CODES)
         report = validate_character(args.character, args.output)
     except SkinbakeError as exc:
         print(f"skinbake: error: validation could not run: {exc}", file=sys.stderr)
         return 2
+    report.findings = [f for f in report.findings if f.code not in ignored]
     text = render(report, args.format, warnings_as_errors=args.warnings_as_errors, verbose=args.verbose)
     if args.report is not None:
         try:

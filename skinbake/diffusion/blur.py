@@ -65,6 +65,7 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
         from skinbake.diffusion import separable as sep
 
         coef = iir.coefficient_table(order)
+        mult = iir.section_multiplicity(order)
         table = dg.table()
         with np.errstate(divide="ignore"):
             lsig = np.log(sigma_mm)
@@ -80,7 +81,7 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
                 sig_t = sigma_mm / spacing[0, 0] if spacing[0, 0] > 0 else np.full_like(sigma_mm, np.inf)
                 if np.all(sig_t < SIGMA_SWITCH_TEXELS):
                     pass_mode = sep.MODE_FIR
-            driver(pass_mode, src, mask, lsp, vary, lsig, coef, float(truncate), table, dst)
+            driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
         return out
 
     return run

@@ -62,7 +62,6 @@ POLES_VYV: dict[int, np.ndarray] = {
 TABLE_SIGMA_LO = 1.0
 TABLE_SIGMA_HI = 65536.0
 TABLE_SIZE = 2048
-MAX_ORDER = 5
 
 
 def vyv_variance(q: np.ndarray, order: int = 3) -> np.ndarray:
@@ -74,61 +73,68 @@ def vyv_variance(q: np.ndarray, order: int = 3) -> np.ndarray:
     return np.real(np.sum(2.0 * d / (d - 1.0) ** 2, axis=1))
 
 
-def vyv_coefficients(sigma: np.ndarray, order: int = 3) -> np.ndarray:
-    """Filter rows for each sigma (texels, > 0): float64 (n, 1 + K + K*K).
+def vyv_poles(sigma: np.ndarray, order: int = 3) -> np.ndarray:
+    """(n, K) complex z-plane poles ``p_k = d_k^(-1/q)`` with ``q`` such that the variance is sigma^2.
 
-    Row layout: ``B, a1..aK`` of eq. (9) with
-    ``1 + a1 z^-1 + ... + aK z^-K = prod_k (1 - p_k z^-1)``, ``p_k = d_k^(-1/q)``
-    (z-plane poles, |p| < 1) and ``B = prod_k (1 - p_k)`` (unit gain at DC), ``q``
-    found by bisection on log q so that :func:`vyv_variance` equals sigma^2; then
-    the K x K right-boundary matrix ``M`` (row-major) with
-    ``(v[e+1], .., v[e+K]) = M (u[e], u[e-1], .., u[e-K+1])`` for a run ending at
-    ``e`` and zero input beyond it. ``M`` generalises Triggs and Sdika 2006 eq. (3)
-    to any order: beyond ``e`` the forward output is the homogeneous solution
-    ``u[e+j] = sum_k c_k p_k^j`` (``c = V^-1 u``, ``V[m, k] = p_k^-m``), and the
-    backward filter maps each decaying mode ``p_k^j`` to
-    ``B / prod_i (1 - p_i p_k) p_k^j``.
+    ``q`` is found by bisection on log q (:func:`vyv_variance` grows monotonically with q).
     """
     sigma = np.asarray(sigma, dtype=np.float64).reshape(-1)
-    poles = POLES_VYV[order]
-    kk = len(poles)
     target = sigma**2
     lo = np.full_like(sigma, -8.0)
     hi = np.full_like(sigma, 14.0)
-    for _ in range(80):  # variance grows monotonically with q
+    for _ in range(80):
         mid = 0.5 * (lo + hi)
         big = vyv_variance(np.exp(mid), order) > target
         hi = np.where(big, mid, hi)
         lo = np.where(big, lo, mid)
     q = np.exp(0.5 * (lo + hi))
-    out = np.zeros((len(sigma), 1 + kk + kk * kk), dtype=np.float64)
-    j = np.arange(kk)
-    for i in range(len(sigma)):
-        p = 1.0 / poles ** (1.0 / q[i])
-        poly = np.real(np.poly(p))  # [1, a1, .., aK]
-        b = np.real(np.prod(1.0 - p))
-        out[i, 0] = b
-        out[i, 1 : 1 + kk] = poly[1:]
-        vander = p[None, :] ** (-j[:, None])  # V[m, k] = p_k^-m
-        gamma = b / np.prod(1.0 - p[:, None] * p[None, :], axis=0)
-        prop = p[None, :] ** (j[:, None] + 1)  # P[j, k] = p_k^(j+1)
-        mat = prop @ np.diag(gamma) @ np.linalg.inv(vander)
-        out[i, 1 + kk :] = np.real(mat).reshape(-1)
-    return out
+    return 1.0 / POLES_VYV[order][None, :] ** (1.0 / q[:, None])
+
+
+def vyv_sections(sigma: np.ndarray, order: int = 3) -> np.ndarray:
+    """Parallel-form coefficients for each sigma (texels): float64 (n, S, 4) rows ``(Re p, Im p, Re r, Im r)``.
+
+    The causal filter of eq. (9a), ``B / prod_k (1 - p_k z^-1)`` with
+    ``B = prod_k (1 - p_k)`` (unit gain at DC), is expanded in partial fractions
+    ``sum_k r_k / (1 - p_k z^-1)``, ``r_k = B / prod_(j != k) (1 - p_j / p_k)``: K
+    first-order sections ``s_k[n] = r_k x[n] + p_k s_k[n-1]``, output
+    ``sum_k s_k[n]``. Complex-conjugate pairs give conjugate states, so one
+    section per pair is kept (its real part counted twice, see
+    :func:`section_multiplicity`); the S sections are the pairs (Im p > 0) then
+    the real poles. The parallel form is used because it stays bounded when
+    the coefficients change from texel to texel (a stretch map is piecewise
+    constant per triangle), which the direct form of eq. (9) does not.
+    """
+    p_all = vyv_poles(sigma, order)
+    out = []
+    for p in p_all:
+        b = np.prod(1.0 - p)
+        r = np.array([b / np.prod([1.0 - p[j] / p[k] for j in range(len(p)) if j != k]) for k in range(len(p))])
+        keep = [k for k in range(len(p)) if p[k].imag > 1e-12] + [k for k in range(len(p)) if abs(p[k].imag) <= 1e-12]
+        out.append([[p[k].real, p[k].imag if p[k].imag > 1e-12 else 0.0, r[k].real,
+                     r[k].imag if p[k].imag > 1e-12 else 0.0] for k in keep])
+    return np.asarray(out, dtype=np.float64)
+
+
+def section_multiplicity(order: int) -> np.ndarray:
+    """(S,) 2 for a section standing for a conjugate pair, 1 for a real pole."""
+    d = POLES_VYV[order]
+    pairs = int(np.sum(d.imag > 0))
+    return np.array([2.0] * pairs + [1.0] * (len(d) - 2 * pairs))
 
 
 _TABLES: dict[int, np.ndarray] = {}
 
 
 def coefficient_table(order: int = 3) -> np.ndarray:
-    """Rows of :func:`vyv_coefficients` at log-spaced sigmas, TABLE_SIGMA_LO..TABLE_SIGMA_HI."""
+    """(TABLE_SIZE, S, 4) :func:`vyv_sections` at log-spaced sigmas, TABLE_SIGMA_LO..TABLE_SIGMA_HI."""
     if order not in POLES_VYV:
         from skinbake.errors import ParameterError
 
         raise ParameterError(f"recursive Gaussian order must be one of 3, 4, 5; got {order!r}")
     if order not in _TABLES:
         sig = np.exp(np.linspace(np.log(TABLE_SIGMA_LO), np.log(TABLE_SIGMA_HI), TABLE_SIZE))
-        _TABLES[order] = vyv_coefficients(sig, order)
+        _TABLES[order] = np.ascontiguousarray(vyv_sections(sig, order))
     return _TABLES[order]
 
 
@@ -149,83 +155,76 @@ def _position(log_sigma: float):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _lerp(coef, i: int, f: float, q: int) -> float:
-    return (1.0 - f) * coef[i, q] + f * coef[i + 1, q]
+def _lerp(coef, i: int, f: float, sec: int, q: int) -> float:
+    return (1.0 - f) * coef[i, sec, q] + f * coef[i + 1, sec, q]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _step3(src, srow: int, dst, n: int, st, cf, i: int) -> None:
-    """One step of eq. (9a)/(9b), order 3, for every lane of a row (ring buffer slot i % 3).
+def _sections_step(src, srow: int, dst, n: int, sr, si, cf, mult, scale, scaled: bool) -> None:
+    """All sections, all lanes of one row: ``s = r x + p s`` (complex), ``dst = sum_k mult_k Re s_k``.
 
-    Reads ``src[srow]``, writes ``dst[n]`` and the newest state.
+    sr, si : (S, J) float64 states (real, imaginary); cf : (S, 4, J) lane coefficients.
     """
-    s1 = st[(i + 2) % 3]
-    s2 = st[(i + 1) % 3]
-    s3 = st[i % 3]
-    for j in range(dst.shape[1]):
-        y = cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
-        s3[j] = y
-        dst[n, j] = y
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _step5(src, srow: int, dst, n: int, st, cf, i: int) -> None:
-    """One step of eq. (9a)/(9b), order 5 (ring buffer slot i % 5)."""
-    s1 = st[(i + 4) % 5]
-    s2 = st[(i + 3) % 5]
-    s3 = st[(i + 2) % 5]
-    s4 = st[(i + 1) % 5]
-    s5 = st[i % 5]
-    for j in range(dst.shape[1]):
-        y = (cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
-             - cf[4, j] * s4[j] - cf[5, j] * s5[j])
-        s5[j] = y
-        dst[n, j] = y
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _step(kk: int, src, srow: int, dst, n: int, st, cf, i: int) -> None:
-    if kk == 3:
-        _step3(src, srow, dst, n, st, cf, i)
+    jj = dst.shape[1]
+    nsec = sr.shape[0]
+    acc = np.zeros(jj, dtype=np.float64)
+    for k in range(nsec):
+        mk = mult[k]
+        for j in range(jj):
+            xv = src[srow, j]
+            pr = cf[k, 0, j]
+            pi = cf[k, 1, j]
+            a = sr[k, j]
+            b = si[k, j]
+            re = cf[k, 2, j] * xv + pr * a - pi * b
+            im = cf[k, 3, j] * xv + pr * b + pi * a
+            sr[k, j] = re
+            si[k, j] = im
+            acc[j] += mk * re
+    if scaled:
+        for j in range(jj):
+            dst[n, j] = acc[j] * scale[j]
     else:
-        _step5(src, srow, dst, n, st, cf, i)
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _step3_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
-    """:func:`_step3` writing ``y * scale[j]`` (the normalisation) while the state keeps ``y``."""
-    s1 = st[(i + 2) % 3]
-    s2 = st[(i + 1) % 3]
-    s3 = st[i % 3]
-    for j in range(dst.shape[1]):
-        y = cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
-        s3[j] = y
-        dst[n, j] = y * scale[j]
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _step5_scaled(src, srow: int, dst, n: int, st, cf, i: int, scale) -> None:
-    """:func:`_step5` writing ``y * scale[j]``."""
-    s1 = st[(i + 4) % 5]
-    s2 = st[(i + 3) % 5]
-    s3 = st[(i + 2) % 5]
-    s4 = st[(i + 1) % 5]
-    s5 = st[i % 5]
-    for j in range(dst.shape[1]):
-        y = (cf[0, j] * src[srow, j] - cf[1, j] * s1[j] - cf[2, j] * s2[j] - cf[3, j] * s3[j]
-             - cf[4, j] * s4[j] - cf[5, j] * s5[j])
-        s5[j] = y
-        dst[n, j] = y * scale[j]
+        for j in range(jj):
+            dst[n, j] = acc[j]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out) -> None:
+def _run_end_state(sr, si, cf, j: int, wr, wi) -> None:
+    """Backward start ``w_k[e+1] = r_k sum_m s_m[e] p_m / (1 - p_k p_m)`` over all K poles (zero input beyond e).
+
+    The sum runs over every pole, conjugates included (each kept section stands
+    for itself and, when complex, its conjugate). Derivation: beyond the run end
+    the forward output is ``u[e+j] = sum_m s_m[e] p_m^j``, and a backward section
+    ``w_k[n] = r_k u[n] + p_k w_k[n+1]`` started from zero far away has
+    ``w_k[e+1] = sum_(j>=1) r_k p_k^(j-1) u[e+j]``; this is the generalisation of
+    Triggs and Sdika 2006 eq. (3) to the parallel form.
+    """
+    nsec = sr.shape[0]
+    for k in range(nsec):
+        pk = complex(cf[k, 0, j], cf[k, 1, j])
+        rk = complex(cf[k, 2, j], cf[k, 3, j])
+        tot = 0j
+        for m in range(nsec):
+            pm = complex(cf[m, 0, j], cf[m, 1, j])
+            sm = complex(sr[m, j], si[m, j])
+            tot += sm * pm / (1.0 - pk * pm)
+            if cf[m, 1, j] != 0.0:
+                tot += (sm * pm).conjugate() / (1.0 - pk * pm.conjugate())
+        w = rk * tot
+        wr[k] = w.real
+        wi[k] = w.imag
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table, out) -> None:
     """One 1D recursive pass along axis 0 of a block (layout as :func:`fir_truncated.fir_block`).
 
     x : (N, J) float32; m : (N, L) bool; full : the whole block is inside the
     mask; lsp : (N, L) log(mm per texel) (``[0, 0]`` only when ``vary == 0``);
-    lsig : (C,) log(sigma_mm); coef : :func:`coefficient_table` of order 3 or 5;
-    table : discrete Gaussian table; out : (N, J) float32, not aliasing ``x``.
+    lsig : (C,) log(sigma_mm); coef : :func:`coefficient_table`; mult :
+    :func:`section_multiplicity`; table : discrete Gaussian table; out : (N, J)
+    float32, not aliasing ``x``.
 
     Lanes: numerators ``j = l C + c``; denominators (the same recursion on the
     run's indicator) one per line, or one per channel when the channels'
@@ -233,8 +232,7 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out)
     """
     nn, jj = x.shape
     ll = jj // cc
-    ncoef = coef.shape[1]
-    kk = 3 if ncoef == 13 else 5
+    nsec = coef.shape[1]
     log_cap = np.log(2.0 * nn + 1.0)
     log_switch = np.log(SIGMA_SWITCH_TEXELS)
     same = True
@@ -245,16 +243,18 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out)
     one_line = full and not vary  # every line has the same denominator
     nlines_d = 1 if one_line else ll
     jd = nlines_d * cd
-    cf = np.empty((kk + 1, jj), dtype=np.float64)
-    cfd = np.empty((kk + 1, jd), dtype=np.float64)
-    st = np.zeros((kk, jj), dtype=np.float64)
-    sd = np.zeros((kk, jd), dtype=np.float64)
+    cf = np.empty((nsec, 4, jj), dtype=np.float64)
+    cfd = np.empty((nsec, 4, jd), dtype=np.float64)
+    sr = np.zeros((nsec, jj), dtype=np.float64)
+    si = np.zeros((nsec, jj), dtype=np.float64)
+    dr = np.zeros((nsec, jd), dtype=np.float64)
+    di = np.zeros((nsec, jd), dtype=np.float64)
     ones = np.ones((1, jd), dtype=np.float32)
     den = np.empty((nn, jd), dtype=np.float32)
     dinv = np.empty(jd, dtype=np.float64)
     scale = np.empty(jj, dtype=np.float64)
-    mat = np.empty((cc, kk * kk), dtype=np.float64)  # right-boundary matrix per channel
-    lsc = np.empty(cc, dtype=np.float64)  # log local sigma per channel (uniform case)
+    wr = np.empty(nsec, dtype=np.float64)
+    wi = np.empty(nsec, dtype=np.float64)
     wk = np.zeros((cc, TABLE_RADIUS + 2), dtype=np.float64)
     rk = np.zeros(cc, dtype=np.int64)
     small = np.zeros(cc, dtype=np.bool_)
@@ -262,98 +262,88 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out)
     if not vary:
         for c in range(cc):
             e = min(lsig[c] - lsp[0, 0], log_cap)
-            lsc[c] = e
             if not e >= log_switch:  # small sigma (or none): exact discrete Gaussian FIR
                 small[c] = True
                 sg = np.exp(e) if e == e else 0.0
                 rk[c] = half_kernel(sg * sg, 4.0, table, wk[c])
             i0, f0 = _position(e)
-            for q in range(kk + 1):
-                v = _lerp(coef, i0, f0, q)
-                for l in range(ll):
-                    cf[q, l * cc + c] = v
-                if c < cd:
-                    for l in range(nlines_d):
-                        cfd[q, l * cd + c] = v
-            for q in range(kk * kk):
-                mat[c, q] = _lerp(coef, i0, f0, 1 + kk + q)
+            for k in range(nsec):
+                for q in range(4):
+                    v = _lerp(coef, i0, f0, k, q)
+                    for l in range(ll):
+                        cf[k, q, l * cc + c] = v
+                    if c < cd:
+                        for l in range(nlines_d):
+                            cfd[k, q, l * cd + c] = v
     # per-texel fix-ups: small-sigma FIR texels (anywhere when the stretch varies)
     fixups = vary != 0 or small.any()
+    # run ends per line, so the forward sweep can keep each run's backward start
+    cnt = np.zeros(ll, dtype=np.int64)
+    maxr = 1
+    if not full:
+        for l in range(ll):
+            k = 0
+            for n in range(nn):
+                if m[n, l] and (n == nn - 1 or not m[n + 1, l]):
+                    k += 1
+            maxr = max(maxr, k)
+    tails = np.empty((maxr, nsec, 2, jj), dtype=np.float64)
+    tails_d = np.empty((maxr, nsec, 2, jd), dtype=np.float64)
     for sweep in range(2):
         backward = sweep == 1
-        st[:, :] = 0.0
-        sd[:, :] = 0.0
+        sr[:, :] = 0.0
+        si[:, :] = 0.0
+        dr[:, :] = 0.0
+        di[:, :] = 0.0
         for i in range(nn):
             n = nn - 1 - i if backward else i
             if vary:
-                # eq. (9) coefficients at the local sigma_mm / spacing of each line
+                # sections at the local sigma_mm / spacing of each line
                 for l in range(ll):
                     for c in range(cd):
-                        e = min(lsig[c] - lsp[n, l], log_cap)
-                        i0, f0 = _position(e)
-                        for q in range(kk + 1):
-                            v = _lerp(coef, i0, f0, q)
-                            cfd[q, l * cd + c] = v
-                            if same:
-                                for c2 in range(cc):
-                                    cf[q, l * cc + c2] = v
-                            else:
-                                cf[q, l * cc + c] = v
+                        i0, f0 = _position(min(lsig[c] - lsp[n, l], log_cap))
+                        for k in range(nsec):
+                            for q in range(4):
+                                v = _lerp(coef, i0, f0, k, q)
+                                cfd[k, q, l * cd + c] = v
+                                if same:
+                                    for c2 in range(cc):
+                                        cf[k, q, l * cc + c2] = v
+                                else:
+                                    cf[k, q, l * cc + c] = v
             # Does this row need per-line work (texels outside the mask, run ends)?
-            clean = True
-            if not full:
+            clean = n < nn - 1
+            if clean and not full:
                 for l in range(ll):
-                    if not m[n, l]:
+                    if not (m[n, l] and m[n + 1, l]):
                         clean = False
                         break
-            if backward and clean:
-                if n == nn - 1:
-                    clean = False
-                elif not full:
-                    for l in range(ll):
-                        if not m[n + 1, l]:
-                            clean = False
-                            break
             if not clean:
-                # Lanes outside the mask restart from zero; at a run end e the
-                # backward history is the exact zero-extension state
-                # (v[e+1], .., v[e+K]) = M (u[e], .., u[e-K+1]) (Triggs and Sdika 2006).
                 for l in range(ll):
                     if not (full or m[n, l]):
-                        for q in range(kk):
+                        # lanes outside the mask restart from zero (zero extension)
+                        for k in range(nsec):
                             for c in range(cc):
-                                st[q, l * cc + c] = 0.0
-                            for c in range(cd):
-                                sd[q, l * cd + c] = 0.0
+                                sr[k, l * cc + c] = 0.0
+                                si[k, l * cc + c] = 0.0
+                            if not one_line:
+                                for c in range(cd):
+                                    dr[k, l * cd + c] = 0.0
+                                    di[k, l * cd + c] = 0.0
                         continue
-                    if not (backward and (n == nn - 1 or not m[n + 1, l])):
-                        continue
-                    for lane in range(cc + cd):
-                        isd = lane >= cc
-                        if isd and one_line and l > 0:
-                            continue
-                        c = lane - cc if isd else lane
-                        j = l * cd + c if isd else l * cc + c
-                        ch = c if (isd and not same) or not isd else 0
-                        if vary:
-                            i0, f0 = _position(min(lsig[ch] - lsp[n, l], log_cap))
-                        for r in range(kk):
-                            acc = 0.0
-                            ok = True
-                            for q in range(kk):
-                                p = n - q
-                                ok = ok and p >= 0 and (full or m[p, l])
-                                if ok:
-                                    mq = _lerp(coef, i0, f0, 1 + kk + r * kk + q) if vary else mat[ch, r * kk + q]
-                                    acc += mq * (den[p, j] if isd else out[p, j])
-                            # v[n + 1 + r] is the history read as k = r + 1 at this step
-                            slot = (i + kk - 1 - r) % kk
-                            if isd:
-                                sd[slot, j] = acc
-                            else:
-                                st[slot, j] = acc
+                    if backward and (n == nn - 1 or not m[n + 1, l]):
+                        # run end: the backward start saved by the forward sweep
+                        cnt[l] -= 1
+                        for k in range(nsec):
+                            for c in range(cc):
+                                sr[k, l * cc + c] = tails[cnt[l], k, 0, l * cc + c]
+                                si[k, l * cc + c] = tails[cnt[l], k, 1, l * cc + c]
+                            if not (one_line and l > 0):
+                                for c in range(cd):
+                                    dr[k, l * cd + c] = tails_d[cnt[l], k, 0, l * cd + c]
+                                    di[k, l * cd + c] = tails_d[cnt[l], k, 1, l * cd + c]
             if backward:
-                _step(kk, den, n, den, n, sd, cfd, i)
+                _sections_step(den, n, den, n, dr, di, cfd, mult, scale, False)
                 # normalised convolution: numerator * (1 / denominator), fused in the step
                 for j in range(jd):
                     d = den[n, j]
@@ -369,24 +359,42 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, table, out)
                         base = 0 if one_line else l * cc
                         for c in range(cc):
                             scale[l * cc + c] = dinv[base + c]
-                if kk == 3:
-                    _step3_scaled(out, n, out, n, st, cf, i, scale)
-                else:
-                    _step5_scaled(out, n, out, n, st, cf, i, scale)
+                _sections_step(out, n, out, n, sr, si, cf, mult, scale, True)
             else:
-                _step(kk, x, n, out, n, st, cf, i)
-                _step(kk, ones, 0, den, n, sd, cfd, i)
+                _sections_step(x, n, out, n, sr, si, cf, mult, scale, False)
+                _sections_step(ones, 0, den, n, dr, di, cfd, mult, scale, False)
+                if not clean:
+                    # run ends: keep the exact zero-extension start of the backward pass
+                    for l in range(ll):
+                        if not ((full or m[n, l]) and (n == nn - 1 or not m[n + 1, l])):
+                            continue
+                        for c in range(cc):
+                            _run_end_state(sr, si, cf, l * cc + c, wr, wi)
+                            for k in range(nsec):
+                                tails[cnt[l], k, 0, l * cc + c] = wr[k]
+                                tails[cnt[l], k, 1, l * cc + c] = wi[k]
+                        if not (one_line and l > 0):
+                            for c in range(cd):
+                                _run_end_state(dr, di, cfd, l * cd + c, wr, wi)
+                                for k in range(nsec):
+                                    tails_d[cnt[l], k, 0, l * cd + c] = wr[k]
+                                    tails_d[cnt[l], k, 1, l * cd + c] = wi[k]
+                        cnt[l] += 1
             if clean and not fixups:
                 continue
             for l in range(ll):
                 if not (full or m[n, l]):
                     for c in range(cc):
                         out[n, l * cc + c] = x[n, l * cc + c] if backward else 0.0
-                        st[i % kk, l * cc + c] = 0.0
-                    for c in range(cd):
-                        if not one_line:
+                        for k in range(nsec):
+                            sr[k, l * cc + c] = 0.0
+                            si[k, l * cc + c] = 0.0
+                    if not one_line:
+                        for c in range(cd):
                             den[n, l * cd + c] = 0.0
-                            sd[i % kk, l * cd + c] = 0.0
+                            for k in range(nsec):
+                                dr[k, l * cd + c] = 0.0
+                                di[k, l * cd + c] = 0.0
                     continue
                 if not backward:
                     continue

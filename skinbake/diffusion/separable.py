@@ -10,7 +10,8 @@ channels), so their inner loops run over contiguous memory:
 - rows: a block of ``ROW_BLOCK`` image rows is transposed into a buffer that
   stays in cache, filtered, and transposed back.
 
-Blocks are processed in parallel (numba ``prange``). A block wholly inside the
+Blocks are processed in parallel (numba ``prange``) for images of at least
+:data:`PARALLEL_MIN_TEXELS` texels. A block wholly inside the
 mask takes the kernels' fast path (no per-texel mask work).
 """
 
@@ -25,12 +26,15 @@ from skinbake.diffusion.iir_young_van_vliet import iir_block
 ROW_BLOCK = 16
 COL_BLOCK = 64
 
+#: Images smaller than this run on one thread (a parallel launch costs more than it saves).
+PARALLEL_MIN_TEXELS = 512 * 512
+
 MODE_IIR = 0
 MODE_FIR = 1
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, truncate: float, table, out) -> None:
+def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, mult, truncate: float, table, out) -> None:
     full = True
     nn, ll = m.shape
     for n in range(nn):
@@ -41,64 +45,94 @@ def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, truncate: float
         if not full:
             break
     if mode == MODE_IIR:
-        iir_block(x, m, cc, full, vary, lsp, lsig, coef, table, out)
+        iir_block(x, m, cc, full, vary, lsp, lsig, coef, mult, table, out)
     else:
         fir_block(x, m, cc, full, vary, lsp, lsig, truncate, table, out)
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rows_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, truncate: float, table, dst) -> None:
+    """Row block ``b``: transpose ROW_BLOCK rows into a contiguous buffer, filter, transpose back."""
+    hh, ww, cc = src.shape
+    y0 = b * ROW_BLOCK
+    y1 = min(hh, y0 + ROW_BLOCK)
+    ll = y1 - y0
+    xb = np.empty((ww, ll * cc), dtype=np.float32)
+    ob = np.empty((ww, ll * cc), dtype=np.float32)
+    mb = np.empty((ww, ll), dtype=np.bool_)
+    lb = np.empty((ww if vary else 1, ll if vary else 1), dtype=np.float32)
+    for r in range(ll):
+        for xx in range(ww):
+            mb[xx, r] = mask[y0 + r, xx]
+            for c in range(cc):
+                xb[xx, r * cc + c] = src[y0 + r, xx, c]
+    if vary:
+        for r in range(ll):
+            for xx in range(ww):
+                lb[xx, r] = lsp[y0 + r, xx]
+    else:
+        lb[0, 0] = lsp[0, 0]
+    _block(mode, xb, mb, cc, vary, lb, lsig, coef, mult, truncate, table, ob)
+    for r in range(ll):
+        for xx in range(ww):
+            for c in range(cc):
+                dst[y0 + r, xx, c] = ob[xx, r * cc + c]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cols_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, truncate: float, table, dst) -> None:
+    """Column block ``b``: copied to contiguous buffers (the kernels vectorise only on contiguous rows)."""
+    hh, ww, cc = src.shape
+    x0 = b * COL_BLOCK
+    x1 = min(ww, x0 + COL_BLOCK)
+    ll = x1 - x0
+    xb = np.empty((hh, ll * cc), dtype=np.float32)
+    ob = np.empty((hh, ll * cc), dtype=np.float32)
+    mb = np.empty((hh, ll), dtype=np.bool_)
+    for y in range(hh):
+        for l in range(ll):
+            mb[y, l] = mask[y, x0 + l]
+            for c in range(cc):
+                xb[y, l * cc + c] = src[y, x0 + l, c]
+    lb = np.ascontiguousarray(lsp[:, x0:x1]) if vary else lsp[0:1, 0:1].copy()
+    _block(mode, xb, mb, cc, vary, lb, lsig, coef, mult, truncate, table, ob)
+    for y in range(hh):
+        for l in range(ll):
+            for c in range(cc):
+                dst[y, x0 + l, c] = ob[y, l * cc + c]
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def pass_rows(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
+def _rows_parallel(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst) -> None:
+    for b in numba.prange((src.shape[0] + ROW_BLOCK - 1) // ROW_BLOCK):
+        _rows_block(b, mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rows_serial(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst) -> None:
+    for b in range((src.shape[0] + ROW_BLOCK - 1) // ROW_BLOCK):
+        _rows_block(b, mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _cols_parallel(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst) -> None:
+    for b in numba.prange((src.shape[1] + COL_BLOCK - 1) // COL_BLOCK):
+        _cols_block(b, mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _cols_serial(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst) -> None:
+    for b in range((src.shape[1] + COL_BLOCK - 1) // COL_BLOCK):
+        _cols_block(b, mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)
+
+
+def pass_rows(mode: int, src, mask, lsp, vary: int, lsig, coef, mult, truncate: float, table, dst) -> None:
     """Filter along axis 1 of ``src (H, W, C)`` into ``dst``; ``lsp`` (H, W) or (1, 1) log mm/texel."""
-    hh, ww, cc = src.shape
-    nblocks = (hh + ROW_BLOCK - 1) // ROW_BLOCK
-    for b in numba.prange(nblocks):
-        y0 = b * ROW_BLOCK
-        y1 = min(hh, y0 + ROW_BLOCK)
-        ll = y1 - y0
-        xb = np.empty((ww, ll * cc), dtype=np.float32)
-        ob = np.empty((ww, ll * cc), dtype=np.float32)
-        mb = np.empty((ww, ll), dtype=np.bool_)
-        lb = np.empty((ww if vary else 1, ll if vary else 1), dtype=np.float32)
-        for r in range(ll):
-            for xx in range(ww):
-                mb[xx, r] = mask[y0 + r, xx]
-                for c in range(cc):
-                    xb[xx, r * cc + c] = src[y0 + r, xx, c]
-        if vary:
-            for r in range(ll):
-                for xx in range(ww):
-                    lb[xx, r] = lsp[y0 + r, xx]
-        else:
-            lb[0, 0] = lsp[0, 0]
-        _block(mode, xb, mb, cc, vary, lb, lsig, coef, truncate, table, ob)
-        for r in range(ll):
-            for xx in range(ww):
-                for c in range(cc):
-                    dst[y0 + r, xx, c] = ob[xx, r * cc + c]
+    run = _rows_parallel if src.shape[0] * src.shape[1] >= PARALLEL_MIN_TEXELS else _rows_serial
+    run(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def pass_cols(mode: int, src, mask, lsp, vary: int, lsig, coef, truncate: float, table, dst) -> None:
-    """Filter along axis 0 of ``src (H, W, C)`` into ``dst`` (column blocks copied to contiguous buffers)."""
-    hh, ww, cc = src.shape
-    s2 = src.reshape(hh, ww * cc)
-    d2 = dst.reshape(hh, ww * cc)
-    nblocks = (ww + COL_BLOCK - 1) // COL_BLOCK
-    for b in numba.prange(nblocks):
-        x0 = b * COL_BLOCK
-        x1 = min(ww, x0 + COL_BLOCK)
-        ll = x1 - x0
-        # contiguous copies: the kernels vectorise only on contiguous rows
-        xb = np.empty((hh, ll * cc), dtype=np.float32)
-        ob = np.empty((hh, ll * cc), dtype=np.float32)
-        mb = np.empty((hh, ll), dtype=np.bool_)
-        for y in range(hh):
-            for j in range(ll * cc):
-                xb[y, j] = s2[y, x0 * cc + j]
-            for l in range(ll):
-                mb[y, l] = mask[y, x0 + l]
-        lb = np.ascontiguousarray(lsp[:, x0:x1]) if vary else lsp[0:1, 0:1].copy()
-        _block(mode, xb, mb, cc, vary, lb, lsig, coef, truncate, table, ob)
-        for y in range(hh):
-            for j in range(ll * cc):
-                d2[y, x0 * cc + j] = ob[y, j]
+def pass_cols(mode: int, src, mask, lsp, vary: int, lsig, coef, mult, truncate: float, table, dst) -> None:
+    """Filter along axis 0 of ``src (H, W, C)`` into ``dst``."""
+    run = _cols_parallel if src.shape[0] * src.shape[1] >= PARALLEL_MIN_TEXELS else _cols_serial
+    run(mode, src, mask, lsp, vary, lsig, coef, mult, truncate, table, dst)

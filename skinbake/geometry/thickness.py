@@ -123,6 +123,34 @@ class RayScene:
         return np.minimum(np.asarray(t, dtype=np.float64), np.asarray(max_mm, dtype=np.float64))
 
 
+def inward_rays(
+    points_mm: np.ndarray,
+    unit_normals: np.ndarray,
+    pattern: np.ndarray,
+    rng: np.random.Generator,
+    offset_mm: float,
+    max_distance_mm: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The rays of :func:`local_thickness_mm` for N points: ``pattern`` (R, 3) around +z
+    rotated about each normal by a random angle and mapped onto the hemisphere around ``-n``.
+
+    Returns origins (N R, 3) (``offset_mm`` below the surface), unit directions
+    (N R, 3), per-ray length ``(D - offset) / cos(theta)`` (N R,) so that
+    every ray reaches the depth D, and ``cos(theta)`` of the pattern (R,).
+    """
+    cos_theta = pattern[:, 2]
+    t, b = orthonormal_basis(-unit_normals)  # frame around the inward normal
+    angle = rng.uniform(0.0, 2.0 * np.pi, len(unit_normals))
+    ca, sa = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    px = ca * pattern[None, :, 0] - sa * pattern[None, :, 1]
+    py = sa * pattern[None, :, 0] + ca * pattern[None, :, 1]
+    dirs = (px[..., None] * t[:, None, :] + py[..., None] * b[:, None, :]
+            - cos_theta[None, :, None] * unit_normals[:, None, :])
+    origins = np.broadcast_to((points_mm - offset_mm * unit_normals)[:, None, :], dirs.shape)
+    t_max = np.broadcast_to(max(max_distance_mm - offset_mm, 0.0) / cos_theta, dirs.shape[:2])
+    return origins.reshape(-1, 3), dirs.reshape(-1, 3), t_max.reshape(-1), cos_theta
+
+
 def local_thickness_mm(
     positions_mm: np.ndarray,
     faces: np.ndarray,
@@ -170,27 +198,16 @@ def local_thickness_mm(
     idx = np.flatnonzero(good)
     n = nrm[idx] / length[idx, None]
     pattern = cosine_hemisphere(int(rays))  # (R, 3) around +z
-    cos_theta = pattern[:, 2]
     rng = np.random.default_rng(seed)
     per_chunk = max(1, CHUNK_RAYS // int(rays))
     for start in range(0, len(idx), per_chunk):
         sl = slice(start, start + per_chunk)
-        nc = n[sl]
-        t, b = orthonormal_basis(-nc)  # frame around the inward normal
-        angle = rng.uniform(0.0, 2.0 * np.pi, len(nc))
-        ca, sa = np.cos(angle)[:, None], np.sin(angle)[:, None]
-        # rotate the pattern about the normal by `angle`, then map to (t, b, -n)
-        px = ca * pattern[None, :, 0] - sa * pattern[None, :, 1]
-        py = sa * pattern[None, :, 0] + ca * pattern[None, :, 1]
-        dirs = px[..., None] * t[:, None, :] + py[..., None] * b[:, None, :] - cos_theta[None, :, None] * nc[:, None, :]
-        origins = np.broadcast_to((pts[idx[sl]] - offset * nc)[:, None, :], dirs.shape)
-        # each ray may travel until its exit depth reaches D: t_max = (D - offset) / cos(theta)
-        t_max = np.broadcast_to(np.maximum(max_distance_mm - offset, 0.0) / cos_theta, dirs.shape[:2])
-        hit = scene.first_hit_mm(origins.reshape(-1, 3), dirs.reshape(-1, 3), t_max.reshape(-1))
-        depth = hit.reshape(len(nc), -1) * cos_theta[None, :] + offset  # exit depth below the tangent plane
+        origins, dirs, t_max, cos_theta = inward_rays(pts[idx[sl]], n[sl], pattern, rng, offset, max_distance_mm)
+        hit = scene.first_hit_mm(origins, dirs, t_max)
+        depth = hit.reshape(-1, len(pattern)) * cos_theta[None, :] + offset  # exit depth below the tangent plane
         out[idx[sl]] = np.minimum(depth, max_distance_mm).mean(axis=1)
         if progress is not None:
-            progress(len(nc))
+            progress(len(origins) // len(pattern))
     return np.where(np.isfinite(out), np.clip(out, 0.0, max_distance_mm), max_distance_mm)
 
 

@@ -79,6 +79,7 @@ def cumulative_integrals(
     level: QuadratureLevel,
     *,
     support: np.ndarray | None = None,
+    columns: int | None = None,
 ) -> np.ndarray:
     """Integrals from each row's smallest breakpoint to every breakpoint.
 
@@ -87,7 +88,8 @@ def cumulative_integrals(
         smooth between breakpoints.
     support : optional (H,): the integrand of row h is 0 (negligible) beyond
         ``support[h]``; panels starting there are not evaluated.
-    Returns ``(H, B, F)``: ``out[h, b] = int_{min(breaks[h])}^{breaks[h, b]} f dx``.
+    columns : return only the first ``columns`` breakpoints (default: all).
+    Returns ``(H, B', F)``: ``out[h, b] = int_{min(breaks[h])}^{breaks[h, b]} f dx``.
     """
     h, nb = breaks.shape
     order = np.argsort(breaks, axis=1, kind="stable")
@@ -107,6 +109,7 @@ def cumulative_integrals(
     panel[rows, cols] = sums
     cum_sorted = np.zeros((h, nb, nf))
     np.cumsum(panel, axis=1, out=cum_sorted[:, 1:])
-    out = np.empty_like(cum_sorted)
-    np.put_along_axis(out, order[..., None], cum_sorted, axis=1)
-    return out
+    position = np.empty_like(order)                                  # where each breakpoint went
+    np.put_along_axis(position, order, np.broadcast_to(np.arange(nb), order.shape), axis=1)
+    keep = position[:, : (nb if columns is None else columns)]
+    return np.take_along_axis(cum_sorted, keep[..., None], axis=1)

@@ -1,8 +1,8 @@
 """Pre-integrated skin: the curvature LUT (Penner and Borshukov 2011).
 
 Penner, E. and Borshukov, G., "Pre-Integrated Skin Shading", GPU Pro 2,
-2011, section 1.3 (the ring integral over a sphere of radius r, eq. in
-section 1.3.1) and appendix A (the LUT generator).
+2011: the ring integral over a sphere of radius r (the chapter's
+pre-integration of scattering) and its LUT generator (the appendix).
 
 The ring integral, with ``theta = acos(N.L)`` and the distance measured
 along the chord, ``d(x) = 2 r sin(x/2)``::
@@ -38,10 +38,12 @@ of the cumulative integrals ``C(a) = int_0^a cos(x) w dx`` and
 
     N.L >= 0:  N = cos(theta) [C(pi - phi) + C(phi)]          + sin(theta) [S(pi - phi) - S(phi)]
     N.L <  0:  N = cos(theta) [2 C(pi) - C(phi) - C(pi - phi)] + sin(theta) [S(pi - phi) - S(phi)]
-    D = (N + delta sat(N.L)) / (2 int_0^pi w dx + delta)
+    D = (N + kappa delta sat(N.L)) / (2 int_0^pi w dx + kappa delta)
 
-(``delta``: the zero-width part of the profile), computed for all texels of
-a row from one set of cumulative integrals (:mod:`._quadrature`).
+(``delta``: the zero-width part of the profile; the common factor ``r`` of
+``r dx`` is divided out, so the delta enters as ``kappa delta``), computed
+for all texels of a row from one set of cumulative integrals
+(:mod:`._quadrature`).
 """
 
 from __future__ import annotations
@@ -123,35 +125,33 @@ def preintegrate_ring(
     rows = max(1, _CHUNK_ELEMENTS // (9 * (nb - 1) * level.order))
     for start in range(0, curved.size, rows):
         idx = curved[start:start + rows]
-        k = kappa[idx][:, None]                                      # (h, 1)
+        kr = kappa[idx]                                                  # (h,)
         breaks = np.concatenate([
             np.zeros((idx.size, 1)), np.full((idx.size, 1), np.pi),
             np.broadcast_to(phi, (idx.size, w)), np.broadcast_to(np.pi - phi, (idx.size, w)),
-            _chord_angle(k * s_breaks[None, :]), np.broadcast_to(uniform, (idx.size, uniform.size)),
+            _chord_angle(kr[:, None] * s_breaks[None, :]), np.broadcast_to(uniform, (idx.size, uniform.size)),
         ], axis=1)
 
-        kr = kappa[idx]
-
         def integrand(x: np.ndarray, row: np.ndarray, kr: np.ndarray = kr) -> np.ndarray:
-            k_node = kr[row][:, None]
             f = np.empty(x.shape + (9,))
             p = f[:, 0:3]
-            chord_mm = 2.0 * np.sin(0.5 * x) / k_node[:, 0]                   # d(x) = 2 r sin(x/2)
-            np.divide(prof.line_spread(chord_mm), k_node, out=p)             # P(d) r dx: arc-length measure
-            np.multiply(p, np.cos(x)[:, None], out=f[:, 3:6])
-            np.multiply(p, np.sin(x)[:, None], out=f[:, 6:9])
+            half_sin, half_cos = np.sin(0.5 * x), np.cos(0.5 * x)
+            p[:] = prof.line_spread(2.0 * half_sin / kr[row])           # P(d), d(x) = 2 r sin(x/2)
+            np.multiply(p, (1.0 - 2.0 * half_sin * half_sin)[:, None], out=f[:, 3:6])   # cos x
+            np.multiply(p, (2.0 * half_sin * half_cos)[:, None], out=f[:, 6:9])         # sin x
             return f
 
         # where the chord exceeds the profile's extent the weight is negligible: skip those panels
-        cum = cumulative_integrals(breaks, integrand, level, support=_chord_angle(kr * hi))
+        cum = cumulative_integrals(breaks, integrand, level, support=_chord_angle(kr * hi), columns=2 + 2 * w)
         mass, c_pi, s_pi = cum[:, 1, 0:3], cum[:, 1, 3:6], cum[:, 1, 6:9]
         c_phi, s_phi = cum[:, 2:2 + w, 3:6], cum[:, 2:2 + w, 6:9]
         c_rev, s_rev = cum[:, 2 + w:2 + 2 * w, 3:6], cum[:, 2 + w:2 + 2 * w, 6:9]
         ct, st = cos_t[None, :, None], sin_t[None, :, None]
         lit_c = np.where(ct >= 0, c_rev + c_phi, 2.0 * c_pi[:, None, :] - c_phi - c_rev)
         num = ct * lit_c + st * (s_rev - s_phi)
-        num = num + delta * lambert[None, :, None]
-        den = 2.0 * mass[:, None, :] + delta
+        kd = kr[:, None, None] * delta                                   # delta over the ring, in dx
+        num = num + kd * lambert[None, :, None]
+        den = 2.0 * mass[:, None, :] + kd
         d = np.where(den > 0, num / np.where(den > 0, den, 1.0), lambert[None, :, None])
         out[idx] = d
     # rounding can leave values a few ulps outside [0, 1]

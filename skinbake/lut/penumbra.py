@@ -1,7 +1,7 @@
 """Pre-integrated shadow penumbrae (Penner and Borshukov 2011).
 
 Penner, E. and Borshukov, G., "Pre-Integrated Skin Shading", GPU Pro 2,
-2011, section 1.4 (scattering into the penumbra of a soft shadow); the
+2011 (the chapter's pre-integrated scattering into shadow penumbrae); the
 parameterisation follows NVIDIA FaceWorks' ``GFSDK_FaceWorks_GenerateShadowLUT``
 (penumbra width axis, ``shadow_sharpening``).
 
@@ -128,7 +128,7 @@ def preintegrate_penumbra(
                 np.multiply(f[:, 3 * (j - 1):3 * j], tt, out=f[:, 3 * j:3 * j + 3])
             return f
 
-        cum = cumulative_integrals(breaks, integrand, level)             # (h, nb, 12), from 0
+        cum = cumulative_integrals(breaks, integrand, level, columns=2 + 2 * w)   # (h, 2 + 2W, 12), from 0
 
         def signed(block: np.ndarray, t: np.ndarray) -> list[np.ndarray]:
             # G_j(t) = int_0^t x^j P dx = sign(t)^(j+1) F_j(|t|)

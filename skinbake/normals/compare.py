@@ -251,7 +251,7 @@ class Comparison:
             "truth 'height' = " + TRUTHS["height"],
             "truth 'rotation' = " + TRUTHS["rotation"],
             "",
-            f"{'method':<19} {'height mean/p99/max deg':>30} {'rotation mean/p99/max deg':>30}"
+            f"{'method':<19} {'height mean/p99/max deg':>32} {'rotation mean/p99/max deg':>32}"
             f" {'flat-detail shift mean/max':>27} {'ms/MP':>8}",
         ]
         for m in self.methods:
@@ -260,7 +260,7 @@ class Comparison:
                 s = m.errors.get(truth)
                 cells.append("-" if s is None else f"{s['mean_deg']:.3g} / {s['p99_deg']:.3g} / {s['max_deg']:.3g}")
             shift = f"{m.flat_detail_shift['mean_deg']:.3g} / {m.flat_detail_shift['max_deg']:.3g}"
-            lines.append(f"{m.name:<19} {cells[0]:>30} {cells[1]:>30} {shift:>27} {m.ms_per_megapixel:>8.1f}")
+            lines.append(f"{m.name:<19} {cells[0]:>32} {cells[1]:>32} {shift:>27} {m.ms_per_megapixel:>8.1f}")
         lines.extend(self.notes)
         return "\n".join(lines)
 
@@ -324,6 +324,9 @@ def compare_methods(
                 flat_detail_shift={"mean_deg": shift_stats["mean_deg"], "max_deg": shift_stats["max_deg"]},
             )
         )
+    if base32.shape[0] * base32.shape[1] < 1_000_000:
+        cmp.notes.append("timings under 1 megapixel are dominated by per-call overhead; "
+                         "`skinbake bench normals` times 4096 x 4096")
     for truth_name, (_, valid) in truths.items():
         left_out = int(valid.size - valid.sum())
         if left_out:
@@ -369,7 +372,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
     """The comparison sheet as a linear float32 ``(H, W, 3)`` image, to be written as
     sRGB png8 (``write_image(..., fmt="png8", encoding="srgb")``).
 
-    Rows: the inputs and truths, then one row per method with its result (packed
+    Rows: the inputs (base, tiled detail) and where the two truths disagree, then one
+    row per method with its result (packed
     colours, OpenGL green), its angular error against the height truth and against
     the rotation truth (heat maps on a log scale shared per truth, from
     :data:`SHEET_MIN_DEG` to the largest p99 over methods), and its numbers.
@@ -422,7 +426,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
             s = m.errors[t]
             ax.set_title(f"vs {t}: mean {s['mean_deg']:.2g} p99 {s['p99_deg']:.2g} deg", fontsize=7)
     for c, t in enumerate(truth_names, start=1):
-        fig.colorbar(images[t], ax=axes[-1, c], location="bottom", shrink=0.9, label=f"error vs {t} truth (deg)")
+        if t in images:
+            fig.colorbar(images[t], ax=axes[-1, c], location="bottom", shrink=0.9, label=f"error vs {t} truth (deg)")
     y0, x0 = rows.start, cols.start
     fig.suptitle(f"{cmp.source}: crop x {x0}..{cols.stop - 1}, y {y0}..{rows.stop - 1}", fontsize=9)
     fig.canvas.draw()

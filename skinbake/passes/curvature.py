@@ -145,6 +145,8 @@ def _run(ctx) -> None:
         else "unsigned (>= 0)",
         "smoothing_passes": s.smoothing_passes if s.estimator == "faceworks" else 0,
         "smoothing_mm": s.smoothing_mm,
+        "smoothing_mm_method": "surface heat diffusion, Gaussian sigma in mm" if s.smoothing_mm else "none",
+        "normals": "recomputed on the position-welded mesh (Max 1999 weights), one per position",
         "median_radius_mm": median_radius_mm,
         "units": "1/mm",
     }

@@ -97,14 +97,20 @@ def lut_storage(folder: BakeFolder) -> str:
 def diffuse_weights(folder: BakeFolder) -> tuple[np.ndarray | None, str]:
     """(6, 3) per-channel weights of the six blurred maps (normalised), and their source."""
     rows = []
-    for name in DIFFUSE_BLUR_NAMES:
+    for i, name in enumerate(DIFFUSE_BLUR_NAMES):
         d = folder.data(name)
         w = next((d[k] for k in ("weight_rgb", "weights_rgb", "weight") if k in d), None)
         if w is None:
             rows = None
             break
-        w = np.asarray(w, dtype=np.float64).reshape(-1)
-        rows.append(np.repeat(w, 3) if w.size == 1 else w[:3])
+        w = np.asarray(w, dtype=np.float64)
+        if w.ndim == 2 and w.shape == (len(DIFFUSE_BLUR_NAMES), 3):  # the whole table repeated on each map
+            w = w[i]
+        w = w.reshape(-1)
+        if w.size not in (1, 3):
+            rows = None
+            break
+        rows.append(np.repeat(w, 3) if w.size == 1 else w)
     if rows:
         return normalized_weights(np.stack(rows)), "diffuse_blur_* data"
     prof = profile_data(folder)
@@ -175,7 +181,7 @@ def _vertex_or_map(folder: BakeFolder, name: str) -> tuple[np.ndarray | None, np
     value = folder.load(name)
     if out.get("kind") == "array" or (isinstance(value, np.ndarray) and value.ndim == 1):
         return None, np.asarray(value, dtype=np.float64).reshape(-1)
-    return np.asarray(value, dtype=np.float64)[..., 0], None
+    return np.asarray(value, dtype=np.float32)[..., 0], None
 
 
 def load_preview_assets(out_dir: Path | str) -> PreviewAssets:

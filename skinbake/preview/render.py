@@ -22,7 +22,6 @@ from skinbake.preview.raster import GBuffer, rasterize
 from skinbake.shading.normals import tangent_to_world, unpack_normal, vertex_tangents
 from skinbake.shading.skin_model import Light, ShadingTerms, SkinModel, SkinSurface, shade_lambert, shade_skin
 from skinbake.shading.texture_space import recombine_blurs
-from skinbake.texture.sampling import sample_bilinear
 
 #: A neutral skin tone (linear) for characters without an albedo map.
 DEFAULT_ALBEDO = (0.60, 0.36, 0.28)
@@ -62,9 +61,32 @@ def vertex_normals(mesh) -> np.ndarray:
     return acc[welded.vertex_to_position]
 
 
+def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bilinear, clamp-to-edge lookup of ``image`` (H, W) or (H, W, C) at ``uv`` (N, 2): (N, C) float64.
+
+    The same texel-centre convention and result as :func:`skinbake.texture.sampling.sample_bilinear`
+    (``x = u W - 0.5``, ``y = (1 - v) H - 0.5``), but it gathers the four taps from the image in its own
+    dtype instead of converting the whole image to float64 first (a 4096^2 RGB map would be 400 MB).
+    """
+    img = image if image.ndim == 3 else image[..., None]
+    h, w = img.shape[:2]
+    x = uv[:, 0] * w - 0.5
+    y = (1.0 - uv[:, 1]) * h - 0.5
+    x0 = np.floor(x)
+    y0 = np.floor(y)
+    fx = (x - x0)[:, None]
+    fy = (y - y0)[:, None]
+    xi = np.clip(x0.astype(np.int64), 0, w - 1)
+    yi = np.clip(y0.astype(np.int64), 0, h - 1)
+    xj = np.clip(x0.astype(np.int64) + 1, 0, w - 1)
+    yj = np.clip(y0.astype(np.int64) + 1, 0, h - 1)
+    tap = lambda yy, xx: img[yy, xx].astype(np.float64)  # noqa: E731 - four gathers
+    return (tap(yi, xi) * (1 - fx) * (1 - fy) + tap(yi, xj) * fx * (1 - fy)
+            + tap(yj, xi) * (1 - fx) * fy + tap(yj, xj) * fx * fy)
+
+
 def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    s = sample_bilinear(image, uv)
-    return s if s.ndim == 2 else s[:, None]
+    return sample_texture(image, uv)
 
 
 def _world_normals(nm: NormalMap, uv, normal, tangent) -> np.ndarray:
@@ -108,15 +130,15 @@ def build_surface(assets: PreviewAssets, gbuf: GBuffer, normals: np.ndarray, tan
         surface.diffuse_albedo = recombine_blurs([_sample(b, uv)[:, :3] for b in assets.diffuse_blurs],
                                                  assets.diffuse_weights)
     if assets.curvature_map is not None:
-        surface.curvature_per_mm = np.abs(sample_bilinear(assets.curvature_map, uv))
+        surface.curvature_per_mm = np.abs(_sample(assets.curvature_map, uv)[:, 0])
     elif assets.curvature_vertex is not None:
         surface.curvature_per_mm = np.abs(gbuf.interpolate(faces, assets.curvature_vertex[:, None])[:, 0])
     if assets.thickness_map is not None:
-        surface.thickness_mm = sample_bilinear(assets.thickness_map, uv)
+        surface.thickness_mm = _sample(assets.thickness_map, uv)[:, 0]
     elif assets.thickness_vertex is not None:
         surface.thickness_mm = gbuf.interpolate(faces, assets.thickness_vertex[:, None])[:, 0]
     if assets.specular_mask is not None:
-        surface.specular_mask = np.clip(sample_bilinear(assets.specular_mask, uv), 0.0, 1.0)
+        surface.specular_mask = np.clip(_sample(assets.specular_mask, uv)[:, 0], 0.0, 1.0)
     return surface, base
 
 
@@ -179,22 +201,29 @@ def tonemap(image: np.ndarray, exposure: float = 1.0) -> np.ndarray:
     return np.where(x > knee, soft, x)
 
 
-def compose_side_by_side(render: PreviewRender, *, exposure: float = 1.0, labels: bool = True) -> np.ndarray:
-    """(H, 2W + gap, 3) display-linear image: Lambert left, skin right, labelled."""
+def compose_side_by_side(render: PreviewRender, *, exposure: float = 1.0, labels: bool = True,
+                         difference: bool = True) -> np.ndarray:
+    """Display-linear image, (H, 2W + gap, 3) or with ``difference`` (H, 3W + 2 gap, 3): Lambert, skin,
+    and ``4 |skin - Lambert|`` (after tone mapping) so the effect of the baked assets is visible, labelled."""
     h, w = render.mask.shape
     gap = max(2, w // 128)
-    canvas = np.ones((h, 2 * w + gap, 3)) * 0.2
-    canvas[:, :w] = tonemap(render.lambert, exposure)
-    canvas[:, w + gap:] = tonemap(render.skin, exposure)
+    lam = tonemap(render.lambert, exposure)
+    skin = tonemap(render.skin, exposure)
+    panels = [("Lambert", lam), ("skin (baked assets)", skin)]
+    if difference:
+        panels.append(("|skin - Lambert| x4", np.clip(4.0 * np.abs(skin - lam), 0.0, 1.0)))
+    canvas = np.ones((h, len(panels) * w + (len(panels) - 1) * gap, 3)) * 0.2
+    for i, (_, img) in enumerate(panels):
+        canvas[:, i * (w + gap): i * (w + gap) + w] = img
     if labels:
         import cv2
 
         scale = max(0.4, h / 700.0)
         thick = max(1, int(round(scale * 1.5)))
         ink = np.zeros(canvas.shape[:2], dtype=np.uint8)  # OpenCV draws text on 8-bit images only
-        for text, x0 in (("Lambert", 8), ("skin (baked assets)", w + gap + 8)):
-            cv2.putText(ink, text, (x0, int(24 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX, scale * 0.7,
-                        255, thick, cv2.LINE_AA)
+        for i, (text, _) in enumerate(panels):
+            cv2.putText(ink, text, (i * (w + gap) + 8, int(24 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX,
+                        scale * 0.7, 255, thick, cv2.LINE_AA)
         alpha = (ink.astype(np.float64) / 255.0)[..., None]
         canvas = canvas * (1.0 - alpha) + 0.85 * alpha
     return np.clip(canvas, 0.0, 1.0)

@@ -18,7 +18,6 @@ how the profile pass fits the six blurred-map weights.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from types import ModuleType
 from typing import Any
 

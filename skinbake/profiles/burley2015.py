@@ -2,8 +2,8 @@
 
 Christensen, P. H. and Burley, B., "Approximate Reflectance Profiles for
 Efficient Subsurface Scattering", Pixar Technical Memo 15-04, 2015: the
-profile of section 3 (eq. 2) and the three fits of its scaling factor
-``s`` to the surface albedo ``A`` (section 5), as coded in Unreal's
+normalised diffusion profile and the three fits of its scaling factor
+``s`` to the surface albedo ``A``, as coded in Unreal's
 ``BurleyNormalizedSSSCommon.ush``:
 
 | fit | length it scales | ``s(A)`` |
@@ -13,7 +13,7 @@ profile of section 3 (eq. 2) and the three fits of its scaling factor
 | searchlight_dmfp | diffuse mean free path l_d | ``3.5 + 100 (A - 0.33)^4`` |
 
 With ``d = length / s(A)``:
-``R(r) = A (e^(-r/d) + e^(-r/(3d))) / (8 pi d r)`` (eq. 2), whose 2D integral is
+``R(r) = A (e^(-r/d) + e^(-r/(3d))) / (8 pi d r)`` (the memo's profile), whose 2D integral is
 exactly ``A`` and whose radial CDF is ``1 - e^(-r/d)/4 - 3 e^(-r/(3d))/4``.
 Line spread (derived here from ``int e^(-a sqrt(t^2+y^2)) / sqrt(t^2+y^2) dy
 = 2 K_0(a |t|)``): ``P(t) = A (K_0(|t|/d) + K_0(|t|/(3d))) / (4 pi d)``, which
@@ -46,17 +46,17 @@ from skinbake.profiles._base import RADIUS_FLOOR_MM, DiffusionProfile, as_rgb
 
 
 def s_perpendicular_mfp(albedo: np.ndarray) -> np.ndarray:
-    """``s = 1.85 - A + 7 |A - 0.8|^3`` (section 5, perpendicular light, mean free path; 5.5 %)."""
+    """``s = 1.85 - A + 7 |A - 0.8|^3`` (perpendicular light, mean free path; 5.5 %)."""
     return 1.85 - albedo + 7.0 * np.abs(albedo - 0.8) ** 3
 
 
 def s_diffuse_transmission_mfp(albedo: np.ndarray) -> np.ndarray:
-    """``s = 1.9 - A + 3.5 (A - 0.8)^2`` (section 5, diffuse transmission at the surface, mean free path; 3.9 %)."""
+    """``s = 1.9 - A + 3.5 (A - 0.8)^2`` (diffuse transmission at the surface, mean free path; 3.9 %)."""
     return 1.9 - albedo + 3.5 * (albedo - 0.8) ** 2
 
 
 def s_searchlight_dmfp(albedo: np.ndarray) -> np.ndarray:
-    """``s = 3.5 + 100 (A - 0.33)^4`` (section 5, searchlight, diffuse mean free path; 7.7 %)."""
+    """``s = 3.5 + 100 (A - 0.33)^4`` (searchlight, diffuse mean free path; 7.7 %)."""
     return 3.5 + 100.0 * (albedo - 0.33) ** 4
 
 
@@ -70,7 +70,7 @@ KEYS = ("albedo_rgb", "length_mm_rgb", "s_fit")
 
 
 class NormalizedDiffusion(DiffusionProfile):
-    """``R(r) = A (e^(-r/d) + e^(-r/3d)) / (8 pi d r)``, ``d = length / s(A)`` (eq. 2)."""
+    """``R(r) = A (e^(-r/d) + e^(-r/3d)) / (8 pi d r)``, ``d = length / s(A)`` (Christensen and Burley 2015)."""
 
     model = "normalized_diffusion"
 
@@ -91,7 +91,7 @@ class NormalizedDiffusion(DiffusionProfile):
     def reflectance(self, radius_mm):
         r = np.maximum(np.asarray(radius_mm, dtype=np.float64), RADIUS_FLOOR_MM)[..., None]
         d = self._d()
-        value = self.amplitude * (np.exp(-r / d) + np.exp(-r / (3.0 * d))) / (8.0 * np.pi * d * r)  # eq. 2
+        value = self.amplitude * (np.exp(-r / d) + np.exp(-r / (3.0 * d))) / (8.0 * np.pi * d * r)  # normalised diffusion R(r)
         return np.where(self._wide, value, 0.0)
 
     def line_spread(self, offset_mm):

@@ -1,11 +1,12 @@
 """Sum-of-Gaussians diffusion profile (d'Eon and Luebke 2007).
 
 d'Eon, E. and Luebke, D., "Advanced Techniques for Realistic Real-Time Skin
-Rendering", GPU Gems 3, chapter 14, 2007, section 14.4.2 and table 14-1 (the
-six-Gaussian fit of a three-layer skin profile).
+Rendering", GPU Gems 3, chapter 14, 2007: the six-Gaussian fit of a
+three-layer skin profile (its table of variances and RGB weights, reproduced
+in shared/docs/REFERENCE.md section 1.1).
 
 Per channel ``R(r) = sum_i w_i G(v_i, r)`` with the 2D-normalised Gaussian
-``G(v, r) = exp(-r^2 / (2 v)) / (2 pi v)`` (GPU Gems 3, eq. 14-3).
+``G(v, r) = exp(-r^2 / (2 v)) / (2 pi v)`` (GPU Gems 3, ch. 14).
 Because each ``G`` integrates to 1 over the plane, the total reflectance is
 ``sum_i w_i``. Integrated across a line, a 2D Gaussian becomes the
 1D-normalised Gaussian of the same variance,
@@ -27,10 +28,10 @@ import numpy as np
 from skinbake.errors import ParameterError
 from skinbake.profiles._base import DiffusionProfile, check_range, safe_ratio
 
-#: GPU Gems 3 table 14-1: variances (mm^2) of the six Gaussians of the skin fit.
+#: GPU Gems 3 ch. 14, six-Gaussian skin fit: variances (mm^2) of the six Gaussians of the skin fit.
 DEON2007_VARIANCES_MM2: tuple[float, ...] = (0.0064, 0.0484, 0.187, 0.567, 1.99, 7.41)
 
-#: GPU Gems 3 table 14-1: weights [r, g, b] of each Gaussian (each column sums to 1).
+#: GPU Gems 3 ch. 14, six-Gaussian skin fit: weights [r, g, b] of each Gaussian (each column sums to 1).
 DEON2007_WEIGHTS_RGB: tuple[tuple[float, float, float], ...] = (
     (0.233, 0.455, 0.649),
     (0.100, 0.336, 0.344),
@@ -47,7 +48,7 @@ DEFAULT_PRESET = "deon2007"
 
 
 class SumOfGaussians(DiffusionProfile):
-    """``R(r) = sum_i w_i exp(-r^2 / 2 v_i) / (2 pi v_i)`` per channel (GPU Gems 3, eq. 14-3)."""
+    """``R(r) = sum_i w_i exp(-r^2 / 2 v_i) / (2 pi v_i)`` per channel (GPU Gems 3, ch. 14)."""
 
     model = "sum_of_gaussians"
 
@@ -77,7 +78,7 @@ class SumOfGaussians(DiffusionProfile):
         out = np.zeros(r2.shape[:-1] + (3,))
         for v, w, keep in zip(self.variances_mm2, self.weights_rgb, self._continuous):
             vs = np.where(keep, v, 1.0)
-            out += np.where(keep, w, 0.0) * np.exp(-r2 / (2.0 * vs)) / (2.0 * np.pi * vs)  # eq. 14-3
+            out += np.where(keep, w, 0.0) * np.exp(-r2 / (2.0 * vs)) / (2.0 * np.pi * vs)  # sum of 2D-normalised Gaussians
         return out
 
     def line_spread(self, offset_mm):

@@ -1,6 +1,6 @@
 """Fit a sum of Gaussians to any diffusion profile (non-negative least squares).
 
-d'Eon and Luebke 2007 (GPU Gems 3, ch. 14, section 14.4.2) fit a sum of
+d'Eon and Luebke 2007 (GPU Gems 3, ch. 14) fit a sum of
 Gaussians to a multipole profile by minimising the error of ``r R(r)``, the
 profile weighted by the circumference it acts on. The same here: for fixed
 variances ``v_i`` and per channel, the weights ``w_i >= 0`` minimise the error
@@ -14,7 +14,7 @@ discretised with composite Gauss-Legendre nodes ``r_k`` and weights ``q_k``
 reported relative error is ``sqrt(E(w) / int (2 pi r R)^2 dr)`` per channel.
 
 By default the variances are the six of the published skin fit (GPU Gems 3,
-table 14-1), so the weights are the blend weights of the six blurred diffuse
+ch. 14), so the weights are the blend weights of the six blurred diffuse
 maps. ``free_variances=True`` also optimises the variances (shared by the
 three channels, because each blurred map is one blur of an RGB image):
 variable projection, Levenberg-Marquardt over ``log v`` with the NNLS weights
@@ -81,7 +81,7 @@ def fit_sum_of_gaussians(
 ) -> GaussianFit:
     """Non-negative weights (and optionally variances) of a sum of Gaussians fitting ``profile``.
 
-    variances_mm2 : (K,) fixed variances, default the six of GPU Gems 3 table 14-1
+    variances_mm2 : (K,) fixed variances, default the six of the GPU Gems 3 ch. 14 skin fit
         (the start point when ``free_variances``).
     free_variances : also optimise the K variances (shared by the channels).
     n_gaussians : K when ``free_variances`` and no variances are given.
@@ -99,7 +99,8 @@ def fit_sum_of_gaussians(
             variances_mm2 = DEON2007_VARIANCES_MM2
     v0 = np.sort(np.asarray(variances_mm2, dtype=np.float64))
     if v0.ndim != 1 or v0.size < 1 or not np.isfinite(v0).all() or (v0 <= 0).any():
-        raise ParameterError(f"variances_mm2: expected positive finite variances, got {np.asarray(variances_mm2).tolist()}")
+        got = np.asarray(variances_mm2).tolist()
+        raise ParameterError(f"variances_mm2: expected positive finite variances, got {got}")
     lo, hi = profile.scales_mm()
     lo = min(lo, float(np.sqrt(v0.min())) / 8.0)
     hi = max(hi, float(np.sqrt(v0.max())) * 7.0)

@@ -1,23 +1,24 @@
 """Dipole diffusion profile (Jensen, Marschner, Levoy and Hanrahan 2001).
 
 Jensen, H. W., Marschner, S. R., Levoy, M. and Hanrahan, P., "A Practical
-Model for Subsurface Light Transport", SIGGRAPH 2001, section 4 (eqs. 4-6 for
-the dipole, the total diffuse reflectance ``R_d`` of section 4.1) and
-table 2 (measured skin; as tabulated in pbrt's medium table).
+Model for Subsurface Light Transport", SIGGRAPH 2001: the dipole diffuse
+reflectance ``R_d(r)``, its total diffuse reflectance ``R_d`` and the
+measured skin coefficients (as tabulated in pbrt's medium table;
+shared/docs/REFERENCE.md section 1.3).
 
 Per channel, from the reduced scattering ``sigma_s'`` and absorption
 ``sigma_a`` (1/mm) and the relative index of refraction ``eta``::
 
     sigma_t' = sigma_a + sigma_s'        alpha' = sigma_s' / sigma_t'
     sigma_tr = sqrt(3 sigma_a sigma_t')                         (effective transport)
-    F_dr = -1.440/eta^2 + 0.710/eta + 0.668 + 0.0636 eta        (diffuse Fresnel, eq. 15)
+    F_dr = -1.440/eta^2 + 0.710/eta + 0.668 + 0.0636 eta        (diffuse Fresnel fit)
     A = (1 + F_dr) / (1 - F_dr)
     z_r = 1 / sigma_t'      z_v = z_r (1 + 4 A / 3)             (real and virtual source depths)
     d_r = sqrt(r^2 + z_r^2) d_v = sqrt(r^2 + z_v^2)
     R(r) = alpha'/(4 pi) [z_r (sigma_tr d_r + 1) e^(-sigma_tr d_r) / d_r^3
-                        + z_v (sigma_tr d_v + 1) e^(-sigma_tr d_v) / d_v^3]   (eq. 5)
+                        + z_v (sigma_tr d_v + 1) e^(-sigma_tr d_v) / d_v^3]   (dipole R_d(r))
 
-Its 2D integral (section 4.1, the total diffuse reflectance) is
+Its 2D integral (the paper's total diffuse reflectance) is
 ``R_d = alpha'/2 (1 + e^(-4/3 A sqrt(3 (1 - alpha')))) e^(-sqrt(3 (1 - alpha')))``.
 
 Line spread (derived here): with ``rho^2 = t^2 + z^2``,
@@ -43,7 +44,7 @@ from scipy import special
 from skinbake.errors import ParameterError
 from skinbake.profiles._base import DiffusionProfile, as_rgb, safe_ratio
 
-#: Jensen et al. 2001 table 2, measured skin: sigma_s' and sigma_a in 1/mm (R, G, B).
+#: Jensen et al. 2001, measured skin (via pbrt's medium table): sigma_s' and sigma_a in 1/mm (R, G, B).
 PRESETS: dict[str, dict[str, Any]] = {
     "skin1": {"sigma_s_prime_per_mm": [0.74, 0.88, 1.01], "sigma_a_per_mm": [0.032, 0.17, 0.48], "eta": 1.3},
     "skin2": {"sigma_s_prime_per_mm": [1.09, 1.59, 1.79], "sigma_a_per_mm": [0.013, 0.070, 0.145], "eta": 1.3},
@@ -53,7 +54,7 @@ KEYS = ("sigma_a_per_mm", "sigma_s_prime_per_mm", "eta")
 
 
 def diffuse_fresnel(eta: float) -> float:
-    """``F_dr``, the diffuse Fresnel reflectance (Jensen et al. 2001, eq. 15, after Egan and Hilgeman)."""
+    """``F_dr``, the diffuse Fresnel reflectance (Jensen et al. 2001, after Egan and Hilgeman)."""
     return -1.440 / eta**2 + 0.710 / eta + 0.668 + 0.0636 * eta
 
 
@@ -66,7 +67,7 @@ def _s_k1(s: np.ndarray, rho: np.ndarray) -> np.ndarray:
 
 
 class Dipole(DiffusionProfile):
-    """The dipole of Jensen et al. 2001, eq. 5, per RGB channel."""
+    """The dipole ``R_d(r)`` of Jensen et al. 2001, per RGB channel."""
 
     model = "dipole"
 
@@ -93,11 +94,11 @@ class Dipole(DiffusionProfile):
         a = (1.0 + diffuse_fresnel(eta)) / (1.0 - diffuse_fresnel(eta))
         self.z_r = 1.0 / sigma_t
         self.z_v = self.z_r * (1.0 + 4.0 * a / 3.0)
-        # alpha'/(4 pi) of eq. 5; normalized() replaces it so each channel integrates to 1
+        # alpha'/(4 pi) of R_d(r); normalized() replaces it so each channel integrates to 1
         self.amplitude = (self.alpha_prime if amplitude_rgb is None else np.asarray(amplitude_rgb, float)) / (4 * np.pi)
 
     def _shape_total(self) -> np.ndarray:
-        # 2D integral of eq. 5 without alpha'/(4 pi): 2 pi (e^(-s z_r) + e^(-s z_v))
+        # 2D integral of R_d(r) without alpha'/(4 pi): 2 pi (e^(-s z_r) + e^(-s z_v))
         return 2.0 * np.pi * (np.exp(-self.sigma_tr * self.z_r) + np.exp(-self.sigma_tr * self.z_v))
 
     def reflectance(self, radius_mm):
@@ -106,7 +107,7 @@ class Dipole(DiffusionProfile):
         d_r = np.sqrt(r2 + self.z_r**2)
         d_v = np.sqrt(r2 + self.z_v**2)
         return self.amplitude * (self.z_r * (s * d_r + 1.0) * np.exp(-s * d_r) / d_r**3
-                                 + self.z_v * (s * d_v + 1.0) * np.exp(-s * d_v) / d_v**3)  # eq. 5
+                                 + self.z_v * (s * d_v + 1.0) * np.exp(-s * d_v) / d_v**3)  # dipole R_d(r)
 
     def line_spread(self, offset_mm):
         t2 = np.square(np.asarray(offset_mm, dtype=np.float64))[..., None]
@@ -120,7 +121,7 @@ class Dipole(DiffusionProfile):
         return self.amplitude * self._shape_total()
 
     def total_reflectance_closed_form(self) -> np.ndarray:
-        """``R_d`` as printed in Jensen et al. 2001, section 4.1 (for tests against the integral)."""
+        """``R_d`` as printed in Jensen et al. 2001 (for tests against the integral)."""
         a = (1.0 + diffuse_fresnel(self.eta)) / (1.0 - diffuse_fresnel(self.eta))
         root = np.sqrt(3.0 * (1.0 - self.alpha_prime))
         return self.alpha_prime / 2.0 * (1.0 + np.exp(-4.0 / 3.0 * a * root)) * np.exp(-root)

@@ -32,6 +32,8 @@ from skinbake.report.bake_folder import BakeFolder
 REPORT_NAME = "report.html"
 FILES_DIR = "report_files"
 THUMB_PX = 192
+#: Above this fraction of curvature values outside the LUT range, the report flags it.
+CLAMP_WARN_FRACTION = 0.10
 TIME_KEY = re.compile(r"(^|_)(seconds|time|time_s|wall_s|ms|ms_per_megapixel|ms_per_mpix|s)$|seconds|_ms$")
 ERROR_KEY = re.compile(r"err|rms|max_abs|deviation")
 
@@ -49,6 +51,7 @@ th{background:#f0f0f0} td.num{text-align:right;font-variant-numeric:tabular-nums
 .note{color:#666;font-style:italic}
 pre{background:#f4f4f4;padding:6px;overflow:auto;max-height:240px;font-size:11px}
 img.fig{max-width:100%;background:#fff;border:1px solid #ddd}
+.scroll{overflow-x:auto;max-width:100%}
 .ok{color:#1a7f37;font-weight:600} .bad{color:#c62828;font-weight:600}
 """
 
@@ -104,7 +107,7 @@ def _table(rows: list[dict[str, Any]], columns: list[str] | None = None) -> str:
             cls = ' class="num"' if isinstance(v, (int, float)) and not isinstance(v, bool) else ""
             cells.append(f"<td{cls}>{_e(_fmt(v))}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+    return f"<div class='scroll'><table><tr>{head}</tr>{''.join(body)}</table></div>"
 
 
 def _kv_table(d: dict[str, Any]) -> str:
@@ -365,6 +368,10 @@ def _section_curvature(rep: _Report) -> None:
              "clamped below (flatter than LUT)": f"{100 * below:.2f} %",
              "clamped above (sharper than LUT)": f"{100 * above:.2f} %"}
     rep.add(_kv_table(facts))
+    if below + above > CLAMP_WARN_FRACTION:
+        rep.add(f"<div class='warn'>{100 * (below + above):.1f} % of the curvature values ({what}) lie outside "
+                f"the LUT range {rng[0]:g}..{rng[1]:g} 1/mm and are clamped: consider widening "
+                "<code>[lut] curvature_range_per_mm</code> (or check <code>mesh.mm_per_unit</code>).</div>")
     rep.add(rep.figure("curvature_hist.png", lambda p: figures.curvature_histogram(
         p, fin, rng, f"|curvature| {what}; {100 * (below + above):.2f} % outside the LUT range (clamped)"),
         "curvature histogram with the LUT range"))

@@ -9,7 +9,9 @@ version and parameters are those of the code now; compatible when its
 ``skinbake_version`` has this skinbake's major version (and, before 1.0, its
 minor version).
 
-Content checks: images decode at the recorded size and hold finite values;
+Content checks: images decode at the recorded size, hold finite values and
+carry provenance metadata (output, pass, skinbake version, encoding) that
+agrees with their manifest entry;
 LUTs are within [0, 1] and non-decreasing along N.L (x, the axis convention
 of the LUT contract); the profile's blur weights sum, per channel, to its
 total reflectance (the recombined diffuse of a white albedo then equals the
@@ -82,6 +84,17 @@ def check_manifest(v: Validation) -> None:
     for key, kind in (("outputs", list), ("passes", dict)):
         if not isinstance(manifest.get(key), kind):
             v.add("SB-OUT-002", f"\"{key}\" is missing or not a {kind.__name__}", file=path, location=at_key(key))
+            return
+    for i, entry in enumerate(manifest["outputs"]):
+        if not isinstance(entry, dict) or not isinstance(entry.get("name"), str):
+            v.add("SB-OUT-002", f"outputs[{i}] is not an object with a \"name\"", file=path,
+                  location=at_key(f"outputs[{i}]"))
+            return
+    for name, entry in manifest["passes"].items():
+        if not isinstance(entry, dict) or not isinstance(entry.get("inputs", {}), dict) or not all(
+                isinstance(r, dict) for r in entry.get("inputs", {}).values()):
+            v.add("SB-OUT-002", f"passes.{name} is not an object with an \"inputs\" object of {{path, hash}}",
+                  file=path, location=at_key(f"passes.{name}"))
             return
     v.manifest = manifest
 
@@ -169,6 +182,7 @@ def _check_content(v: Validation, entry: dict[str, Any], path: Path) -> None:
             y, x, c = np.argwhere(bad)[0]
             v.add("SB-OUT-011", f"output {name!r} has {int(bad.any(axis=2).sum())} non-finite texel(s)", file=path,
                   location=at_pixel(x, y, c), count=int(bad.any(axis=2).sum()))
+        _check_provenance(v, entry, path)
     elif kind == "array":
         try:
             arr = np.load(path, allow_pickle=False)
@@ -183,6 +197,25 @@ def _check_content(v: Validation, entry: dict[str, Any], path: Path) -> None:
             json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             v.add("SB-OUT-010", f"output {name!r} is not valid JSON: {exc}", file=path, location=at_output(name))
+
+
+def _check_provenance(v: Validation, entry: dict[str, Any], path: Path) -> None:
+    """The ``skinbake:*`` attributes the runner writes into each image agree with its manifest entry."""
+    from skinbake.io.images import read_metadata
+
+    meta = read_metadata(path)
+    name = entry.get("name")
+    if "output" not in meta:
+        v.add("SB-OUT-016", f"output {name!r} carries no skinbake provenance metadata", file=path,
+              location=at_output(name), severity=Severity.WARNING)
+        return
+    want = {"output": name, "pass": entry.get("pass"), "skinbake_version": v.manifest.get("skinbake_version")}
+    if entry.get("encoding") in ("linear", "srgb"):
+        want["encoding"] = entry["encoding"]
+    wrong = {k: (meta.get(k), w) for k, w in want.items() if w is not None and meta.get(k) != w}
+    if wrong:
+        detail = ", ".join(f"{k} = {got!r} (manifest: {w!r})" for k, (got, w) in wrong.items())
+        v.add("SB-OUT-016", f"output {name!r} metadata says {detail}", file=path, location=at_output(name))
 
 
 def check_freshness(v: Validation) -> None:
@@ -250,8 +283,9 @@ def check_leftovers(v: Validation) -> None:
     if temps:
         v.add("SB-OUT-012", f"{len(temps)} temporary file(s) of an interrupted bake (the next bake removes them)",
               file=temps[0], count=len(temps))
-    for p in unlisted:
-        v.add("SB-OUT-013", "not produced by this bake (not in the manifest)", file=p)
+    if unlisted:
+        v.add("SB-OUT-013", f"{len(unlisted)} file(s) not listed in the manifest (reports, shaders, or stale files; "
+              f"first: {v.rel(unlisted[0])})", file=unlisted[0], count=len(unlisted))
     for w in v.manifest.get("warnings") or []:
         v.add("SB-OUT-014", f"pass {w.get('pass')!r}: {w.get('message')}", file=v.output_dir / MANIFEST_NAME)
 
@@ -328,17 +362,26 @@ def check_profile_weights(v: Validation) -> None:
     if not np.allclose(sums, total, rtol=WEIGHT_RTOL, atol=1e-6):
         v.add("SB-BLR-001", f"blur weights sum to {np.round(sums, 5).tolist()} per channel, the profile's total "
               f"reflectance is {np.round(total, 5).tolist()}", file=mpath, location=at_output("profile"))
-    for k in range(len(weights)):
-        name = f"diffuse_blur_{k + 1}"
-        blur = next((o for o in v.manifest["outputs"] if o.get("name") == name), None)
-        if blur is None:
+    for blur in v.manifest["outputs"]:
+        name = str(blur.get("name", ""))
+        if not name.startswith("diffuse_blur_"):
             continue
         bdata = blur.get("data") or {}
-        w = bdata.get("weight_rgb", bdata.get("weights_rgb"))
-        if w is not None and not np.allclose(np.asarray(w, dtype=np.float64).reshape(-1)[:3], weights[k],
-                                             rtol=WEIGHT_RTOL, atol=1e-6):
-            v.add("SB-BLR-003", f"{name} records weight {w}, the profile's weight {k + 1} is "
-                  f"{np.round(weights[k], 6).tolist()}", file=mpath, location=at_output(name))
+        k = int(bdata.get("index", name.rsplit("_", 1)[-1])) - 1
+        if not 0 <= k < len(weights):
+            v.add("SB-BLR-003", f"{name} is blur {k + 1}; the profile has {len(weights)} Gaussians",
+                  file=mpath, location=at_output(name))
+            continue
+        checks = (("weight", bdata.get("weight_rgb", bdata.get("weights_rgb")), weights[k]),
+                  ("variance", bdata.get("variance_mm2_rgb"), variances[k]),
+                  ("weights table", bdata.get("weights_rgb_all"), weights))
+        for what, recorded, want in checks:
+            if recorded is None:
+                continue
+            got = np.asarray(recorded, dtype=np.float64)
+            if got.shape != want.shape or not np.allclose(got, want, rtol=WEIGHT_RTOL, atol=1e-6):
+                v.add("SB-BLR-003", f"{name} records {what} {np.round(got, 6).tolist()}, the profile's is "
+                      f"{np.round(want, 6).tolist()}", file=mpath, location=at_output(name))
 
 
 def check_seam_mesh(v: Validation, name: str) -> None:

@@ -97,7 +97,6 @@ def check_texture(v: Validation, key: str) -> None:
     tex_key = key.split(".")[0]
     tc = cfg.texture_config(tex_key)
     path = cfg.path(tc.mask if key.endswith(".mask") else tc.path)
-    cfg_key = f"textures.{tex_key}." + ("mask" if key.endswith(".mask") else "path")
     role = ROLES[key]
     declared = "linear" if key.endswith(".mask") else tc.encoding
     what = key.replace("_", " ")
@@ -151,7 +150,9 @@ def check_texture(v: Validation, key: str) -> None:
         _check_height(v, path, what, pixels[..., 0], region, info.pixel_type)
 
 
-def _check_range(v, path, what, pixels, region, lo, hi, tol=1e-3) -> None:
+def _check_range(v: Validation, path: Path, what: str, pixels: np.ndarray, region: np.ndarray,
+                 lo: float, hi: float, tol: float = 1e-3) -> None:
+    """SB-TEX-007 for texels of ``pixels`` (H, W, C) inside ``region`` beyond [lo, hi] by more than ``tol``."""
     out = ((pixels < lo - tol) | (pixels > hi + tol)) & region[..., None]
     if out.any():
         x, y, c = _first_pixel(out)
@@ -160,16 +161,20 @@ def _check_range(v, path, what, pixels, region, lo, hi, tol=1e-3) -> None:
               file=path, location=at_pixel(x, y, c), count=n)
 
 
-def _check_color(v, path, what, pixels, values, region, declared, is_float, file_encoding, colorspace) -> None:
+def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, values: np.ndarray,
+                 region: np.ndarray, declared: str, is_float: bool, file_encoding: str, colorspace: str) -> None:
+    """Range of the decoded colour and plausibility of the declared encoding (heuristics, warnings only)."""
     if declared == "srgb":
         if is_float or file_encoding == "linear" or colorspace.startswith("lin"):
-            why = "it is a floating-point file" if is_float else f"the file says it is linear ({colorspace or file_encoding})"
+            why = ("it is a floating-point file" if is_float
+                   else f"the file says it is linear ({colorspace or file_encoding})")
             v.add("SB-TEX-008", f"{what} is declared sRGB but {why}; declare encoding = \"linear\" if so",
                   file=path)
-        from skinbake.io.images import read_image
+        if is_float:  # integer files decode into [0, 1] by construction
+            from skinbake.io.images import read_image
 
-        linear = read_image(path, encoding="srgb", what=what)
-        _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0)[..., :3], region, 0.0, 1.0)
+            linear = read_image(path, encoding="srgb", what=what)
+            _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0)[..., :3], region, 0.0, 1.0)
         return
     _check_range(v, path, what, pixels[..., :3], region, 0.0, 1.0)
     if file_encoding == "srgb":
@@ -201,7 +206,9 @@ def green_curl_energies(normal: np.ndarray, region: np.ndarray) -> tuple[float, 
     return float(np.mean((a - b) ** 2)), float(np.mean((a + b) ** 2)), float(np.mean(a * a + b * b))
 
 
-def _check_normal(v, path, what, pixels, region, tex_key, tiling) -> None:
+def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, region: np.ndarray,
+                  tex_key: str, tiling: bool) -> None:
+    """Unit length, outward z, green convention and (detail maps) tiling of a tangent-space normal map."""
     n = pixels[..., :3] * 2.0 - 1.0
     length = np.linalg.norm(n, axis=2)
     off = (np.abs(length - 1.0) > UNIT_TOLERANCE) & region
@@ -246,7 +253,9 @@ def _check_normal(v, path, what, pixels, region, tex_key, tiling) -> None:
                   f"{max(inner_x, inner_y):.3f} between neighbours): it will show seams every tile", file=path)
 
 
-def _check_height(v, path, what, height, region, pixel_type) -> None:
+def _check_height(v: Validation, path: Path, what: str, height: np.ndarray, region: np.ndarray,
+                  pixel_type: str) -> None:
+    """Bit depth and clipping of a displacement map (integer files)."""
     if pixel_type == "uint8":
         scale = v.config.textures.displacement.scale_mm
         v.add("SB-TEX-017", f"{what} is 8-bit: steps of {abs(scale) / 255:.4f} mm; use 16-bit or float", file=path)

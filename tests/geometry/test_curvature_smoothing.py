@@ -22,7 +22,8 @@ def test_area_integral_is_conserved():
     rng = np.random.default_rng(1)
     u = rng.uniform(0, 1, len(pos))
     out = smooth_heat_mm(u, pos, faces, area, 12.0)
-    assert np.sum(area * out) == pytest.approx(np.sum(area * u), rel=1e-7)
+    # exact for the exact solve; the conjugate-gradient residual (1e-6) bounds the drift
+    assert np.sum(area * out) == pytest.approx(np.sum(area * u), rel=1e-5)
     assert out.std() < 0.5 * u.std()  # and it does smooth
 
 
@@ -69,3 +70,25 @@ def test_negative_sigma_is_rejected():
     pos, faces = latlong_sphere(1.0, 4, 8)
     with pytest.raises(ParameterError, match="smoothing_mm"):
         smooth_heat_mm(np.zeros(len(pos)), pos, faces, vertex_areas(pos, faces), -1.0)
+
+
+def test_matrix_free_solve_matches_a_direct_sparse_solve():
+    # brute force: (M + tau L)^steps applied with scipy's direct solver on the assembled L
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
+    from skinbake.geometry.curvature import cotangent_laplacian
+
+    pos, faces = latlong_sphere(15.0, 12, 24, jitter=0.4)
+    area = vertex_areas(pos, faces)
+    rng = np.random.default_rng(2)
+    u0 = rng.normal(size=len(pos))
+    sigma, steps = 3.0, 4
+    lap = cotangent_laplacian(pos, faces)
+    np.testing.assert_allclose(lap @ np.ones(len(pos)), 0.0, atol=1e-9)
+    assert abs(lap - lap.T).max() < 1e-12
+    system = (sparse.diags(area) + 0.5 * sigma**2 / steps * lap).tocsc()
+    u = u0.copy()
+    for _ in range(steps):
+        u = spsolve(system, area * u)
+    np.testing.assert_allclose(smooth_heat_mm(u0, pos, faces, area, sigma, steps=steps), u, atol=1e-5)

@@ -64,7 +64,7 @@ def test_very_high_curvature_averages_the_ring():
     for name in ("sum_of_gaussians", "very_wide"):
         d = preintegrate_ring(PROFILES[name], NL, [1e4])
         np.testing.assert_allclose(d[0], 1.0 / np.pi, atol=1e-3)
-    d = preintegrate_ring(PROFILES["very_wide"], NL, [0.05])
+    d = preintegrate_ring(PROFILES["very_wide"], NL, [5.0])  # r = 0.2 mm, sigma = 100 mm
     np.testing.assert_allclose(d[0], 1.0 / np.pi, atol=1e-3)
 
 
@@ -173,3 +173,11 @@ def test_bad_axes_values():
         preintegrate_ring(p, [0.5], [-0.1])
     with pytest.raises(ParameterError, match="curvature_per_mm"):
         preintegrate_ring(p, [0.5], [np.nan])
+
+
+@pytest.mark.parametrize("name", ["sum_of_gaussians", "burley", "dipole_sigma_a0", "burley_albedo1"])
+def test_radius_one_micron_against_reference(name):
+    # r = 1e-3 mm, far below every profile's width (Burley's log singularity included)
+    nl = np.linspace(-1, 1, 9)
+    d = preintegrate_ring(PROFILES[name], nl, [1e3])
+    assert np.abs(d - ring_reference(PROFILES[name], nl, [1e3])).max() < 1e-5

@@ -193,6 +193,8 @@ def test_non_finite_inputs_are_refused():
     bad[2, 1] = np.inf
     with pytest.raises(ParameterError, match="detail"):
         blend_normals(n, bad, "udn")
+    with pytest.raises(ParameterError, match=r"mask contains a non-finite value at flat index \(1,\)"):
+        blend_normals(n, n, "rnm", mask=np.array([1.0, np.nan, 0.0, 1.0], np.float32))
     with pytest.raises(ParameterError, match="shape"):
         blend_normals(n, n[:2], "rnm")
 

@@ -15,6 +15,9 @@ DEON_W = np.array([
     [0.113, 0.007, 0.007], [0.358, 0.004, 0.000], [0.078, 0.000, 0.000],
 ])
 DEON_V3 = np.repeat(DEON_V[:, None], 3, axis=1)
+# One blur quality throughout (each level is a separately compiled numba kernel); "reference"
+# is the 6-sigma FIR, accurate enough for the brute-force comparison.
+QUALITY = "reference"
 
 
 def _unit(v):
@@ -43,7 +46,7 @@ def test_flat_and_uniform_normals_are_unchanged(mode):
     n = np.zeros((16, 20, 3), np.float32)
     n[..., :] = _unit(np.array([0.3, -0.2, 0.9]))
     stretch = np.full((16, 20, 2), 0.5, np.float32)
-    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, np.ones((16, 20), bool), mode=mode)
+    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, np.ones((16, 20), bool), mode=mode, quality=QUALITY)
     for c in "rgb":
         assert np.abs(out[c] - n).max() < 1e-5
 
@@ -68,7 +71,7 @@ def test_sum_of_gaussians_matches_a_brute_force_blur():
     n = _step_normals(48, 96)
     texel_mm = 0.25
     stretch = np.full(n.shape[:2] + (2,), texel_mm, np.float32)
-    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, np.ones(n.shape[:2], bool), quality="reference")
+    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, np.ones(n.shape[:2], bool), quality=QUALITY)
     inner = np.s_[:, 32:64]  # columns away from the left and right borders
     for c, name in enumerate("rgb"):
         acc = np.zeros(n.shape, np.float64)
@@ -86,7 +89,7 @@ def test_red_is_smoother_than_blue_and_mask_is_respected():
     stretch = np.full(n.shape[:2] + (2,), 0.25, np.float32)
     mask = np.ones(n.shape[:2], bool)
     mask[:, :4] = False
-    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask)
+    out = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask, quality=QUALITY)
     row = {c: out[c][24, :, 0] for c in "rgb"}
     # the x tilt across the step: the wider the profile, the further from the step it is reduced
     assert abs(row["r"][18]) < abs(row["g"][18]) <= abs(row["b"][18]) + 1e-6
@@ -103,7 +106,7 @@ def test_cancelling_normals_keep_the_input():
     stretch = np.full((8, 8, 2), 1.0, np.float32)
     v = np.full((1, 3), 100.0)  # 10 mm: every texel sees the whole chart
     w = np.ones((1, 3))
-    out = blur_normals_by_profile(n, v, w, stretch, np.ones((8, 8), bool))
+    out = blur_normals_by_profile(n, v, w, stretch, np.ones((8, 8), bool), quality=QUALITY)
     for c in "rgb":
         assert np.isfinite(out[c]).all()
         assert np.abs(np.linalg.norm(out[c], axis=-1) - 1).max() < 1e-5

@@ -213,7 +213,7 @@ def _registry() -> Registry:
 
 
 def test_blurred_normals_bake(tmp_path, quiet):
-    char = _write_character(tmp_path / "c", normals_section="[normals]\nblur_quality = \"draft\"")
+    char = _write_character(tmp_path / "c", normals_section="[normals]\nblur_quality = \"reference\"")
     toml = (char / "skinbake.toml").read_text().replace('effects = ["detail_normals"]', 'effects = ["blurred_normals"]')
     (char / "skinbake.toml").write_text(toml)
     res = bake(char, tmp_path / "out", registry=_registry(), echo=quiet)

@@ -20,7 +20,7 @@ def test_preview_writes_lambert_and_skin_side_by_side(bake_dir, tmp_path):
     assert rc == 0
     img = read_image(png, encoding="srgb")
     assert img.shape[0] == 64 and img.shape[1] > 128
-    left, right = img[:, :64], img[:, -64:]
+    left, right = img[:, :64], img[:, 66:130]  # Lambert | skin | difference, 2 px gaps
     assert np.isfinite(img).all()
     assert np.abs(left - right).mean() > 0.01  # the skin view differs from Lambert
 

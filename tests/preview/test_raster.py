@@ -60,3 +60,14 @@ def test_frame_mesh_keeps_the_mesh_in_view():
     cam = frame_mesh(p, view_direction=(1.0, 0.2, 0.5))
     xy, depth = cam.project(p, 100, 100)
     assert (depth > 0).all() and (xy >= 0).all() and (xy <= 100).all()
+
+
+def test_texture_sampling_matches_the_backbone_sampler():
+    from skinbake.preview.render import sample_texture
+    from skinbake.texture.sampling import sample_bilinear
+
+    rng = np.random.default_rng(3)
+    img = rng.random((13, 17, 3)).astype(np.float32)
+    uv = rng.uniform(-0.2, 1.2, (400, 2))
+    np.testing.assert_allclose(sample_texture(img, uv), sample_bilinear(img, uv), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sample_texture(img[..., 0], uv)[:, 0], sample_bilinear(img[..., 0], uv), atol=1e-12)

@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import integrate
 
 from skinbake.errors import ParameterError
 from skinbake.profiles import make_profile
-from skinbake.profiles.tabulated import Tabulated
-
-from scipy import integrate
-
 from skinbake.profiles.deon2007 import SumOfGaussians
+from skinbake.profiles.tabulated import Tabulated
 
 
 def _sampled_gaussians():

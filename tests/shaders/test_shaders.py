@@ -2,14 +2,15 @@
 glslangValidator, and the generated shader code maps (N.L, curvature) to the same LUT coordinates as the
 preview renderer.
 
-How the mapping check works (and why it is honest): the test re-reads the GENERATED header files
-(the text a GPU compiles, after generation), extracts the body of ``skinLutCoord`` and the constant
-definitions with regular expressions, and evaluates those extracted GLSL/HLSL expressions with the
-restricted evaluator of :mod:`skinbake.shading.expressions` (arithmetic and ``clamp`` have the same meaning
-in all three languages). Separately, glslangValidator compiles the same files, so the text evaluated is text
-that compiles. The result must equal :func:`skinbake.shading.lut_mapping.lut_coordinates` (what the preview
-samples with) on a grid that includes out-of-range values. A tampered shader is shown to fail the check.
-The GPU's float32 arithmetic is not executed: the comparison is of the formulas and constants in float64.
+How the mapping check works (and why it is honest): glslangValidator preprocesses the example shaders
+(``-E``: includes expanded, ``#if`` branches such as SKIN_LUT_FLIP_V resolved), so the test reads exactly the
+source the compiler goes on to compile (and a separate test compiles it to SPIR-V). From that text it takes
+the constant definitions and the statements of ``skinLutCoord`` / ``skinPenumbraCoord`` and executes them
+statement by statement with the restricted evaluator of :mod:`skinbake.shading.expressions` (arithmetic and
+``clamp`` mean the same in GLSL, HLSL and Python). The result must equal
+:func:`skinbake.shading.lut_mapping.lut_coordinates`, what the preview samples with, on a grid including
+out-of-range values. A tampered shader is shown to fail the check. Not covered: the GPU's float32 arithmetic
+(no GPU runs here); the comparison is of the code and constants, evaluated in float64.
 """
 
 import re
@@ -67,19 +68,36 @@ def _constants(text: str) -> dict[str, float]:
             for m in re.finditer(r"(?:static\s+)?const\s+float\s+(\w+)\s*=\s*([-+0-9.eE]+)\s*;", text)}
 
 
-def _lut_function(text: str) -> tuple[str, str]:
-    body = re.search(r"skinLutCoord\s*\(\s*float\s+n_dot_l\s*,\s*float\s+curvature_per_mm\s*\)\s*\{(.*?)\n\}",
-                     text, re.S)
-    assert body, "skinLutCoord not found in the generated header"
-    u = re.search(r"float\s+u\s*=\s*(.*?);", body.group(1)).group(1)
-    v = re.search(r"float\s+v\s*=\s*(.*?);", body.group(1)).group(1)
-    return u, v
+def _preprocessed(shaders: Path, lang: str, *defines: str) -> str:
+    """The example shader as the compiler sees it (glslangValidator -E)."""
+    args = ["-E", *defines]
+    args += ["skin_example.frag"] if lang == "glsl" else ["-D", "-e", "main", "-S", "frag", "skin_example.hlsl"]
+    r = subprocess.run([_glslang(), *args], cwd=shaders, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return r.stdout
+
+
+def _run_function(text: str, name: str, params: tuple[str, str], args: dict) -> tuple:
+    """Execute the body of the 2-float function ``name``: declarations, assignments, return vec2/float2."""
+    m = re.search(rf"(?:vec2|float2)\s+{name}\s*\(\s*float\s+{params[0]}\s*,\s*float\s+{params[1]}\s*\)"
+                  r"\s*\{(.*?)\n\}", text, re.S)
+    assert m, f"{name} not found in the shader source"
+    env = {**_constants(text), **args}
+    for stmt in (t.strip() for t in m.group(1).split(";")):
+        if not stmt:
+            continue
+        ret = re.fullmatch(r"return\s+(?:vec2|float2)\s*\((\w+)\s*,\s*(\w+)\s*\)", stmt)
+        if ret:
+            return env[ret.group(1)], env[ret.group(2)]
+        asg = re.fullmatch(r"(?:float\s+)?(\w+)\s*=\s*(.*)", stmt, re.S)
+        assert asg, f"unexpected statement in {name}: {stmt!r}"
+        env[asg.group(1)] = evaluate(asg.group(2), env)
+    raise AssertionError(f"{name} has no return")
 
 
 def _shader_mapping(text: str, ndl, k):
-    names = {"n_dot_l": ndl, "curvature_per_mm": k, **_constants(text)}
-    u_expr, v_expr = _lut_function(text)
-    return evaluate(u_expr, names), evaluate(v_expr, names)
+    return _run_function(text, "skinLutCoord", ("n_dot_l", "curvature_per_mm"),
+                         {"n_dot_l": ndl, "curvature_per_mm": k})
 
 
 NDL, K = np.meshgrid(np.linspace(-1.5, 1.5, 61), np.concatenate([[0.0, 1e-4], np.linspace(0.01, 1.2, 60), [5.0]]))
@@ -87,7 +105,7 @@ NDL, K = np.meshgrid(np.linspace(-1.5, 1.5, 61), np.concatenate([[0.0, 1e-4], np
 
 @pytest.mark.parametrize("lang", ["glsl", "hlsl"])
 def test_generated_shader_and_preview_use_the_same_lut_mapping(bake_dir, lang):
-    text = (bake_dir / "shaders" / f"shader_constants.{lang}").read_text()
+    text = _preprocessed(bake_dir / "shaders", lang)
     assets = load_preview_assets(bake_dir)  # the preview's own reading of the LUT range
     su, sv = _shader_mapping(text, NDL, K)
     pu, pv = lut_coordinates(NDL, K, assets.mapping)
@@ -96,8 +114,16 @@ def test_generated_shader_and_preview_use_the_same_lut_mapping(bake_dir, lang):
     assert assets.mapping.curvature_range_per_mm == (0.02, 0.8)
 
 
+def test_flipped_v_variant_flips_only_v(bake_dir):
+    text = _preprocessed(bake_dir / "shaders", "glsl", "-DSKIN_LUT_FLIP_V=1")
+    su, sv = _shader_mapping(text, NDL, K)
+    pu, pv = lut_coordinates(NDL, K, LutMapping((0.02, 0.8)))
+    np.testing.assert_array_equal(su, pu)
+    np.testing.assert_array_equal(sv, 1.0 - pv)
+
+
 def test_a_tampered_shader_mapping_is_detected(bake_dir):
-    text = (bake_dir / "shaders" / "shader_constants.glsl").read_text()
+    text = _preprocessed(bake_dir / "shaders", "glsl")
     tampered = text.replace("n_dot_l * 0.5 + 0.5", "n_dot_l * 0.5 + 0.45")
     assert tampered != text
     su, _ = _shader_mapping(tampered, NDL, K)
@@ -111,7 +137,7 @@ def test_preview_sampling_lands_on_the_shader_coordinates(bake_dir):
     w, h = 16, 8
     uu, vv = np.meshgrid((np.arange(w) + 0.5) / w, 1 - (np.arange(h) + 0.5) / h)
     lut = np.stack([uu, vv, np.zeros_like(uu)], -1)
-    text = (bake_dir / "shaders" / "shader_constants.glsl").read_text()
+    text = _preprocessed(bake_dir / "shaders", "glsl")
     ndl = np.linspace(-1 + 2 / w, 1 - 2 / w, 25)
     k = np.linspace(0.02 + 0.78 / h, 0.8 - 0.78 / h, 25)
     su, sv = _shader_mapping(text, ndl, k)
@@ -149,26 +175,18 @@ def test_changing_the_manifest_changes_the_constants(bake_dir, tmp_path):
     assert (c["SKIN_LUT_CURVATURE_MIN_PER_MM"], c["SKIN_LUT_CURVATURE_MAX_PER_MM"]) == (0.005, 0.5)
 
 
-def _penumbra_function(text: str) -> tuple[str, str]:
-    body = re.search(r"skinPenumbraCoord\s*\(\s*float\s+shadow\s*,\s*float\s+penumbra_width_mm\s*\)\s*\{(.*?)\n\}",
-                     text, re.S)
-    assert body, "skinPenumbraCoord not found in the generated header"
-    return (re.search(r"float\s+u\s*=\s*(.*?);", body.group(1)).group(1),
-            re.search(r"float\s+v\s*=\s*(.*?);", body.group(1)).group(1))
-
-
 @pytest.mark.parametrize("lang", ["glsl", "hlsl"])
 def test_penumbra_mapping_agrees_and_matches_the_recorded_axes(bake_dir, lang):
     from skinbake.shading.lut_mapping import PenumbraMapping, penumbra_coordinates
 
-    text = (bake_dir / "shaders" / f"shader_constants.{lang}").read_text()
+    text = _preprocessed(bake_dir / "shaders", lang)
     mapping = PenumbraMapping.from_data(BakeFolder.open(bake_dir).data("lut_penumbra"))
     s, w = np.meshgrid(np.linspace(-0.2, 1.2, 29), np.concatenate([[0.0, 1.0], np.linspace(8, 100, 40), [1e4]]))
-    u_expr, v_expr = _penumbra_function(text)
-    names = {"shadow": s, "penumbra_width_mm": w, **_constants(text)}
+    su, sv = _run_function(text, "skinPenumbraCoord", ("shadow", "penumbra_width_mm"),
+                           {"shadow": s, "penumbra_width_mm": w})
     pu, pv = penumbra_coordinates(s, w, mapping)
-    np.testing.assert_array_equal(evaluate(u_expr, names), pu)
-    np.testing.assert_array_equal(evaluate(v_expr, names), pv)
+    np.testing.assert_array_equal(su, pu)
+    np.testing.assert_array_equal(sv, pv)
     # the recorded axes (contract rows: 1/width = lo + v (hi - lo), lo = 1/100, hi = 1/8)
     _, v = penumbra_coordinates(0.5, np.array([100.0, 8.0, 1 / (0.01 + 0.25 * (0.125 - 0.01))]), mapping)
     np.testing.assert_allclose(v, [0.0, 1.0, 0.25], atol=1e-12)

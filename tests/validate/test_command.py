@@ -94,3 +94,15 @@ def test_list_codes(capsys):
 
 def test_character_required_without_list_codes():
     assert main(["validate"]) == 2
+
+
+def test_ignore_drops_codes(capsys):
+    folder = str(CORPUS / "msh_nonmanifold_edge")
+    assert main(["validate", folder, "--format", "json"]) == 1
+    codes = {m["code"] for m in json.loads(capsys.readouterr().out)["issues"]["messages"] if m["severity"] == 0}
+    assert main(["validate", folder, "--ignore", ",".join(sorted(codes))]) == 0
+
+
+def test_ignore_unknown_code_is_an_error(capsys):
+    assert main(["validate", str(CORPUS / "clean"), "--ignore", "SB-XYZ-001"]) == 2
+    assert "valid:" in capsys.readouterr().err

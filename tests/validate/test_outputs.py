@@ -57,6 +57,8 @@ def test_missing_folder_and_manifest(tmp_path):
     lambda m: m.update(format="something-else"),
     lambda m: m.update(format_version=99),
     lambda m: m.pop("outputs"),
+    lambda m: m["outputs"].append(3),
+    lambda m: m["passes"].update(profile={"inputs": [1, 2]}),
 ])
 def test_unsupported_manifest(tmp_path, edit):
     char, out = _bake(tmp_path)
@@ -136,7 +138,8 @@ def test_leftovers_and_unlisted(tmp_path):
     (out / "notes.txt").write_text("hello")
     report = validate_character(char, out, registry=fake_bake.registry())
     assert report.by_code("SB-OUT-012") and report.by_code("SB-OUT-012")[0].severity == 1
-    assert [f.file for f in report.by_code("SB-OUT-013")] == ["notes.txt"]
+    unlisted = report.by_code("SB-OUT-013")
+    assert [(f.file, f.count) for f in unlisted] == [("notes.txt", 1)]
 
 
 def _replace_output(out: Path, name: str, pixels: np.ndarray) -> None:
@@ -219,3 +222,24 @@ def test_unloadable_fixed_mesh(tmp_path):
     h = file_hash(path)
     _rewrite_manifest(out, lambda m: [e.update(hash=h) for e in m["outputs"] if e["name"] == "mesh_obj"])
     assert "SB-SEAM-002" in _codes(char, out)
+
+
+def test_image_provenance_mismatch(tmp_path):
+    char, out = _bake(tmp_path)
+    from skinbake.io.atomic import file_hash
+    from skinbake.io.images import read_image, write_image
+
+    path = out / _entry(out, "diffuse_blur_1")["path"]
+    pixels = read_image(path)
+    write_image(path, pixels, fmt="exr-half", metadata={"output": "lut_curvature", "pass": "diffuse_blur"})
+    h = file_hash(path)
+    _rewrite_manifest(out, lambda m: [e.update(hash=h) for e in m["outputs"] if e["name"] == "diffuse_blur_1"])
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-016")
+    assert found and "output = 'lut_curvature'" in found[0].message
+
+
+def test_image_without_provenance_is_a_warning(tmp_path):
+    char, out = _bake(tmp_path)
+    _replace_output(out, "lut_curvature", np.full((8, 16, 3), 0.5, np.float32))  # no skinbake metadata
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-016")
+    assert found and found[0].severity == 1

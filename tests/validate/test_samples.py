@@ -74,6 +74,7 @@ def test_real_scan_known_defects(lps_folder):
 
 
 def test_real_scan_without_scale_is_caught(lps_folder):
-    (lps_folder / "skinbake.toml").write_text(LPS_TOML.format(mm_per_unit=1.0))
+    mesh_only = LPS_TOML.format(mm_per_unit=1.0).split("[textures.albedo]")[0] + "[scene]\n"
+    (lps_folder / "skinbake.toml").write_text(mesh_only)
     report = validate_character(lps_folder, registry=Registry())
     assert report.by_code("SB-MSH-015")

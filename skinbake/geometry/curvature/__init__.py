@@ -8,7 +8,8 @@
 pymeshlab's filters (:mod:`.pymeshlab_filters`: cotangent mean curvature and
 quadric fitting) are kept as comparison baselines (tests, ``skinbake bench
 curvature``) but are not selectable: measured here they are wrong on boundary
-vertices, noisy on irregular triangles, 6-14x slower, and VCGlib aborts the
+vertices, noisy on irregular triangles, 10-50x slower on a million vertices
+(``skinbake bench curvature``), and VCGlib aborts the
 process on a zero-length edge or isolated vertex (quadric fitting). The own
 Rusinkiewicz implementation is exact on spheres and cylinders and finite on
 every broken mesh tested, so it is the signed estimator.
@@ -23,6 +24,10 @@ Signed estimators give ``H > 0`` where the surface is convex seen from outside
 (counter-clockwise faces). ``smoothing_mm`` optionally blurs the result by a
 Gaussian of that standard deviation in mm measured along the surface (heat
 diffusion, :func:`.smoothing.smooth_heat_mm`), independent of tessellation.
+FaceWorks' own neighbour passes cover a number of rings, i.e. a distance that
+shrinks as the mesh gets denser: on the real head, one Loop subdivision moved
+the median radius by 14 % with 2 passes and by 1 % with ``smoothing_passes =
+0, smoothing_mm = 2`` (measured; Loop also smooths the surface itself).
 """
 
 from __future__ import annotations

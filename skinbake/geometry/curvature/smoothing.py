@@ -21,9 +21,10 @@ Each step's kernel has per-axis variance ``2 tau`` exactly, so the total is
 Because ``L 1 = 0`` and ``1^T L = 0``, a constant field is unchanged and the
 area integral ``sum_j A_j u_j`` is conserved (both tested). Each step is solved
 by conjugate gradients with a Jacobi preconditioner (``M + tau L`` is
-symmetric positive definite), matrix-free: ``L x`` is a numba loop over the
-faces' cotangent weights. :func:`cotangent_laplacian` assembles the same
-operator as a sparse matrix (used by the tests).
+symmetric positive definite), matrix-free and compiled with numba: ``L x`` is
+a loop over the faces' cotangent weights (assembling ``L`` with scipy took
+longer than the whole solve on a million vertices). :func:`cotangent_laplacian`
+assembles the same operator as a sparse matrix, for tests and callers.
 """
 
 from __future__ import annotations
@@ -75,27 +76,21 @@ def _cot_kernel():
         return w
 
     @numba.njit(cache=True, nogil=True)
-    def apply_laplacian(w, faces, x, out):
-        # out = L x without assembling L: each face adds w (x_j - x_k) to j and the opposite to k
-        out[:] = 0.0
-        for f in range(faces.shape[0]):
-            for c in range(3):
-                j = faces[f, (c + 1) % 3]
-                k = faces[f, (c + 2) % 3]
-                d = w[f, c] * (x[j] - x[k])
-                out[j] += d
-                out[k] -= d
-        return out
-
-    @numba.njit(cache=True, nogil=True)
     def heat_step_pcg(w, faces, mass, tau, inv_diag, b, x, rtol, maxiter):
         # Solve (M + tau L) x = b by conjugate gradients with a Jacobi
         # preconditioner (Saad 2003, "Iterative Methods for Sparse Linear
         # Systems", Algorithm 9.1), x holding the start value. One fused loop
         # per vector operation; returns the iterations used (-1: no convergence).
+        # (L x is inlined twice below: calling another jitted closure defeats numba's cache)
         n = b.shape[0]
         lx = np.zeros(n)
-        apply_laplacian(w, faces, x, lx)
+        for f in range(faces.shape[0]):
+            for c in range(3):
+                j = faces[f, (c + 1) % 3]
+                k = faces[f, (c + 2) % 3]
+                d = w[f, c] * (x[j] - x[k])
+                lx[j] += d
+                lx[k] -= d
         r = np.empty(n)
         z = np.empty(n)
         bn = 0.0
@@ -117,7 +112,14 @@ def _cot_kernel():
                 rn += r[i] * r[i]
             if np.sqrt(rn) <= rtol * bn:
                 return it
-            apply_laplacian(w, faces, p, ap)
+            ap[:] = 0.0
+            for f in range(faces.shape[0]):
+                for c in range(3):
+                    j = faces[f, (c + 1) % 3]
+                    k = faces[f, (c + 2) % 3]
+                    d = w[f, c] * (p[j] - p[k])
+                    ap[j] += d
+                    ap[k] -= d
             pap = 0.0
             for i in range(n):
                 ap[i] = mass[i] * p[i] + tau * ap[i]
@@ -138,7 +140,6 @@ def _cot_kernel():
         return -1
 
     _KERNELS["cot"] = half_cotangents
-    _KERNELS["apply"] = apply_laplacian
     _KERNELS["pcg"] = heat_step_pcg
     return half_cotangents
 

@@ -90,9 +90,6 @@ def blend_normals(
         raise ParameterError(f"detail strength must be a finite number >= 0; got {strength!r}")
     b = np.ascontiguousarray(b, dtype=np.float32).reshape(-1, 3)
     d = np.ascontiguousarray(d, dtype=np.float32).reshape(-1, 3)
-    for name, arr in (("base", b), ("detail", d)):
-        if not np.isfinite(arr).all():
-            raise ParameterError(f"{name} normals contain a non-finite value at flat index {_first_bad(arr)}")
     if mask is None:
         m = np.ones(1, dtype=np.float32)
     else:
@@ -100,14 +97,15 @@ def blend_normals(
         if m.shape != np.shape(base)[:-1]:
             raise ParameterError(f"mask must have shape {np.shape(base)[:-1]}; got {m.shape}")
         m = np.ascontiguousarray(np.clip(m, 0.0, 1.0)).reshape(-1)
-        if not np.isfinite(m).all():
-            raise ParameterError(f"mask contains a non-finite value at flat index {_first_bad(m)}")
     out = np.empty_like(b)
     if b.shape[0]:
-        blend_kernel(KERNEL_ORDER.index(method), b, d, float(strength), m, out)
+        bad = blend_kernel(KERNEL_ORDER.index(method), b, d, float(strength), m, out)
+        if bad:  # the kernel counted them in the same pass; name the first for the message
+            for what, arr in (("base normals contain", b), ("detail normals contain", d), ("mask contains", m)):
+                if not np.isfinite(arr).all():
+                    raise ParameterError(
+                        f"{what} a non-finite value at flat index {_first_bad(arr)} ({bad} texel(s) in all)")
     return out.reshape(np.shape(base))
-
-
 
 
 def detail_at_strength(detail: np.ndarray, strength: float) -> np.ndarray:

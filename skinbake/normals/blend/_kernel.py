@@ -10,6 +10,8 @@ name to :data:`KERNEL_ORDER` and one branch below.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -33,13 +35,21 @@ def blend_kernel(code, base, detail, strength, mask, out):
     """Blend ``(N, 3)`` float32 ``base`` and ``detail`` into ``out`` with method ``code``.
 
     strength : float, detail slope scale; mask : (N,) or (1,) float32 weights in [0, 1].
+    Returns the number of texels with a non-finite input value (their output is still
+    finite: a non-finite vector counts as zero length); the caller reports them.
     """
     per_texel = mask.shape[0] == base.shape[0]
+    bad = 0
     for i in prange(base.shape[0]):
-        x1, y1, z1 = normalize3(np.float64(base[i, 0]), np.float64(base[i, 1]), np.float64(base[i, 2]), 0.0, 0.0, 1.0)
-        x2, y2, z2 = detail_with_strength(
-            np.float64(detail[i, 0]), np.float64(detail[i, 1]), np.float64(detail[i, 2]), strength)
+        b0, b1, b2 = np.float64(base[i, 0]), np.float64(base[i, 1]), np.float64(base[i, 2])
+        d0, d1, d2 = np.float64(detail[i, 0]), np.float64(detail[i, 1]), np.float64(detail[i, 2])
         m = np.float64(mask[i] if per_texel else mask[0])
+        if not math.isfinite(b0 + b1 + b2 + d0 + d1 + d2 + m):  # float64 sum of float32s: no overflow
+            bad += 1
+        x1, y1, z1 = normalize3(b0, b1, b2, 0.0, 0.0, 1.0)
+        x2, y2, z2 = detail_with_strength(d0, d1, d2, strength)
+        if not (m == m):
+            m = 0.0
         if code == 0:
             rx, ry, rz = _linear(x1, y1, z1, x2, y2, z2)
         elif code == 1:
@@ -56,3 +66,4 @@ def blend_kernel(code, base, detail, strength, mask, out):
             rx, ry, rz = _rnm(x1, y1, z1, x2, y2, z2)
         rx, ry, rz = finish(rx, ry, rz, x1, y1, z1, m)
         out[i, 0], out[i, 1], out[i, 2] = rx, ry, rz
+    return bad

@@ -34,6 +34,7 @@ def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
+    """The formula in plain numpy on unit (..., 3) arrays: the test cross-check and bench baseline."""
     a = n1 * 0.5 + 0.5
     b = n2 * 0.5 + 0.5
     r = np.where(a < 0.5, 2.0 * a * b, 1.0 - 2.0 * (1.0 - a) * (1.0 - b))

@@ -27,6 +27,7 @@ def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
+    """The formula in plain numpy on unit (..., 3) arrays: the test cross-check and bench baseline."""
     xy = n1[..., :2] * n2[..., 2:3] + n2[..., :2] * n1[..., 2:3]
     return normalize_reference(np.concatenate([xy, n1[..., 2:3] * n2[..., 2:3]], axis=-1))
 

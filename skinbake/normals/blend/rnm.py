@@ -48,6 +48,7 @@ def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
+    """The formula in plain numpy on unit (..., 3) arrays: the test cross-check and bench baseline."""
     t = n1 + np.array([0.0, 0.0, 1.0])
     u = n2 * np.array([-1.0, -1.0, 1.0])
     r = t * np.sum(t * u, axis=-1, keepdims=True) / t[..., 2:3] - u

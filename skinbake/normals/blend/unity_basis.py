@@ -27,6 +27,7 @@ def texel(x1: float, y1: float, z1: float, x2: float, y2: float, z2: float):
 
 
 def reference(n1: np.ndarray, n2: np.ndarray) -> np.ndarray:
+    """The formula in plain numpy on unit (..., 3) arrays: the test cross-check and bench baseline."""
     b0 = np.stack([n1[..., 2], n1[..., 1], -n1[..., 0]], axis=-1)
     b1 = np.stack([n1[..., 0], n1[..., 2], -n1[..., 1]], axis=-1)
     r = n2[..., 0:1] * b0 + n2[..., 1:2] * b1 + n2[..., 2:3] * n1

@@ -1,0 +1,115 @@
+"""``skinbake bench thickness``: quality levels of the thickness bake, against a reference and raw Embree.
+
+On the real head (``../shared/assets/lee_perry_smith``, 50.35 mm per unit;
+a generated sphere when the asset is absent or with ``--quick``), thickness is
+computed at every welded vertex for each quality level (rays per sample:
+draft 16, default 64, high 256, reference 1024) and compared with a
+high-ray-count reference (``--reference-rays``, default 4096, a different
+seed so the reference is not the same samples). Columns: mean and 95th
+percentile absolute error (mm), time, and rays per second.
+
+Embree's raw throughput is measured in the same run on the same scene: the
+same number of rays as the default level, incoherent (origins uniform in the
+bounding box, uniform directions), handed to ``embreex`` in one call with
+nothing else timed. The ratio ours / raw is the cost of generating rays and
+reducing hits in numpy. The estimated time of a full texel bake at 1024 x 1024
+uses the measured rays per second and the head's chart coverage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+HEAD_DIR = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "lee_perry_smith"
+HEAD_MM_PER_UNIT = 50.35
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quick", action="store_true", help="small generated sphere, few rays")
+    parser.add_argument("--head", type=Path, default=HEAD_DIR, help="folder of the Lee Perry-Smith head")
+    parser.add_argument("--reference-rays", type=int, default=4096, help="rays of the reference (default 4096)")
+    parser.add_argument("--max-distance-mm", type=float, default=50.0, help="saturation depth (default 50)")
+
+
+def _mesh(args) -> tuple[str, np.ndarray, np.ndarray, float | None]:
+    """(description, positions_mm, faces, chart coverage at 1024 px or None)."""
+    from skinbake.geometry.curvature.surfaces import latlong_sphere
+
+    glb = args.head / "LeePerrySmith.glb"
+    if not args.quick and glb.is_file():
+        from skinbake.io.meshes import load_mesh
+        from skinbake.texture.raster import rasterize_uv
+
+        mesh = load_mesh(glb, HEAD_MM_PER_UNIT)
+        coverage = float(rasterize_uv(mesh.corner_uv, 1024, 1024).mask.mean())
+        welded = mesh.weld(1e-3)
+        return f"real head ({glb.name}, {HEAD_MM_PER_UNIT} mm/unit)", welded.positions_mm, welded.faces, coverage
+    n = (12, 24) if args.quick else (60, 120)
+    pos, faces = latlong_sphere(20.0, *n)
+    return f"sphere r = 20 mm ({'--quick' if args.quick else 'head asset absent'})", pos, faces, None
+
+
+def run(args: argparse.Namespace) -> int:
+    from skinbake.geometry.curvature import vertex_normals
+    from skinbake.geometry.thickness import QUALITY_RAYS, RayScene, local_thickness_mm
+
+    what, pos, faces, coverage = _mesh(args)
+    normals = vertex_normals(pos, faces)
+    scene = RayScene(pos, faces)
+    d_mm = args.max_distance_mm
+    levels = {k: (min(v, 64) if args.quick else v) for k, v in QUALITY_RAYS.items()}
+    ref_rays = 256 if args.quick else args.reference_rays
+
+    def bake(rays: int, seed: int) -> tuple[float, np.ndarray]:
+        t0 = time.perf_counter()
+        t = local_thickness_mm(pos, faces, pos, normals, rays=rays, max_distance_mm=d_mm, seed=seed, scene=scene)
+        return time.perf_counter() - t0, t
+
+    bake(4, 0)  # warm-up (first Embree call builds its acceleration structure)
+    ref_s, ref = bake(ref_rays, 12345)
+    print(f"skinbake bench thickness: {what}; {len(pos):,} samples (welded vertices), {len(faces):,} triangles; "
+          f"max distance {d_mm:g} mm")
+    print(f"reference: {ref_rays} rays per sample, {ref_s:.2f} s; median thickness {np.median(ref):.2f} mm")
+    print()
+    print(f"{'level':<11}{'rays':>6}{'mean |err| mm':>15}{'p95 |err| mm':>14}{'seconds':>9}{'Mrays/s':>9}")
+    rates: dict[str, float] = {}
+    for level, rays in levels.items():
+        sec, t = bake(rays, 0)
+        err = np.abs(t - ref)
+        rates[level] = len(pos) * rays / sec
+        print(f"{level:<11}{rays:>6}{err.mean():>15.3f}{np.percentile(err, 95):>14.3f}{sec:>9.3f}"
+              f"{rates[level] / 1e6:>9.2f}")
+    # Embree alone, in one call, nothing else timed: (a) the very rays of the
+    # default level, (b) as many incoherent rays (uniform origins in the box, uniform directions)
+    from skinbake.geometry.thickness import OFFSET_FRACTION, cosine_hemisphere, inward_rays
+
+    rays = levels["default"]
+    offset = OFFSET_FRACTION * scene.diagonal_mm
+    o, d, tmax, _ = inward_rays(pos, normals, cosine_hemisphere(rays), np.random.default_rng(0), offset, d_mm)
+    rng = np.random.default_rng(7)
+    ro = rng.uniform(pos.min(axis=0), pos.max(axis=0), size=o.shape)
+    rd = rng.normal(size=o.shape)
+    rd /= np.linalg.norm(rd, axis=1, keepdims=True)
+    print()
+    for label, (orig, dirs, far) in {"same rays as default": (o, d, tmax),
+                                     "incoherent random rays": (ro, rd, np.full(len(ro), d_mm))}.items():
+        o32 = np.ascontiguousarray(orig - scene.centre_mm, dtype=np.float32)
+        d32 = np.ascontiguousarray(dirs, dtype=np.float32)
+        f32 = np.ascontiguousarray(far, dtype=np.float32)
+        t0 = time.perf_counter()
+        scene._scene.run(o32, d32, dists=f32, query="DISTANCE")
+        raw_s = time.perf_counter() - t0
+        raw_rate = len(o32) / raw_s
+        print(f"Embree raw, {label} ({len(o32):,}, one embreex call): {raw_s:.3f} s, {raw_rate / 1e6:.2f} Mrays/s; "
+              f"ours at default / raw: {rates['default'] / raw_rate:.2f}")
+    if coverage is not None:
+        texels = coverage * 1024 * 1024
+        for level in ("draft", "default"):
+            est = texels * levels[level] / rates[level]
+            print(f"estimated texel bake at 1024 x 1024 ({coverage:.0%} covered), {level}: {est:.1f} s")
+    print("(timings on a shared 2-core machine are noisy and pessimistic)")
+    return 0

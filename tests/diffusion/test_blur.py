@@ -1,0 +1,251 @@
+"""``blur_mm`` / ``blur_stack``: accuracy against brute force, energy, chart safety, stretch, hard cases."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skinbake.diffusion.blur import METHODS, QUALITY_LEVELS, blur_mm, blur_stack
+from skinbake.diffusion.brute_force import brute_force_at
+from skinbake.errors import ParameterError
+
+# d'Eon and Luebke 2007 (GPU Gems 3 ch. 14), REFERENCE 1.1: variances (mm^2) and weights.
+VARIANCES = np.array([0.0064, 0.0484, 0.187, 0.567, 1.99, 7.41])
+WEIGHTS = np.array([[0.233, 0.455, 0.649], [0.100, 0.336, 0.344], [0.118, 0.198, 0.0],
+                    [0.113, 0.007, 0.007], [0.358, 0.004, 0.0], [0.078, 0.0, 0.0]])
+
+# Error tolerance on white noise in [0, 1], RMS over interior texels (issue: < 1e-3 of the range).
+RMS_TOL = 1e-3
+LEVELS = sorted(QUALITY_LEVELS)
+
+
+def _noise(h, w, c=3, seed=0):
+    return np.random.default_rng(seed).random((h, w, c)).astype(np.float32)
+
+
+def _uniform(h, w, mm_per_texel):
+    return np.full((h, w, 2), mm_per_texel, np.float32)
+
+
+def _interior_points(h, w, margin, count=40, seed=3):
+    rng = np.random.default_rng(seed)
+    return np.stack([rng.integers(margin, h - margin, count), rng.integers(margin, w - margin, count)], axis=1)
+
+
+@pytest.mark.parametrize("quality", LEVELS + ["fft"])
+def test_flat_chart_matches_brute_force(quality):
+    # Six published Gaussians at 4 texels/mm: sigma 0.32 .. 10.9 texels.
+    h, w = 112, 120
+    img = _noise(h, w)
+    st = _uniform(h, w, 0.25)
+    mask = np.ones((h, w), bool)
+    maps = blur_stack(img, VARIANCES, st, mask, quality=quality)
+    for v, m in zip(VARIANCES, maps):
+        sigma = np.sqrt(v)
+        margin = int(np.ceil(4 * sigma / 0.25)) + 1
+        pts = _interior_points(h, w, margin)
+        ref = brute_force_at(img, sigma, st, mask, pts)
+        err = m[pts[:, 0], pts[:, 1]] - ref
+        assert np.sqrt(np.mean(err**2)) < RMS_TOL, (quality, v)
+
+
+def test_every_method_is_registered_with_a_level():
+    assert set(QUALITY_LEVELS.values()) <= set(METHODS)
+    with pytest.raises(ParameterError, match="valid"):
+        blur_mm(_noise(8, 8), 0.1, _uniform(8, 8, 0.1), np.ones((8, 8), bool), quality="ultra")
+
+
+def test_recombined_stack_on_impulse_reproduces_profile():
+    # An impulse of value 1 in one texel of area A: map i is G(v_i, r) A, so
+    # sum_i w_i map_i / A = R(r) = sum_i w_i G(v_i, r) (GPU Gems 3 eq. 14-3).
+    from skinbake.diffusion.brute_force import kernel_1d
+
+    n, spacing = 201, 0.2  # 5 texels/mm: sigma 0.4 .. 13.6 texels, the image spans +-7 sigma_6
+    area = spacing**2
+    img = np.zeros((n, n, 3), np.float32)
+    img[n // 2, n // 2] = 1.0
+    maps = blur_stack(img, VARIANCES, _uniform(n, n, spacing), np.ones((n, n), bool))
+    combined = sum(WEIGHTS[i] * maps[i].astype(np.float64) for i in range(6)) / area
+    # energy: the profile integrates to sum_i w_i per channel
+    assert np.allclose(combined.sum(axis=(0, 1)) * area, WEIGHTS.sum(axis=0), atol=1e-4)
+    # spread: the 2D second moment of R is sum_i w_i 2 v_i (mm^2), exact for each Gaussian
+    yy, xx = (np.mgrid[0:n, 0:n] - n // 2) * spacing
+    moment = (combined * (xx**2 + yy**2)[..., None]).sum(axis=(0, 1)) * area
+    assert np.allclose(moment, (WEIGHTS * 2 * VARIANCES[:, None]).sum(axis=0), rtol=5e-3)
+    # radial curve: R(r) with each Gaussian as the texture resolves it (sampled Gaussian,
+    # or the discrete Gaussian below 2 texels), from r = 2 texels where R > 1e-3 R(0)
+    r_texels = np.arange(2, 50)
+    row = combined[n // 2, n // 2 + r_texels]
+    ref = np.zeros((len(r_texels), 3))
+    for i, v in enumerate(VARIANCES):
+        k = kernel_1d(np.sqrt(v) / spacing)
+        c = len(k) // 2
+        k2 = np.zeros(60)
+        k2[: min(60, c + 1)] = k[c : c + 60]
+        ref += WEIGHTS[i][None, :] * (k2[r_texels] * k[c])[:, None] / area
+    assert (np.abs(row - ref) / ref.max(axis=0)).max() < 1e-3
+    big = ref > 1e-2 * ref.max(axis=0)
+    assert (np.abs(row - ref)[big] / ref[big]).max() < 0.03
+    # and where every Gaussian is resolved (sigma >= 2 texels contributes all of it), the
+    # continuous profile itself: red from 8 to 26 texels (1.9 sigma_6)
+    r = r_texels * spacing
+    cont = sum(WEIGHTS[i][0] * np.exp(-(r**2) / (2 * v)) / (2 * np.pi * v) for i, v in enumerate(VARIANCES))
+    far = (r_texels >= 8) & (r_texels <= 26)  # within the 4-sigma FIR support of map 5
+    assert (np.abs(row[far, 0] - cont[far]) / cont[far].max()).max() < 5e-3
+    # the FIR level follows the curve into its tail (the recursive filter's relative
+    # error grows beyond 2 sigma, where the profile is < 1 % of its peak)
+    fir = blur_stack(img, VARIANCES, _uniform(n, n, spacing), np.ones((n, n), bool), quality="high")
+    row_fir = sum(WEIGHTS[i][0] * fir[i][n // 2, n // 2 + r_texels, 0].astype(np.float64) for i in range(6)) / area
+    assert (np.abs(row_fir[far] - cont[far]) / cont[far]).max() < 0.01
+
+
+def test_mean_preserved_and_constant_stays_constant():
+    h, w = 96, 96
+    img = _noise(h, w)
+    st = _uniform(h, w, 0.25)
+    mask = np.zeros((h, w), bool)
+    mask[8:90, 5:80] = True
+    mask[40:60, 30:50] = False  # a hole: non-convex chart
+    for quality in LEVELS:
+        out = blur_mm(img, 1.0, st, np.ones((h, w), bool), quality=quality)
+        inner = slice(20, -20)
+        assert abs(out[inner, inner].mean() - img[inner, inner].mean()) < 2e-3
+        const = np.full((h, w, 3), 0.37, np.float32)
+        out_c = blur_mm(const, 1.0, st, mask, quality=quality)
+        assert np.abs(out_c[mask] - 0.37).max() < 1e-5  # normalised convolution, up to the borders
+
+
+def test_no_energy_from_outside_a_chart():
+    # A chart surrounded by a bright background, and a second bright chart across a one-texel gap.
+    h, w = 80, 100
+    img = np.full((h, w, 3), 1000.0, np.float32)
+    chart = np.zeros((h, w), bool)
+    chart[10:70, 10:50] = True
+    img[chart] = _noise(h, w)[chart]
+    other = np.zeros((h, w), bool)
+    other[10:70, 51:90] = True  # column 50 is the gap
+    mask = chart | other
+    for quality in LEVELS + ["fft"]:
+        out = blur_mm(img, 2.0, _uniform(h, w, 0.25), mask, quality=quality)
+        assert out[chart].max() <= img[chart].max() + 1e-5
+        assert out[chart].min() >= img[chart].min() - 1e-5
+        assert np.allclose(out[other], 1000.0, rtol=1e-5)
+        assert np.array_equal(out[~mask], img[~mask])  # outside texels returned unchanged
+
+
+def test_stretch_halves_the_blur_in_texels_and_matches_in_world_space():
+    # Layout A: 0.25 mm per texel along U; layout B: the same surface at 0.5 mm per
+    # texel along U (the UVs take half the texels). A sinusoid of wavelength L mm
+    # blurred by sigma keeps amplitude exp(-2 pi^2 sigma^2 / L^2) in both layouts.
+    sigma, wavelength = 1.411, 16.0
+    expected = np.exp(-2 * np.pi**2 * sigma**2 / wavelength**2)
+    for su, w in ((0.25, 256), (0.5, 128)):
+        h = 40
+        x_mm = (np.arange(w) + 0.5) * su
+        img = np.repeat(np.sin(2 * np.pi * x_mm / wavelength)[None, :, None], h, axis=0)
+        img = np.repeat(img, 3, axis=2).astype(np.float32)
+        st = np.stack([np.full((h, w), su), np.full((h, w), 0.25)], axis=-1).astype(np.float32)
+        for quality in ("default", "high"):
+            out = blur_mm(img, sigma, st, np.ones((h, w), bool), quality=quality)
+            inner = slice(int(5 * sigma / su), w - int(5 * sigma / su))
+            assert np.abs(out[h // 2, inner, 0] - expected * img[h // 2, inner, 0]).max() < 2e-3
+    # impulse: variance along U in texels is (sigma / su)^2, a quarter in layout B
+    img = np.zeros((41, 121, 1), np.float32)
+    img[20, 60] = 1.0
+    for su in (0.25, 0.5):
+        st = np.stack([np.full((41, 121), su), np.full((41, 121), 0.25)], axis=-1).astype(np.float32)
+        out = blur_mm(img, 0.75, st, np.ones((41, 121), bool))[20, :, 0].astype(np.float64)
+        r = np.arange(121) - 60
+        var_u = (out * r**2).sum() / out.sum()
+        assert var_u == pytest.approx((0.75 / su) ** 2, rel=1e-2)
+
+
+def test_varying_stretch_matches_brute_force_at_local_sigma():
+    h, w = 96, 96
+    img = _noise(h, w)
+    yy, xx = np.mgrid[0:h, 0:w] / 95.0
+    st = np.stack([0.25 * (1 + 0.3 * np.sin(np.pi * xx)), 0.25 * (1 + 0.2 * yy)], axis=-1).astype(np.float32)
+    mask = np.ones((h, w), bool)
+    pts = _interior_points(h, w, 30)
+    ref = brute_force_at(img, 1.0, st, mask, pts)
+    for quality in ("default", "high"):
+        out = blur_mm(img, 1.0, st, mask, quality=quality)
+        err = out[pts[:, 0], pts[:, 1]] - ref
+        # the separable passes use the local sigma of each pass's texel: a smooth
+        # stretch field differs from the point-wise reference by its gradient
+        assert np.sqrt(np.mean(err**2)) < 5e-3
+
+
+def test_per_channel_sigma():
+    h, w = 80, 80
+    img = _noise(h, w)
+    st = _uniform(h, w, 0.25)
+    sig = np.array([1.2, 0.6, 0.3])
+    out = blur_mm(img, sig, st, np.ones((h, w), bool))
+    pts = _interior_points(h, w, 22)
+    ref = brute_force_at(img, sig, st, np.ones((h, w), bool), pts)
+    assert np.sqrt(np.mean((out[pts[:, 0], pts[:, 1]] - ref) ** 2)) < RMS_TOL
+
+
+def test_incremental_composition_matches_direct_in_the_interior():
+    h, w = 128, 128
+    img = _noise(h, w)
+    st = _uniform(h, w, 0.25)
+    mask = np.ones((h, w), bool)
+    direct = blur_stack(img, VARIANCES[:5], st, mask, quality="high")
+    inc = blur_stack(img, VARIANCES[:5], st, mask, quality="high", incremental=True)
+    inner = slice(30, -30)
+    for a, b in zip(direct, inc):
+        assert np.sqrt(np.mean((a[inner, inner] - b[inner, inner]) ** 2)) < RMS_TOL
+
+
+@pytest.mark.parametrize("quality", LEVELS + ["fft"])
+def test_hard_cases_stay_finite(quality):
+    h, w = 48, 72  # non-square
+    img = (_noise(h, w) * 5e4).astype(np.float32)  # HDR
+    st = _uniform(h, w, 0.2)
+    st[5:10, 5:10] = 0.0  # zero stretch (collapsed triangles)
+    st[20:25, 20:30, 0] = np.inf  # infinite stretch
+    st[30:32, 40:50] = np.nan  # undefined
+    mask = np.zeros((h, w), bool)
+    mask[2:46, 2:60] = True
+    mask[40, 66] = True  # one-texel chart
+    for sigma in (1e6, 0.0, 0.01, (0.05, 3.0, 1e3)):
+        out = blur_mm(img, sigma, st, mask, quality=quality)
+        assert out.shape == img.shape and out.dtype == np.float32
+        assert np.isfinite(out).all()
+        assert out[40, 66].tolist() == pytest.approx(img[40, 66].tolist(), rel=1e-6)
+        assert out[mask].max() <= img[mask].max() * (1 + 1e-5)
+    # sigma larger than the chart: close to the chart's mean
+    const_chart = np.where(mask[..., None], img, 0.0)
+    out = blur_mm(const_chart, 1e6, _uniform(h, w, 0.2), mask, quality=quality)
+    block = out[2:46, 2:60]
+    assert np.abs(block - img[2:46, 2:60].mean(axis=(0, 1))).max() < 0.05 * img.max()
+
+
+def test_input_types_and_errors():
+    h, w = 16, 24
+    st = _uniform(h, w, 0.2)
+    mask = np.ones((h, w), bool)
+    img16 = _noise(h, w).astype(np.float16)
+    assert blur_mm(img16, 0.3, st, mask).dtype == np.float32
+    gray = _noise(h, w)[..., 0]
+    assert blur_mm(gray, 0.3, st, mask).shape == (h, w)
+    with pytest.raises(ParameterError, match="integer"):
+        blur_mm((_noise(h, w) * 255).astype(np.uint8), 0.3, st, mask)
+    with pytest.raises(ParameterError, match="stretch"):
+        blur_mm(_noise(h, w), 0.3, st[:, :-1], mask)
+    with pytest.raises(ParameterError, match="mask"):
+        blur_mm(_noise(h, w), 0.3, st, mask[:-1])
+    with pytest.raises(ParameterError, match="sigma"):
+        blur_mm(_noise(h, w), -1.0, st, mask)
+    with pytest.raises(ParameterError, match="sigma"):
+        blur_mm(_noise(h, w), (0.1, 0.2), st, mask)
+    bad = _noise(h, w)
+    bad[3, 4, 1] = np.nan
+    with pytest.raises(ParameterError, match="x=4, y=3"):
+        blur_mm(bad, 0.3, st, mask)
+    with pytest.raises(ParameterError, match="no finite positive"):
+        blur_mm(_noise(h, w), 0.3, np.full((h, w, 2), np.nan, np.float32), mask)
+    empty = blur_mm(_noise(h, w), 0.3, st, np.zeros((h, w), bool))
+    assert np.array_equal(empty, _noise(h, w))
