@@ -395,11 +395,13 @@ intensity = 1.5
 """
 
 SMALL_SCENE = """\
-# Far camera, one unshadowed key light, no environment: pre-integrated skin only.
+# Far camera, one unshadowed key light, no back light, no environment: pre-integrated
+# skin (listed) and texture-space diffusion of the albedo; no shadows, translucency,
+# detail normals, displacement or blurred normals.
 [scene]
 effects = ["preintegrated_skin"]
 camera_distance_mm = 2500
-diffusion = "preintegrated"
+diffusion = "texture_space"
 
 [[scene.lights]]
 role = "key"

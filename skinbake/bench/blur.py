@@ -100,8 +100,8 @@ def _varying_stretch(n: int, base: float) -> np.ndarray:
     return np.stack([su, sv], axis=-1).astype(np.float32)
 
 
-def _chart_mask(n: int) -> tuple[np.ndarray, str]:
-    if HEAD.is_file():
+def _chart_mask(n: int, synthetic: bool = False) -> tuple[np.ndarray, str]:
+    if HEAD.is_file() and not synthetic:
         try:
             from skinbake.diffusion.stretch import stretch_map
             from skinbake.io.meshes import load_mesh
@@ -182,7 +182,7 @@ def run(args: argparse.Namespace) -> int:
         vst = _varying_stretch(n, spacing)
         sec_v, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default), args.repeat)
         res["stretch"] = sec_v
-        mask, mask_name = _chart_mask(n)
+        mask, mask_name = _chart_mask(n, synthetic=args.quick)
         sec_m, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
         res["masked"] = sec_m
         print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}   (smooth stretch field 0.6x..1.4x)")

@@ -33,13 +33,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not write the plot")
 
 
-def _best_time(fn, repeat: int) -> tuple[float, np.ndarray]:
-    best, out = np.inf, None
+def _best_time(fn, repeat: int) -> tuple[float, float, np.ndarray]:
+    """Best wall time and best CPU time (this process) of ``repeat`` runs, and the last result.
+
+    CPU time is printed too: on a loaded machine it moves far less than wall time."""
+    best, best_cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, out
 
 
 def _rows(h: int, n: int) -> np.ndarray:
@@ -71,22 +75,23 @@ def _bench_kind(kind: str, profile, size: tuple[int, int], ref_rows: int, repeat
     out = []
     # round-robin over the levels so that load from other processes hits them alike; best time kept
     best = {name: np.inf for name in QUALITY_LEVELS}
+    best_cpu = dict(best)
     luts = {}
     for _ in range(repeat):
         for name in QUALITY_LEVELS:
-            t, luts[name] = _best_time(lambda: fast(name), 1)
-            best[name] = min(best[name], t)
+            t, c, luts[name] = _best_time(lambda: fast(name), 1)
+            best[name], best_cpu[name] = min(best[name], t), min(best_cpu[name], c)
     for name in QUALITY_LEVELS:
         err = np.abs(luts[name][rows] - truth)
-        out.append({"kind": kind, "method": name, "seconds": best[name], "max": float(err.max()),
-                    "rms": float(np.sqrt(np.mean(err**2)))})
+        out.append({"kind": kind, "method": name, "seconds": best[name], "cpu": best_cpu[name],
+                    "max": float(err.max()), "rms": float(np.sqrt(np.mean(err**2)))})
     for n in (200, 2000):
-        t, lut = _best_time(lambda: naive(n), max(1, repeat // 2) if n == 200 else 1)
+        t, c, lut = _best_time(lambda: naive(n), max(1, repeat // 2) if n == 200 else 1)
         err = np.abs(lut[rows] - truth)
-        out.append({"kind": kind, "method": f"numpy midpoint {n}", "seconds": t, "max": float(err.max()),
+        out.append({"kind": kind, "method": f"numpy midpoint {n}", "seconds": t, "cpu": c, "max": float(err.max()),
                     "rms": float(np.sqrt(np.mean(err**2)))})
     out.append({"kind": kind, "method": f"reference (adaptive GK21, {rows.size} rows)", "seconds": t_ref,
-                "max": 0.0, "rms": 0.0})
+                "cpu": float("nan"), "max": 0.0, "rms": 0.0})
     return out
 
 
@@ -106,9 +111,10 @@ def run(args: argparse.Namespace) -> int:
         rows = _bench_kind(kind, profile, size, ref_rows, repeat)
         results += rows
         print(f"\n{kind} LUT")
-        print(f"{'method':<40} {'seconds':>9} {'max error':>10} {'rms error':>10}")
+        print(f"{'method':<40} {'wall s':>9} {'cpu s':>9} {'max error':>10} {'rms error':>10}")
         for r in rows:
-            print(f"{r['method']:<40} {r['seconds']:>9.4f} {r['max']:>10.2e} {r['rms']:>10.2e}")
+            cpu = "" if np.isnan(r["cpu"]) else f"{r['cpu']:.4f}"
+            print(f"{r['method']:<40} {r['seconds']:>9.4f} {cpu:>9} {r['max']:>10.2e} {r['rms']:>10.2e}")
         levels = [r for r in rows if r["method"] in QUALITY_LEVELS]
         passing = [r for r in levels if r["max"] < TARGET_ERROR]
         # levels are declared from cheapest to dearest: the first that passes is the cheapest
@@ -117,12 +123,12 @@ def run(args: argparse.Namespace) -> int:
         naive = next(r for r in rows if r["method"] == "numpy midpoint 200")
         fine = next(r for r in rows if r["method"] == "numpy midpoint 2000")
         print(f"cheapest level with max error < {TARGET_ERROR:g}: {cheapest} (default is {DEFAULT_QUALITY!r})")
-        print(f"default vs numpy midpoint 200: time ratio {dflt['seconds'] / naive['seconds']:.3f} "
-              f"({naive['seconds'] / dflt['seconds']:.1f}x faster), max error ratio "
-              f"{dflt['max'] / max(naive['max'], 1e-300):.2e}")
-        print(f"default vs numpy midpoint 2000: time ratio {dflt['seconds'] / fine['seconds']:.3f} "
-              f"({fine['seconds'] / dflt['seconds']:.1f}x faster), max error ratio "
-              f"{dflt['max'] / max(fine['max'], 1e-300):.2e}")
+        for other in (naive, fine):
+            print(f"default vs {other['method']}: wall time ratio {dflt['seconds'] / other['seconds']:.3f} "
+                  f"({other['seconds'] / dflt['seconds']:.1f}x faster; cpu {other['cpu'] / dflt['cpu']:.1f}x), "
+                  f"max error ratio {dflt['max'] / max(other['max'], 1e-300):.2e}")
+        print(f"default {size[0]}x{size[1]}: {dflt['seconds']:.4f} s wall, {dflt['cpu']:.4f} s cpu "
+              f"(target < 0.1 s at 256x256)")
     if not args.no_plot:
         _plot(results, args.plot, size, args.profile)
         print(f"\nplot: {args.plot}")

@@ -5,7 +5,9 @@ normalise inputs, strength, blend, normalise, mask) for each of the seven
 methods, best of ``--repeats``, against the alternative a user would write: the
 same formula in plain numpy on float32 arrays (``BlendMethod.reference``, which
 also skips input normalisation and the guards). Target: each method under 1 s at
-4096 x 4096 on 2 cores. Accuracy columns come from the synthetic comparison
+4096 x 4096 on 2 cores; the table reports wall and CPU seconds, since the CPU time
+(summed over threads) is what contention on a shared machine does not inflate.
+Accuracy columns come from the synthetic comparison
 (:func:`skinbake.normals.compare.compare_synthetic`) at 512 x 512.
 """
 
@@ -68,8 +70,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"detail normal blending, {size}x{size} pair ({mp:.1f} MP), numba threads {numba.get_num_threads()}, "
           f"best of {repeats}; numpy baseline on {np_size}x{np_size}")
     print("wall timings on a shared machine are noisy and pessimistic; 'cpu s' is CPU time summed over")
-    print("threads (on 2 idle cores the wall time is about half of it)")
-    print(f"{'method':<19} {'seconds':>8} {'cpu s':>6} {'ms/MP':>7} {'numpy ms/MP':>12} {'speed-up':>9} {'< 1 s':>6}"
+    print("threads, which contention does not inflate: '< 1 s' holds when even the CPU time, i.e. the")
+    print("wall time on ONE idle core, is under 1 s at 4096 x 4096 (on 2 idle cores wall is about cpu / 2)")
+    print(f"{'method':<19} {'wall s':>8} {'cpu s':>6} {'ms/MP':>7} {'numpy ms/MP':>12} {'speed-up':>9} {'< 1 s':>6}"
           f" {'mean err vs height':>19} {'mean err vs rotation':>21}")
     for name, method in BLEND_METHODS.items():
         blend_normals(base[:2, :2], detail[:2, :2], name)  # compile / load from cache
@@ -77,11 +80,12 @@ def run(args: argparse.Namespace) -> int:
         t_np, _ = _best(lambda: method.reference(nb, nd), repeats)
         e = accuracy[name]
         print(f"{name:<19} {t:>8.3f} {cpu:>6.2f} {1000 * t / mp:>7.1f} {1000 * t_np / np_mp:>12.1f}"
-              f" {(t_np / np_mp) / (t / mp):>8.1f}x {'yes' if t * (4096 * 4096 / 1e6) / mp < 1.0 else 'NO':>6}"
+              f" {(t_np / np_mp) / (t / mp):>8.1f}x {'yes' if cpu * (4096 * 4096 / 1e6) / mp < 1.0 else 'NO':>6}"
               f" {e['height']['mean_deg']:>17.3g} deg {e['rotation']['mean_deg']:>17.3g} deg")
     tile_detail(detail[:8, :8], 8.0, (16, 16))
     src = detail[: max(1, size // 8), : max(1, size // 8)]
     t, cpu = _best(lambda: tile_detail(src, 8.0, (size, size)), repeats)
     print(f"{'(tile_detail x8)':<19} {t:>8.3f} {cpu:>6.2f} {1000 * t / mp:>7.1f}")
-    print("'< 1 s' extrapolates the measured ms/MP to 4096x4096 when --size is smaller")
+    print("'< 1 s' extrapolates the measured CPU time to 4096 x 4096 when --size is smaller; ms/MP and the")
+    print("speed-up over numpy are wall-time figures")
     return 0

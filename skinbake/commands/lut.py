@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             nl, _ = curvature_lut_axes(s.size, s.curvature_range_per_mm)
             lut, clipped = encode_delta(lut, nl)
             data.update(encoding_formula="E = clamp(2 (D - sat(N.L)) + 0.5, 0, 1); D = sat(N.L) + (E - 0.5) / 2",
-                        clipped_fraction=clipped)
+                        clipped_fraction=clipped, storage="faceworks_delta")
     else:
         wrange = tuple(args.width_range) if args.width_range else None
         upd = {k: v for k, v in {"size": size, "quality": args.quality, "sharpening": args.sharpening,

@@ -74,7 +74,8 @@ def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, 
     cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom,
                      target_mm=None if target is None else tuple(target))
     render = render_preview(assets, lights, size=(size, size), camera=cam, ambient=ambient)
-    write_image(Path(output), compose_side_by_side(render, exposure=exposure, difference=difference), fmt="png8", encoding="srgb")
+    image = compose_side_by_side(render, exposure=exposure, difference=difference)
+    write_image(Path(output), image, fmt="png8", encoding="srgb")
     return render.notes
 
 

@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from skinbake.errors import SkinbakeError, check_choice
     from skinbake.io.atomic import write_text_atomic
-    from skinbake.validate import validate_character
+    from skinbake.validate import Finding, Report, Severity, validate_character
     from skinbake.validate.codes import CODES
     from skinbake.validate.reporters import render
 
@@ -51,10 +51,17 @@ def run(args: argparse.Namespace) -> int:
     try:
         for code in ignored:
             check_choice("finding code", code, CODES)
+    except SkinbakeError as exc:
+        print(f"skinbake: error: {exc}", file=sys.stderr)
+        return 2
+    try:
         report = validate_character(args.character, args.output)
     except SkinbakeError as exc:
+        # Still write a report (CI collects it), with the reason as its one finding.
         print(f"skinbake: error: validation could not run: {exc}", file=sys.stderr)
-        return 2
+        report = Report(character=args.character.resolve(), output_dir=args.output, crashed=True,
+                        findings=[Finding("SB-VAL-001", Severity.ERROR, f"validation could not run: {exc}",
+                                          file=str(args.character), check="validate")])
     report.findings = [f for f in report.findings if f.code not in ignored]
     text = render(report, args.format, warnings_as_errors=args.warnings_as_errors, verbose=args.verbose)
     if args.report is not None:

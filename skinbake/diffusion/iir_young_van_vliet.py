@@ -1,29 +1,37 @@
 """Recursive (IIR) Gaussian of Young and van Vliet, chart-aware and stretch-corrected.
 
 Method: Young and van Vliet 1995, "Recursive implementation of the Gaussian
-filter", Signal Processing 44(2), eqs. (9a, 9b): a third-order causal filter
-followed by the same filter run backwards,
+filter", Signal Processing 44(2), eqs. (9a, 9b): a causal all-pole filter of
+order K followed by the same filter run backwards,
 
-    u[n] = B x[n] - a1 u[n-1] - a2 u[n-2] - a3 u[n-3]          (9a)
-    v[n] = B u[n] - a1 v[n+1] - a2 v[n+2] - a3 v[n+3]          (9b)
+    u[n] = B x[n] - a1 u[n-1] - .. - aK u[n-K]          (9a)
+    v[n] = B u[n] - a1 v[n+1] - .. - aK v[n+K]          (9b)
 
 Cost per texel is constant, whatever sigma ("cost independent of sigma").
 
 Coefficients: the pole design of van Vliet, Young and Verbeek 1998,
-"Recursive Gaussian derivative filters", ICPR, table 1 (third order:
-``d = 1.41650 +- 1.00829 i, 1.86543``), each pole scaled as ``d^(1/q)``
-with ``q`` solved so that the filter's variance is exactly ``sigma^2``
-(the variance of the forward-backward cascade is ``sum_k 2 d_k / (d_k - 1)^2``;
-Getreuer 2013, "A survey of Gaussian convolution algorithms", IPOL 3,
-section 5.2). The coefficients are tabulated against log(sigma) and
-interpolated per texel, so the local sigma of a stretch-corrected blur costs
-a table lookup.
+"Recursive Gaussian derivative filters", ICPR, table 1 (order 3:
+``d = 1.41650 +- 1.00829 i, 1.86543``; orders 4 and 5 as tabulated by
+Getreuer), each pole scaled as ``d^(1/q)`` with ``q`` solved so that the
+filter's variance is exactly ``sigma^2`` (the variance of the
+forward-backward cascade is ``sum_k 2 d_k / (d_k - 1)^2``; Getreuer 2013,
+"A survey of Gaussian convolution algorithms", IPOL 3, section 5.2).
+
+Form: eq. (9) is evaluated in parallel (partial-fraction) form, K
+first-order complex sections ``s_k[n] = r_k x[n] + p_k s_k[n-1]`` summed
+(:func:`vyv_sections`). It is the same filter; unlike the direct form it
+stays bounded when the coefficients change from texel to texel (a stretch
+map is piecewise constant per triangle, with jumps at edges and 0 or inf at
+degenerate ones), where the direct form of eq. (9) overshoots by orders of
+magnitude. The sections are tabulated against log(sigma) and interpolated
+per texel, so a stretch-corrected blur costs a table lookup per texel.
 
 Boundaries: Triggs and Sdika 2006, "Boundary conditions for Young-van Vliet
-recursive filtering", IEEE TSP 54(6), eq. (3)/(15): the backward filter's
-initial state at the end of a run follows from the last three forward
-outputs through a 3x3 matrix M, so the zero extension beyond a run's end is
-exact instead of truncated.
+recursive filtering", IEEE TSP 54(6), eq. (3): the backward filter's start at
+the end of a run follows from the forward state, so the zero extension beyond
+a run's end is exact instead of truncated; in parallel form the relation is
+closed (:func:`_run_end_state`) and evaluated in float64 from the forward
+states.
 
 Chart safety: each contiguous run of chart texels along the line is filtered
 on its own (state reset to zero at every texel outside the mask, i.e. zero
@@ -32,10 +40,10 @@ denominator of a normalised convolution (Knutsson and Westin 1993): a
 constant stays constant up to the border and nothing outside the run leaks
 in.
 
-Stretch: the local width ``sigma_mm / spacing_mm[n]`` sets the coefficients
-at texel ``n`` in both directions (spatially varying recursive filtering).
+Stretch: the local width ``sigma_mm / spacing_mm[n]`` sets the sections at
+texel ``n`` in both directions (spatially varying recursive filtering).
 
-Small sigma: below :data:`SIGMA_SWITCH_TEXELS` a third-order recursion is a
+Small sigma: below :data:`SIGMA_SWITCH_TEXELS` a low-order recursion is a
 poor Gaussian; those texels take the discrete Gaussian FIR
 (:mod:`skinbake.diffusion.fir_truncated`) instead, which is exact in variance
 down to sigma = 0.
@@ -160,33 +168,159 @@ def _lerp(coef, i: int, f: float, sec: int, q: int) -> float:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_k3(src, srow: int, dst, n: int, sr, si, cf, scale, scaled: bool) -> None:
+    """Order 3 (one conjugate pair + one real pole), all lanes of one row."""
+    for j in range(dst.shape[1]):
+        xv = src[srow, j]
+        a = sr[0, j]
+        b = si[0, j]
+        pr = cf[0, 0, j]
+        pi = cf[0, 1, j]
+        re0 = cf[0, 2, j] * xv + pr * a - pi * b
+        im0 = cf[0, 3, j] * xv + pr * b + pi * a
+        re1 = cf[1, 2, j] * xv + cf[1, 0, j] * sr[1, j]
+        sr[0, j] = re0
+        si[0, j] = im0
+        sr[1, j] = re1
+        y = 2.0 * re0 + re1
+        dst[n, j] = y * scale[j] if scaled else y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_k5(src, srow: int, dst, n: int, sr, si, cf, scale, scaled: bool) -> None:
+    """Order 5 (two conjugate pairs + one real pole), all lanes of one row."""
+    for j in range(dst.shape[1]):
+        xv = src[srow, j]
+        a0 = sr[0, j]
+        b0 = si[0, j]
+        a1 = sr[1, j]
+        b1 = si[1, j]
+        re0 = cf[0, 2, j] * xv + cf[0, 0, j] * a0 - cf[0, 1, j] * b0
+        im0 = cf[0, 3, j] * xv + cf[0, 0, j] * b0 + cf[0, 1, j] * a0
+        re1 = cf[1, 2, j] * xv + cf[1, 0, j] * a1 - cf[1, 1, j] * b1
+        im1 = cf[1, 3, j] * xv + cf[1, 0, j] * b1 + cf[1, 1, j] * a1
+        re2 = cf[2, 2, j] * xv + cf[2, 0, j] * sr[2, j]
+        sr[0, j] = re0
+        si[0, j] = im0
+        sr[1, j] = re1
+        si[1, j] = im1
+        sr[2, j] = re2
+        y = 2.0 * (re0 + re1) + re2
+        dst[n, j] = y * scale[j] if scaled else y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_k3_uniform(src, srow: int, dst, n: int, sr, si, cu, scale, scale_s: float, how: int) -> None:
+    """:func:`_step_k3` with the same coefficients ``cu (S, 4)`` in every lane; ``how``: 0 none,
+    1 scalar scale, 2 per-lane scale."""
+    pr = cu[0, 0]
+    pi = cu[0, 1]
+    rr = cu[0, 2]
+    ri = cu[0, 3]
+    p1 = cu[1, 0]
+    r1 = cu[1, 2]
+    for j in range(dst.shape[1]):
+        xv = src[srow, j]
+        a = sr[0, j]
+        b = si[0, j]
+        re0 = rr * xv + pr * a - pi * b
+        im0 = ri * xv + pr * b + pi * a
+        re1 = r1 * xv + p1 * sr[1, j]
+        sr[0, j] = re0
+        si[0, j] = im0
+        sr[1, j] = re1
+        y = 2.0 * re0 + re1
+        if how == 1:
+            y *= scale_s
+        elif how == 2:
+            y *= scale[j]
+        dst[n, j] = y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_k5_uniform(src, srow: int, dst, n: int, sr, si, cu, scale, scale_s: float, how: int) -> None:
+    """:func:`_step_k5` with the same coefficients in every lane (see :func:`_step_k3_uniform`)."""
+    pr0 = cu[0, 0]
+    pi0 = cu[0, 1]
+    rr0 = cu[0, 2]
+    ri0 = cu[0, 3]
+    pr1 = cu[1, 0]
+    pi1 = cu[1, 1]
+    rr1 = cu[1, 2]
+    ri1 = cu[1, 3]
+    p2 = cu[2, 0]
+    r2 = cu[2, 2]
+    for j in range(dst.shape[1]):
+        xv = src[srow, j]
+        a0 = sr[0, j]
+        b0 = si[0, j]
+        a1 = sr[1, j]
+        b1 = si[1, j]
+        re0 = rr0 * xv + pr0 * a0 - pi0 * b0
+        im0 = ri0 * xv + pr0 * b0 + pi0 * a0
+        re1 = rr1 * xv + pr1 * a1 - pi1 * b1
+        im1 = ri1 * xv + pr1 * b1 + pi1 * a1
+        re2 = r2 * xv + p2 * sr[2, j]
+        sr[0, j] = re0
+        si[0, j] = im0
+        sr[1, j] = re1
+        si[1, j] = im1
+        sr[2, j] = re2
+        y = 2.0 * (re0 + re1) + re2
+        if how == 1:
+            y *= scale_s
+        elif how == 2:
+            y *= scale[j]
+        dst[n, j] = y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_lines(src, srow: int, dst, n: int, sr, si, cl, cc: int, dinv, scaled: bool) -> None:
+    """All sections with one coefficient set per line ``cl (S, 4, L)`` shared by its ``cc``
+    channels (stretch-corrected, same sigma in every channel); output scaled by ``dinv[l]``."""
+    nsec = sr.shape[0]
+    ll = cl.shape[2]
+    for l in range(ll):
+        g = dinv[l] if scaled else 1.0
+        for c in range(cc):
+            j = l * cc + c
+            xv = src[srow, j]
+            acc = 0.0
+            for k in range(nsec):
+                a = sr[k, j]
+                b = si[k, j]
+                re = cl[k, 2, l] * xv + cl[k, 0, l] * a - cl[k, 1, l] * b
+                im = cl[k, 3, l] * xv + cl[k, 0, l] * b + cl[k, 1, l] * a
+                sr[k, j] = re
+                si[k, j] = im
+                acc += re if cl[k, 1, l] == 0.0 else 2.0 * re
+            dst[n, j] = acc * g
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sections_step(src, srow: int, dst, n: int, sr, si, cf, mult, scale, scaled: bool) -> None:
     """All sections, all lanes of one row: ``s = r x + p s`` (complex), ``dst = sum_k mult_k Re s_k``.
 
-    sr, si : (S, J) float64 states (real, imaginary); cf : (S, 4, J) lane coefficients.
+    sr, si : (S, J) float64 states (real, imaginary); cf : (S, 4, J) lane coefficients;
+    the output is scaled by ``scale`` (the normalisation) when ``scaled``.
     """
-    jj = dst.shape[1]
-    nsec = sr.shape[0]
-    acc = np.zeros(jj, dtype=np.float64)
-    for k in range(nsec):
-        mk = mult[k]
-        for j in range(jj):
+    if sr.shape[0] == 2:
+        _step_k3(src, srow, dst, n, sr, si, cf, scale, scaled)
+    elif sr.shape[0] == 3 and mult[1] == 2.0:
+        _step_k5(src, srow, dst, n, sr, si, cf, scale, scaled)
+    else:  # order 4: two conjugate pairs
+        for j in range(dst.shape[1]):
             xv = src[srow, j]
-            pr = cf[k, 0, j]
-            pi = cf[k, 1, j]
-            a = sr[k, j]
-            b = si[k, j]
-            re = cf[k, 2, j] * xv + pr * a - pi * b
-            im = cf[k, 3, j] * xv + pr * b + pi * a
-            sr[k, j] = re
-            si[k, j] = im
-            acc[j] += mk * re
-    if scaled:
-        for j in range(jj):
-            dst[n, j] = acc[j] * scale[j]
-    else:
-        for j in range(jj):
-            dst[n, j] = acc[j]
+            acc = 0.0
+            for k in range(sr.shape[0]):
+                a = sr[k, j]
+                b = si[k, j]
+                re = cf[k, 2, j] * xv + cf[k, 0, j] * a - cf[k, 1, j] * b
+                im = cf[k, 3, j] * xv + cf[k, 0, j] * b + cf[k, 1, j] * a
+                sr[k, j] = re
+                si[k, j] = im
+                acc += mult[k] * re
+            dst[n, j] = acc * scale[j] if scaled else acc
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -210,6 +344,25 @@ def _run_end_state(sr, si, cf, j: int, wr, wi) -> None:
             sm = complex(sr[m, j], si[m, j])
             tot += sm * pm / (1.0 - pk * pm)
             if cf[m, 1, j] != 0.0:
+                tot += (sm * pm).conjugate() / (1.0 - pk * pm.conjugate())
+        w = rk * tot
+        wr[k] = w.real
+        wi[k] = w.imag
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _run_end_state_line(sr, si, cl, j: int, l: int, wr, wi) -> None:
+    """:func:`_run_end_state` for lane ``j`` with the coefficients of line ``l``."""
+    nsec = sr.shape[0]
+    for k in range(nsec):
+        pk = complex(cl[k, 0, l], cl[k, 1, l])
+        rk = complex(cl[k, 2, l], cl[k, 3, l])
+        tot = 0j
+        for m in range(nsec):
+            pm = complex(cl[m, 0, l], cl[m, 1, l])
+            sm = complex(sr[m, j], si[m, j])
+            tot += sm * pm / (1.0 - pk * pm)
+            if cl[m, 1, l] != 0.0:
                 tot += (sm * pm).conjugate() / (1.0 - pk * pm.conjugate())
         w = rk * tot
         wr[k] = w.real
@@ -259,6 +412,8 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
     rk = np.zeros(cc, dtype=np.int64)
     small = np.zeros(cc, dtype=np.bool_)
     w = np.empty(TABLE_RADIUS + 2, dtype=np.float64)
+    uniform = not vary and same and (nsec == 2 or (nsec == 3 and mult[1] == 2.0))
+    cu = np.empty((nsec, 4), dtype=np.float64)  # the lane-independent coefficients (uniform)
     if not vary:
         for c in range(cc):
             e = min(lsig[c] - lsp[0, 0], log_cap)
@@ -270,6 +425,7 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
             for k in range(nsec):
                 for q in range(4):
                     v = _lerp(coef, i0, f0, k, q)
+                    cu[k, q] = v
                     for l in range(ll):
                         cf[k, q, l * cc + c] = v
                     if c < cd:
@@ -306,10 +462,7 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                             for q in range(4):
                                 v = _lerp(coef, i0, f0, k, q)
                                 cfd[k, q, l * cd + c] = v
-                                if same:
-                                    for c2 in range(cc):
-                                        cf[k, q, l * cc + c2] = v
-                                else:
+                                if not same:
                                     cf[k, q, l * cc + c] = v
             # Does this row need per-line work (texels outside the mask, run ends)?
             clean = n < nn - 1
@@ -348,7 +501,30 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                 for j in range(jd):
                     d = den[n, j]
                     dinv[j] = 1.0 / d if d > 1e-30 else 0.0
-                if one_line and same:
+                if vary and same:
+                    _step_lines(out, n, out, n, sr, si, cfd, cc, dinv, True)
+                    continue_tail = True
+                elif uniform:
+                    if one_line:
+                        if nsec == 2:
+                            _step_k3_uniform(out, n, out, n, sr, si, cu, scale, dinv[0], 1)
+                        else:
+                            _step_k5_uniform(out, n, out, n, sr, si, cu, scale, dinv[0], 1)
+                        continue_tail = True
+                    else:
+                        for l in range(ll):
+                            for c in range(cc):
+                                scale[l * cc + c] = dinv[l]
+                        if nsec == 2:
+                            _step_k3_uniform(out, n, out, n, sr, si, cu, scale, 1.0, 2)
+                        else:
+                            _step_k5_uniform(out, n, out, n, sr, si, cu, scale, 1.0, 2)
+                        continue_tail = True
+                else:
+                    continue_tail = False
+                if continue_tail:
+                    pass
+                elif one_line and same:
                     scale[:] = dinv[0]
                 elif same:
                     for l in range(ll):
@@ -359,9 +535,18 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                         base = 0 if one_line else l * cc
                         for c in range(cc):
                             scale[l * cc + c] = dinv[base + c]
-                _sections_step(out, n, out, n, sr, si, cf, mult, scale, True)
+                if not continue_tail:
+                    _sections_step(out, n, out, n, sr, si, cf, mult, scale, True)
             else:
-                _sections_step(x, n, out, n, sr, si, cf, mult, scale, False)
+                if vary and same:
+                    _step_lines(x, n, out, n, sr, si, cfd, cc, dinv, False)
+                elif uniform:
+                    if nsec == 2:
+                        _step_k3_uniform(x, n, out, n, sr, si, cu, scale, 1.0, 0)
+                    else:
+                        _step_k5_uniform(x, n, out, n, sr, si, cu, scale, 1.0, 0)
+                else:
+                    _sections_step(x, n, out, n, sr, si, cf, mult, scale, False)
                 _sections_step(ones, 0, den, n, dr, di, cfd, mult, scale, False)
                 if not clean:
                     # run ends: keep the exact zero-extension start of the backward pass
@@ -369,7 +554,10 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                         if not ((full or m[n, l]) and (n == nn - 1 or not m[n + 1, l])):
                             continue
                         for c in range(cc):
-                            _run_end_state(sr, si, cf, l * cc + c, wr, wi)
+                            if vary and same:
+                                _run_end_state_line(sr, si, cfd, l * cc + c, l, wr, wi)
+                            else:
+                                _run_end_state(sr, si, cf, l * cc + c, wr, wi)
                             for k in range(nsec):
                                 tails[cnt[l], k, 0, l * cc + c] = wr[k]
                                 tails[cnt[l], k, 1, l * cc + c] = wi[k]

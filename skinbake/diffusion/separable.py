@@ -23,7 +23,7 @@ import numpy as np
 from skinbake.diffusion.fir_truncated import fir_block
 from skinbake.diffusion.iir_young_van_vliet import iir_block
 
-ROW_BLOCK = 16
+ROW_BLOCK = 64
 COL_BLOCK = 64
 
 #: Images smaller than this run on one thread (a parallel launch costs more than it saves).
@@ -86,20 +86,23 @@ def _cols_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, 
     x0 = b * COL_BLOCK
     x1 = min(ww, x0 + COL_BLOCK)
     ll = x1 - x0
-    xb = np.empty((hh, ll * cc), dtype=np.float32)
-    ob = np.empty((hh, ll * cc), dtype=np.float32)
+    jn = ll * cc
+    j0 = x0 * cc
+    s2 = src.reshape(hh, ww * cc)
+    d2 = dst.reshape(hh, ww * cc)
+    xb = np.empty((hh, jn), dtype=np.float32)
+    ob = np.empty((hh, jn), dtype=np.float32)
     mb = np.empty((hh, ll), dtype=np.bool_)
     for y in range(hh):
+        for j in range(jn):
+            xb[y, j] = s2[y, j0 + j]
         for l in range(ll):
             mb[y, l] = mask[y, x0 + l]
-            for c in range(cc):
-                xb[y, l * cc + c] = src[y, x0 + l, c]
     lb = np.ascontiguousarray(lsp[:, x0:x1]) if vary else lsp[0:1, 0:1].copy()
     _block(mode, xb, mb, cc, vary, lb, lsig, coef, mult, truncate, table, ob)
     for y in range(hh):
-        for l in range(ll):
-            for c in range(cc):
-                dst[y, x0 + l, c] = ob[y, l * cc + c]
+        for j in range(jn):
+            d2[y, j0 + j] = ob[y, j]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)

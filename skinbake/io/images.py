@@ -218,6 +218,8 @@ def write_image(
     spec.attribute("oiio:UnassociatedAlpha", 1)  # store channel values as given (no premultiplication)
     if fmt.startswith("exr"):
         spec.attribute("compression", "zip")
+        # No time stamp: the same pixels and metadata give the same bytes (reproducible bakes).
+        spec.attribute("DateTime", "")
     for key, value in (metadata or {}).items():
         spec.attribute(f"skinbake:{key}", value if isinstance(value, str) else json.dumps(value, sort_keys=True))
     with atomic_path(path) as tmp:

@@ -92,8 +92,7 @@ def cumulative_integrals(
     Returns ``(H, B', F)``: ``out[h, b] = int_{min(breaks[h])}^{breaks[h, b]} f dx``.
     """
     h, nb = breaks.shape
-    order = np.argsort(breaks, axis=1, kind="stable")
-    b = np.take_along_axis(breaks, order, axis=1)
+    b = np.sort(breaks, axis=1)
     xi, wi = gauss_legendre(level.order)
     half = 0.5 * (b[:, 1:] - b[:, :-1])                              # (H, B-1)
     live = half > 0
@@ -109,7 +108,12 @@ def cumulative_integrals(
     panel[rows, cols] = sums
     cum_sorted = np.zeros((h, nb, nf))
     np.cumsum(panel, axis=1, out=cum_sorted[:, 1:])
-    position = np.empty_like(order)                                  # where each breakpoint went
-    np.put_along_axis(position, order, np.broadcast_to(np.arange(nb), order.shape), axis=1)
-    keep = position[:, : (nb if columns is None else columns)]
-    return np.take_along_axis(cum_sorted, keep[..., None], axis=1)
+    # where each requested breakpoint landed: one searchsorted over all rows, each row shifted
+    # past the previous one (equal breakpoints share a cumulative value, so any match will do)
+    want = breaks[:, : (nb if columns is None else columns)]
+    span = float(b[:, -1].max() - b[:, 0].min()) + 1.0
+    shift = (np.arange(h) * span)[:, None] - b[:, :1]
+    flat = (b + shift).ravel()
+    pos = np.searchsorted(flat, (want + shift).ravel()).reshape(want.shape) - (np.arange(h) * nb)[:, None]
+    pos = np.clip(pos, 0, nb - 1)
+    return cum_sorted[np.arange(h)[:, None], pos]

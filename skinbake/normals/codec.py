@@ -172,7 +172,9 @@ class NormalMapDiagnosis:
         return "; ".join(self.problems) if self.problems else "looks like a tangent-space normal map"
 
 
-def diagnose_normal_map(packed: np.ndarray, *, green: Green = "opengl", max_texels: int = 1 << 18) -> NormalMapDiagnosis:
+def diagnose_normal_map(
+    packed: np.ndarray, *, green: Green = "opengl", max_texels: int = 1 << 18
+) -> NormalMapDiagnosis:
     """Judge whether ``packed`` (``(H, W, C)``, as :func:`unpack_normals` takes) is a normal map.
 
     Looks at up to ``max_texels`` texels on a regular subsample. Lengths are only

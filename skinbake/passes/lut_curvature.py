@@ -84,6 +84,7 @@ def lut_data(settings: LutSettings, profile_cfg: dict[str, Any], model: str) -> 
         "size": list(settings.size),
         "normalization": NORMALIZATION,
         "quality": settings.quality,
+        "storage": "direct",
         "encoding": "linear",
         "channels": "rgb",
         "profile_model": model,
@@ -115,9 +116,9 @@ def _run(ctx) -> None:
         enc, clipped = encode_delta(lut, nl)
         if clipped > 0:
             ctx.warn(f"FaceWorks delta encoding clipped {100 * clipped:.2f} % of texels (|D - sat(N.L)| > 0.25)")
-        ctx.write_image("lut_curvature_delta8", enc, data={**data, "encoding_formula": "E = clamp(2 (D - sat(N.L)) "
-                                                           "+ 0.5, 0, 1); decode D = sat(N.L) + (E - 0.5) / 2",
-                                                           "clipped_fraction": clipped})
+        ctx.write_image("lut_curvature_delta8", enc, data={
+            **data, "storage": "faceworks_delta", "clipped_fraction": clipped,
+            "encoding_formula": "E = clamp(2 (D - sat(N.L)) + 0.5, 0, 1); decode D = sat(N.L) + (E - 0.5) / 2"})
 
 
 PASS = BakePass(

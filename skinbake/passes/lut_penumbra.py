@@ -66,6 +66,7 @@ def penumbra_data(s: PenumbraSettings, profile_cfg: dict[str, Any], model: str) 
         "size": list(s.size),
         "normalization": NORMALIZATION,
         "quality": s.quality,
+        "storage": "direct",
         "encoding": "linear",
         "channels": "rgb",
         "profile_model": model,

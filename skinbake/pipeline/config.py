@@ -200,6 +200,11 @@ def _schema(registry) -> type[BaseModel]:
     return create_model("SkinbakeConfig", __config__=ConfigDict(extra="forbid"), **fields)
 
 
+#: Public names (the validator reports every schema error, not just the first).
+describe_error = _describe_error
+schema_model = _schema
+
+
 def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
     if Path(rel).is_absolute():
         raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")

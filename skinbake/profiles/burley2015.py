@@ -39,7 +39,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy import special
 
 from skinbake.errors import ParameterError, check_choice
 from skinbake.profiles._base import RADIUS_FLOOR_MM, DiffusionProfile, as_rgb
@@ -97,6 +96,7 @@ class NormalizedDiffusion(DiffusionProfile):
     def line_spread(self, offset_mm):
         d = self._d()
         t = np.maximum(np.abs(np.asarray(offset_mm, dtype=np.float64)), RADIUS_FLOOR_MM)[..., None]
+        from scipy import special  # imported here: keeps `import skinbake.profiles` light
         value = self.amplitude * (special.k0(t / d) + special.k0(t / (3.0 * d))) / (4.0 * np.pi * d)
         return np.where(self._wide, value, 0.0)
 

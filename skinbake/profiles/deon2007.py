@@ -91,8 +91,8 @@ class SumOfGaussians(DiffusionProfile):
             v, w = v[terms], np.where(keep, self.weights_rgb, 0.0)[terms]
             if v.size == 0:
                 return np.zeros(t2.shape + (3,))
-            g = np.exp(t2[..., None] * (-0.5 / v)) * (1.0 / np.sqrt(2.0 * np.pi * v))
-            return g @ w
+            # 1D normalisation 1/sqrt(2 pi v) folded into the weights
+            return np.exp(t2[..., None] * (-0.5 / v)) @ (w / np.sqrt(2.0 * np.pi * v)[:, None])
         out = np.zeros(t2.shape + (3,))
         for v, w, k in zip(self.variances_mm2, self.weights_rgb, keep):
             vs = np.where(k, v, 1.0)

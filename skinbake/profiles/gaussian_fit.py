@@ -30,7 +30,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
 
 from skinbake.errors import ParameterError
 from skinbake.profiles._base import DiffusionProfile
@@ -117,6 +116,7 @@ def fit_sum_of_gaussians(
         w = np.zeros((variances.size, 3))
         res = np.zeros(3)
         for c in range(3):
+            from scipy import optimize  # imported here: keeps `import skinbake.profiles` light
             x, rn = optimize.nnls(a / scale, rows[:, c], maxiter=50 * variances.size)
             w[:, c] = x / scale
             res[c] = rn
@@ -130,6 +130,7 @@ def fit_sum_of_gaussians(
             a = sq[:, None] * _design(r, vv)
             return ((a @ w - rows) / np.sqrt(np.maximum(norm2, 1e-300))).ravel()
 
+        from scipy import optimize  # imported here: keeps `import skinbake.profiles` light
         sol = optimize.least_squares(residual, np.log(v0), method="lm", max_nfev=400)
         v = np.sort(np.exp(sol.x))
     w, res = solve(v)

@@ -39,7 +39,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy import special
 
 from skinbake.errors import ParameterError
 from skinbake.profiles._base import DiffusionProfile, as_rgb, safe_ratio
@@ -62,6 +61,7 @@ def _s_k1(s: np.ndarray, rho: np.ndarray) -> np.ndarray:
     """``s K_1(s rho)``, with its limit ``1 / rho`` at ``s = 0`` (rho > 0)."""
     x = s * rho
     small = x < 1e-300
+    from scipy import special  # imported here: keeps `import skinbake.profiles` light
     k1 = special.k1(np.where(small, 1.0, x))
     return np.where(small, 1.0 / rho, s * k1)
 

@@ -36,6 +36,7 @@ THUMB_PX = 192
 CLAMP_WARN_FRACTION = 0.10
 TIME_KEY = re.compile(r"(^|_)(seconds|time|time_s|wall_s|ms|ms_per_megapixel|ms_per_mpix|s)$|seconds|_ms$")
 ERROR_KEY = re.compile(r"err|rms|max_abs|deviation")
+NOT_ERROR_KEY = re.compile(r"texels|count|samples|valid|size")
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:24px;color:#222;background:#fafafa}
@@ -189,7 +190,8 @@ def _output_card(rep: _Report, out: dict[str, Any]) -> str:
     folder = rep.folder
     name = out.get("name", "?")
     path = folder.root / out.get("path", "")
-    rows: dict[str, Any] = {"pass": out.get("pass"), "file": out.get("path"), "kind": out.get("kind"),
+    rows: dict[str, Any] = {"what": out.get("description") or None,
+                            "pass": out.get("pass"), "file": out.get("path"), "kind": out.get("kind"),
                             "format": out.get("format"), "encoding": out.get("encoding"), "units": out.get("units")}
     thumb = ""
     if not path.exists():
@@ -462,7 +464,9 @@ def _section_accuracy(rep: _Report) -> None:
         numeric = [k for k in keys if all(isinstance(r.get(k), (int, float)) and not isinstance(r.get(k), bool)
                                           for r in flat)]
         tkey = next((k for k in numeric if TIME_KEY.search(k)), None)
-        ekeys = [k for k in numeric if ERROR_KEY.search(k) and k != tkey][:4]
+        ekeys = [k for k in numeric if ERROR_KEY.search(k) and not NOT_ERROR_KEY.search(k) and k != tkey]
+        means = [k for k in ekeys if "mean" in k or "rms" in k]
+        ekeys = (means or ekeys)[:3]
         label = next((k for k in keys if k in ("level", "quality", "method", "name")), None)
         if tkey and ekeys:
             rep.add(rep.figure(f"accuracy_{i}.png", lambda p, flat=flat, tkey=tkey, ekeys=ekeys, label=label,
@@ -499,8 +503,9 @@ def _section_preview(rep: _Report, render_preview: bool) -> None:
             from skinbake.commands.preview import render_to_file
 
             render_to_file(rep.folder.root, rep.files / "preview.png", size=320)
-            rep.add("<p>Left: plain Lambert. Right: the skin model with the baked assets "
-                    "(key light from the config or the default).</p>")
+            rep.add("<p>Left: plain Lambert. Middle: the skin model with the baked assets. Right: 4 |skin - "
+                    "Lambert|, where the assets change the image. Key and back light from the config "
+                    "(or the default key light); rebuild larger with <code>skinbake preview OUT</code>.</p>")
             rep.add(rep.img(f"{FILES_DIR}/preview.png", "preview render"))
             return
         except Exception as exc:  # noqa: BLE001 - shown in the report

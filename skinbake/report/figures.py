@@ -121,15 +121,20 @@ def accuracy_time_figure(path: Path, rows: list[dict], time_key: str, error_keys
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.0, 3.4))
     t = np.array([float(r[time_key]) for r in rows])
-    for key in error_keys:
+    order = np.argsort(t)
+    for j, key in enumerate(error_keys):
         e = np.array([float(r[key]) for r in rows])
         ok = (t > 0) & (e > 0)
-        ax.plot(t[ok], e[ok], "o-", label=key)
-        if label_key:
-            for r, ti, ei, o in zip(rows, t, e, ok):
-                if o:
-                    ax.annotate(str(r[label_key]), (ti, ei), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    ax.set_xscale("log")
+        sel = order[ok[order]]
+        # quality levels of one method form a trade-off curve; different methods are separate points
+        ax.plot(t[sel], e[sel], "o-" if label_key in ("level", "quality") else "o", label=key)
+        if label_key and j == 0:  # label the points of the first series only
+            for i in sel:
+                ax.annotate(str(rows[i][label_key]), (t[i], e[i]), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+    positive = t[t > 0]
+    if positive.size and positive.max() > 10 * positive.min():
+        ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(time_key)
     ax.set_ylabel("error")

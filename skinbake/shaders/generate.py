@@ -85,9 +85,11 @@ def shader_constants(folder: BakeFolder) -> dict[str, Any]:
         var = np.repeat(var[:, None], 3, axis=1)
     flags = {f"SKIN_HAS_{k}": int(all(folder.has(n) for n in names)) for k, names in ASSET_FLAGS.items()}
     penumbra = PenumbraMapping.from_data(folder.data("lut_penumbra")) if folder.has("lut_penumbra") else None
+    flags["SKIN_HAS_PENUMBRA_LUT"] = int(penumbra is not None)  # skinPenumbraCoord needs the recorded axes
     return {
         "penumbra": penumbra,
-        "scalars": {**mapping.constants, **(penumbra.constants if penumbra else {}), "SKIN_SPEC_ROUGHNESS": ks.SKIN_ROUGHNESS_M,
+        "scalars": {**mapping.constants, **(penumbra.constants if penumbra else {}),
+                    "SKIN_SPEC_ROUGHNESS": ks.SKIN_ROUGHNESS_M,
                     "SKIN_SPEC_RHO_S": ks.SKIN_RHO_S, "SKIN_SPEC_F0": ks.SKIN_F0, "SKIN_BACK_WRAP": BACK_WRAP},
         "defines": {"SKIN_LUT_STORAGE_DELTA": int(lut_storage(folder) == "faceworks_delta"),
                     "SKIN_PROFILE_TERMS": int(len(var)), **flags},
@@ -129,7 +131,8 @@ def generate_constants(folder: BakeFolder | Path | str, language: str) -> str:
     for name, arr in c["vectors"].items():
         items = [f"{vec}({', '.join(_float(x) for x in row)})" for row in np.asarray(arr)]
         if glsl:
-            lines.append(f"const {vec} {name}[{len(items)}] = {vec}[{len(items)}](\n    " + ",\n    ".join(items) + ");")
+            lines.append(f"const {vec} {name}[{len(items)}] = {vec}[{len(items)}](\n    "
+                         + ",\n    ".join(items) + ");")
         else:
             lines.append(f"static const {vec} {name}[{len(items)}] = {{\n    " + ",\n    ".join(items) + "};")
     a, b = LUT_INPUTS

@@ -79,15 +79,15 @@ def check_schema(v: Validation) -> bool:
     """Every schema error; True when the raw config satisfies the schema."""
     from pydantic import ValidationError
 
-    from skinbake.pipeline.config import _describe_error, _schema
+    from skinbake.pipeline.config import describe_error, schema_model
 
     try:
-        _schema(v.registry).model_validate(v.raw)
+        schema_model(v.registry).model_validate(v.raw)
     except ValidationError as exc:
         for err in exc.errors():
             key = _key_of(err["loc"])
             code = {"extra_forbidden": "SB-CFG-003", "missing": "SB-CFG-004"}.get(err["type"], "SB-CFG-005")
-            v.add(code, _strip_key_prefix(_describe_error(err)), file=CONFIG_NAME, location=at_key(key))
+            v.add(code, _strip_key_prefix(describe_error(err)), file=CONFIG_NAME, location=at_key(key))
         return False
     return True
 

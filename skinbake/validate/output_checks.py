@@ -192,6 +192,14 @@ def _check_content(v: Validation, entry: dict[str, Any], path: Path) -> None:
         if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
             v.add("SB-OUT-011", f"output {name!r} has {int((~np.isfinite(arr)).sum())} non-finite value(s)",
                   file=path, location=at_output(name), count=int((~np.isfinite(arr)).sum()))
+        per = (entry.get("data") or {}).get("per")
+        mesh = v.mesh
+        if (str(per).startswith("source vertex") or name.endswith("_vertex")) and mesh is not None \
+                and mesh.uv is not None:
+            if arr.shape[:1] != (len(mesh.positions_mm),):
+                v.add("SB-OUT-017", f"output {name!r} has shape {arr.shape}; the mesh as loaded has "
+                      f"{len(mesh.positions_mm)} vertices (one value per source vertex)", file=path,
+                      location=at_output(name))
     elif kind == "json":
         try:
             json.loads(path.read_text(encoding="utf-8"))
@@ -319,6 +327,10 @@ def check_lut(v: Validation, name: str) -> None:
                   f"(first: {float(lut[y, x, c]):.4g} -> {float(lut[y, x + 1, c]):.4g})", file=path,
                   location=at_pixel(x + 1, y, c), count=int(drop.any(axis=(1, 2)).sum()))
     mpath = v.output_dir / MANIFEST_NAME
+    size = data.get("size")
+    if size is not None and list(size) != [lut.shape[1], lut.shape[0]]:
+        v.add("SB-LUT-004", f"{name} is {lut.shape[1]}x{lut.shape[0]}, its manifest data says size {list(size)}",
+              file=mpath, location=at_output(name))
     if LUT_OUTPUTS.get(name) == "curvature_range_per_mm":
         rng = data.get("curvature_range_per_mm")
         if not (isinstance(rng, (list, tuple)) and len(rng) == 2 and all(isinstance(r, (int, float)) for r in rng)

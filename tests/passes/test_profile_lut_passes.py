@@ -105,6 +105,8 @@ def test_faceworks_delta_and_float_format(tmp_path):
     assert outs["lut_curvature"]["format"] == "exr-float"
     assert outs["lut_curvature_delta8"]["format"] == "png8"
     assert "encoding_formula" in outs["lut_curvature_delta8"]["data"]
+    assert outs["lut_curvature_delta8"]["data"]["storage"] == "faceworks_delta"
+    assert outs["lut_curvature"]["data"]["storage"] == "direct"
 
 
 @pytest.mark.parametrize("old, new, key", [

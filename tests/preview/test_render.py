@@ -111,3 +111,31 @@ def test_dropped_blur_weights_change_the_render(assets):
     # and the blurred recombination is smoother: less texel-to-texel contrast across the stripes
     assert np.abs(np.diff(base.surface.diffuse_albedo[:, 0])).mean() < np.abs(
         np.diff(other.surface.diffuse_albedo[:, 0])).mean()
+
+
+def test_broken_assets_on_disk_change_the_render_and_are_reported(bake_dir, tmp_path):
+    # Break the bake folder itself: LUT file transposed, blur weights removed from the manifest (and profile).
+    import json
+    import shutil
+
+    from skinbake.io.images import read_image, write_image
+
+    lights = [Light((1.0, 0.2, 0.4))]
+    good = render_preview(load_preview_assets(bake_dir), lights, size=SIZE)
+    broken = tmp_path / "broken"
+    shutil.copytree(bake_dir, broken)
+    lut_path = broken / "lut_curvature.exr"
+    write_image(lut_path, read_image(lut_path).transpose(1, 0, 2).copy(), fmt="exr-float")
+    manifest = json.loads((broken / "manifest.json").read_text())
+    for out in manifest["outputs"]:
+        out["data"].pop("weight_rgb", None)
+        if out["name"] == "profile":
+            out["data"].pop("weights_rgb", None)
+    (broken / "manifest.json").write_text(json.dumps(manifest))
+    (broken / "profile.json").unlink()
+    assets = load_preview_assets(broken)
+    assert assets.diffuse_blurs is None
+    assert any("no weights recorded" in n for n in assets.notes)
+    bad = render_preview(assets, lights, size=SIZE)
+    m = good.mask
+    assert np.abs(good.skin[m] - bad.skin[m]).mean() > 0.02

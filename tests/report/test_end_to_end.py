@@ -36,6 +36,7 @@ def sample_bake(tmp_path_factory):
     root = tmp_path_factory.mktemp("e2e")
     toml = (SAMPLE_HEAD / "skinbake.toml").read_text().replace("resolution = 512", "resolution = 128")
     assert "resolution = 128" in toml
+    toml += "\n[normals]\ncomparison_max_px = 64\nsheet_crop_px = 32\n"  # keep the comparison small and fast
     files = [p.name for p in SAMPLE_HEAD.iterdir() if p.name != "skinbake.toml"]
     char = _small_character(root / "sample_head", SAMPLE_HEAD, files, toml)
     out = root / "out"

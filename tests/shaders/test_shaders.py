@@ -190,3 +190,22 @@ def test_penumbra_mapping_agrees_and_matches_the_recorded_axes(bake_dir, lang):
     # the recorded axes (contract rows: 1/width = lo + v (hi - lo), lo = 1/100, hi = 1/8)
     _, v = penumbra_coordinates(0.5, np.array([100.0, 8.0, 1 / (0.01 + 0.25 * (0.125 - 0.01))]), mapping)
     np.testing.assert_allclose(v, [0.0, 1.0, 0.25], atol=1e-12)
+
+
+def test_a_minimal_bake_still_gives_compiling_shaders(bake_dir, tmp_path):
+    # Only the curvature LUT baked (no blurs, no profile, no penumbra): flags off, defaults stated, compiles.
+    import json
+
+    out = tmp_path / "minimal"
+    shutil.copytree(bake_dir, out)
+    m = json.loads((out / "manifest.json").read_text())
+    m["outputs"] = [o for o in m["outputs"] if o["name"] == "lut_curvature"]
+    (out / "manifest.json").write_text(json.dumps(m))
+    write_shader_files(out)
+    text = (out / "shaders" / "shader_constants.glsl").read_text()
+    assert "#define SKIN_HAS_DIFFUSE_BLURS 0" in text and "#define SKIN_HAS_PENUMBRA_LUT 0" in text
+    assert "skinPenumbraCoord" not in text
+    assert "all weight on map 1" in text and "d'Eon and Luebke 2007 default" in text
+    _compile(["-V", "-o", str(tmp_path / "f.spv"), "skin_example.frag"], out / "shaders")
+    _compile(["-V", "-D", "-e", "main", "-S", "frag", "-o", str(tmp_path / "h.spv"), "skin_example.hlsl"],
+             out / "shaders")

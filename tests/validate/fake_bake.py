@@ -27,6 +27,8 @@ class FakeSettings(BaseModel):
     negative_weight: bool = False
     blur_weight_error: float = 0.0
     crack_mm: float = 0.0
+    lut_size_recorded: tuple[int, int] = (16, 8)
+    extra_vertex_values: int = 0
 
 
 def _s(ctx) -> FakeSettings:
@@ -41,7 +43,8 @@ def _lut(ctx) -> None:
     if s.lut_decreasing:
         row = row[::-1]
     lut = np.repeat(np.repeat(row[None, :, None], h, 0), 3, 2) * s.lut_scale
-    ctx.write_image("lut_curvature", lut.astype(np.float32), data={"curvature_range_per_mm": list(s.lut_range)})
+    ctx.write_image("lut_curvature", lut.astype(np.float32),
+                    data={"curvature_range_per_mm": list(s.lut_range), "size": list(s.lut_size_recorded)})
 
 
 def _profile(ctx) -> None:
@@ -86,6 +89,11 @@ def _mesh(ctx) -> None:
     ctx.write_file("mesh_obj", write, data={"verification": {"ok": True}})
 
 
+def _curvature(ctx) -> None:
+    n = len(ctx.mesh().positions_mm) + _s(ctx).extra_vertex_values
+    ctx.write_array("curvature_vertex", np.full(n, 0.01, np.float32), data={"per": "source vertex"})
+
+
 def _params(cfg) -> dict:
     s = cfg.section("fake")
     return {} if s is None else s.model_dump(mode="json")
@@ -104,9 +112,14 @@ MESH = BakePass("mesh_fix", 1, "fake fixed mesh", _mesh,
                 effects=TSD, reads=("mesh",), settings=FakeSettings, section="fake", params=_params)
 
 
+CURVATURE = BakePass("curvature", 1, "fake curvature", _curvature,
+                     (Output("curvature_vertex", "curvature/curvature_vertex.npy", "array", encoding="none"),),
+                     effects=TSD, reads=("mesh",), settings=FakeSettings, section="fake", params=_params)
+
+
 def registry(*passes: BakePass) -> Registry:
     reg = Registry()
-    for p in passes or (LUT, PROFILE, BLUR, MESH):
+    for p in passes or (LUT, PROFILE, BLUR, MESH, CURVATURE):
         reg.register(p)
     return reg
 

@@ -242,6 +242,7 @@ def _write_raw_exr(path: Path, arr: np.ndarray) -> None:
 
     arr = np.ascontiguousarray(arr, dtype=np.float32)
     spec = oiio.ImageSpec(arr.shape[1], arr.shape[0], arr.shape[2], "float")
+    spec.attribute("DateTime", "2026:01:01 00:00:00")  # OpenImageIO stamps the time otherwise: keep bytes stable
     out = oiio.ImageOutput.create(str(path))
     out.open(str(path), spec)
     out.write_image(arr)

@@ -106,3 +106,10 @@ def test_ignore_drops_codes(capsys):
 def test_ignore_unknown_code_is_an_error(capsys):
     assert main(["validate", str(CORPUS / "clean"), "--ignore", "SB-XYZ-001"]) == 2
     assert "valid:" in capsys.readouterr().err
+
+
+def test_missing_folder_still_writes_the_junit_report(tmp_path):
+    report = tmp_path / "r.xml"
+    assert main(["validate", str(tmp_path / "nope"), "--format", "junit", "-o", str(report)]) == 2
+    suite = ET.parse(report).getroot().find("testsuite")
+    assert suite.get("errors") == "1" and suite.find("testcase/failure").get("type") == "SB-VAL-001"

@@ -79,7 +79,7 @@ def test_every_schema_error_is_reported(tmp_path):
 
 
 def test_corpus_matches_its_generator(tmp_path):
-    """The committed corpus is what make_corpus.py writes (same folders, configs and expectations)."""
+    """The committed corpus is byte for byte what make_corpus.py writes."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("make_corpus", CORPUS.parent / "make_corpus.py")
@@ -90,6 +90,5 @@ def test_corpus_matches_its_generator(tmp_path):
     for p in made:
         committed = CORPUS / p.name
         assert sorted(f.name for f in p.iterdir()) == sorted(f.name for f in committed.iterdir()), p.name
-        for name in ("EXPECT", "skinbake.toml", "mesh.obj"):
-            if (p / name).exists():
-                assert (p / name).read_bytes() == (committed / name).read_bytes(), f"{p.name}/{name}"
+        for f in p.iterdir():
+            assert f.read_bytes() == (committed / f.name).read_bytes(), f"{p.name}/{f.name}: rerun make_corpus.py"

@@ -15,6 +15,8 @@ SAMPLE_B = Path(__file__).resolve().parents[2] / "sample_assets" / "sample_head_
 def test_bake_then_validate(tmp_path, capsys):
     char, out = tmp_path / "sample_head_b", tmp_path / "build"
     shutil.copytree(SAMPLE_B, char)
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("resolution = 512", "resolution = 128"))  # keep the test fast
     assert main(["bake", str(char), "-o", str(out)]) == 0
     capsys.readouterr()
     assert main(["validate", str(char), "--output", str(out), "--format", "json"]) == 0
@@ -22,13 +24,10 @@ def test_bake_then_validate(tmp_path, capsys):
     assert report["issues"]["numErrors"] == 0 and report["info"]["complete"]
     assert any(c["name"].startswith("outputs.lut") for c in report["info"]["checks"])
 
-    # no pass of this scene reads the albedo: editing it leaves the bake up to date
+    # an input edited after the bake: the passes that read it are out of date
     with open(char / "albedo.png", "ab") as fh:
         fh.write(b"\0")
-    assert main(["validate", str(char), "--output", str(out)]) == 0
-    # the mesh is read (curvature): editing it makes the output folder stale
-    with open(char / "head.obj", "a") as fh:
-        fh.write("# edited\n")
     capsys.readouterr()
     assert main(["validate", str(char), "--output", str(out)]) == 1
-    assert "SB-OUT-006" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "SB-OUT-006" in text and "albedo" in text

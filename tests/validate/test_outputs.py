@@ -114,7 +114,7 @@ def test_pass_version_changed(tmp_path):
     import dataclasses
 
     newer = dataclasses.replace(fake_bake.LUT, version=2)
-    reg = fake_bake.registry(newer, fake_bake.PROFILE, fake_bake.BLUR, fake_bake.MESH)
+    reg = fake_bake.registry(newer, fake_bake.PROFILE, fake_bake.BLUR, fake_bake.MESH, fake_bake.CURVATURE)
     assert "SB-OUT-009" in _codes(char, out, reg)
 
 
@@ -243,3 +243,14 @@ def test_image_without_provenance_is_a_warning(tmp_path):
     _replace_output(out, "lut_curvature", np.full((8, 16, 3), 0.5, np.float32))  # no skinbake metadata
     found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-016")
     assert found and found[0].severity == 1
+
+
+def test_lut_size_differs_from_record(tmp_path):
+    char, out = _bake(tmp_path, "lut_size_recorded = [32, 8]")
+    found = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-LUT-004")
+    assert found and "size [32, 8]" in found[0].message
+
+
+def test_per_vertex_output_length(tmp_path):
+    char, out = _bake(tmp_path, "extra_vertex_values = 3")
+    assert "SB-OUT-017" in _codes(char, out)

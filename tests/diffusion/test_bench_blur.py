@@ -1,0 +1,18 @@
+"""``skinbake bench blur --quick`` runs and prints its tables."""
+
+from __future__ import annotations
+
+import argparse
+
+from skinbake.bench import blur
+
+
+def test_bench_blur_quick(capsys):
+    parser = argparse.ArgumentParser()
+    blur.add_arguments(parser)
+    args = parser.parse_args(["--quick", "--samples", "4"])
+    assert blur.run(args) == 0
+    out = capsys.readouterr().out
+    for text in ("iir_vyv5 (default)", "opencv GaussianBlur", "default/opencv", "stretch/uniform",
+                 "ns/texel", "peak memory", "cost vs sigma"):
+        assert text in out

@@ -1,0 +1,97 @@
+"""UV stretch map and chart areas, against meshes of known size."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skinbake.diffusion.stretch import chart_areas, face_jacobians, stretch_map
+from skinbake.errors import InputError
+from skinbake.geometry.skinmesh import SkinMesh
+
+HEAD = Path(__file__).resolve().parents[3] / "shared" / "assets" / "lee_perry_smith" / "LeePerrySmith.glb"
+
+
+def _quad(size_mm=(40.0, 20.0), uv_scale=(1.0, 1.0), shear=0.0) -> SkinMesh:
+    """A flat w x h mm rectangle, UVs [0, su] x [0, sv] (optionally sheared in 3D)."""
+    w, h = size_mm
+    pos = np.array([[0, 0, 0], [w, 0, 0], [w + shear, h, 0], [shear, h, 0]], dtype=np.float64)
+    su, sv = uv_scale
+    uv = np.array([[0, 0], [su, 0], [su, sv], [0, sv]], dtype=np.float64)
+    return SkinMesh(positions_mm=pos, faces=np.array([[0, 1, 2], [0, 2, 3]]), uv=uv, source="quad")
+
+
+def test_flat_quad_stretch_is_mm_per_texel():
+    sm = stretch_map(_quad(), 64, 32)
+    assert sm.mask.all()
+    assert np.allclose(sm.stretch_mm_per_texel[..., 0], 40.0 / 64)
+    assert np.allclose(sm.stretch_mm_per_texel[..., 1], 20.0 / 32)
+    ca = chart_areas(sm, _quad())
+    assert len(ca.mesh_mm2) == 1
+    assert ca.mesh_mm2[0] == pytest.approx(800.0)
+    assert ca.raster_mm2[0] == pytest.approx(800.0, rel=1e-6)  # full coverage: exact
+    assert ca.stretch_mm2[0] == pytest.approx(800.0, rel=1e-6)  # orthogonal UVs: su * sv = area
+
+
+def test_uvs_at_half_scale_double_the_stretch():
+    # The chart occupies half the texels along U: each texel covers twice the mm.
+    sm = stretch_map(_quad(uv_scale=(0.5, 1.0)), 64, 32)
+    inside = sm.stretch_mm_per_texel[sm.mask]
+    assert np.allclose(inside[:, 0], 2 * 40.0 / 64)
+    assert np.allclose(inside[:, 1], 20.0 / 32)
+    ca = chart_areas(sm, _quad(uv_scale=(0.5, 1.0)))
+    assert ca.raster_mm2[0] == pytest.approx(800.0, rel=0.02)
+    assert ca.relative_error[0] < 0.02
+
+
+def test_shear_keeps_the_area_and_inflates_the_stretch_product():
+    mesh = _quad(shear=15.0)
+    sm = stretch_map(mesh, 64, 32)
+    ca = chart_areas(sm, mesh)
+    assert ca.raster_mm2[0] == pytest.approx(800.0, rel=1e-6)
+    assert ca.stretch_mm2[0] > ca.raster_mm2[0] * 1.05  # |a x b| < |a| |b| under shear
+
+
+def test_jacobian_of_a_known_triangle():
+    p = np.array([[[0, 0, 0], [3, 0, 0], [0, 4, 0]]], dtype=np.float64)
+    t = np.array([[[0, 0], [0.5, 0], [0, 0.25]]], dtype=np.float64)
+    jac = face_jacobians(p, t)[0]
+    assert np.allclose(jac[:, 0], [6, 0, 0])  # 3 mm per 0.5 UV
+    assert np.allclose(jac[:, 1], [0, 16, 0])  # 4 mm per 0.25 UV
+
+
+def test_degenerate_triangles_do_not_break_the_map():
+    pos = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [5, 5, 0], [5, 5, 0], [5, 5, 0]], dtype=np.float64)
+    uv = np.array([[0, 0], [1, 0], [0, 1], [0.6, 0.6], [0.9, 0.6], [0.6, 0.9]], dtype=np.float64)
+    faces = np.array([[0, 1, 2], [3, 4, 5], [0, 0, 1]])  # good, zero-area in 3D, zero-area in UV
+    mesh = SkinMesh(positions_mm=pos, faces=faces, uv=uv)
+    sm = stretch_map(mesh, 32, 32)
+    assert np.isfinite(sm.stretch_mm_per_texel).all()
+    collapsed = sm.face == 1
+    assert collapsed.any() and np.all(sm.stretch_mm_per_texel[collapsed] == 0.0)
+    assert not np.any(sm.face == 2)  # zero UV area covers no texel
+    chart_areas(sm, mesh)
+
+
+def test_mesh_without_uvs_is_an_input_error():
+    mesh = SkinMesh(positions_mm=np.zeros((3, 3)), faces=np.array([[0, 1, 2]]), source="nouv.obj")
+    with pytest.raises(InputError, match="no UVs"):
+        stretch_map(mesh, 8, 8)
+
+
+def test_head_chart_areas():
+    if not HEAD.is_file():
+        pytest.skip(f"shared asset {HEAD} absent")
+    from skinbake.io.meshes import load_mesh
+
+    mesh = load_mesh(HEAD, 50.35)
+    sm = stretch_map(mesh, 512, 512)
+    ca = chart_areas(sm, mesh)
+    good = ca.relative_error < 0.05
+    # all charts but the two eyeballs (flipped, overlapping UV triangles) match their mesh area
+    assert good.sum() >= len(good) - 2
+    big = ca.texels > 5000
+    assert np.all(ca.relative_error[big] < 0.02)
+    assert np.isfinite(sm.stretch_mm_per_texel).all()

@@ -1,0 +1,173 @@
+"""The stretch and diffuse_blur passes, end to end through the runner."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skinbake.io.images import read_image, read_metadata, write_image
+from skinbake.pipeline.runner import bake
+
+HEAD_DIR = Path(__file__).resolve().parents[3] / "shared" / "assets" / "lee_perry_smith"
+
+# A 40 x 40 mm flat square whose UVs cover [0.125, 0.875]^2: one chart with a background ring.
+QUAD_OBJ = """v 0 0 0
+v 40 0 0
+v 40 40 0
+v 0 40 0
+vt 0.125 0.125
+vt 0.875 0.125
+vt 0.875 0.875
+vt 0.125 0.875
+f 1/1 2/2 3/3
+f 1/1 3/3 4/4
+"""
+
+
+def _character(root: Path, *, albedo: np.ndarray | None = None, irradiance: np.ndarray | None = None,
+               output: str = "", section: str = "") -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "quad.obj").write_text(QUAD_OBJ)
+    if albedo is None:
+        albedo = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
+    write_image(root / "albedo.png", albedo, fmt="png16", encoding="srgb")
+    irr = ""
+    if irradiance is not None:
+        write_image(root / "irr.exr", irradiance, fmt="exr-float")
+        irr = '[textures.irradiance]\npath = "irr.exr"\n'
+    (root / "skinbake.toml").write_text(f"""
+[mesh]
+path = "quad.obj"
+mm_per_unit = 1.0
+
+[textures.albedo]
+path = "albedo.png"
+{irr}
+[scene]
+effects = ["texture_space_diffusion"]
+
+[output]
+resolution = 64
+padding_px = 4
+{output}
+
+{section}
+""")
+    return root
+
+
+@pytest.fixture
+def quiet():
+    lines: list[str] = []
+    return lines.append
+
+
+def _entries(res):
+    return {o["name"]: o for o in res.manifest["outputs"]}
+
+
+def test_bake_writes_stretch_and_six_maps_with_shader_data(tmp_path, quiet):
+    char = _character(tmp_path / "c")
+    res = bake(char, tmp_path / "out", echo=quiet)
+    assert res.baked == ["profile", "stretch", "diffuse_blur"]
+    e = _entries(res)
+    assert {f"diffuse_blur_{i}" for i in range(1, 7)} <= set(e)
+    # stretch: 40 mm over 0.75 of 64 texels = 0.8333 mm per texel along U and V
+    st = read_image(tmp_path / "out" / e["stretch"]["path"])
+    mask = read_image(tmp_path / "out" / e["chart_mask"]["path"])[..., 0] > 0.5
+    assert st.shape == (64, 64, 2) and mask.sum() == 48 * 48
+    assert np.allclose(st[mask], 40.0 / 48, rtol=1e-6)
+    assert e["stretch"]["units"] == "mm/texel" and e["stretch"]["data"]["chart_area_ok"] == [True]
+    assert e["stretch"]["data"]["chart_area_mesh_mm2"][0] == pytest.approx(1600.0)
+    assert e["stretch"]["data"]["chart_area_raster_mm2"][0] == pytest.approx(1600.0, rel=1e-5)
+    profile = json.loads((tmp_path / "out" / e["profile"]["path"]).read_text())
+    for i in range(1, 7):
+        d = e[f"diffuse_blur_{i}"]
+        assert d["format"] == "exr-half" and d["encoding"] == "linear"
+        assert d["data"]["variance_mm2_rgb"] == profile["variances_mm2"][i - 1]
+        assert d["data"]["weights_rgb"] == profile["weights_rgb"][i - 1]
+        assert d["data"]["sigma_mm_rgb"] == pytest.approx(np.sqrt(profile["variances_mm2"][i - 1]).tolist())
+        meta = read_metadata(tmp_path / "out" / d["path"])
+        assert meta["data"]["weights_rgb"] == profile["weights_rgb"][i - 1]
+        img = read_image(tmp_path / "out" / d["path"])
+        assert img.shape == (64, 64, 3) and np.isfinite(img).all()
+    assert bake(char, tmp_path / "out", echo=quiet).cached == ["profile", "stretch", "diffuse_blur"]
+
+
+def test_constant_albedo_stays_constant_and_is_padded(tmp_path, quiet):
+    albedo = np.full((64, 64, 3), 0.5, np.float32)
+    albedo[:8] = 1.0  # background rows (outside the chart) that must not leak in
+    char = _character(tmp_path / "c", albedo=albedo, output='color_format = "exr-float"')
+    res = bake(char, tmp_path / "out", echo=quiet)
+    e = _entries(res)
+    mask = read_image(tmp_path / "out" / e["chart_mask"]["path"])[..., 0] > 0.5
+    linear_half = read_image(char / "albedo.png", encoding="srgb")[32, 32]
+    from scipy import ndimage
+
+    dist = ndimage.distance_transform_edt(~mask)
+    ring = (dist > 0) & (dist <= 4)
+    far = dist > 4
+    total = np.zeros(3)
+    weights = np.asarray(json.loads((tmp_path / "out" / e["profile"]["path"]).read_text())["weights_rgb"])
+    for i in range(1, 7):
+        img = read_image(tmp_path / "out" / e[f"diffuse_blur_{i}"]["path"])
+        assert np.abs(img[mask] - linear_half).max() < 1e-5  # no energy from the bright rows
+        assert np.abs(img[ring] - linear_half).max() < 1e-5  # padding repeats chart values
+        assert np.all(img[far] == 0.0)
+        total = total + weights[i - 1] * img[32, 32]
+    # the shader's sum_i w_i blur_i reproduces the (normalised) profile's integral times the albedo
+    assert np.allclose(total, weights.sum(axis=0) * linear_half, rtol=1e-5)
+
+
+def test_resampled_input_irradiance_and_png16(tmp_path, quiet):
+    irr = np.full((32, 48, 3), 2.5, np.float32)  # HDR lighting map, another size than the output
+    char = _character(tmp_path / "c", irradiance=irr, output='color_format = "png16"',
+                      section='[diffuse_blur]\nquality = "high"\nincremental = true')
+    res = bake(char, tmp_path / "out", echo=quiet)
+    d = _entries(res)["diffuse_blur_3"]
+    assert d["format"] == "png16" and d["path"].endswith(".png")
+    assert d["data"]["source"] == "textures.irradiance" and d["data"]["source_size"] == [48, 32]
+    assert d["data"]["quality"] == "high" and d["data"]["incremental"] is True
+    img = read_image(tmp_path / "out" / d["path"])
+    assert img.shape == (64, 64, 3)
+    assert np.allclose(img[32, 32], 1.0)  # PNG stores [0, 1]: 2.5 clamps
+
+
+def test_head_bake(tmp_path, quiet):
+    if not (HEAD_DIR / "LeePerrySmith.glb").is_file():
+        pytest.skip(f"shared asset {HEAD_DIR} absent")
+    root = tmp_path / "head"
+    root.mkdir()
+    shutil.copy(HEAD_DIR / "LeePerrySmith.glb", root)
+    shutil.copy(HEAD_DIR / "Map-COL.jpg", root)
+    (root / "skinbake.toml").write_text("""
+[mesh]
+path = "LeePerrySmith.glb"
+mm_per_unit = 50.35
+
+[textures.albedo]
+path = "Map-COL.jpg"
+
+[scene]
+effects = ["texture_space_diffusion"]
+
+[output]
+resolution = 256
+""")
+    res = bake(root, tmp_path / "out", echo=quiet)
+    e = _entries(res)
+    data = e["stretch"]["data"]
+    assert data["total_area_raster_mm2"] == pytest.approx(data["total_area_mesh_mm2"], rel=0.02)
+    assert sum(data["chart_area_ok"]) >= data["charts"] - 2  # the eyeballs' overlapping UVs may warn
+    albedo = read_image(root / "Map-COL.jpg", encoding="srgb")
+    for i in (1, 6):
+        img = read_image(tmp_path / "out" / e[f"diffuse_blur_{i}"]["path"])
+        assert np.isfinite(img).all() and img.min() >= 0.0 and img.max() <= albedo.max() + 1e-3
+    # the widest blur is smoother than the narrowest
+    b1 = read_image(tmp_path / "out" / e["diffuse_blur_1"]["path"])
+    b6 = read_image(tmp_path / "out" / e["diffuse_blur_6"]["path"])
+    assert np.abs(np.diff(b6, axis=1)).mean() < np.abs(np.diff(b1, axis=1)).mean()
