@@ -130,17 +130,20 @@ def run(args: argparse.Namespace) -> int:
     methods += [m for m in METHODS if m not in methods]
 
     t0 = time.perf_counter()
-    tiny = np.random.default_rng(0).random((32, 32, 3)).astype(np.float32)
-    tst = np.full((32, 32, 2), spacing, np.float32)
-    for m in methods:
-        for s in (0.05, 0.5):
-            blur_mm(tiny, s, tst, np.ones((32, 32), bool), quality=m)
-            blur_mm(tiny, s, _varying_stretch(32, spacing), np.ones((32, 32), bool), quality=m)
-            blur_mm(tiny, s, tst, np.eye(32, dtype=bool) | np.tri(32, dtype=bool), quality=m)
+    for size in (32, 512):  # serial and parallel drivers
+        tiny = np.random.default_rng(0).random((size, size, 3)).astype(np.float32)
+        tst = np.full((size, size, 2), spacing, np.float32)
+        for m in methods:
+            if m == "fft":
+                continue
+            for s in (0.05, 0.5):
+                blur_mm(tiny, s, tst, np.ones((size, size), bool), quality=m)
+                blur_mm(tiny, s, _varying_stretch(size, spacing), np.ones((size, size), bool), quality=m)
+                blur_mm(tiny, s, tst, np.tri(size, dtype=bool), quality=m)
     warm = time.perf_counter() - t0
     print(f"skinbake bench blur: RGB float32 white noise, six published Gaussians at {tpm:g} texels/mm "
           f"(sigma {sigmas_mm[0] * tpm:.2f} .. {sigmas_mm[-1] * tpm:.1f} texels), 18 single-channel blurs per stack")
-    print(f"(numba compile / cache load on 32x32 first: {warm:.2f} s, not counted)")
+    print(f"(numba compile / cache load on 32x32 and 512x512 first: {warm:.2f} s, not counted)")
     print("errors vs brute-force 2D convolution at sample texels >= 4 sigma from borders, signal range 1;")
     print("  maps 2-6: sampled Gaussian; map 1 (sub-texel): discrete Gaussian (Lindeberg 1990), skinbake's treatment")
     print()
@@ -225,7 +228,7 @@ def run(args: argparse.Namespace) -> int:
     print("ratios (same run):")
     for n in sizes:
         r = results[n]
-        parts = [f"{n}:"]
+        parts = []
         if "opencv GaussianBlur" in r:
             ratio = r[default] / r["opencv GaussianBlur"]
             ok = "met" if ratio <= TARGET_VS_OPENCV else "NOT met"
@@ -238,7 +241,7 @@ def run(args: argparse.Namespace) -> int:
                      f"{'met' if ratio_s <= TARGET_STRETCH_VS_UNIFORM else 'NOT met'})")
         parts.append(f"masked/uniform {r['masked'] / r[default]:.2f}")
         parts.append(f"incremental/direct {r['incremental'] / r[default]:.2f}")
-        print("  " + "; ".join(parts))
+        print(f"  {n}: " + "; ".join(parts))
     print("time per texel of the default stack (linear in texel count if constant):")
     for n in sizes:
         print(f"  {n}: {results[n][default] / (n * n) * 1e9:.1f} ns/texel")
