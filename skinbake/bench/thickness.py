@@ -90,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     rays = levels["default"]
     offset = OFFSET_FRACTION * scene.diagonal_mm
     o, d, tmax, _ = inward_rays(pos, normals, cosine_hemisphere(rays), np.random.default_rng(0), offset, d_mm)
+    o = o.astype(np.float64) + scene.centre_mm  # back to mm: the loop below centres every batch alike
     rng = np.random.default_rng(7)
     ro = rng.uniform(pos.min(axis=0), pos.max(axis=0), size=o.shape)
     rd = rng.normal(size=o.shape)
@@ -101,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         d32 = np.ascontiguousarray(dirs, dtype=np.float32)
         f32 = np.ascontiguousarray(far, dtype=np.float32)
         t0 = time.perf_counter()
-        scene._scene.run(o32, d32, dists=f32, query="DISTANCE")
+        scene.run_centred(o32, d32, f32)
         raw_s = time.perf_counter() - t0
         raw_rate = len(o32) / raw_s
         print(f"Embree raw, {label} ({len(o32):,}, one embreex call): {raw_s:.3f} s, {raw_rate / 1e6:.2f} Mrays/s; "

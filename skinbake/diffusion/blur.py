@@ -14,15 +14,22 @@ local ``stretch[..., 0]`` followed by a pass along V (columns) with
 | :func:`blur_mm` | image (H, W, C) float, sigma_mm float or (C,), stretch (H, W, 2) mm/texel, mask (H, W) bool | (H, W, C) float32 |
 | :func:`blur_stack` | image, variances_mm2 (M,) or (M, C), stretch, mask | list of M (H, W, C) float32 |
 
-Methods (registry :data:`METHODS`), chosen by quality level (:data:`QUALITY_LEVELS`):
+Methods (registry :data:`METHODS`), chosen by quality level (:data:`QUALITY_LEVELS`).
+RMS error: on white noise in [0, 1] against the brute-force 2D convolution,
+the six skin Gaussians at 10 texels/mm, from ``skinbake bench blur``:
 
-| method | module | cost per texel | kernel error (L2, relative) |
-| --- | --- | --- | --- |
-| ``iir_vyv3`` | :mod:`.iir_young_van_vliet`, order 3 | constant | 1.3e-2 |
-| ``iir_vyv5`` | :mod:`.iir_young_van_vliet`, order 5 | constant | 1.3e-3 |
-| ``fir`` | :mod:`.fir_truncated`, 4 sigma | ~ sigma | truncation 3e-4 |
-| ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma | ~ sigma | 2e-8 |
-| ``fft`` | :mod:`.fft_gaussian` (uniform stretch per chart) | ~ log(size) | exact discrete Gaussian |
+| level | method | module | cost per texel | kernel L2 error | RMS error |
+| --- | --- | --- | --- | --- | --- |
+| draft | ``iir_vyv3`` | :mod:`.iir_young_van_vliet`, order 3 | constant | 1.3e-2 | 5e-4 |
+| default | ``iir_vyv5`` | :mod:`.iir_young_van_vliet`, order 5 | constant | 1.3e-3 | 5e-5 |
+| high | ``fir`` | :mod:`.fir_truncated`, 4 sigma | ~ sigma | truncation | 1e-6 |
+| reference | ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma | ~ sigma | truncation | 2e-8 |
+| (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | ~ log(size) | discrete Gaussian | 6e-4 * |
+
+(*) the FFT applies the discrete Gaussian exactly, which differs from the
+sampled Gaussian of the reference by that much at sigma 2-4 texels.
+The order-3 filter is no faster than order 5 in practice (the passes are
+bound by memory traffic), so ``draft`` only trades accuracy.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and

@@ -25,8 +25,9 @@ Cost is proportional to sigma: this is the accurate, slow level (and the
 exact small-sigma path of the recursive filter).
 
 Block layout (see :mod:`skinbake.diffusion.separable`): the filter runs along
-axis 0 of ``x (N, J)`` where lane ``j`` is channel ``j % C`` of line
-``j // C``; ``m (N, L)`` is the mask of the ``L = J / C`` lines.
+axis 0 of ``x (N, J)`` where lane ``j = c L + l`` is channel ``c`` of line
+``l`` (channel-planar, so a loop over lines is contiguous); ``m (N, L)`` is
+the mask of the ``L = J / C`` lines.
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ def half_kernel(t: float, truncate: float, table: np.ndarray, out: np.ndarray) -
 def fir_value(x, m, cc: int, n: int, l: int, c: int, w: np.ndarray, r: int) -> float:
     """Normalised convolution at texel ``(n, l)`` channel ``c`` over its contiguous chart run."""
     nn = x.shape[0]
-    j = l * cc + c
+    j = c * (x.shape[1] // cc) + l
     num = w[0] * x[n, j]
     den = w[0]
     for k in range(1, r + 1):
@@ -114,12 +115,12 @@ def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, 
             for l in range(ll):
                 if not m[n, l]:
                     for c in range(cc):
-                        out[n, l * cc + c] = x[n, l * cc + c]
+                        out[n, c * ll + l] = x[n, c * ll + l]
                     continue
                 for c in range(cc):
                     st = local_sigma(lsig[c], lsp[n, l], cap)
                     r = half_kernel(st * st, truncate, table, w)
-                    out[n, l * cc + c] = fir_value(x, m, cc, n, l, c, w, r)
+                    out[n, c * ll + l] = fir_value(x, m, cc, n, l, c, w, r)
         return
     # Uniform: one kernel per channel, expanded to lanes, applied with a
     # vectorisable symmetric sum wherever the whole window lies in the run.
@@ -131,7 +132,7 @@ def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, 
     rmax = rad.max()
     kl = np.zeros((rmax + 1, jj), dtype=np.float64)
     for j in range(jj):
-        c = j % cc
+        c = j // ll
         tot = kern[c, 0]
         for k in range(1, rad[c] + 1):
             tot += 2.0 * kern[c, k]
@@ -165,9 +166,9 @@ def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, 
                     continue
             elif not m[n, l]:
                 for c in range(cc):
-                    out[n, l * cc + c] = x[n, l * cc + c]
+                    out[n, c * ll + l] = x[n, c * ll + l]
                 continue
             elif interior and up[n, l] >= rmax and down[n, l] >= rmax:
                 continue
             for c in range(cc):
-                out[n, l * cc + c] = fir_value(x, m, cc, n, l, c, kern[c], rad[c])
+                out[n, c * ll + l] = fir_value(x, m, cc, n, l, c, kern[c], rad[c])

@@ -69,7 +69,7 @@ POLES_VYV: dict[int, np.ndarray] = {
 #: Range and resolution of the coefficient tables (sigma in texels).
 TABLE_SIGMA_LO = 1.0
 TABLE_SIGMA_HI = 65536.0
-TABLE_SIZE = 2048
+TABLE_SIZE = 8192
 
 
 def vyv_variance(q: np.ndarray, order: int = 3) -> np.ndarray:
@@ -113,15 +113,19 @@ def vyv_sections(sigma: np.ndarray, order: int = 3) -> np.ndarray:
     the coefficients change from texel to texel (a stretch map is piecewise
     constant per triangle), which the direct form of eq. (9) does not.
     """
-    p_all = vyv_poles(sigma, order)
-    out = []
-    for p in p_all:
-        b = np.prod(1.0 - p)
-        r = np.array([b / np.prod([1.0 - p[j] / p[k] for j in range(len(p)) if j != k]) for k in range(len(p))])
-        keep = [k for k in range(len(p)) if p[k].imag > 1e-12] + [k for k in range(len(p)) if abs(p[k].imag) <= 1e-12]
-        out.append([[p[k].real, p[k].imag if p[k].imag > 1e-12 else 0.0, r[k].real,
-                     r[k].imag if p[k].imag > 1e-12 else 0.0] for k in keep])
-    return np.asarray(out, dtype=np.float64)
+    p = vyv_poles(sigma, order)  # (n, K)
+    kk = p.shape[1]
+    b = np.prod(1.0 - p, axis=1)
+    ratio = p[:, :, None] / p[:, None, :]  # [n, j, k] = p_j / p_k
+    fac = np.where(np.eye(kk, dtype=bool)[None], 1.0, 1.0 - ratio)
+    r = b[:, None] / np.prod(fac, axis=1)  # r_k = B / prod_(j != k) (1 - p_j / p_k)
+    d = POLES_VYV[order]
+    keep = [k for k in range(kk) if d[k].imag > 0] + [k for k in range(kk) if d[k].imag == 0]
+    pk = p[:, keep]
+    rk = r[:, keep]
+    cplx = np.array([d[k].imag > 0 for k in keep])
+    out = np.stack([pk.real, np.where(cplx, pk.imag, 0.0), rk.real, np.where(cplx, rk.imag, 0.0)], axis=2)
+    return np.ascontiguousarray(out, dtype=np.float64)
 
 
 def section_multiplicity(order: int) -> np.ndarray:
@@ -275,15 +279,74 @@ def _step_k5_uniform(src, srow: int, dst, n: int, sr, si, cu, scale, scale_s: fl
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_lines_k3(src, srow: int, dst, n: int, sr, si, cl, cc: int, dinv, scaled: bool) -> None:
+    """Order 3 with one coefficient set per line ``cl (S, 4, L)`` shared by its ``cc`` channels
+    (lanes ``j = c L + l``: the inner loop over lines is contiguous)."""
+    ll = cl.shape[2]
+    for c in range(cc):
+        for l in range(ll):
+            j = c * ll + l
+            xv = src[srow, j]
+            a = sr[0, j]
+            b = si[0, j]
+            pr = cl[0, 0, l]
+            pi = cl[0, 1, l]
+            re0 = cl[0, 2, l] * xv + pr * a - pi * b
+            im0 = cl[0, 3, l] * xv + pr * b + pi * a
+            re1 = cl[1, 2, l] * xv + cl[1, 0, l] * sr[1, j]
+            sr[0, j] = re0
+            si[0, j] = im0
+            sr[1, j] = re1
+            y = 2.0 * re0 + re1
+            dst[n, j] = y * dinv[l] if scaled else y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _step_lines_k5(src, srow: int, dst, n: int, sr, si, cl, cc: int, dinv, scaled: bool) -> None:
+    """Order 5 with one coefficient set per line (see :func:`_step_lines_k3`)."""
+    ll = cl.shape[2]
+    for c in range(cc):
+        for l in range(ll):
+            j = c * ll + l
+            xv = src[srow, j]
+            a0 = sr[0, j]
+            b0 = si[0, j]
+            a1 = sr[1, j]
+            b1 = si[1, j]
+            pr0 = cl[0, 0, l]
+            pi0 = cl[0, 1, l]
+            pr1 = cl[1, 0, l]
+            pi1 = cl[1, 1, l]
+            re0 = cl[0, 2, l] * xv + pr0 * a0 - pi0 * b0
+            im0 = cl[0, 3, l] * xv + pr0 * b0 + pi0 * a0
+            re1 = cl[1, 2, l] * xv + pr1 * a1 - pi1 * b1
+            im1 = cl[1, 3, l] * xv + pr1 * b1 + pi1 * a1
+            re2 = cl[2, 2, l] * xv + cl[2, 0, l] * sr[2, j]
+            sr[0, j] = re0
+            si[0, j] = im0
+            sr[1, j] = re1
+            si[1, j] = im1
+            sr[2, j] = re2
+            y = 2.0 * (re0 + re1) + re2
+            dst[n, j] = y * dinv[l] if scaled else y
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _step_lines(src, srow: int, dst, n: int, sr, si, cl, cc: int, dinv, scaled: bool) -> None:
     """All sections with one coefficient set per line ``cl (S, 4, L)`` shared by its ``cc``
     channels (stretch-corrected, same sigma in every channel); output scaled by ``dinv[l]``."""
     nsec = sr.shape[0]
+    if nsec == 2:
+        _step_lines_k3(src, srow, dst, n, sr, si, cl, cc, dinv, scaled)
+        return
+    if nsec == 3 and cl[1, 1, 0] != 0.0:
+        _step_lines_k5(src, srow, dst, n, sr, si, cl, cc, dinv, scaled)
+        return
     ll = cl.shape[2]
     for l in range(ll):
         g = dinv[l] if scaled else 1.0
         for c in range(cc):
-            j = l * cc + c
+            j = c * ll + l
             xv = src[srow, j]
             acc = 0.0
             for k in range(nsec):
@@ -427,12 +490,22 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                     v = _lerp(coef, i0, f0, k, q)
                     cu[k, q] = v
                     for l in range(ll):
-                        cf[k, q, l * cc + c] = v
+                        cf[k, q, c * ll + l] = v
                     if c < cd:
                         for l in range(nlines_d):
-                            cfd[k, q, l * cd + c] = v
-    # per-texel fix-ups: small-sigma FIR texels (anywhere when the stretch varies)
-    fixups = vary != 0 or small.any()
+                            cfd[k, q, c * nlines_d + l] = v
+    # per-texel fix-ups: small-sigma FIR texels (where the stretch varies: wherever the
+    # narrowest local sigma of the block is below the switch)
+    fixups = small.any()
+    if vary:
+        lmax = -np.inf
+        for n in range(nn):
+            for l in range(ll):
+                if (full or m[n, l]) and lsp[n, l] > lmax:
+                    lmax = lsp[n, l]
+        for c in range(cc):
+            if not lsig[c] - lmax >= log_switch:
+                fixups = True
     # run ends per line, so the forward sweep can keep each run's backward start
     cnt = np.zeros(ll, dtype=np.int64)
     maxr = 1
@@ -455,15 +528,18 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
             n = nn - 1 - i if backward else i
             if vary:
                 # sections at the local sigma_mm / spacing of each line
+                # (nearest table row: sigma steps of 0.14 %, below the stretch map's own accuracy)
                 for l in range(ll):
                     for c in range(cd):
                         i0, f0 = _position(min(lsig[c] - lsp[n, l], log_cap))
+                        if f0 >= 0.5:
+                            i0 += 1
                         for k in range(nsec):
                             for q in range(4):
-                                v = _lerp(coef, i0, f0, k, q)
-                                cfd[k, q, l * cd + c] = v
+                                v = coef[i0, k, q]
+                                cfd[k, q, c * nlines_d + l] = v
                                 if not same:
-                                    cf[k, q, l * cc + c] = v
+                                    cf[k, q, c * ll + l] = v
             # Does this row need per-line work (texels outside the mask, run ends)?
             clean = n < nn - 1
             if clean and not full:
@@ -477,24 +553,24 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                         # lanes outside the mask restart from zero (zero extension)
                         for k in range(nsec):
                             for c in range(cc):
-                                sr[k, l * cc + c] = 0.0
-                                si[k, l * cc + c] = 0.0
+                                sr[k, c * ll + l] = 0.0
+                                si[k, c * ll + l] = 0.0
                             if not one_line:
                                 for c in range(cd):
-                                    dr[k, l * cd + c] = 0.0
-                                    di[k, l * cd + c] = 0.0
+                                    dr[k, c * nlines_d + l] = 0.0
+                                    di[k, c * nlines_d + l] = 0.0
                         continue
                     if backward and (n == nn - 1 or not m[n + 1, l]):
                         # run end: the backward start saved by the forward sweep
                         cnt[l] -= 1
                         for k in range(nsec):
                             for c in range(cc):
-                                sr[k, l * cc + c] = tails[cnt[l], k, 0, l * cc + c]
-                                si[k, l * cc + c] = tails[cnt[l], k, 1, l * cc + c]
+                                sr[k, c * ll + l] = tails[cnt[l], k, 0, c * ll + l]
+                                si[k, c * ll + l] = tails[cnt[l], k, 1, c * ll + l]
                             if not (one_line and l > 0):
                                 for c in range(cd):
-                                    dr[k, l * cd + c] = tails_d[cnt[l], k, 0, l * cd + c]
-                                    di[k, l * cd + c] = tails_d[cnt[l], k, 1, l * cd + c]
+                                    dr[k, c * nlines_d + l] = tails_d[cnt[l], k, 0, c * nlines_d + l]
+                                    di[k, c * nlines_d + l] = tails_d[cnt[l], k, 1, c * nlines_d + l]
             if backward:
                 _sections_step(den, n, den, n, dr, di, cfd, mult, scale, False)
                 # normalised convolution: numerator * (1 / denominator), fused in the step
@@ -514,7 +590,7 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                     else:
                         for l in range(ll):
                             for c in range(cc):
-                                scale[l * cc + c] = dinv[l]
+                                scale[c * ll + l] = dinv[l]
                         if nsec == 2:
                             _step_k3_uniform(out, n, out, n, sr, si, cu, scale, 1.0, 2)
                         else:
@@ -529,12 +605,11 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                 elif same:
                     for l in range(ll):
                         for c in range(cc):
-                            scale[l * cc + c] = dinv[l]
+                            scale[c * ll + l] = dinv[l]
                 else:
                     for l in range(ll):
-                        base = 0 if one_line else l * cc
                         for c in range(cc):
-                            scale[l * cc + c] = dinv[base + c]
+                            scale[c * ll + l] = dinv[c * nlines_d + (0 if one_line else l)]
                 if not continue_tail:
                     _sections_step(out, n, out, n, sr, si, cf, mult, scale, True)
             else:
@@ -555,40 +630,39 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                             continue
                         for c in range(cc):
                             if vary and same:
-                                _run_end_state_line(sr, si, cfd, l * cc + c, l, wr, wi)
+                                _run_end_state_line(sr, si, cfd, c * ll + l, l, wr, wi)
                             else:
-                                _run_end_state(sr, si, cf, l * cc + c, wr, wi)
+                                _run_end_state(sr, si, cf, c * ll + l, wr, wi)
                             for k in range(nsec):
-                                tails[cnt[l], k, 0, l * cc + c] = wr[k]
-                                tails[cnt[l], k, 1, l * cc + c] = wi[k]
+                                tails[cnt[l], k, 0, c * ll + l] = wr[k]
+                                tails[cnt[l], k, 1, c * ll + l] = wi[k]
                         if not (one_line and l > 0):
                             for c in range(cd):
-                                _run_end_state(dr, di, cfd, l * cd + c, wr, wi)
+                                _run_end_state(dr, di, cfd, c * nlines_d + l, wr, wi)
                                 for k in range(nsec):
-                                    tails_d[cnt[l], k, 0, l * cd + c] = wr[k]
-                                    tails_d[cnt[l], k, 1, l * cd + c] = wi[k]
+                                    tails_d[cnt[l], k, 0, c * nlines_d + l] = wr[k]
+                                    tails_d[cnt[l], k, 1, c * nlines_d + l] = wi[k]
                         cnt[l] += 1
             if clean and not fixups:
                 continue
             for l in range(ll):
                 if not (full or m[n, l]):
                     for c in range(cc):
-                        out[n, l * cc + c] = x[n, l * cc + c] if backward else 0.0
+                        out[n, c * ll + l] = x[n, c * ll + l] if backward else 0.0
                         for k in range(nsec):
-                            sr[k, l * cc + c] = 0.0
-                            si[k, l * cc + c] = 0.0
+                            sr[k, c * ll + l] = 0.0
+                            si[k, c * ll + l] = 0.0
                     if not one_line:
                         for c in range(cd):
-                            den[n, l * cd + c] = 0.0
+                            den[n, c * nlines_d + l] = 0.0
                             for k in range(nsec):
-                                dr[k, l * cd + c] = 0.0
-                                di[k, l * cd + c] = 0.0
+                                dr[k, c * nlines_d + l] = 0.0
+                                di[k, c * nlines_d + l] = 0.0
                     continue
                 if not backward:
                     continue
-                base = 0 if one_line else l * cd
                 for c in range(cc):
-                    j = l * cc + c
+                    j = c * ll + l
                     if vary:
                         e = lsig[c] - lsp[n, l]
                         if not e >= log_switch:
@@ -599,5 +673,5 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                     elif small[c]:
                         out[n, j] = fir_value(x, m, cc, n, l, c, wk[c], rk[c])
                         continue
-                    if not (den[n, base + (0 if same else c)] > 1e-30):
+                    if not (den[n, (0 if same else c) * nlines_d + (0 if one_line else l)] > 1e-30):
                         out[n, j] = x[n, j]

@@ -65,7 +65,7 @@ def _rows_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, 
         for xx in range(ww):
             mb[xx, r] = mask[y0 + r, xx]
             for c in range(cc):
-                xb[xx, r * cc + c] = src[y0 + r, xx, c]
+                xb[xx, c * ll + r] = src[y0 + r, xx, c]
     if vary:
         for r in range(ll):
             for xx in range(ww):
@@ -76,7 +76,7 @@ def _rows_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, 
     for r in range(ll):
         for xx in range(ww):
             for c in range(cc):
-                dst[y0 + r, xx, c] = ob[xx, r * cc + c]
+                dst[y0 + r, xx, c] = ob[xx, c * ll + r]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -87,22 +87,20 @@ def _cols_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, 
     x1 = min(ww, x0 + COL_BLOCK)
     ll = x1 - x0
     jn = ll * cc
-    j0 = x0 * cc
-    s2 = src.reshape(hh, ww * cc)
-    d2 = dst.reshape(hh, ww * cc)
     xb = np.empty((hh, jn), dtype=np.float32)
     ob = np.empty((hh, jn), dtype=np.float32)
     mb = np.empty((hh, ll), dtype=np.bool_)
     for y in range(hh):
-        for j in range(jn):
-            xb[y, j] = s2[y, j0 + j]
         for l in range(ll):
             mb[y, l] = mask[y, x0 + l]
+            for c in range(cc):
+                xb[y, c * ll + l] = src[y, x0 + l, c]
     lb = np.ascontiguousarray(lsp[:, x0:x1]) if vary else lsp[0:1, 0:1].copy()
     _block(mode, xb, mb, cc, vary, lb, lsig, coef, mult, truncate, table, ob)
     for y in range(hh):
-        for j in range(jn):
-            d2[y, j0 + j] = ob[y, j]
+        for l in range(ll):
+            for c in range(cc):
+                dst[y, x0 + l, c] = ob[y, c * ll + l]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)

@@ -114,6 +114,11 @@ class RayScene:
         self._scene = rtcore_scene.EmbreeScene()
         self._mesh = mesh_construction.TriangleMesh(self._scene, triangles)
 
+    def run_centred(self, origins: np.ndarray, directions: np.ndarray, far: np.ndarray) -> np.ndarray:
+        """First-hit distances for float32 rays already in centred coordinates; ``far`` is
+        overwritten with the result (a miss keeps its ``far``)."""
+        return self._scene.run(origins, directions, dists=far, query="DISTANCE")
+
     def first_hit_mm(self, origins_mm: np.ndarray, directions: np.ndarray, max_mm: np.ndarray) -> np.ndarray:
         """(N,) distance to the first hit along each unit direction, ``max_mm`` where none closer."""
         o = np.ascontiguousarray(origins_mm - self.centre_mm, dtype=np.float32)
@@ -123,6 +128,59 @@ class RayScene:
         return np.minimum(np.asarray(t, dtype=np.float64), np.asarray(max_mm, dtype=np.float64))
 
 
+_KERNELS: dict[str, object] = {}
+
+
+def _kernels() -> dict[str, object]:
+    if _KERNELS:
+        return _KERNELS
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def make_rays(points, normals, tangents, bitangents, pattern, angle, offset, t_len, centre):
+        # float32 rays in scene-centred coordinates, written once (no float64 temporaries)
+        n_pts = points.shape[0]
+        n_rays = pattern.shape[0]
+        o = np.empty((n_pts * n_rays, 3), dtype=np.float32)
+        d = np.empty((n_pts * n_rays, 3), dtype=np.float32)
+        far = np.empty(n_pts * n_rays, dtype=np.float32)
+        for i in range(n_pts):
+            ca = np.cos(angle[i])
+            sa = np.sin(angle[i])
+            ox = points[i, 0] - offset * normals[i, 0] - centre[0]
+            oy = points[i, 1] - offset * normals[i, 1] - centre[1]
+            oz = points[i, 2] - offset * normals[i, 2] - centre[2]
+            for r in range(n_rays):
+                k = i * n_rays + r
+                px = ca * pattern[r, 0] - sa * pattern[r, 1]  # pattern rotated about the normal
+                py = sa * pattern[r, 0] + ca * pattern[r, 1]
+                cz = pattern[r, 2]
+                for a in range(3):
+                    d[k, a] = px * tangents[i, a] + py * bitangents[i, a] - cz * normals[i, a]
+                o[k, 0] = ox
+                o[k, 1] = oy
+                o[k, 2] = oz
+                far[k] = t_len[r]
+        return o, d, far
+
+    @numba.njit(cache=True, nogil=True)
+    def mean_depth(hit, cos_theta, offset, d_max, n_pts):
+        # thickness = mean over rays of min(t cos(theta) + offset, D)
+        n_rays = cos_theta.shape[0]
+        out = np.empty(n_pts)
+        for i in range(n_pts):
+            acc = 0.0
+            for r in range(n_rays):
+                depth = hit[i * n_rays + r] * cos_theta[r] + offset
+                acc += min(depth, d_max)
+            out[i] = acc / n_rays
+        return out
+
+    _KERNELS["make_rays"] = make_rays
+    _KERNELS["mean_depth"] = mean_depth
+    return _KERNELS
+
+
 def inward_rays(
     points_mm: np.ndarray,
     unit_normals: np.ndarray,
@@ -130,25 +188,27 @@ def inward_rays(
     rng: np.random.Generator,
     offset_mm: float,
     max_distance_mm: float,
+    centre_mm: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The rays of :func:`local_thickness_mm` for N points: ``pattern`` (R, 3) around +z
     rotated about each normal by a random angle and mapped onto the hemisphere around ``-n``.
 
-    Returns origins (N R, 3) (``offset_mm`` below the surface), unit directions
-    (N R, 3), per-ray length ``(D - offset) / cos(theta)`` (N R,) so that
-    every ray reaches the depth D, and ``cos(theta)`` of the pattern (R,).
+    Returns float32 origins (N R, 3) (``offset_mm`` below the surface, minus
+    ``centre_mm`` when given, as :class:`RayScene` wants them), unit directions
+    (N R, 3), per-ray length ``(D - offset) / cos(theta)`` (N R,) so that every
+    ray reaches the depth D, and ``cos(theta)`` of the pattern (R,) float64.
     """
-    cos_theta = pattern[:, 2]
-    t, b = orthonormal_basis(-unit_normals)  # frame around the inward normal
-    angle = rng.uniform(0.0, 2.0 * np.pi, len(unit_normals))
-    ca, sa = np.cos(angle)[:, None], np.sin(angle)[:, None]
-    px = ca * pattern[None, :, 0] - sa * pattern[None, :, 1]
-    py = sa * pattern[None, :, 0] + ca * pattern[None, :, 1]
-    dirs = (px[..., None] * t[:, None, :] + py[..., None] * b[:, None, :]
-            - cos_theta[None, :, None] * unit_normals[:, None, :])
-    origins = np.broadcast_to((points_mm - offset_mm * unit_normals)[:, None, :], dirs.shape)
-    t_max = np.broadcast_to(max(max_distance_mm - offset_mm, 0.0) / cos_theta, dirs.shape[:2])
-    return origins.reshape(-1, 3), dirs.reshape(-1, 3), t_max.reshape(-1), cos_theta
+    cos_theta = np.ascontiguousarray(pattern[:, 2], dtype=np.float64)
+    n = np.ascontiguousarray(unit_normals, dtype=np.float64)
+    t, b = orthonormal_basis(-n)  # frame around the inward normal
+    angle = rng.uniform(0.0, 2.0 * np.pi, len(n))
+    t_len = max(max_distance_mm - offset_mm, 0.0) / cos_theta
+    centre = np.zeros(3) if centre_mm is None else np.asarray(centre_mm, dtype=np.float64)
+    o, d, far = _kernels()["make_rays"](np.ascontiguousarray(points_mm, dtype=np.float64), n,
+                                        np.ascontiguousarray(t), np.ascontiguousarray(b),
+                                        np.ascontiguousarray(pattern, dtype=np.float64), angle,
+                                        float(offset_mm), t_len, centre)
+    return o, d, far, cos_theta
 
 
 def local_thickness_mm(
@@ -202,12 +262,13 @@ def local_thickness_mm(
     per_chunk = max(1, CHUNK_RAYS // int(rays))
     for start in range(0, len(idx), per_chunk):
         sl = slice(start, start + per_chunk)
-        origins, dirs, t_max, cos_theta = inward_rays(pts[idx[sl]], n[sl], pattern, rng, offset, max_distance_mm)
-        hit = scene.first_hit_mm(origins, dirs, t_max)
-        depth = hit.reshape(-1, len(pattern)) * cos_theta[None, :] + offset  # exit depth below the tangent plane
-        out[idx[sl]] = np.minimum(depth, max_distance_mm).mean(axis=1)
+        o32, d32, far32, cos_theta = inward_rays(pts[idx[sl]], n[sl], pattern, rng, offset, max_distance_mm,
+                                                 centre_mm=scene.centre_mm)
+        hit = scene.run_centred(o32, d32, far32)
+        # exit depth below the tangent plane, t cos(theta) + offset, saturating at D
+        out[idx[sl]] = _kernels()["mean_depth"](hit, cos_theta, offset, float(max_distance_mm), len(n[sl]))
         if progress is not None:
-            progress(len(origins) // len(pattern))
+            progress(len(n[sl]))
     return np.where(np.isfinite(out), np.clip(out, 0.0, max_distance_mm), max_distance_mm)
 
 

@@ -19,6 +19,7 @@ from skinbake.geometry.curvature.surfaces import latlong_sphere
 from skinbake.geometry.thickness import (
     QUALITY_RAYS,
     cosine_hemisphere,
+    inward_rays,
     local_thickness_mm,
     orthonormal_basis,
     rays_for_quality,
@@ -53,6 +54,21 @@ def test_orthonormal_basis_is_orthonormal_including_the_minus_z_branch():
     for u, v in [(t, b), (t, n), (b, n)]:
         np.testing.assert_allclose(np.einsum("ij,ij->i", u, v), 0.0, atol=1e-12)
     np.testing.assert_allclose(np.cross(t, b), n, atol=1e-12)
+
+
+def test_inward_rays_point_into_the_surface_at_the_pattern_angles():
+    rng = np.random.default_rng(5)
+    n = rng.normal(size=(7, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    p = rng.normal(size=(7, 3)) * 10
+    pattern = cosine_hemisphere(32)
+    o, d, far, cos_theta = inward_rays(p, n, pattern, rng, 0.01, 20.0, centre_mm=np.array([1.0, 2.0, 3.0]))
+    assert o.dtype == np.float32 and d.shape == (7 * 32, 3)
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-6)
+    # the angle to the inward normal is the pattern's (rotation about n keeps it)
+    np.testing.assert_allclose(-(d.reshape(7, 32, 3) * n[:, None, :]).sum(-1), cos_theta[None, :], atol=1e-6)
+    np.testing.assert_allclose(o.reshape(7, 32, 3)[:, 0], p - 0.01 * n - [1.0, 2.0, 3.0], atol=1e-5)
+    np.testing.assert_allclose(far.reshape(7, 32)[0] * cos_theta, 20.0 - 0.01, rtol=1e-6)
 
 
 @pytest.mark.parametrize("quality", sorted(QUALITY_RAYS))

@@ -8,7 +8,7 @@
 pymeshlab's filters (:mod:`.pymeshlab_filters`: cotangent mean curvature and
 quadric fitting) are kept as comparison baselines (tests, ``skinbake bench
 curvature``) but are not selectable: measured here they are wrong on boundary
-vertices, noisy on irregular triangles, 10-50x slower on a million vertices
+vertices, noisy on irregular triangles, 8-28x slower on a million vertices
 (``skinbake bench curvature``), and VCGlib aborts the
 process on a zero-length edge or isolated vertex (quadric fitting). The own
 Rusinkiewicz implementation is exact on spheres and cylinders and finite on

@@ -1,0 +1,15 @@
+"""Texture-space diffusion: chart-safe, stretch-corrected Gaussian blurs in millimetres.
+
+Public entry points (import them from their modules; importing this package
+loads nothing heavy):
+
+- :func:`skinbake.diffusion.blur.blur_mm`, :func:`skinbake.diffusion.blur.blur_stack`
+  (quality levels :data:`skinbake.diffusion.blur.QUALITY_LEVELS`);
+- :func:`skinbake.diffusion.stretch.stretch_map`, :func:`skinbake.diffusion.stretch.chart_areas`;
+- :func:`skinbake.diffusion.brute_force.brute_force_at` (the reference of tests and bench).
+
+One module per method: :mod:`.iir_young_van_vliet` (recursive Gaussian),
+:mod:`.fir_truncated` (truncated separable FIR), :mod:`.fft_gaussian` (FFT per
+chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas);
+:mod:`.separable` drives the 1D kernels over images.
+"""
