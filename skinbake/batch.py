@@ -85,7 +85,11 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
             if on_result:
                 on_result(r)
         return results
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # "spawn", not fork: forking a process whose numba/OpenMP worker threads hold
+    # locks can deadlock the child (seen when a batch runs after a bake in-process).
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(bake_character, c, o, force) for c, o in jobs]
         for fut in as_completed(futures):
             r = fut.result()

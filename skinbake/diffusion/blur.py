@@ -54,9 +54,24 @@ from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS
 from skinbake.errors import ParameterError, check_choice
 
 
+@dataclass
+class Spacing:
+    """Sanitised mm per texel along U and V, (H, W) or (1, 1) float32, with their logs computed once."""
+
+    u: np.ndarray
+    v: np.ndarray
+    _logs: tuple[np.ndarray, np.ndarray] | None = None
+
+    def logs(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._logs is None:
+            with np.errstate(divide="ignore"):
+                self._logs = (np.log(self.u).astype(np.float32), np.log(self.v).astype(np.float32))
+        return self._logs
+
+
 @dataclass(frozen=True)
 class Method:
-    """A blur method: ``run(image, sigma_mm (C,), spacing_u, spacing_v, mask) -> image``."""
+    """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask) -> image``."""
 
     name: str
     description: str
@@ -66,7 +81,7 @@ class Method:
 def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
     """A method running one pass along U (rows) then one along V (columns)."""
 
-    def run(img: np.ndarray, sigma_mm: np.ndarray, spu: np.ndarray, spv: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
         from skinbake.diffusion import discrete_gaussian as dg
         from skinbake.diffusion import iir_young_van_vliet as iir
         from skinbake.diffusion import separable as sep
@@ -78,14 +93,14 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
             lsig = np.log(sigma_mm)
         tmp = np.empty_like(img)
         out = np.empty_like(img)
-        for spacing, driver, dst, src in ((spu, sep.pass_rows, tmp, img), (spv, sep.pass_cols, out, tmp)):
-            vary = int(spacing.shape != (1, 1))
-            with np.errstate(divide="ignore"):
-                lsp = np.log(spacing).astype(np.float32)
+        lsu, lsv = spacing.logs()
+        for sp, lsp, driver, dst, src in ((spacing.u, lsu, sep.pass_rows, tmp, img),
+                                          (spacing.v, lsv, sep.pass_cols, out, tmp)):
+            vary = int(sp.shape != (1, 1))
             pass_mode = mode
             if mode == sep.MODE_IIR and not vary:
                 # every channel narrower than the switch: the exact small-sigma FIR alone
-                sig_t = sigma_mm / spacing[0, 0] if spacing[0, 0] > 0 else np.full_like(sigma_mm, np.inf)
+                sig_t = sigma_mm / sp[0, 0] if sp[0, 0] > 0 else np.full_like(sigma_mm, np.inf)
                 if np.all(sig_t < SIGMA_SWITCH_TEXELS):
                     pass_mode = sep.MODE_FIR
             driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
@@ -94,10 +109,10 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
     return run
 
 
-def _fft(img, sigma_mm, spu, spv, mask):
+def _fft(img, sigma_mm, spacing: Spacing, mask):
     from skinbake.diffusion.fft_gaussian import fft_blur
 
-    return fft_blur(img, sigma_mm, spu, spv, mask)
+    return fft_blur(img, sigma_mm, spacing.u, spacing.v, mask)
 
 
 METHODS: dict[str, Method] = {}
@@ -137,6 +152,9 @@ def method_for(quality: str) -> str:
 def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> np.ndarray:
     """float32 (H, W) spacing, or (1, 1) when uniform over the mask."""
     sp = np.asarray(spacing, dtype=np.float32)
+    lo, hi = sp.min(), sp.max()
+    if lo == hi and np.isfinite(lo) and lo >= 0:  # uniform everywhere (two reductions, no copies)
+        return np.array([[lo]], dtype=np.float32)
     valid = mask & np.isfinite(sp) & (sp >= 0)
     valid_inf = mask & (sp == np.inf)
     usable = valid | valid_inf
@@ -209,15 +227,25 @@ def blur_mm(
     img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
     method = METHODS[method_for(quality)]
     sig = _sigmas(sigma_mm, img.shape[2])
-    if not m.any() or np.all(sig == 0):
-        out = img.copy()
-    else:
-        spu = _sanitize_spacing(st[..., 0], m, "U")
-        spv = _sanitize_spacing(st[..., 1], m, "V")
-        out = method.run(img, sig, spu, spv, m)
+    out = _blur_checked(img, sig, _spacings(st, m), m, method)
+    return out[..., 0] if squeeze else out
+
+
+def _spacings(st: np.ndarray, m: np.ndarray) -> Spacing | None:
+    """Sanitised U and V spacings (see :func:`_sanitize_spacing`), None for an empty mask."""
+    if not m.any():
+        return None
+    return Spacing(_sanitize_spacing(st[..., 0], m, "U"), _sanitize_spacing(st[..., 1], m, "V"))
+
+
+def _blur_checked(img: np.ndarray, sig: np.ndarray, spacings, m: np.ndarray, method: Method) -> np.ndarray:
+    """:func:`blur_mm` on validated inputs (``spacings`` from :func:`_spacings`)."""
+    if spacings is None or np.all(sig == 0):
+        return img.copy()
+    out = method.run(img, sig, spacings, m)
     if not np.isfinite(out).all():  # pragma: no cover - guarded by construction
         raise ParameterError("blur produced non-finite values; check the stretch map")
-    return out[..., 0] if squeeze else out
+    return out
 
 
 def blur_stack(
@@ -250,14 +278,16 @@ def blur_stack(
         raise ParameterError(f"variances_mm2 must be finite and >= 0; got {v.tolist()}")
     if incremental and np.any(np.diff(v, axis=0) < 0):
         raise ParameterError("incremental composition needs variances ascending per channel")
+    method = METHODS[method_for(quality)]
+    spacings = _spacings(st, m)  # validated once for the whole stack
     out: list[np.ndarray] = []
     prev = img
     prev_v = np.zeros(img.shape[2])
     for row in v:
         if incremental:
-            res = blur_mm(prev, np.sqrt(np.maximum(row - prev_v, 0.0)), st, m, quality=quality)
+            res = _blur_checked(prev, np.sqrt(np.maximum(row - prev_v, 0.0)), spacings, m, method)
             prev, prev_v = res, row
         else:
-            res = blur_mm(img, np.sqrt(row), st, m, quality=quality)
+            res = _blur_checked(img, np.sqrt(row), spacings, m, method)
         out.append(res)
     return out

@@ -466,6 +466,8 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
     dr = np.zeros((nsec, jd), dtype=np.float64)
     di = np.zeros((nsec, jd), dtype=np.float64)
     ones = np.ones((1, jd), dtype=np.float32)
+    row = np.empty((1, jj), dtype=np.float32)
+    rowd = np.empty((1, jd), dtype=np.float32)
     den = np.empty((nn, jd), dtype=np.float32)
     dinv = np.empty(jd, dtype=np.float64)
     scale = np.empty(jj, dtype=np.float64)
@@ -572,29 +574,35 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                                     dr[k, c * nlines_d + l] = tails_d[cnt[l], k, 0, c * nlines_d + l]
                                     di[k, c * nlines_d + l] = tails_d[cnt[l], k, 1, c * nlines_d + l]
             if backward:
-                _sections_step(den, n, den, n, dr, di, cfd, mult, scale, False)
+                # the backward step reads row n and overwrites it: from a copy, so the
+                # compiler's overlap check passes and the lane loops run vectorised
+                for j in range(jj):
+                    row[0, j] = out[n, j]
+                for j in range(jd):
+                    rowd[0, j] = den[n, j]
+                _sections_step(rowd, 0, den, n, dr, di, cfd, mult, scale, False)
                 # normalised convolution: numerator * (1 / denominator), fused in the step
                 for j in range(jd):
                     d = den[n, j]
                     dinv[j] = 1.0 / d if d > 1e-30 else 0.0
                 if vary and same:
-                    _step_lines(out, n, out, n, sr, si, cfd, cc, dinv, True)
+                    _step_lines(row, 0, out, n, sr, si, cfd, cc, dinv, True)
                     continue_tail = True
                 elif uniform:
                     if one_line:
                         if nsec == 2:
-                            _step_k3_uniform(out, n, out, n, sr, si, cu, scale, dinv[0], 1)
+                            _step_k3_uniform(row, 0, out, n, sr, si, cu, scale, dinv[0], 1)
                         else:
-                            _step_k5_uniform(out, n, out, n, sr, si, cu, scale, dinv[0], 1)
+                            _step_k5_uniform(row, 0, out, n, sr, si, cu, scale, dinv[0], 1)
                         continue_tail = True
                     else:
                         for l in range(ll):
                             for c in range(cc):
                                 scale[c * ll + l] = dinv[l]
                         if nsec == 2:
-                            _step_k3_uniform(out, n, out, n, sr, si, cu, scale, 1.0, 2)
+                            _step_k3_uniform(row, 0, out, n, sr, si, cu, scale, 1.0, 2)
                         else:
-                            _step_k5_uniform(out, n, out, n, sr, si, cu, scale, 1.0, 2)
+                            _step_k5_uniform(row, 0, out, n, sr, si, cu, scale, 1.0, 2)
                         continue_tail = True
                 else:
                     continue_tail = False
@@ -611,7 +619,7 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                         for c in range(cc):
                             scale[c * ll + l] = dinv[c * nlines_d + (0 if one_line else l)]
                 if not continue_tail:
-                    _sections_step(out, n, out, n, sr, si, cf, mult, scale, True)
+                    _sections_step(row, 0, out, n, sr, si, cf, mult, scale, True)
             else:
                 if vary and same:
                     _step_lines(x, n, out, n, sr, si, cfd, cc, dinv, False)

@@ -109,3 +109,19 @@ def test_empty_faces_give_zeros():
     for name in ["faceworks", "rusinkiewicz2004"]:
         k = vertex_curvature(pos, np.zeros((0, 3), dtype=np.int64), estimator=name, smoothing_mm=1.0)
         assert (k == 0).all()
+
+
+@pytest.mark.parametrize("estimator", ALL)
+def test_pymeshlab_bunny_with_holes_and_seams(bunny_obj, estimator):
+    # a real textured scan with 109 open edges and UV seams (6451 stored vertices, 5051 positions)
+    from skinbake.io.meshes import load_mesh
+
+    mesh = load_mesh(bunny_obj, 10.0)
+    k = mesh_curvature(mesh, estimator=estimator, smoothing_mm=1.0)
+    assert k.shape == (len(mesh.positions_mm),) and np.isfinite(k).all()
+    welded = mesh.weld()
+    assert len(welded.positions_mm) < len(mesh.positions_mm)  # the seams were split
+    # copies of one position carry one value
+    first = np.full(len(welded.positions_mm), -1)
+    first[welded.vertex_to_position[::-1]] = np.arange(len(k))[::-1]
+    assert np.array_equal(k, k[first[welded.vertex_to_position]])

@@ -66,7 +66,7 @@ def test_inward_rays_point_into_the_surface_at_the_pattern_angles():
     assert o.dtype == np.float32 and d.shape == (7 * 32, 3)
     np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-6)
     # the angle to the inward normal is the pattern's (rotation about n keeps it)
-    np.testing.assert_allclose(-(d.reshape(7, 32, 3) * n[:, None, :]).sum(-1), cos_theta[None, :], atol=1e-6)
+    np.testing.assert_allclose(-(d.reshape(7, 32, 3) * n[:, None, :]).sum(-1), np.tile(cos_theta, (7, 1)), atol=1e-6)
     np.testing.assert_allclose(o.reshape(7, 32, 3)[:, 0], p - 0.01 * n - [1.0, 2.0, 3.0], atol=1e-5)
     np.testing.assert_allclose(far.reshape(7, 32)[0] * cos_theta, 20.0 - 0.01, rtol=1e-6)
 
