@@ -55,3 +55,30 @@ def test_plan_json(tmp_path):
     data = json.loads(r.stdout)
     assert data["character"] == "tiny"
     assert "translucency" in data["effects"]
+
+
+def test_progress_only_on_a_terminal(tmp_path):
+    """Piped stderr (CI, make) gets no progress bars or escape codes; a pty gets rich's live display."""
+    import os
+    import pty
+
+    root = make_character(tmp_path / "c", scene="[[scene.lights]]\nrole = 'key'\n")
+    r = run_cli("bake", root, "-o", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert "\x1b[" not in r.stderr
+    # under a pseudo-terminal the progress display is drawn (escape sequences appear)
+    pid, fd = pty.fork()
+    if pid == 0:  # child: becomes the bake, with the pty as its terminal
+        os.execv(sys.executable, [sys.executable, "-m", "skinbake", "bake", str(root), "-o", str(tmp_path / "out2")])
+    chunks = []
+    while True:
+        try:
+            data = os.read(fd, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    assert b"\x1b[" in b"".join(chunks)

@@ -46,7 +46,7 @@ and NaN or negative stretch is replaced by the median valid stretch.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,17 +56,64 @@ from skinbake.errors import ParameterError, check_choice
 
 @dataclass
 class Spacing:
-    """Sanitised mm per texel along U and V, (H, W) or (1, 1) float32, with their logs computed once."""
+    """Sanitised mm per texel along U and V, (H, W) or (1, 1) float32, and what a stack computes once
+    from them (logs, charts, pyramid levels)."""
 
     u: np.ndarray
     v: np.ndarray
     _logs: tuple[np.ndarray, np.ndarray] | None = None
+    _charts: tuple | None = None
+    _levels: dict = field(default_factory=dict)
 
     def logs(self) -> tuple[np.ndarray, np.ndarray]:
         if self._logs is None:
             with np.errstate(divide="ignore"):
                 self._logs = (np.log(self.u).astype(np.float32), np.log(self.v).astype(np.float32))
         return self._logs
+
+    def charts(self, mask: np.ndarray) -> tuple:
+        """(labels (H, W) int32, boxes, largest and smallest spacing per chart) of ``mask``'s
+        4-connected components."""
+        if self._charts is None or self._charts[0] is not mask:
+            from scipy import ndimage
+
+            labels, count = ndimage.label(mask)
+            labels = labels.astype(np.int32, copy=False)
+            boxes = ndimage.find_objects(labels)
+            index = np.arange(1, count + 1)
+            if self.u.shape == (1, 1) and self.v.shape == (1, 1):
+                hi = np.full(count, max(float(self.u[0, 0]), float(self.v[0, 0])))
+                lo = np.full(count, min(float(self.u[0, 0]), float(self.v[0, 0])))
+            else:
+                u = np.broadcast_to(self.u, mask.shape)
+                v = np.broadcast_to(self.v, mask.shape)
+                hi = np.maximum(ndimage.maximum(u, labels, index), ndimage.maximum(v, labels, index))
+                lo = np.minimum(ndimage.minimum(u, labels, index), ndimage.minimum(v, labels, index))
+            self._charts = (mask, labels, boxes, np.asarray(hi, float), np.asarray(lo, float))
+            self._levels = {}
+        return self._charts[1:]
+
+    def level(self, img: np.ndarray, lab: int, box: tuple, depth: int) -> np.ndarray:
+        """Pyramid level ``depth`` (>= 1) of chart ``lab`` of ``img`` (see :mod:`.pyramid`), cached."""
+        from skinbake.diffusion import pyramid as pyr
+
+        key = (id(img), lab, depth)
+        hit = self._levels.get(key)
+        if hit is not None and hit[0] is img:
+            return hit[1]
+        if depth == 1:
+            labels = self._charts[1]
+            vary = int(self.u.shape != (1, 1) or self.v.shape != (1, 1))
+            if vary:
+                lsu, lsv = (np.ascontiguousarray(np.broadcast_to(a, labels.shape)) for a in self.logs())
+            else:
+                lsu = lsv = np.zeros((1, 1), np.float32)
+            lev = pyr.down_first(img, labels, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
+                                 lsu, lsv, vary)
+        else:
+            lev = pyr.down_next(self.level(img, lab, box, depth - 1))
+        self._levels[key] = (img, lev)
+        return lev
 
 
 @dataclass(frozen=True)
@@ -109,6 +156,68 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
     return run
 
 
+MODE_IIR_ = 0  # separable.MODE_IIR (kept here so that importing blur loads no numba module)
+
+
+def _pyramid(order: int = 5) -> Callable[..., np.ndarray]:
+    """The recursive Gaussian, with each wide blur computed at reduced resolution (:mod:`.pyramid`).
+
+    Per chart and channel group of equal sigma, the decimation ``D`` is
+    :func:`~skinbake.diffusion.pyramid.level_for` the chart's narrowest local
+    sigma; charts at ``D = 1`` (or with zero or infinite stretch) take the
+    full-resolution recursive filter.
+    """
+    full_res = _separable(MODE_IIR_, order=order)
+
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+        from skinbake.diffusion import pyramid as pyr
+
+        labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
+        usable = np.isfinite(sp_hi) & (sp_lo > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
+        factors = np.array([pyr.level_for(s) for s in sig_min], dtype=np.int64)
+        if not np.any(factors > 1):
+            return full_res(img, sigma_mm, spacing, mask)
+        if np.any(factors == 1):
+            out = full_res(img, sigma_mm, spacing, mask & np.isin(labels, np.flatnonzero(factors == 1) + 1))
+        else:
+            out = img.copy()
+        cc = img.shape[2]
+        groups: dict[float, list[int]] = {}
+        for c, s in enumerate(sigma_mm):
+            groups.setdefault(float(s), []).append(c)
+        vary = spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1)
+        for k in np.flatnonzero(factors > 1):
+            box = boxes[k]
+            d = int(factors[k])
+            coarse = spacing.level(img, int(k) + 1, box, int(np.log2(d)))
+            den = coarse[..., cc]
+            cmask = den > 0.0
+            extra = pyr.extra_variance(d)
+            for s, chans in groups.items():
+                sub = np.ascontiguousarray(coarse[..., chans + [cc]])
+                # coarse spacing giving the coarse sigma sqrt((s / spacing)^2 - K) / D (pyramid module docstring)
+                if vary:
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        lsp = [np.where(cmask, coarse[..., cc + 1 + a] / np.where(cmask, den, 1.0), 0.0)
+                               for a in range(2)]
+                else:
+                    lsp = [np.log(np.array([[spacing.u[0, 0]]], np.float64)),
+                           np.log(np.array([[spacing.v[0, 0]]], np.float64))]
+                csp = []
+                for ls in lsp:
+                    sig_t2 = (s * np.exp(-ls)) ** 2
+                    sig_c = np.sqrt(np.maximum(sig_t2 - extra, 1e-6)) / d
+                    csp.append(np.ascontiguousarray((s / sig_c).astype(np.float32)))
+                res = full_res(sub, np.full(len(chans) + 1, s), Spacing(*csp), cmask)
+                pyr.upsample(res, d, labels, int(k) + 1, box[0].start, box[0].stop, box[1].start, box[1].stop,
+                             np.asarray(chans, dtype=np.int64), img, out)
+        return out
+
+    return run
+
+
 def _fft(img, sigma_mm, spacing: Spacing, mask):
     from skinbake.diffusion.fft_gaussian import fft_blur
 
@@ -125,6 +234,9 @@ def _register() -> None:
                                  _separable(MODE_IIR, order=3))
     METHODS["iir_vyv5"] = Method("iir_vyv5", "recursive Gaussian, order 5 (van Vliet, Young and Verbeek 1998)",
                                  _separable(MODE_IIR, order=5))
+    METHODS["iir_vyv5_pyramid"] = Method(
+        "iir_vyv5_pyramid", "recursive Gaussian, order 5; wide blurs at reduced resolution (binomial pyramid)",
+        _pyramid(order=5))
     METHODS["fir"] = Method("fir", "truncated separable FIR, 4 sigma", _separable(MODE_FIR, truncate=4.0))
     METHODS["fir_wide"] = Method("fir_wide", "truncated separable FIR, 6 sigma", _separable(MODE_FIR, truncate=6.0))
     METHODS["fft"] = Method("fft", "FFT per chart, uniform stretch per chart (its median)", _fft)
@@ -135,7 +247,7 @@ _register()
 #: Quality level -> method. ``default`` is the level the speed targets are stated at.
 QUALITY_LEVELS: dict[str, str] = {
     "draft": "iir_vyv3",
-    "default": "iir_vyv5",
+    "default": "iir_vyv5_pyramid",
     "high": "fir",
     "reference": "fir_wide",
 }

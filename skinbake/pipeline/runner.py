@@ -67,6 +67,9 @@ class _NullProgress:
     def advance(self, n: int = 1) -> None:
         pass
 
+    def describe(self, text: str) -> None:
+        pass
+
 
 @dataclass
 class ProgressSink:
@@ -96,6 +99,9 @@ class ProgressSink:
         class _Task:
             def advance(self, n: int = 1) -> None:
                 prog.advance(tid, n)
+
+            def describe(self, text: str) -> None:
+                prog.update(tid, description=text)
 
         return _Task()
 
@@ -445,8 +451,10 @@ def bake(
 
     written = False
     with sink:
+        overall = sink.task(len(plan.passes), f"{config.name}")
         for pp in plan.passes:
             p = pp.bake_pass
+            overall.describe(f"{config.name}: {p.name}")
             params = to_jsonable(p.params(config))
             settings = config.section(p.section_name)
             inputs = _pass_inputs(config, p)
@@ -489,6 +497,7 @@ def bake(
                     if w.get("pass") in (p.name, "mesh") and w not in session.warnings:
                         session.warnings.append(w)
                 reports.append(PassReport(p.name, "cached", 0.0, pp.reason, [o.name for o in outputs]))
+                overall.advance()
                 continue
             ctx = BakeContext(session, p, params)
             t0 = time.perf_counter()
@@ -547,6 +556,7 @@ def bake(
             }
             reports.append(PassReport(p.name, "baked", seconds, pp.reason, [o.name for o in outputs]))
             written = mf.write_manifest(out_dir, current_manifest()) or written
+            overall.advance()
             if after_pass is not None:
                 after_pass(p.name)
     manifest = current_manifest()
