@@ -12,7 +12,8 @@ channels), so their inner loops run over contiguous memory:
 
 Blocks are processed in parallel (numba ``prange``) for images of at least
 :data:`PARALLEL_MIN_TEXELS` texels. A block wholly inside the
-mask takes the kernels' fast path (no per-texel mask work).
+mask at uniform stretch takes :func:`skinbake.diffusion.full_lines.full_uniform_block`
+(no per-texel mask or coefficient work, one shared denominator).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numba
 import numpy as np
 
 from skinbake.diffusion.fir_truncated import fir_block
+from skinbake.diffusion.full_lines import full_uniform_block
 from skinbake.diffusion.iir_young_van_vliet import iir_block
 
 ROW_BLOCK = 64
@@ -44,7 +46,9 @@ def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, mult, truncate:
                 break
         if not full:
             break
-    if mode == MODE_IIR:
+    if full and not vary:
+        full_uniform_block(mode, x, cc, lsp[0, 0], lsig, coef, mult, truncate, table, out)
+    elif mode == MODE_IIR:
         iir_block(x, m, cc, full, vary, lsp, lsig, coef, mult, table, out)
     else:
         fir_block(x, m, cc, full, vary, lsp, lsig, truncate, table, out)

@@ -112,6 +112,28 @@ def _load_with_pymeshlab(path: Path):
     return positions, faces, uv
 
 
+def gltf_declares_tangents(path: Path) -> bool:
+    """Whether any primitive of a glTF/GLB file carries a ``TANGENT`` attribute.
+
+    trimesh does not load tangents; the mesh exporter regenerates them for the
+    subdivided, displaced surface (input tangents would not match it anyway).
+    """
+    import json
+    import struct
+
+    try:
+        raw = Path(path).read_bytes()
+        if raw[:4] == b"glTF":
+            jlen = struct.unpack_from("<I", raw, 12)[0]
+            doc = json.loads(raw[20:20 + jlen])
+        else:
+            doc = json.loads(raw)
+    except (OSError, ValueError, struct.error):
+        return False
+    return any("TANGENT" in prim.get("attributes", {})
+               for mesh in doc.get("meshes", []) for prim in mesh.get("primitives", []))
+
+
 def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMesh:
     """Load a triangle mesh and scale it to millimetres.
 
@@ -160,7 +182,11 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     if uv is None and unwrap:
         positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals)
         uv_generated = True
+    extras = {}
+    if path.suffix.lower() in {".glb", ".gltf"} and gltf_declares_tangents(path):
+        extras["had_tangents"] = True
     return SkinMesh(
+        extras=extras,
         positions_mm=positions * float(mm_per_unit),
         faces=faces,
         uv=uv,

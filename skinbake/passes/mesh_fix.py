@@ -104,7 +104,7 @@ def _run(ctx) -> None:
     else:
         ctx.warn("no textures.displacement: the mesh is subdivided but not displaced")
     export = build_export_mesh(positions, sub.faces, sub.corner_uv, curvature_per_mm=sub.vertex_values[:, 0],
-                               with_tangents=mesh.tangents is not None)
+                               with_tangents=mesh.tangents is not None or bool(mesh.extras.get("had_tangents")))
     unit_per_mm = 1.0 / ctx.config.mesh.mm_per_unit
     # Verify what the GLB will hold: float32 vertices in the file's units, one per wedge.
     glb_vertices = (export.positions_mm * unit_per_mm)[export.wedge_position].astype(np.float32)

@@ -80,3 +80,14 @@ def test_obj_with_separate_position_and_uv_indices_keeps_seam_uvs(tmp_path):
     expect = np.array([[[0, 0], [1, 0], [0, 1]], [[0.5, 0.5], [1, 1], [0, 1]]])
     assert np.allclose(m.corner_uv, expect)
     assert len(m.weld().positions_mm) == 4
+
+
+def test_gltf_tangents_are_detected(tmp_path):
+    from skinbake.geometry.mesh_export import build_export_mesh, write_glb
+
+    s = trimesh.creation.icosphere(1)
+    uv = np.random.default_rng(0).random((len(s.faces), 3, 2))
+    write_glb(tmp_path / "t.glb", build_export_mesh(s.vertices, s.faces, uv, with_tangents=True))
+    write_glb(tmp_path / "n.glb", build_export_mesh(s.vertices, s.faces, uv, with_tangents=False))
+    assert load_mesh(tmp_path / "t.glb", 1.0).extras.get("had_tangents") is True
+    assert "had_tangents" not in load_mesh(tmp_path / "n.glb", 1.0).extras
