@@ -124,3 +124,19 @@ def test_depfile_lists_inputs(tmp_path):
         assert name in text
     assert text.splitlines()[0].endswith(": \\")
     assert not write_depfile(dep, tmp_path / "out" / "manifest.json", res.inputs_read)
+
+
+def test_mesh_without_uvs_is_unwrapped_with_a_warning_recorded_in_the_manifest(tmp_path):
+    import trimesh
+
+    root = make_character(tmp_path / "c", scene="effects = ['preintegrated_skin']\n")
+    trimesh.creation.icosphere(1).export(root / "ball.ply")
+    text = (root / "skinbake.toml").read_text().replace('path = "mesh.obj"', 'path = "ball.ply"')
+    (root / "skinbake.toml").write_text(text)
+    lines = []
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lines.append)
+    assert any("no UVs" in ln and "xatlas" in ln for ln in lines)
+    man = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert man["mesh"]["uv_generated"] is True
+    assert any("xatlas" in w["message"] for w in man["warnings"])
+    assert res.baked == ["mesh_stats"]
