@@ -22,7 +22,9 @@ Tables:
    against sigma (one blur at several sigmas); time per texel against size
    (linearity); peak memory (process peak RSS after the default stack).
 
-The FIR levels cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
+Before each size a child process touches and frees memory for 16 images, so
+that no method pays a virtual machine's first-touch cost for the others
+(``--no-warm-memory`` to skip). The FIR levels cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
 skipped (printed as such). ``--quick`` runs 64 and 128 px in a few seconds.
 Timings on the shared 2-core development machine are noisy and pessimistic.
 """
@@ -54,16 +56,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
     parser.add_argument("--slow-baselines-max-size", type=int, default=4096,
                         help="largest size for scipy.ndimage and skimage (slow)")
+    parser.add_argument("--no-warm-memory", action="store_true",
+                        help="skip pre-touching memory in a child process (see _warm_memory)")
     parser.add_argument("--plot", type=Path, default=None, help="write a time-vs-size plot (PNG) here")
 
 
 def _best(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
     best, out = np.inf, None
     for _ in range(max(1, repeat)):
+        out = None  # the previous run's maps are freed first (peak memory: one stack at a time)
         t0 = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return best, out
+
+
+def _warm_memory(nbytes: int) -> None:
+    """Have a child process touch ``nbytes`` of memory and exit.
+
+    On a virtual machine the first touch of guest memory never used before
+    traps to the host (measured here: ~0.5 s per 200 MB, 15x an ordinary page
+    fault), so whichever method runs first on fresh memory pays for it. Pages
+    touched and freed by the child are fast for every method timed after it;
+    the child's memory does not count in this process's peak RSS.
+    """
+    import subprocess
+    import sys
+
+    code = f"import numpy as np; a = np.ones({int(nbytes)}, np.uint8); print(int(a[::4096].sum() > 0))"
+    subprocess.run([sys.executable, "-c", code], check=False, capture_output=True)
 
 
 def _peak_rss_gib() -> float:
@@ -136,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
         for m in methods:
             if m == "fft":
                 continue
-            for s in (0.05, 0.5):
+            for s in (0.05, 0.5, 2.0):  # sub-texel FIR, recursive, pyramid (20 texels)
                 blur_mm(tiny, s, tst, np.ones((size, size), bool), quality=m)
                 blur_mm(tiny, s, _varying_stretch(size, spacing), np.ones((size, size), bool), quality=m)
                 blur_mm(tiny, s, tst, np.tri(size, dtype=bool), quality=m)
@@ -150,6 +171,8 @@ def run(args: argparse.Namespace) -> int:
     results: dict[int, dict[str, float]] = {}
     summary_rows = []
     for n in sizes:
+        if not args.no_warm_memory:
+            _warm_memory(16 * n * n * 3 * 4)  # 16 RGB float32 images' worth
         rng = np.random.default_rng(n)
         img = rng.random((n, n, 3), dtype=np.float32)
         st = np.full((n, n, 2), spacing, np.float32)

@@ -10,6 +10,8 @@ loads nothing heavy):
 
 One module per method: :mod:`.iir_young_van_vliet` (recursive Gaussian),
 :mod:`.fir_truncated` (truncated separable FIR), :mod:`.fft_gaussian` (FFT per
-chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas);
-:mod:`.separable` drives the 1D kernels over images.
+chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas),
+:mod:`.pyramid` (wide blurs at reduced resolution, the default level);
+:mod:`.separable` drives the 1D kernels over images, :mod:`.full_lines` is
+their fast path for blocks inside the mask at uniform stretch.
 """

@@ -21,15 +21,24 @@ the six skin Gaussians at 10 texels/mm, from ``skinbake bench blur``:
 | level | method | module | cost per texel | kernel L2 error | RMS error |
 | --- | --- | --- | --- | --- | --- |
 | draft | ``iir_vyv3`` | :mod:`.iir_young_van_vliet`, order 3 | constant | 1.3e-2 | 5e-4 |
-| default | ``iir_vyv5`` | :mod:`.iir_young_van_vliet`, order 5 | constant | 1.3e-3 | 5e-5 |
+| default | ``iir_vyv5_pyramid`` | order 5; sigma >= ~6 texels at 1/D resolution (:mod:`.pyramid`) | constant, / D^2 | 1.3e-3 | 5e-5 |
 | high | ``fir`` | :mod:`.fir_truncated`, 4 sigma | ~ sigma | truncation | 1e-6 |
 | reference | ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma | ~ sigma | truncation | 2e-8 |
+| (method) | ``iir_vyv5`` | order 5, every blur at full resolution | constant | 1.3e-3 | 5e-5 |
 | (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | ~ log(size) | discrete Gaussian | 6e-4 * |
 
 (*) the FFT applies the discrete Gaussian exactly, which differs from the
 sampled Gaussian of the reference by that much at sigma 2-4 texels.
 The order-3 filter is no faster than order 5 in practice (the passes are
 bound by memory traffic), so ``draft`` only trades accuracy.
+
+The default level computes each Gaussian whose narrowest local sigma on a
+chart is wide enough (:func:`~skinbake.diffusion.pyramid.level_for`: at 10
+texels/mm the skin Gaussians 4, 5, 6 at D = 2, 4, 8) on a binomial pyramid
+of that chart with exact variance bookkeeping; per map its RMS error on
+white noise is 1e-5 .. 3e-5, within the full-resolution filter's error of
+the narrower maps (map 2, sigma 2.2 texels: 1.1e-4). Charts there are the
+4-connected components of the mask, blurred one at a time.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
@@ -64,6 +73,14 @@ class Spacing:
     _logs: tuple[np.ndarray, np.ndarray] | None = None
     _charts: tuple | None = None
     _levels: dict = field(default_factory=dict)
+    _scratch: np.ndarray | None = None
+    mask_full: bool = False
+
+    def scratch(self, shape: tuple) -> np.ndarray:
+        """A float32 buffer of ``shape``, reused by every blur of a stack (no new pages to fault in)."""
+        if self._scratch is None or self._scratch.shape != tuple(shape):
+            self._scratch = np.empty(shape, dtype=np.float32)
+        return self._scratch
 
     def logs(self) -> tuple[np.ndarray, np.ndarray]:
         if self._logs is None:
@@ -77,13 +94,20 @@ class Spacing:
         if self._charts is None or self._charts[0] is not mask:
             from scipy import ndimage
 
-            labels, count = ndimage.label(mask)
-            labels = labels.astype(np.int32, copy=False)
+            self.mask_full = bool(mask.all())
+            if self.mask_full:
+                labels, count = np.ones(mask.shape, np.int32), 1
+            else:
+                labels, count = ndimage.label(mask)
+                labels = labels.astype(np.int32, copy=False)
             boxes = ndimage.find_objects(labels)
             index = np.arange(1, count + 1)
             if self.u.shape == (1, 1) and self.v.shape == (1, 1):
                 hi = np.full(count, max(float(self.u[0, 0]), float(self.v[0, 0])))
                 lo = np.full(count, min(float(self.u[0, 0]), float(self.v[0, 0])))
+            elif self.mask_full:
+                hi = np.array([max(float(self.u.max()), float(self.v.max()))])
+                lo = np.array([min(float(self.u.min()), float(self.v.min()))])
             else:
                 u = np.broadcast_to(self.u, mask.shape)
                 v = np.broadcast_to(self.v, mask.shape)
@@ -101,6 +125,8 @@ class Spacing:
         hit = self._levels.get(key)
         if hit is not None and hit[0] is img:
             return hit[1]
+        if any(v[0] is not img for v in self._levels.values()):  # a new image (incremental stack)
+            self._levels = {k: v for k, v in self._levels.items() if v[0] is img}
         if depth == 1:
             labels = self._charts[1]
             vary = int(self.u.shape != (1, 1) or self.v.shape != (1, 1))
@@ -138,7 +164,7 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
         table = dg.table()
         with np.errstate(divide="ignore"):
             lsig = np.log(sigma_mm)
-        tmp = np.empty_like(img)
+        tmp = spacing.scratch(img.shape)  # one intermediate buffer for the whole stack
         out = np.empty_like(img)
         lsu, lsv = spacing.logs()
         for sp, lsp, driver, dst, src in ((spacing.u, lsu, sep.pass_rows, tmp, img),
@@ -181,6 +207,8 @@ def _pyramid(order: int = 5) -> Callable[..., np.ndarray]:
             return full_res(img, sigma_mm, spacing, mask)
         if np.any(factors == 1):
             out = full_res(img, sigma_mm, spacing, mask & np.isin(labels, np.flatnonzero(factors == 1) + 1))
+        elif spacing.mask_full:
+            out = np.empty_like(img)  # every texel is written below
         else:
             out = img.copy()
         cc = img.shape[2]
@@ -267,6 +295,8 @@ def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> 
     lo, hi = sp.min(), sp.max()
     if lo == hi and np.isfinite(lo) and lo >= 0:  # uniform everywhere (two reductions, no copies)
         return np.array([[lo]], dtype=np.float32)
+    if lo >= 0 and np.isfinite(hi) and mask.all():  # every value usable and inside: varying
+        return np.ascontiguousarray(sp)
     valid = mask & np.isfinite(sp) & (sp >= 0)
     valid_inf = mask & (sp == np.inf)
     usable = valid | valid_inf
@@ -279,6 +309,11 @@ def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> 
     if inside.size and np.all(inside == inside[0]):
         return np.array([[inside[0]]], dtype=np.float32)
     return np.ascontiguousarray(sp)
+
+
+def _all_finite(a: np.ndarray) -> bool:
+    """No NaN or inf in ``a`` (float32): its float64 sum is finite (it cannot overflow), one pass, no copy."""
+    return bool(np.isfinite(np.add.reduce(a, axis=None, dtype=np.float64)))
 
 
 def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.ndarray) -> tuple:
@@ -294,7 +329,7 @@ def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.
             f"image dtype {img.dtype} is integer: decode it to linear float first "
             "(skinbake.io.images.read_image does)")
     img = np.ascontiguousarray(img, dtype=np.float32)
-    if not np.isfinite(img).all():
+    if not _all_finite(img):
         bad = np.argwhere(~np.isfinite(img))[0]
         raise ParameterError(f"image has a non-finite value at texel (x={bad[1]}, y={bad[0]}) channel {bad[2]}")
     h, w = img.shape[:2]
@@ -355,7 +390,7 @@ def _blur_checked(img: np.ndarray, sig: np.ndarray, spacings, m: np.ndarray, met
     if spacings is None or np.all(sig == 0):
         return img.copy()
     out = method.run(img, sig, spacings, m)
-    if not np.isfinite(out).all():  # pragma: no cover - guarded by construction
+    if not _all_finite(out):  # pragma: no cover - guarded by construction
         raise ParameterError("blur produced non-finite values; check the stretch map")
     return out
 

@@ -117,9 +117,11 @@ def fir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, truncate: float, 
                     for c in range(cc):
                         out[n, c * ll + l] = x[n, c * ll + l]
                     continue
+                r = 0
                 for c in range(cc):
-                    st = local_sigma(lsig[c], lsp[n, l], cap)
-                    r = half_kernel(st * st, truncate, table, w)
+                    if c == 0 or lsig[c] != lsig[c - 1]:  # channels of one sigma share the kernel
+                        st = local_sigma(lsig[c], lsp[n, l], cap)
+                        r = half_kernel(st * st, truncate, table, w)
                     out[n, c * ll + l] = fir_value(x, m, cc, n, l, c, w, r)
         return
     # Uniform: one kernel per channel, expanded to lanes, applied with a

@@ -169,27 +169,33 @@ def _fir_lanes(x, j0: int, ll: int, w, r: int, out) -> None:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def full_uniform_block(mode: int, x, cc: int, lsp0: float, lsig, coef, mult, truncate: float, table, out) -> None:
-    """One 1D pass of a block inside the mask at uniform spacing ``exp(lsp0)`` (see the module docstring).
+def uniform_lanes(mode: int, x, j0: int, ll: int, lsig: float, lsp0: float, coef, mult, truncate: float,
+                  table, out) -> None:
+    """Lanes ``j0 .. j0 + ll`` of ``x (N, J)``, one sigma ``exp(lsig - lsp0)`` texels, into ``out``.
 
-    mode : 0 recursive (small sigmas: discrete Gaussian FIR), 1 FIR at ``truncate`` sigmas.
+    mode : 0 recursive (sigmas below the switch: discrete Gaussian FIR), 1 FIR at ``truncate`` sigmas.
+    ``out`` may not alias ``x``.
     """
-    nn, jj = x.shape
-    ll = jj // cc
+    nn = x.shape[0]
     log_cap = np.log(2.0 * nn + 1.0)
-    log_switch = np.log(SIGMA_SWITCH_TEXELS)
-    w = np.empty(nn + TABLE_RADIUS + 2, dtype=np.float64)
-    cu = np.empty((coef.shape[1], 4), dtype=np.float64)
+    e = min(lsig - lsp0, log_cap)
+    if mode == MODE_IIR and e >= np.log(SIGMA_SWITCH_TEXELS):
+        cu = np.empty((coef.shape[1], 4), dtype=np.float64)
+        i0, f0 = _position(e)
+        for k in range(coef.shape[1]):
+            for q in range(4):
+                cu[k, q] = _lerp(coef, i0, f0, k, q)
+        _iir_lanes(x, j0, ll, cu, mult, out)
+    else:
+        w = np.empty(nn + TABLE_RADIUS + 2, dtype=np.float64)
+        st = local_sigma(lsig, lsp0, 2.0 * nn + 1.0)
+        r = half_kernel(st * st, 4.0 if mode == MODE_IIR else truncate, table, w)
+        _fir_lanes(x, j0, ll, w, r, out)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def full_uniform_block(mode: int, x, cc: int, lsp0: float, lsig, coef, mult, truncate: float, table, out) -> None:
+    """One 1D pass of a channel-planar block inside the mask at uniform spacing ``exp(lsp0)``."""
+    ll = x.shape[1] // cc
     for c in range(cc):
-        j0 = c * ll
-        e = min(lsig[c] - lsp0, log_cap)
-        if mode == MODE_IIR and e >= log_switch:
-            i0, f0 = _position(e)
-            for k in range(coef.shape[1]):
-                for q in range(4):
-                    cu[k, q] = _lerp(coef, i0, f0, k, q)
-            _iir_lanes(x, j0, ll, cu, mult, out)
-        else:
-            st = local_sigma(lsig[c], lsp0, 2.0 * nn + 1.0)
-            r = half_kernel(st * st, 4.0 if mode == MODE_IIR else truncate, table, w)
-            _fir_lanes(x, j0, ll, w, r, out)
+        uniform_lanes(mode, x, c * ll, ll, lsig[c], lsp0, coef, mult, truncate, table, out)

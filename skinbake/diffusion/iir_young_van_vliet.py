@@ -669,15 +669,18 @@ def iir_block(x, m, cc: int, full: bool, vary: int, lsp, lsig, coef, mult, table
                     continue
                 if not backward:
                     continue
+                r_prev = -1
                 for c in range(cc):
                     j = c * ll + l
                     if vary:
                         e = lsig[c] - lsp[n, l]
                         if not e >= log_switch:
-                            sg = np.exp(e) if e == e else 0.0
-                            r = half_kernel(sg * sg, 4.0, table, w)
-                            out[n, j] = fir_value(x, m, cc, n, l, c, w, r)
+                            if c == 0 or lsig[c] != lsig[c - 1] or r_prev < 0:  # one kernel per sigma
+                                sg = np.exp(e) if e == e else 0.0
+                                r_prev = half_kernel(sg * sg, 4.0, table, w)
+                            out[n, j] = fir_value(x, m, cc, n, l, c, w, r_prev)
                             continue
+                        r_prev = -1
                     elif small[c]:
                         out[n, j] = fir_value(x, m, cc, n, l, c, wk[c], rk[c])
                         continue

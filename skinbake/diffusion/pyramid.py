@@ -156,42 +156,59 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
     """Bilinear ``N / D`` from ``coarse (hc, wc, G + 1)`` (G numerators, then D) to chart ``lab``'s texels.
 
     Writes ``out[y, x, chans[g]]`` for the chart's texels in the box; a texel
-    whose interpolated D is not positive keeps ``src``.
+    whose interpolated D is not positive keeps ``src``. Separable: each fine
+    row first blends its two coarse rows, then two taps along x.
     """
     hc, wc, kk = coarse.shape
     gg = kk - 1
+    w = x1 - x0
     off = 0.5 * (factor - 1)
     inv = 1.0 / factor
+    # along x: the two coarse columns and weights of every fine column (0 beyond the edges)
+    ia = np.empty(w, dtype=np.int64)
+    wa = np.empty(w, dtype=np.float32)
+    wb = np.empty(w, dtype=np.float32)
+    for x in range(w):
+        ux = (x - off) * inv
+        ix = int(np.floor(ux))
+        fx = ux - ix
+        ia[x] = ix
+        wa[x] = 1.0 - fx
+        wb[x] = fx
+        if ix < 0:
+            ia[x] = 0
+            wa[x] = 0.0
+        if ix + 1 >= wc:
+            wb[x] = 0.0
+            if ix >= wc:
+                ia[x] = wc - 1
+                wa[x] = 0.0
     for y in numba.prange(y1 - y0):
         uy = (y - off) * inv
         iy = int(np.floor(uy))
         fy = uy - iy
-        num = np.empty(gg, dtype=np.float64)
-        for x in range(x1 - x0):
-            if labels[y0 + y, x0 + x] != lab:
+        ya = 1.0 - fy if iy >= 0 else 0.0
+        yb = fy if iy + 1 < hc else 0.0
+        ra = min(max(iy, 0), hc - 1)
+        rb = min(max(iy + 1, 0), hc - 1)
+        row = np.empty((wc + 1, kk), dtype=np.float32)  # the two coarse rows blended (+ a zero column)
+        for i in range(wc):
+            for k in range(kk):
+                row[i, k] = ya * coarse[ra, i, k] + yb * coarse[rb, i, k]
+        for k in range(kk):
+            row[wc, k] = 0.0
+        lrow = labels[y0 + y]
+        for x in range(w):
+            if lrow[x0 + x] != lab:
                 continue
-            ux = (x - off) * inv
-            ix = int(np.floor(ux))
-            fx = ux - ix
-            for g in range(gg):
-                num[g] = 0.0
-            den = 0.0
-            for a in range(2):
-                yy = iy + a
-                if yy < 0 or yy >= hc:
-                    continue
-                wy = fy if a == 1 else 1.0 - fy
-                for b in range(2):
-                    xx = ix + b
-                    if xx < 0 or xx >= wc:
-                        continue
-                    wgt = wy * (fx if b == 1 else 1.0 - fx)
-                    for g in range(gg):
-                        num[g] += wgt * coarse[yy, xx, g]
-                    den += wgt * coarse[yy, xx, gg]
+            i = ia[x]
+            a = wa[x]
+            b = wb[x]
+            den = a * row[i, gg] + b * row[i + 1, gg]
             if den > 1e-30:
+                scale = 1.0 / den
                 for g in range(gg):
-                    out[y0 + y, x0 + x, chans[g]] = num[g] / den
+                    out[y0 + y, x0 + x, chans[g]] = (a * row[i, g] + b * row[i + 1, g]) * scale
             else:
                 for g in range(gg):
                     out[y0 + y, x0 + x, chans[g]] = src[y0 + y, x0 + x, chans[g]]

@@ -22,7 +22,7 @@ import numba
 import numpy as np
 
 from skinbake.diffusion.fir_truncated import fir_block
-from skinbake.diffusion.full_lines import full_uniform_block
+from skinbake.diffusion.full_lines import full_uniform_block, uniform_lanes
 from skinbake.diffusion.iir_young_van_vliet import iir_block
 
 ROW_BLOCK = 64
@@ -54,12 +54,56 @@ def _block(mode: int, x, m, cc: int, vary: int, lsp, lsig, coef, mult, truncate:
         fir_block(x, m, cc, full, vary, lsp, lsig, truncate, table, out)
 
 
+#: Sub-blocks of the fast path (lines inside the mask, uniform stretch, one sigma): its buffers
+#: (line length x lanes, float32) stay in a core's L2 cache.
+FAST_ROWS = 16
+FAST_LANES = 192
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fast(vary: int, lsig, mask, y0: int, y1: int, x0: int, x1: int) -> bool:
+    """Uniform stretch, one sigma for every channel and the box wholly inside the mask."""
+    if vary:
+        return False
+    for c in range(1, lsig.shape[0]):
+        if lsig[c] != lsig[0]:
+            return False
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            if not mask[y, x]:
+                return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _rows_fast(y0: int, y1: int, mode: int, src, lsp0: float, lsig0: float, coef, mult, truncate, table, dst):
+    """Rows ``y0 .. y1`` on the fast path: transposed into an (W, rows C) buffer (lane order free)."""
+    hh, ww, cc = src.shape
+    for r0 in range(y0, y1, FAST_ROWS):
+        r1 = min(y1, r0 + FAST_ROWS)
+        jj = (r1 - r0) * cc
+        xb = np.empty((ww, jj), dtype=np.float32)
+        ob = np.empty((ww, jj), dtype=np.float32)
+        for xx in range(ww):
+            for r in range(r1 - r0):
+                for c in range(cc):
+                    xb[xx, r * cc + c] = src[r0 + r, xx, c]
+        uniform_lanes(mode, xb, 0, jj, lsig0, lsp0, coef, mult, truncate, table, ob)
+        for r in range(r1 - r0):
+            for xx in range(ww):
+                for c in range(cc):
+                    dst[r0 + r, xx, c] = ob[xx, r * cc + c]
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _rows_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, truncate: float, table, dst) -> None:
     """Row block ``b``: transpose ROW_BLOCK rows into a contiguous buffer, filter, transpose back."""
     hh, ww, cc = src.shape
     y0 = b * ROW_BLOCK
     y1 = min(hh, y0 + ROW_BLOCK)
+    if _fast(vary, lsig, mask, y0, y1, 0, ww):
+        _rows_fast(y0, y1, mode, src, lsp[0, 0], lsig[0], coef, mult, truncate, table, dst)
+        return
     ll = y1 - y0
     xb = np.empty((ww, ll * cc), dtype=np.float32)
     ob = np.empty((ww, ll * cc), dtype=np.float32)
@@ -89,6 +133,14 @@ def _cols_block(b: int, mode: int, src, mask, lsp, vary: int, lsig, coef, mult, 
     hh, ww, cc = src.shape
     x0 = b * COL_BLOCK
     x1 = min(ww, x0 + COL_BLOCK)
+    if _fast(vary, lsig, mask, 0, hh, x0, x1):
+        # filtered in place of the image's own (H, W C) rows: contiguous lanes, no copies
+        s2 = src.reshape((hh, ww * cc))
+        d2 = dst.reshape((hh, ww * cc))
+        for j0 in range(x0 * cc, x1 * cc, FAST_LANES):
+            uniform_lanes(mode, s2, j0, min(FAST_LANES, x1 * cc - j0), lsig[0], lsp[0, 0], coef, mult, truncate,
+                          table, d2)
+        return
     ll = x1 - x0
     jn = ll * cc
     xb = np.empty((hh, jn), dtype=np.float32)

@@ -149,7 +149,7 @@ def _run(ctx) -> None:
 
 PASS = BakePass(
     name="diffuse_blur",
-    version=1,
+    version=2,  # 2: default level computes the wide Gaussians on a pyramid (new values)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,

@@ -123,3 +123,29 @@ def test_small_sigma_uses_exact_discrete_gaussian():
         r = np.arange(n) - 50
         assert y.sum() == pytest.approx(1.0, abs=1e-6)
         assert (y * r**2).sum() == pytest.approx(0.64, abs=1e-5)
+
+
+@pytest.mark.parametrize("order", [3, 5])
+def test_fast_path_equals_general_kernels(order):
+    # full_lines.full_uniform_block (blocks inside the mask, uniform stretch) computes the
+    # same filters as iir_block / fir_block: same coefficients, run ends and normalisation.
+    from skinbake.diffusion.full_lines import full_uniform_block
+
+    rng = np.random.default_rng(order)
+    coef = iir.coefficient_table(order)
+    mult = iir.section_multiplicity(order)
+    lsp = np.full((1, 1), np.log(0.5), np.float32)
+    for nn, ll in ((300, 7), (40, 64), (3, 5)):
+        x = rng.random((nn, 3 * ll)).astype(np.float32)
+        m = np.ones((nn, ll), bool)
+        for sig in ([0.3, 0.3, 0.3], [1.5, 3.0, 30.0], [100.0, 5.0, 0.01]):
+            lsig = np.log(np.array(sig))
+            for mode, trunc in ((0, 4.0), (1, 4.0), (1, 6.0)):
+                fast = np.empty_like(x)
+                ref = np.empty_like(x)
+                full_uniform_block(mode, x, 3, float(lsp[0, 0]), lsig, coef, mult, trunc, dg.table(), fast)
+                if mode == 0:
+                    iir.iir_block(x, m, 3, True, 0, lsp, lsig, coef, mult, dg.table(), ref)
+                else:
+                    fir_block(x, m, 3, True, 0, lsp, lsig, trunc, dg.table(), ref)
+                assert np.abs(fast - ref).max() < 1e-5, (nn, sig, mode)
