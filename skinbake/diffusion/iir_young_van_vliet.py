@@ -397,20 +397,7 @@ def _run_end_state(sr, si, cf, j: int, wr, wi) -> None:
     ``w_k[e+1] = sum_(j>=1) r_k p_k^(j-1) u[e+j]``; this is the generalisation of
     Triggs and Sdika 2006 eq. (3) to the parallel form.
     """
-    nsec = sr.shape[0]
-    for k in range(nsec):
-        pk = complex(cf[k, 0, j], cf[k, 1, j])
-        rk = complex(cf[k, 2, j], cf[k, 3, j])
-        tot = 0j
-        for m in range(nsec):
-            pm = complex(cf[m, 0, j], cf[m, 1, j])
-            sm = complex(sr[m, j], si[m, j])
-            tot += sm * pm / (1.0 - pk * pm)
-            if cf[m, 1, j] != 0.0:
-                tot += (sm * pm).conjugate() / (1.0 - pk * pm.conjugate())
-        w = rk * tot
-        wr[k] = w.real
-        wi[k] = w.imag
+    _run_end_state_line(sr, si, cf, j, j, wr, wi)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

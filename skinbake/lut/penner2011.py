@@ -143,7 +143,7 @@ def preintegrate_ring(
 
         # where the chord exceeds the profile's extent the weight is negligible: skip those panels
         cum = cumulative_integrals(breaks, integrand, level, support=_chord_angle(kr * hi), columns=2 + 2 * w)
-        mass, c_pi, s_pi = cum[:, 1, 0:3], cum[:, 1, 3:6], cum[:, 1, 6:9]
+        mass, c_pi = cum[:, 1, 0:3], cum[:, 1, 3:6]
         c_phi, s_phi = cum[:, 2:2 + w, 3:6], cum[:, 2:2 + w, 6:9]
         c_rev, s_rev = cum[:, 2 + w:2 + 2 * w, 3:6], cum[:, 2 + w:2 + 2 * w, 6:9]
         ct, st = cos_t[None, :, None], sin_t[None, :, None]

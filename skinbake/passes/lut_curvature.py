@@ -93,20 +93,11 @@ def lut_data(settings: LutSettings, profile_cfg: dict[str, Any], model: str) -> 
 
 
 def _run(ctx) -> None:
-    import numpy as np
-
-    from skinbake.errors import PipelineError
     from skinbake.lut import curvature_lut, curvature_lut_axes, encode_delta
-    from skinbake.profiles import make_profile
+    from skinbake.passes.profile import checked_profile
 
     s = ctx.settings if isinstance(ctx.settings, LutSettings) else LutSettings()
-    cfg = ctx.config.profile.model_dump(mode="json")
-    profile = make_profile(cfg)
-    recorded = ctx.load("profile")
-    if not np.allclose(recorded["total_reflectance_rgb"], profile.total_reflectance_rgb, rtol=1e-9, atol=1e-12):
-        raise PipelineError("lut_curvature: profile.json does not match the [profile] config "
-                            f"(total reflectance {recorded['total_reflectance_rgb']} vs "
-                            f"{profile.total_reflectance_rgb.tolist()}); rebake the profile pass")
+    cfg, profile = checked_profile(ctx, "lut_curvature")
     lut = curvature_lut(profile, s.size, s.curvature_range_per_mm, quality=s.quality)
     data = lut_data(s, cfg, profile.model)
     ctx.write_image("lut_curvature", lut, data=data)

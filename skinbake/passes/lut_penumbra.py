@@ -75,18 +75,11 @@ def penumbra_data(s: PenumbraSettings, profile_cfg: dict[str, Any], model: str) 
 
 
 def _run(ctx) -> None:
-    import numpy as np
-
-    from skinbake.errors import PipelineError
     from skinbake.lut import penumbra_lut
-    from skinbake.profiles import make_profile
+    from skinbake.passes.profile import checked_profile
 
     s = ctx.settings if isinstance(ctx.settings, PenumbraSettings) else PenumbraSettings()
-    cfg = ctx.config.profile.model_dump(mode="json")
-    profile = make_profile(cfg)
-    recorded = ctx.load("profile")
-    if not np.allclose(recorded["total_reflectance_rgb"], profile.total_reflectance_rgb, rtol=1e-9, atol=1e-12):
-        raise PipelineError("lut_penumbra: profile.json does not match the [profile] config; rebake the profile pass")
+    cfg, profile = checked_profile(ctx, "lut_penumbra")
     lut = penumbra_lut(profile, s.size, s.width_range_mm, v_axis=s.v_axis, sharpening=s.sharpening,
                        quality=s.quality)
     data = penumbra_data(s, cfg, profile.model)

@@ -56,6 +56,27 @@ def profile_record(cfg: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def checked_profile(ctx, pass_name: str):
+    """The character's profile, for a pass that ``needs`` the profile pass.
+
+    Returns ``(cfg, profile)``: the ``[profile]`` section as a dict and the
+    built profile. Raises PipelineError when ``profile.json`` (the upstream
+    output the cache tracks) disagrees with the config, so a LUT can never be
+    baked from a different profile than the blur weights.
+    """
+    from skinbake.errors import PipelineError
+    from skinbake.profiles import make_profile
+
+    cfg = ctx.config.profile.model_dump(mode="json")
+    profile = make_profile(cfg)
+    recorded = ctx.load("profile")
+    if not np.allclose(recorded["total_reflectance_rgb"], profile.total_reflectance_rgb, rtol=1e-9, atol=1e-12):
+        raise PipelineError(f"{pass_name}: profile.json does not match the [profile] config "
+                            f"(total reflectance {recorded['total_reflectance_rgb']} vs "
+                            f"{profile.total_reflectance_rgb.tolist()}); rebake the profile pass")
+    return cfg, profile
+
+
 def _run(ctx) -> None:
     record = profile_record(ctx.config.profile.model_dump(mode="json"))
     ctx.write_json("profile", record, data=record)

@@ -11,6 +11,7 @@ own a config section (``[<pass section>]``); its schema is the pass's
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -134,8 +135,6 @@ class CharacterConfig:
     raw: dict[str, Any]
 
     def path(self, rel: str) -> Path:
-        import os
-
         return Path(os.path.normpath(self.root / rel))
 
     def texture_config(self, key: str) -> TextureConfig | None:
@@ -162,7 +161,7 @@ class CharacterConfig:
 
 
 def _describe_error(err: dict[str, Any]) -> str:
-    loc = ".".join(str(p) for p in err["loc"] if not isinstance(p, int) or True)
+    loc = ".".join(str(p) for p in err["loc"])
     kind = err["type"]
     got = err.get("input")
     if kind == "extra_forbidden":
@@ -209,8 +208,6 @@ def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
     if Path(rel).is_absolute():
         raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")
     # Lexical check (symlinks inside the folder are the user's deliberate choice).
-    import os
-
     target = os.path.normpath(os.path.join(str(root), rel))
     if not (target == str(root) or target.startswith(str(root).rstrip(os.sep) + os.sep)):
         raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None

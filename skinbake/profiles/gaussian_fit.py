@@ -103,6 +103,8 @@ def fit_sum_of_gaussians(
     lo, hi = profile.scales_mm()
     lo = min(lo, float(np.sqrt(v0.min())) / 8.0)
     hi = max(hi, float(np.sqrt(v0.max())) * 7.0)
+    from scipy import optimize  # imported here: keeps `import skinbake.profiles` light
+
     r, q = _nodes(lo, hi)
     sq = np.sqrt(q)
     target = 2.0 * np.pi * r[:, None] * profile.reflectance(r)           # (N, 3) energy per unit radius
@@ -116,7 +118,6 @@ def fit_sum_of_gaussians(
         w = np.zeros((variances.size, 3))
         res = np.zeros(3)
         for c in range(3):
-            from scipy import optimize  # imported here: keeps `import skinbake.profiles` light
             x, rn = optimize.nnls(a / scale, rows[:, c], maxiter=50 * variances.size)
             w[:, c] = x / scale
             res[c] = rn
@@ -130,7 +131,6 @@ def fit_sum_of_gaussians(
             a = sq[:, None] * _design(r, vv)
             return ((a @ w - rows) / np.sqrt(np.maximum(norm2, 1e-300))).ravel()
 
-        from scipy import optimize  # imported here: keeps `import skinbake.profiles` light
         sol = optimize.least_squares(residual, np.log(v0), method="lm", max_nfev=400)
         v = np.sort(np.exp(sol.x))
     w, res = solve(v)
