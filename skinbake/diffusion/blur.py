@@ -74,7 +74,50 @@ class Spacing:
     _charts: tuple | None = None
     _levels: dict = field(default_factory=dict)
     _scratch: np.ndarray | None = None
+    _planar: tuple | None = None
+    _extents: tuple | None = None
+    _submasks: dict = field(default_factory=dict)
+    _narrowest: tuple | None = None
     mask_full: bool = False
+
+    def planar(self, img: np.ndarray) -> np.ndarray:
+        """:func:`~skinbake.diffusion.fir_fused.planar` of ``img``, made once per stack."""
+        from skinbake.diffusion.fir_fused import planar
+
+        if self._planar is None or self._planar[0] is not img:
+            self._planar = (img, planar(img))
+        return self._planar[1]
+
+    def extents(self, mask: np.ndarray) -> tuple:
+        """:func:`~skinbake.diffusion.fir_fused.vertical_extents` of ``mask``, once per mask."""
+        from skinbake.diffusion.fir_fused import MAX_RADIUS, vertical_extents
+
+        if self._extents is None or self._extents[0] is not mask:
+            self._extents = (mask, vertical_extents(mask, MAX_RADIUS + 1))
+        return self._extents[1]
+
+    def narrowest(self, mask: np.ndarray) -> tuple[float, bool]:
+        """(smallest spacing along U or V inside ``mask``, whether ``mask`` is all True), once per mask."""
+        hit = self._narrowest
+        if hit is None or hit[0] is not mask:
+            full = bool(mask.all())
+            lo = np.inf
+            for sp in (self.u, self.v):
+                if sp.shape == (1, 1):
+                    lo = min(lo, float(sp[0, 0]))
+                elif mask.any():
+                    lo = min(lo, float(sp.min() if full else sp[mask].min()))
+            hit = self._narrowest = (mask, lo, full)
+        return hit[1], hit[2]
+
+    def submask(self, mask: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> np.ndarray:
+        """``mask`` restricted to the charts ``keep`` (1-based labels), the same array for the same charts."""
+        key = (id(mask), keep.tobytes())
+        hit = self._submasks.get(key)
+        if hit is None or hit[0] is not mask:
+            hit = (mask, mask & np.isin(labels, keep))
+            self._submasks = {key: hit}
+        return hit[1]
 
     def scratch(self, shape: tuple) -> np.ndarray:
         """A float32 buffer of ``shape``, reused by every blur of a stack (no new pages to fault in)."""
@@ -185,15 +228,33 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
 MODE_IIR_ = 0  # separable.MODE_IIR (kept here so that importing blur loads no numba module)
 
 
-def _pyramid(order: int = 5) -> Callable[..., np.ndarray]:
-    """The recursive Gaussian, with each wide blur computed at reduced resolution (:mod:`.pyramid`).
+def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
+    """The fused two-pass FIR (:mod:`.fir_fused`); the recursive filter where a local sigma is wider
+    than its tap radius (zero stretch, a chart much wider than its narrowest part)."""
+    fallback = _separable(MODE_IIR_, order=5)
+
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+        from skinbake.diffusion import fir_fused as ff
+
+        lo, full = spacing.narrowest(mask)
+        with np.errstate(divide="ignore"):
+            widest = float(sigma_mm.max()) / lo if lo > 0 else np.inf
+        if not ff.fits(widest, truncate):
+            return fallback(img, sigma_mm, spacing, mask)
+        return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img),
+                            extents=None if full else spacing.extents(mask), full=full)
+
+    return run
+
+
+def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None = None) -> Callable[..., np.ndarray]:
+    """``full_res`` (a method's run), with each wide blur computed at reduced resolution (:mod:`.pyramid`).
 
     Per chart and channel group of equal sigma, the decimation ``D`` is
     :func:`~skinbake.diffusion.pyramid.level_for` the chart's narrowest local
-    sigma; charts at ``D = 1`` (or with zero or infinite stretch) take the
-    full-resolution recursive filter.
+    sigma; charts at ``D = 1`` (or with zero or infinite stretch) take
+    ``full_res`` at full resolution, and the coarse blurs take ``full_res`` too.
     """
-    full_res = _separable(MODE_IIR_, order=order)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
         from skinbake.diffusion import pyramid as pyr
@@ -202,11 +263,12 @@ def _pyramid(order: int = 5) -> Callable[..., np.ndarray]:
         usable = np.isfinite(sp_hi) & (sp_lo > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
-        factors = np.array([pyr.level_for(s) for s in sig_min], dtype=np.int64)
+        kw = {} if coarse_min_sigma is None else {"coarse_min": coarse_min_sigma}
+        factors = np.array([pyr.level_for(s, **kw) for s in sig_min], dtype=np.int64)
         if not np.any(factors > 1):
             return full_res(img, sigma_mm, spacing, mask)
         if np.any(factors == 1):
-            out = full_res(img, sigma_mm, spacing, mask & np.isin(labels, np.flatnonzero(factors == 1) + 1))
+            out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, np.flatnonzero(factors == 1) + 1))
         elif spacing.mask_full:
             out = np.empty_like(img)  # every texel is written below
         else:
@@ -264,7 +326,16 @@ def _register() -> None:
                                  _separable(MODE_IIR, order=5))
     METHODS["iir_vyv5_pyramid"] = Method(
         "iir_vyv5_pyramid", "recursive Gaussian, order 5; wide blurs at reduced resolution (binomial pyramid)",
-        _pyramid(order=5))
+        _pyramid(_separable(MODE_IIR, order=5)))
+    METHODS["fir_pyramid_draft"] = Method(
+        "fir_pyramid_draft", "fused separable FIR, 3 sigma; wide blurs on a coarse pyramid (coarse sigma >= 1.6)",
+        _pyramid(_fused(3.0), coarse_min_sigma=1.6))
+    METHODS["fir_pyramid"] = Method(
+        "fir_pyramid", "fused separable FIR, 4 sigma; wide blurs on the pyramid (coarse sigma >= 2)",
+        _pyramid(_fused(4.0), coarse_min_sigma=2.0))
+    METHODS["fir_pyramid_high"] = Method(
+        "fir_pyramid_high", "fused separable FIR, 5 sigma; wide blurs on the pyramid (coarse sigma >= 3.5)",
+        _pyramid(_fused(5.0), coarse_min_sigma=3.5))
     METHODS["fir"] = Method("fir", "truncated separable FIR, 4 sigma", _separable(MODE_FIR, truncate=4.0))
     METHODS["fir_wide"] = Method("fir_wide", "truncated separable FIR, 6 sigma", _separable(MODE_FIR, truncate=6.0))
     METHODS["fft"] = Method("fft", "FFT per chart, uniform stretch per chart (its median)", _fft)
@@ -274,9 +345,9 @@ _register()
 
 #: Quality level -> method. ``default`` is the level the speed targets are stated at.
 QUALITY_LEVELS: dict[str, str] = {
-    "draft": "iir_vyv3",
-    "default": "iir_vyv5_pyramid",
-    "high": "fir",
+    "draft": "fir_pyramid_draft",
+    "default": "fir_pyramid",
+    "high": "fir_pyramid_high",
     "reference": "fir_wide",
 }
 

@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba import uint64
 
 #: The coarse Gaussian must stay at least this wide (coarse texels); smaller D otherwise.
 COARSE_MIN_SIGMA: float = 2.5
@@ -68,12 +69,12 @@ def extra_variance(factor: int) -> float:
     return (5.0 * factor * factor - 2.0) / 12.0
 
 
-def level_for(sigma_texels_min: float) -> int:
-    """Largest factor D (power of 2, <= MAX_FACTOR) keeping the coarse sigma >= COARSE_MIN_SIGMA; 1: no pyramid."""
+def level_for(sigma_texels_min: float, coarse_min: float = COARSE_MIN_SIGMA) -> int:
+    """Largest factor D (power of 2, <= MAX_FACTOR) keeping the coarse sigma >= ``coarse_min``; 1: no pyramid."""
     factor = 1
     while factor < MAX_FACTOR:
         nxt = 2 * factor
-        if not sigma_texels_min**2 - extra_variance(nxt) >= (COARSE_MIN_SIGMA * nxt) ** 2:
+        if not sigma_texels_min**2 - extra_variance(nxt) >= (coarse_min * nxt) ** 2:
             break
         factor = nxt
     return factor
@@ -84,7 +85,276 @@ def coarse_size(n: int) -> int:
     return (n + 2) // 2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+# --- numba kernels -----------------------------------------------------------------------------
+#
+# Implementation notes (speed only; the maths is the module docstring's):
+#
+# - Each kernel runs over bands of output rows in parallel (prange; a band is a plain jitted
+#   function). down_first and down_next filter rows and columns in one sweep per band (a ring
+#   of four row-filtered rows), so no full-size intermediate array is allocated; upsample
+#   interpolates each coarse row along x once (two are kept) and blends them for every fine row.
+# - Within a row the data are de-interleaved into contiguous channel planes; along x the
+#   planes of the decimating pass are split into even and odd texels, so that the four taps
+#   read four contiguous planes. The innermost loops are branch-free, contiguous and
+#   vectorised (SIMD). Plane strides are padded (:func:`_plane`) so that the planes of a
+#   buffer do not all fall on the same cache sets.
+# - Flat buffers are indexed with uint64 (numba's negative-index wraparound on a signed index
+#   not provably >= 0 blocks SIMD); uint64 is never mixed with int64 (that gives float64).
+# - The channel counts of the common cases (C = 1 or 3 image channels; K = 2, 4 or 6 pyramid
+#   channels; whole-texel stores of 1 or 3 output channels) and the power-of-2 factors are
+#   passed as constants to the helpers, which LLVM must inline (``forceinline``), so that it
+#   sees the interleave strides (shuffles instead of gathers or scalar code); other values take
+#   the same helpers with run-time counts and plane-by-plane loops.
+# - A loop touches few distinct memory streams: LLVM gives up on SIMD when a loop needs too
+#   many run-time aliasing checks, and a loop over channels containing the label test would
+#   be unswitched on it (the image channels of a texel are therefore written out).
+# - Chart labels are applied by selection when a row is loaded (never by multiplication: the
+#   texels of other charts may hold anything).
+
+#: fastmath without "no NaN / no inf": FMA contraction and reassociation (SIMD), while
+#: comparisons keep their IEEE meaning.
+_FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
+
+_F0 = np.float32(_W0)
+_F1 = np.float32(_W1)
+_U1 = np.uint64(1)
+_U2 = np.uint64(2)
+
+#: ``den > 1e-30`` (float64) as a float32 comparison ``den >= _DEN_MIN``: the smallest float32 above 1e-30.
+_DEN_MIN = np.float32(1e-30)
+if not float(_DEN_MIN) > 1e-30:
+    _DEN_MIN = np.nextafter(_DEN_MIN, np.float32(1.0))
+assert float(_DEN_MIN) > 1e-30 >= float(np.nextafter(_DEN_MIN, np.float32(0.0)))
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy", fastmath=_FASTMATH)
+_PARALLEL = dict(_JIT, parallel=True)
+_INLINE = dict(cache=True, nogil=True, error_model="numpy", fastmath=_FASTMATH, forceinline=True)
+
+
+@numba.njit(**_JIT)
+def _n_bands(n: int) -> int:
+    """Row bands (prange iterations) of an ``n``-row output: at most 64, of at least 32 rows."""
+    return max(1, min(n // 32, 64))
+
+
+@numba.njit(**_JIT)
+def _plane(n: int) -> int:
+    """Stride (float32) of a plane of ``n`` values in a multi-plane buffer: a multiple of 16, plus 16."""
+    return ((n + 15) // 16 + 1) * 16
+
+
+@numba.njit(**_JIT)
+def _label_as(labels, lab: int):
+    """``lab`` in the dtype of ``labels`` (a cheaper comparison), and whether it is representable."""
+    tmp = np.empty(1, dtype=labels.dtype)
+    tmp[0] = lab
+    return tmp[0], tmp[0] == lab
+
+
+@numba.njit(**_INLINE)
+def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad, pe: int, tm: bool) -> None:
+    """One fine row of the chart into the even/odd planes of ``pad``.
+
+    Reads texels ``x = 0 .. w-1`` at flat offsets ``ib + x cc`` (image), ``lb + x``
+    (labels), ``sb + x`` (log spacings ``uf``, ``vf``). Plane ``k`` (``f m`` for the C
+    channels, ``m``, then when ``vary`` ``log(spacing) m``) has its even part ``E`` at
+    ``2 k pe`` and its odd part ``O`` at ``(2 k + 1) pe``: texel ``2 q`` goes to ``O[q]``,
+    ``2 q + 1`` to ``E[q + 1]`` (``E[0]``, texel -1, and the tails stay zero).
+    ``tm``: ``cc`` is the constant 1 or 3 and the channels are written texel by texel;
+    otherwise plane by plane.
+    """
+    ucc = uint64(cc)
+    pp = uint64(2 * pe)
+    un = uint64(pe)
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    half = uint64(w // 2)
+    km = ucc * pp
+    ku = km + pp
+    kv = ku + pp
+    if tm:
+        p1 = pp
+        p2 = pp + pp
+        for q in range(half):
+            xa = q + q
+            xb = xa + _U1
+            ea = lf[lb + xa] == lab
+            eb = lf[lb + xb] == lab
+            ia = ib + xa * ucc
+            ja = ib + xb * ucc
+            a0 = np.float32(imf[ia])
+            b0 = np.float32(imf[ja])
+            pad[un + q] = a0 if ea else zero
+            pad[q + _U1] = b0 if eb else zero
+            if cc == 3:
+                a1 = np.float32(imf[ia + _U1])
+                a2 = np.float32(imf[ia + _U2])
+                b1 = np.float32(imf[ja + _U1])
+                b2 = np.float32(imf[ja + _U2])
+                pad[p1 + un + q] = a1 if ea else zero
+                pad[p1 + q + _U1] = b1 if eb else zero
+                pad[p2 + un + q] = a2 if ea else zero
+                pad[p2 + q + _U1] = b2 if eb else zero
+            pad[km + un + q] = one if ea else zero
+            pad[km + q + _U1] = one if eb else zero
+    else:
+        for c in range(ucc):
+            for q in range(half):
+                xa = q + q
+                xb = xa + _U1
+                va = np.float32(imf[ib + xa * ucc + c])
+                vb = np.float32(imf[ib + xb * ucc + c])
+                pad[c * pp + un + q] = va if lf[lb + xa] == lab else zero
+                pad[c * pp + q + _U1] = vb if lf[lb + xb] == lab else zero
+        for q in range(half):
+            xa = q + q
+            xb = xa + _U1
+            pad[km + un + q] = one if lf[lb + xa] == lab else zero
+            pad[km + q + _U1] = one if lf[lb + xb] == lab else zero
+    if vary:
+        for q in range(half):
+            xa = q + q
+            xb = xa + _U1
+            ea = lf[lb + xa] == lab
+            eb = lf[lb + xb] == lab
+            ua = np.float32(uf[sb + xa])
+            ub = np.float32(uf[sb + xb])
+            va = np.float32(vf[sb + xa])
+            vb = np.float32(vf[sb + xb])
+            pad[ku + un + q] = ua if ea else zero
+            pad[ku + q + _U1] = ub if eb else zero
+            pad[kv + un + q] = va if ea else zero
+            pad[kv + q + _U1] = vb if eb else zero
+    if w & 1:  # the last texel, x = w - 1 = 2 half, goes to O[half]
+        xa = half + half
+        ea = lf[lb + xa] == lab
+        for c in range(ucc):
+            pad[c * pp + un + half] = np.float32(imf[ib + xa * ucc + c]) if ea else zero
+        pad[km + un + half] = one if ea else zero
+        if vary:
+            pad[ku + un + half] = np.float32(uf[sb + xa]) if ea else zero
+            pad[kv + un + half] = np.float32(vf[sb + xa]) if ea else zero
+
+
+@numba.njit(**_INLINE)
+def _next_row(sf, sb, w: int, kk: int, pad, pe: int, tm: bool) -> None:
+    """One row of a level (``w`` texels of ``kk`` channels at flat offset ``sb``) into the
+    even/odd planes of ``pad`` (as :func:`_first_row`; ``tm``: ``kk`` is a constant)."""
+    ukk = uint64(kk)
+    pp = uint64(2 * pe)
+    un = uint64(pe)
+    half = uint64(w // 2)
+    if tm:
+        for q in range(half):
+            xa = q + q
+            xb = xa + _U1
+            for k in range(ukk):
+                pad[k * pp + un + q] = sf[sb + xa * ukk + k]
+                pad[k * pp + q + _U1] = sf[sb + xb * ukk + k]
+    else:
+        for k in range(ukk):
+            for q in range(half):
+                xa = q + q
+                xb = xa + _U1
+                pad[k * pp + un + q] = sf[sb + xa * ukk + k]
+                pad[k * pp + q + _U1] = sf[sb + xb * ukk + k]
+    if w & 1:
+        xa = half + half
+        for k in range(ukk):
+            pad[k * pp + un + half] = sf[sb + xa * ukk + k]
+
+
+@numba.njit(**_INLINE)
+def _row_pass(pad, pe: int, kk: int, w2: int, ring, o: int, pr: int) -> None:
+    """Low-pass and decimate along x: ``ring[o + k pr + i]``, taps at texels 2i-1 .. 2i+2
+    (``E[i], O[i], E[i+1], O[i+1]`` of plane ``k``)."""
+    uw2 = uint64(w2)
+    for k in range(kk):
+        e = uint64(2 * k * pe)
+        od = e + uint64(pe)
+        d = uint64(o + k * pr)
+        for i in range(uw2):
+            ring[d + i] = _F0 * (pad[e + i] + pad[od + i + _U1]) + _F1 * (pad[od + i] + pad[e + i + _U1])
+
+
+@numba.njit(**_INLINE)
+def _col_pass(ring, j: int, kk: int, w2: int, pr: int, tmp, of, tm: bool) -> None:
+    """Output row ``j`` of the flat ``(h2, w2, kk)`` level ``of`` from the row-filtered rows
+    ``2j-1 .. 2j+2`` (ring slot of row ``y``: ``(y + 1) & 3``), through the planes of ``tmp``
+    (``tm``: ``kk`` is a constant)."""
+    n = kk * pr
+    ra = uint64(((2 * j) & 3) * n)
+    rb = uint64(((2 * j + 1) & 3) * n)
+    rc = uint64(((2 * j + 2) & 3) * n)
+    rd = uint64(((2 * j + 3) & 3) * n)
+    ukk = uint64(kk)
+    uw2 = uint64(w2)
+    upr = uint64(pr)
+    ob = uint64(j * kk * w2)
+    for k in range(ukk):
+        e0 = k * upr
+        for i in range(uw2):
+            e = e0 + i
+            tmp[e] = _F0 * (ring[ra + e] + ring[rd + e]) + _F1 * (ring[rb + e] + ring[rc + e])
+    if tm:
+        for i in range(uw2):
+            for k in range(ukk):
+                of[ob + i * ukk + k] = tmp[k * upr + i]
+    else:
+        for k in range(ukk):
+            for i in range(uw2):
+                of[ob + i * ukk + k] = tmp[k * upr + i]
+
+
+@numba.njit(**_INLINE)
+def _col_pass_any(ring, j: int, kk: int, w2: int, pr: int, tmp, of) -> None:
+    """:func:`_col_pass` with ``kk`` a constant in the common cases."""
+    if kk == 4:
+        _col_pass(ring, j, 4, w2, pr, tmp, of, True)
+    elif kk == 2:
+        _col_pass(ring, j, 2, w2, pr, tmp, of, True)
+    elif kk == 6:
+        _col_pass(ring, j, 6, w2, pr, tmp, of, True)
+    else:
+        _col_pass(ring, j, kk, w2, pr, tmp, of, False)
+
+
+@numba.njit(**_JIT)
+def _first_band(imf, iw: int, lf, lw: int, labv, uf, vf, sw: int, y0: int, h: int, x0: int, w: int, cc: int,
+                vary: int, ja: int, jb: int, of) -> None:
+    """Rows ``ja .. jb-1`` of level 1 (flat ``of``), from fine rows ``2 ja - 1 .. 2 jb`` of the box."""
+    kk = cc + 1 + 2 * vary
+    w2 = (w + 2) // 2
+    pe = _plane(w2 + 1)
+    pr = _plane(w2)
+    pad = np.zeros(2 * kk * pe, dtype=np.float32)
+    ring = np.empty(4 * kk * pr, dtype=np.float32)
+    tmp = np.empty(kk * pr, dtype=np.float32)
+    for y in range(2 * ja - 1, 2 * jb + 1):
+        o = ((y + 1) & 3) * kk * pr
+        if y < 0 or y >= h:
+            ring[o:o + kk * pr] = 0.0
+        else:
+            yy = y0 + y
+            ib = uint64((yy * iw + x0) * cc)
+            lb = uint64(yy * lw + x0)
+            sb = uint64(yy * sw + x0)
+            if cc == 3 and vary == 0:
+                _first_row(imf, ib, lf, lb, labv, uf, vf, sb, w, 3, 0, pad, pe, True)
+            elif cc == 3 and vary == 1:
+                _first_row(imf, ib, lf, lb, labv, uf, vf, sb, w, 3, 1, pad, pe, True)
+            elif cc == 1 and vary == 0:
+                _first_row(imf, ib, lf, lb, labv, uf, vf, sb, w, 1, 0, pad, pe, True)
+            elif cc == 1 and vary == 1:
+                _first_row(imf, ib, lf, lb, labv, uf, vf, sb, w, 1, 1, pad, pe, True)
+            else:
+                _first_row(imf, ib, lf, lb, labv, uf, vf, sb, w, cc, vary, pad, pe, False)
+            _row_pass(pad, pe, kk, w2, ring, o, pr)
+        if y >= 2 * ja + 2 and (y & 1) == 0:
+            _col_pass_any(ring, y // 2 - 1, kk, w2, pr, tmp, of)
+
+
+@numba.njit(**_PARALLEL)
 def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, lsu, lsv, vary: int):
     """Level 1 of chart ``lab`` in the box ``[y0, y1) x [x0, x1)``: (h2, w2, C + 1 + 2 vary) float32.
 
@@ -96,119 +366,324 @@ def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, lsu, l
     kk = cc + 1 + 2 * vary
     h2 = (h + 2) // 2
     w2 = (w + 2) // 2
-    tmp = np.zeros((h, w2, kk), dtype=np.float32)
-    for y in numba.prange(h):
-        acc = np.empty(kk, dtype=np.float64)
-        for i in range(w2):
-            acc[:] = 0.0
-            for t in range(4):
-                x = 2 * i - 1 + t
-                if x < 0 or x >= w or labels[y0 + y, x0 + x] != lab:
-                    continue
-                wt = _W0 if (t == 0 or t == 3) else _W1
-                for c in range(cc):
-                    acc[c] += wt * img[y0 + y, x0 + x, c]
-                acc[cc] += wt
-                if vary:
-                    acc[cc + 1] += wt * lsu[y0 + y, x0 + x]
-                    acc[cc + 2] += wt * lsv[y0 + y, x0 + x]
-            for k in range(kk):
-                tmp[y, i, k] = acc[k]
-    return _down_cols(tmp, h2)
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _down_cols(tmp, h2: int):
-    h, w2, kk = tmp.shape
-    out = np.zeros((h2, w2, kk), dtype=np.float32)
-    for j in numba.prange(h2):
-        for t in range(4):
-            y = 2 * j - 1 + t
-            if y < 0 or y >= h:
-                continue
-            wt = _W0 if (t == 0 or t == 3) else _W1
-            for i in range(w2):
-                for k in range(kk):
-                    out[j, i, k] += wt * tmp[y, i, k]
+    out = np.empty((h2, w2, kk), dtype=np.float32)
+    labv, representable = _label_as(labels, lab)
+    if not representable:  # no texel carries this label
+        out[:] = 0.0
+        return out
+    imf = np.ascontiguousarray(img).reshape(-1)
+    lf = np.ascontiguousarray(labels).reshape(-1)
+    if vary:
+        uf = np.ascontiguousarray(lsu).reshape(-1)
+        vf = np.ascontiguousarray(lsv).reshape(-1)
+        sw = lsu.shape[1]
+    else:  # not read
+        uf = np.ascontiguousarray(lsu[:1, :1]).reshape(-1)
+        vf = uf
+        sw = 0
+    of = out.reshape(-1)
+    iw = img.shape[1]
+    lw = labels.shape[1]
+    nb = _n_bands(h2)
+    for band in numba.prange(nb):
+        _first_band(imf, iw, lf, lw, labv, uf, vf, sw, y0, h, x0, w, cc, vary,
+                    band * h2 // nb, (band + 1) * h2 // nb, of)
     return out
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(**_JIT)
+def _next_band(sf, h: int, w: int, kk: int, ja: int, jb: int, of) -> None:
+    """Rows ``ja .. jb-1`` of the next level (flat ``of``), from rows ``2 ja - 1 .. 2 jb`` of ``sf``."""
+    w2 = (w + 2) // 2
+    pe = _plane(w2 + 1)
+    pr = _plane(w2)
+    pad = np.zeros(2 * kk * pe, dtype=np.float32)
+    ring = np.empty(4 * kk * pr, dtype=np.float32)
+    tmp = np.empty(kk * pr, dtype=np.float32)
+    for y in range(2 * ja - 1, 2 * jb + 1):
+        o = ((y + 1) & 3) * kk * pr
+        if y < 0 or y >= h:
+            ring[o:o + kk * pr] = 0.0
+        else:
+            sb = uint64(y * w * kk)
+            if kk == 4:
+                _next_row(sf, sb, w, 4, pad, pe, True)
+            elif kk == 2:
+                _next_row(sf, sb, w, 2, pad, pe, True)
+            elif kk == 6:
+                _next_row(sf, sb, w, 6, pad, pe, True)
+            else:
+                _next_row(sf, sb, w, kk, pad, pe, False)
+            _row_pass(pad, pe, kk, w2, ring, o, pr)
+        if y >= 2 * ja + 2 and (y & 1) == 0:
+            _col_pass_any(ring, y // 2 - 1, kk, w2, pr, tmp, of)
+
+
+@numba.njit(**_PARALLEL)
 def down_next(src):
     """The next level of a pyramid level (h, w, K): (h2, w2, K) float32 (zero beyond the edges)."""
     h, w, kk = src.shape
+    h2 = (h + 2) // 2
     w2 = (w + 2) // 2
-    tmp = np.zeros((h, w2, kk), dtype=np.float32)
-    for y in numba.prange(h):
-        for i in range(w2):
-            for t in range(4):
-                x = 2 * i - 1 + t
-                if x < 0 or x >= w:
+    out = np.empty((h2, w2, kk), dtype=np.float32)
+    sf = np.ascontiguousarray(src).reshape(-1)
+    of = out.reshape(-1)
+    nb = _n_bands(h2)
+    for band in numba.prange(nb):
+        _next_band(sf, h, w, kk, band * h2 // nb, (band + 1) * h2 // nb, of)
+    return out
+
+
+@numba.njit(**_INLINE)
+def _coarse_planes(cf, cb, wc: int, kk: int, crow, pc: int, tm: bool) -> None:
+    """A coarse row (``wc`` texels of ``kk`` channels at flat offset ``cb``) into the planes of
+    ``crow`` (stride ``pc``), each followed by a zero (the right neighbour beyond the edge)."""
+    ukk = uint64(kk)
+    upc = uint64(pc)
+    uwc = uint64(wc)
+    if tm:
+        for i in range(uwc):
+            for k in range(ukk):
+                crow[k * upc + i] = cf[cb + i * ukk + k]
+    else:
+        for k in range(ukk):
+            for i in range(uwc):
+                crow[k * upc + i] = cf[cb + i * ukk + k]
+    for k in range(ukk):
+        crow[k * upc + uwc] = 0.0
+
+
+@numba.njit(**_INLINE)
+def _expand(crow, s, d, xs, ni: int, dd: int, aw, bw) -> None:
+    """``xs[d + dd/2 + i dd + r] = aw[r] crow[s + i] + bw[r] crow[s + i + 1]`` for the
+    interior coarse intervals ``i < ni`` (``dd`` a constant power of 2)."""
+    udd = uint64(dd)
+    base = d + uint64(dd // 2)
+    for i in range(uint64(ni)):
+        ca = crow[s + i]
+        cb = crow[s + i + _U1]
+        for r in range(udd):
+            xs[base + i * udd + r] = aw[r] * ca + bw[r] * cb
+
+
+@numba.njit(**_INLINE)
+def _coarse_row_x(cf, cb, wc: int, kk: int, crow, pc: int, ia, wa, wb, w: int, xs, o: int, px: int,
+                  factor: int, ni: int, aw, bw) -> None:
+    """A coarse row interpolated along x to the box's fine columns: plane ``k`` at ``xs[o + k px]``.
+
+    The border columns use the tables (``ia``, ``wa``, ``wb``); for a power-of-2 factor the
+    ``ni`` interior coarse intervals use their ``factor`` phase weights (``aw``, ``bw``: the
+    tables' numbers).
+    """
+    if kk == 4:
+        _coarse_planes(cf, cb, wc, 4, crow, pc, True)
+    elif kk == 2:
+        _coarse_planes(cf, cb, wc, 2, crow, pc, True)
+    else:
+        _coarse_planes(cf, cb, wc, kk, crow, pc, False)
+    if factor == 2 or factor == 4 or factor == 8 or factor == 16:
+        xr0 = min(factor // 2, w)
+        xr1 = max(xr0, factor // 2 + ni * factor)
+    else:
+        xr0 = 0
+        xr1 = 0
+    for k in range(uint64(kk)):
+        s = k * uint64(pc)
+        d = uint64(o) + k * uint64(px)
+        for x in range(uint64(xr0)):
+            i = s + ia[x]
+            xs[d + x] = wa[x] * crow[i] + wb[x] * crow[i + _U1]
+        for x in range(uint64(xr1), uint64(w)):
+            i = s + ia[x]
+            xs[d + x] = wa[x] * crow[i] + wb[x] * crow[i + _U1]
+        if factor == 2:
+            _expand(crow, s, d, xs, ni, 2, aw, bw)
+        elif factor == 4:
+            _expand(crow, s, d, xs, ni, 4, aw, bw)
+        elif factor == 8:
+            _expand(crow, s, d, xs, ni, 8, aw, bw)
+        elif factor == 16:
+            _expand(crow, s, d, xs, ni, 16, aw, bw)
+
+
+@numba.njit(**_INLINE)
+def _fine_run(xs, oa, ob, ya, yb, inv, px: int, xa: int, xb: int, of, obase, cout: int, ch, gg: int,
+              whole: bool) -> None:
+    """``of[obase + x cout + ch[g]] = (ya XA_g + yb XB_g) inv`` for ``xa <= x < xb`` (``XA``,
+    ``XB``: the x-interpolated coarse rows at ``xs[oa]``, ``xs[ob]``); ``whole``: ``ch`` is
+    ``0 .. cout-1`` with ``cout`` a constant (one contiguous store per texel)."""
+    uc = uint64(cout)
+    upx = uint64(px)
+    if whole:
+        for x in range(uint64(xa), uint64(xb)):
+            t = inv[x]
+            for g in range(uc):
+                e = g * upx + x
+                of[obase + x * uc + g] = (ya * xs[oa + e] + yb * xs[ob + e]) * t
+    else:
+        for g in range(gg):
+            cg = ch[g]
+            e0 = uint64(g) * upx
+            for x in range(uint64(xa), uint64(xb)):
+                of[obase + x * uc + cg] = (ya * xs[oa + e0 + x] + yb * xs[ob + e0 + x]) * inv[x]
+
+
+@numba.njit(**_INLINE)
+def _fine_run_any(xs, oa, ob, ya, yb, inv, px: int, xa: int, xb: int, of, obase, cout: int, ch, gg: int,
+                  whole: bool) -> None:
+    """:func:`_fine_run` with ``cout`` a constant for whole-texel stores of 3 or 1 channels."""
+    if whole and cout == 3:
+        _fine_run(xs, oa, ob, ya, yb, inv, px, xa, xb, of, obase, 3, ch, 3, True)
+    elif whole and cout == 1:
+        _fine_run(xs, oa, ob, ya, yb, inv, px, xa, xb, of, obase, 1, ch, 1, True)
+    else:
+        _fine_run(xs, oa, ob, ya, yb, inv, px, xa, xb, of, obase, cout, ch, gg, False)
+
+
+@numba.njit(**_JIT)
+def _up_band(cf, hc: int, wc: int, kk: int, factor: int, lf, lw: int, labv, y0: int, x0: int, w: int,
+             ya0: int, ya1: int, ia, wa, wb, ni: int, aw, bw, ch, whole: bool, srf, sw: int, scc: int, of, ow: int,
+             cout: int) -> None:
+    """Fine rows ``ya0 .. ya1-1`` of the box (see :func:`upsample`)."""
+    gg = kk - 1
+    off = 0.5 * (factor - 1)
+    inv = 1.0 / factor
+    pc = _plane(wc + 1)
+    px = _plane(w)
+    crow = np.empty(kk * pc, dtype=np.float32)
+    xs = np.empty(2 * kk * px, dtype=np.float32)  # two x-interpolated coarse rows, slot = row parity
+    have = np.full(2, -1, dtype=np.int64)
+    den = np.empty(w, dtype=np.float32)
+    rden = np.empty(w, dtype=np.float32)
+    uw = uint64(w)
+    for y in range(ya0, ya1):
+        uy = (y - off) * inv
+        iy = int(np.floor(uy))
+        fy = uy - iy
+        ya = np.float32(1.0 - fy) if iy >= 0 else np.float32(0.0)
+        yb = np.float32(fy) if iy + 1 < hc else np.float32(0.0)
+        ra = min(max(iy, 0), hc - 1)
+        rb = min(max(iy + 1, 0), hc - 1)
+        for r in (ra, rb):
+            if have[r & 1] != r:
+                _coarse_row_x(cf, uint64(r * wc * kk), wc, kk, crow, pc, ia, wa, wb, w, xs, (r & 1) * kk * px, px,
+                              factor, ni, aw, bw)
+                have[r & 1] = r
+        oa = uint64((ra & 1) * kk * px)
+        ob = uint64((rb & 1) * kk * px)
+        yy = y0 + y
+        lb = uint64(yy * lw + x0)
+        # den, 1 / den, how many chart texels, how many of them with den not positive
+        da = oa + uint64(gg * px)
+        db = ob + uint64(gg * px)
+        nchart = 0
+        nbad = 0
+        for x in range(uw):
+            dv = ya * xs[da + x] + yb * xs[db + x]
+            den[x] = dv
+            rden[x] = np.float32(1.0) / dv
+            inch = lf[lb + x] == labv
+            nchart += 1 if inch else 0
+            nbad += 1 if (inch and not dv >= _DEN_MIN) else 0
+        if nchart == 0:
+            continue
+        obase = uint64((yy * ow + x0) * cout)
+        if nbad == 0:  # the runs of the chart's texels (one run: the whole row)
+            x = 0
+            while x < w:
+                if nchart == w:
+                    xa = 0
+                    x = w
+                elif lf[lb + uint64(x)] != labv:
+                    x += 1
                     continue
-                wt = _W0 if (t == 0 or t == 3) else _W1
-                for k in range(kk):
-                    tmp[y, i, k] += wt * src[y, x, k]
-    return _down_cols(tmp, (h + 2) // 2)
+                else:
+                    xa = x
+                    while x < w and lf[lb + uint64(x)] == labv:
+                        x += 1
+                _fine_run_any(xs, oa, ob, ya, yb, rden, px, xa, x, of, obase, cout, ch, gg, whole)
+        else:  # texel by texel: the interpolated value, or ``src`` where den is not positive
+            sbase = uint64((yy * sw + x0) * scc)
+            usc = uint64(scc)
+            uco = uint64(cout)
+            upx = uint64(px)
+            for x in range(uw):
+                if lf[lb + x] == labv:
+                    if den[x] >= _DEN_MIN:
+                        for g in range(gg):
+                            e = uint64(g) * upx + x
+                            of[obase + x * uco + ch[g]] = (ya * xs[oa + e] + yb * xs[ob + e]) * rden[x]
+                    else:
+                        for g in range(gg):
+                            of[obase + x * uco + ch[g]] = srf[sbase + x * usc + ch[g]]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+@numba.njit(**_PARALLEL)
 def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x1: int, chans, src, out) -> None:
     """Bilinear ``N / D`` from ``coarse (hc, wc, G + 1)`` (G numerators, then D) to chart ``lab``'s texels.
 
     Writes ``out[y, x, chans[g]]`` for the chart's texels in the box; a texel
-    whose interpolated D is not positive keeps ``src``. Separable: each fine
-    row first blends its two coarse rows, then two taps along x.
+    whose interpolated D is not positive keeps ``src``. Separable: each coarse
+    row is interpolated along x once (while the fine rows use it), then each
+    fine row blends its two coarse rows.
     """
     hc, wc, kk = coarse.shape
     gg = kk - 1
+    h = y1 - y0
     w = x1 - x0
+    cout = out.shape[2]
+    labv, representable = _label_as(labels, lab)
+    if not representable or h <= 0 or w <= 0:
+        return
     off = 0.5 * (factor - 1)
     inv = 1.0 / factor
     # along x: the two coarse columns and weights of every fine column (0 beyond the edges)
-    ia = np.empty(w, dtype=np.int64)
+    ia = np.empty(w, dtype=np.uint64)
     wa = np.empty(w, dtype=np.float32)
     wb = np.empty(w, dtype=np.float32)
     for x in range(w):
         ux = (x - off) * inv
         ix = int(np.floor(ux))
         fx = ux - ix
-        ia[x] = ix
         wa[x] = 1.0 - fx
         wb[x] = fx
-        if ix < 0:
-            ia[x] = 0
-            wa[x] = 0.0
+        if ix < 0:  # left of coarse column 0: only column 0 (weight fx), no column -1
+            ix = 0
+            wa[x] = fx
+            wb[x] = 0.0
         if ix + 1 >= wc:
             wb[x] = 0.0
             if ix >= wc:
-                ia[x] = wc - 1
+                ix = wc - 1
                 wa[x] = 0.0
-    for y in numba.prange(y1 - y0):
-        uy = (y - off) * inv
-        iy = int(np.floor(uy))
-        fy = uy - iy
-        ya = 1.0 - fy if iy >= 0 else 0.0
-        yb = fy if iy + 1 < hc else 0.0
-        ra = min(max(iy, 0), hc - 1)
-        rb = min(max(iy + 1, 0), hc - 1)
-        row = np.empty((wc + 1, kk), dtype=np.float32)  # the two coarse rows blended (+ a zero column)
-        for i in range(wc):
-            for k in range(kk):
-                row[i, k] = ya * coarse[ra, i, k] + yb * coarse[rb, i, k]
-        for k in range(kk):
-            row[wc, k] = 0.0
-        lrow = labels[y0 + y]
-        for x in range(w):
-            if lrow[x0 + x] != lab:
-                continue
-            i = ia[x]
-            a = wa[x]
-            b = wb[x]
-            den = a * row[i, gg] + b * row[i + 1, gg]
-            if den > 1e-30:
-                scale = 1.0 / den
-                for g in range(gg):
-                    out[y0 + y, x0 + x, chans[g]] = (a * row[i, g] + b * row[i + 1, g]) * scale
-            else:
-                for g in range(gg):
-                    out[y0 + y, x0 + x, chans[g]] = src[y0 + y, x0 + x, chans[g]]
+        ia[x] = ix
+    # power-of-2 factor: the interior coarse intervals i < ni, whose fine texels
+    # D/2 + i D + r (r < D) are all in the box, with both neighbours in the level
+    ni = max(0, min(wc - 1, (w - factor // 2) // factor)) if factor >= 2 else 0
+    aw = np.empty(max(factor, 1), dtype=np.float32)
+    bw = np.empty(max(factor, 1), dtype=np.float32)
+    if ni > 0:
+        for r in range(factor):
+            aw[r] = wa[factor // 2 + r]
+            bw[r] = wb[factor // 2 + r]
+    ch = np.empty(gg, dtype=np.uint64)
+    whole = gg == cout
+    for g in range(gg):
+        c = chans[g] if chans[g] >= 0 else chans[g] + cout
+        ch[g] = c
+        whole = whole and c == g
+    cf = np.ascontiguousarray(coarse).reshape(-1)
+    lf = np.ascontiguousarray(labels).reshape(-1)
+    srf = np.ascontiguousarray(src).reshape(-1)
+    oc = np.ascontiguousarray(out)  # ``out`` itself unless it is not C-contiguous
+    of = oc.reshape(-1)
+    lw = labels.shape[1]
+    ow = out.shape[1]
+    sw = src.shape[1]
+    scc = src.shape[2]
+    nb = _n_bands(h)
+    for band in numba.prange(nb):
+        _up_band(cf, hc, wc, kk, factor, lf, lw, labv, y0, x0, w, band * h // nb, (band + 1) * h // nb,
+                 ia, wa, wb, ni, aw, bw, ch, whole, srf, sw, scc, of, ow, cout)
+    if not out.flags.c_contiguous:
+        out[:, :, :] = oc

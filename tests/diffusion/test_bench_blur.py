@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from skinbake.bench import blur
+from skinbake.diffusion.blur import QUALITY_LEVELS
 
 
 def test_bench_blur_quick(capsys):
@@ -13,6 +14,6 @@ def test_bench_blur_quick(capsys):
     args = parser.parse_args(["--quick", "--samples", "4"])
     assert blur.run(args) == 0
     out = capsys.readouterr().out
-    for text in ("iir_vyv5_pyramid (default)", "opencv GaussianBlur", "default/opencv", "stretch/uniform",
+    for text in (f"{QUALITY_LEVELS['default']} (default)", "opencv GaussianBlur", "default/opencv", "stretch/uniform",
                  "ns/texel", "peak memory", "cost vs sigma"):
         assert text in out

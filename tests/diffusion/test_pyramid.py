@@ -92,3 +92,111 @@ def test_varying_stretch_on_the_pyramid_matches_brute_force():
     ref = brute_force_at(img, 0.9, st, mask, pts)
     out = blur_mm(img, 0.9, st, mask)
     assert np.sqrt(np.mean((out[pts[:, 0], pts[:, 1]] - ref) ** 2)) < 5e-3  # as the full-resolution test
+
+
+# --- the kernels against a direct numpy transcription of the module docstring ---------------
+
+_TAPS = np.array([pyr._W0, pyr._W1, pyr._W1, pyr._W0])
+
+
+def _ref_decimate(v: np.ndarray) -> np.ndarray:
+    """[1 3 3 1] / 8 centred between texels, decimated by 2, zero beyond the edges: (h, w, K) -> (h2, w2, K)."""
+    h, w, _ = v.shape
+    h2, w2 = (h + 2) // 2, (w + 2) // 2
+    p = np.zeros((h + 4, w + 4, v.shape[2]))
+    p[1:h + 1, 1:w + 1] = v  # texel x at x + 1: taps 2i-1 .. 2i+2 at 2i .. 2i+3
+    p = sum(t * p[:, s:s + 2 * w2:2] for s, t in enumerate(_TAPS))
+    return sum(t * p[s:s + 2 * h2:2] for s, t in enumerate(_TAPS))
+
+
+def _ref_down_first(img, labels, lab, box, lsu=None, lsv=None):
+    m = labels[box] == lab
+    chans = [np.where(m[..., None], img[box], 0.0), m[..., None].astype(float)]
+    if lsu is not None:
+        chans += [np.where(m, lsu[box], 0.0)[..., None], np.where(m, lsv[box], 0.0)[..., None]]
+    return _ref_decimate(np.concatenate(chans, axis=-1))
+
+
+def _ref_upsample(coarse, d, labels, lab, box, chans, src, out):
+    hc, wc, kk = coarse.shape
+    out = out.astype(np.float64)
+    off = 0.5 * (d - 1)
+    for y in range(box[0].start, box[0].stop):
+        for x in range(box[1].start, box[1].stop):
+            if labels[y, x] != lab:
+                continue
+            acc = np.zeros(kk)
+            uy, ux = (y - box[0].start - off) / d, (x - box[1].start - off) / d
+            iy, ix = int(np.floor(uy)), int(np.floor(ux))
+            for cy, wy in ((iy, 1 - (uy - iy)), (iy + 1, uy - iy)):
+                for cx, wx in ((ix, 1 - (ux - ix)), (ix + 1, ux - ix)):
+                    if 0 <= cy < hc and 0 <= cx < wc:
+                        acc += wy * wx * coarse[cy, cx]
+            if acc[-1] > 1e-30:
+                out[y, x, chans] = acc[:-1] / acc[-1]
+            else:
+                out[y, x, chans] = src[y, x, chans]
+    return out
+
+
+def _charts(h, w, seed):
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:h, 0:w]
+    mask = np.zeros((h, w), bool)
+    for _ in range(6):
+        cy, cx, r = rng.uniform(0, h), rng.uniform(0, w), rng.uniform(8, 40)
+        mask |= (yy - cy) ** 2 + (xx - cx) ** 2 < r * r
+    labels, n = ndimage.label(mask)
+    return labels.astype(np.int32), ndimage.find_objects(labels), mask
+
+
+@pytest.mark.parametrize("channels", [3, 2, 1])
+@pytest.mark.parametrize("vary", [0, 1])
+def test_pyramid_levels_match_the_reference(channels, vary):
+    # Odd and even sizes, several row bands, a chart's box and the whole image; the texels of
+    # other charts hold non-finite values, which must not reach the chart.
+    h, w = 157, 134
+    labels, boxes, mask = _charts(h, w, seed=channels + 3 * vary)
+    rng = np.random.default_rng(1)
+    img = rng.random((h, w, channels)).astype(np.float32)
+    img[~mask] = np.nan
+    lsu = (rng.random((h, w)) - 2.5).astype(np.float32)
+    lsv = (rng.random((h, w)) - 2.5).astype(np.float32)
+    lsu[~mask] = -np.inf
+    lsv[~mask] = np.nan
+    z = np.zeros((1, 1), np.float32)
+    biggest = int(np.argmax([(b[0].stop - b[0].start) * (b[1].stop - b[1].start) for b in boxes])) + 1
+    for lab, box in ((biggest, boxes[biggest - 1]), (1, (slice(0, h), slice(0, w)))):
+        args = (lsu, lsv) if vary else (z, z)
+        lev = pyr.down_first(img, labels, lab, box[0].start, box[0].stop, box[1].start, box[1].stop, *args, vary)
+        ref = _ref_down_first(img, labels, lab, box, *((lsu, lsv) if vary else ()))
+        assert lev.dtype == np.float32 and lev.shape == ref.shape
+        np.testing.assert_allclose(lev, ref, rtol=2e-6, atol=2e-6)
+        lev2 = pyr.down_next(lev)
+        np.testing.assert_allclose(lev2, _ref_decimate(lev.astype(np.float64)), rtol=2e-6, atol=2e-6)
+
+
+@pytest.mark.parametrize("factor", [2, 3, 4, 16])
+def test_upsample_matches_the_reference(factor):
+    # All channels at once (whole-texel stores), one channel, a permutation; coarse texels
+    # with D = 0 fall back to ``src``; the texels of other charts are left alone.
+    h, w = 141, 150
+    labels, boxes, _ = _charts(h, w, seed=10 + factor)
+    rng = np.random.default_rng(factor)
+    src = rng.random((h, w, 3)).astype(np.float32)
+    for lab in (1, len(boxes)):
+        box = boxes[lab - 1]
+        bh, bw = box[0].stop - box[0].start, box[1].stop - box[1].start
+        hc, wc = (bh + factor) // factor + 1, (bw + factor) // factor + 1
+        for chans in (np.arange(3), np.array([1]), np.array([2, 0])):
+            coarse = (rng.random((hc, wc, len(chans) + 1)) + 0.1).astype(np.float32)
+            coarse[rng.random((hc, wc)) < 0.15, -1] = 0.0
+            coarse[:2, :2, -1] = 0.0  # a corner of D = 0: interpolated D = 0 there
+            out = rng.random((h, w, 3)).astype(np.float32)
+            ref = _ref_upsample(coarse.astype(np.float64), factor, labels, lab, box, chans, src, out)
+            pyr.upsample(coarse, factor, labels, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
+                         chans, src, out)
+            # every texel, including the box's first D // 2 columns (left of coarse column 0)
+            np.testing.assert_allclose(out, ref, rtol=2e-6, atol=1e-6)

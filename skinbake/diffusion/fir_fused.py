@@ -1,0 +1,773 @@
+"""Fused two-pass FIR Gaussian over row bands: the fast kernel of the default blur level.
+
+The filter is the one of :mod:`skinbake.diffusion.fir_truncated` (direct
+separable convolution, d'Eon and Luebke 2007, GPU Gems 3 ch. 14, sec. 14.4.2),
+reorganised for speed:
+
+- both 1D passes in one sweep (as a separable filter engine with a ring of
+  intermediate rows, e.g. OpenCV's ``FilterEngine``): each band of image rows
+  is filtered along U into a ring buffer of ``2 R + 1`` rows, and each output
+  row is filtered along V from the ring as soon as its rows are there, so the
+  intermediate image never goes to memory;
+- channel-planar rows (a planar, zero-padded copy of the image is made once
+  per stack, :func:`planar`), so every inner loop is contiguous and
+  vectorises (SIMD over texels);
+- symmetric taps summed in pairs, ``w_k (x[n - k] + x[n + k])``, four taps per
+  loop.
+
+Kernel weights, per output texel ``n`` at local width ``sigma = sigma_mm / spacing[n]`` texels:
+
+- ``sigma < SIGMA_SWITCH_TEXELS``: Lindeberg's discrete Gaussian (1990, eq. 19;
+  :mod:`skinbake.diffusion.discrete_gaussian`), exact variance even below one
+  texel, computed per texel by Miller's recurrence (:func:`_discrete`), taps
+  up to the radius of the :mod:`~skinbake.diffusion.discrete_gaussian` table;
+- otherwise the sampled Gaussian ``w_k = q^(k^2)``, ``q = exp(-1 / (2 sigma^2))``,
+  built by the recurrence ``w_k = w_(k-1) q^(2k - 1)`` (two products per tap,
+  vectorised over texels), ``q`` from a degree-7 Taylor polynomial of
+  ``exp(-z)`` on ``z <= 1 / (2 SIGMA_SWITCH_TEXELS^2) = 1/8`` (truncation
+  error < z^8 / 8! < 2e-12); taps ``k <= ceil(truncate sigma)`` (as
+  :func:`skinbake.diffusion.fir_truncated.half_kernel`).
+
+Chart safety and borders: normalised convolution over each contiguous run of
+chart texels along the line (Knutsson and Westin 1993), exactly as
+:func:`skinbake.diffusion.fir_truncated.fir_block`: only taps on the output
+texel's own run contribute (run extents to the left / right, above / below)
+and the sum is divided by the weights used. Texels outside the mask are
+returned unchanged. Lines whose taps all lie inside the run take the
+symmetric loop; the others an extent-limited loop.
+
+The caller keeps every local sigma at most :data:`MAX_SIGMA_TEXELS` (the
+pyramid takes wider blurs to a coarser grid; :func:`fits`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import prange, uint64
+
+from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS, TABLE_DT, TABLE_RADIUS
+
+#: Largest tap radius (texels); with the 4-sigma truncation the widest local sigma is 16 texels.
+MAX_RADIUS: int = 64
+
+#: Texels per chunk of a row (the per-texel weight arrays of one chunk stay in L1/L2).
+CHUNK: int = 256
+
+#: Offset of the full-window weight sums in a weight buffer (after MAX_RADIUS + 4 tap rows: the
+#: four-tap sweeps of :func:`_weights` may write three rows past the radius).
+DEN: int = (MAX_RADIUS + 4) * CHUNK
+
+#: Zero padding on both sides of each planar row (>= MAX_RADIUS; also breaks 4 KiB-multiple strides).
+PAD: int = MAX_RADIUS + 8
+
+#: Output rows filtered along V per chunk sweep (the ring holds 2 R + this many rows).
+ROWS_PER_GROUP: int = 8
+
+#: Start order of Miller's backward recurrence, ``floor(MILLER_A + MILLER_B sqrt(t))``: 3 to 6 orders
+#: above the radius of every table row (float32 result within 1e-7 of scipy's ive, largest
+#: intermediate ~1e4, over 1e-4 <= t < 4).
+MILLER_A: float = 7.0
+MILLER_B: float = 5.75
+
+#: Rows of the recurrence scratch: the highest start order, floor(MILLER_A + 2 MILLER_B) = 18, + 3.
+MILLER_ROWS: int = 21
+
+#: Below this t (texels^2) the discrete Gaussian is taken as the identity (neighbour weight < 5e-5).
+TINY_T: float = 1e-4
+
+#: Relative weight below which discrete-Gaussian taps are dropped (the radius of each table row;
+#: float32 resolves 6e-8 of the centre tap).
+TABLE_TAIL = 1e-7
+
+_SW2 = SIGMA_SWITCH_TEXELS * SIGMA_SWITCH_TEXELS
+
+
+def max_sigma_texels(truncate: float) -> float:
+    """The widest local sigma (texels) this kernel takes at ``truncate`` sigmas (radius ceil(truncate sigma))."""
+    return (MAX_RADIUS - 1) / truncate
+
+
+def fits(sigma_max_texels: float, truncate: float) -> bool:
+    """Whether a blur whose widest local sigma is ``sigma_max_texels`` fits the tap radius."""
+    return bool(np.isfinite(sigma_max_texels)) and sigma_max_texels <= max_sigma_texels(truncate)
+
+
+def table_radii(table: np.ndarray) -> np.ndarray:
+    """Per row of the discrete-Gaussian table, the last tap above ``TABLE_TAIL`` of the centre in it or
+    any earlier row (int64)."""
+    keep = table > TABLE_TAIL * table[:, :1]
+    idx = np.arange(table.shape[1])[None, :]
+    # running maximum: a row's entry bounds the radius of every row before it
+    return np.maximum.accumulate(np.where(keep, idx, 0).max(axis=1)).astype(np.int64)
+
+
+def planar(img: np.ndarray) -> np.ndarray:
+    """(C, H, W + 2 PAD) float32 copy of ``img (H, W, C)``, zero beyond each row's ends."""
+    h, w, c = img.shape
+    out = np.empty((c, h, w + 2 * PAD), dtype=np.float32)
+    _to_planar(img, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _to_planar(img, out) -> None:
+    h, w, cc = img.shape
+    for y in prange(h):
+        for c in range(cc):
+            for x in range(PAD):
+                out[c, y, x] = 0.0
+                out[c, y, PAD + w + x] = 0.0
+            for x in range(w):
+                out[c, y, PAD + x] = img[y, x, c]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def vertical_extents(mask, cap: int):
+    """(up, down) int16 (H, W): texels of the same column run above / below each texel, capped at
+    ``cap``; -1 outside the mask."""
+    h, w = mask.shape
+    up = np.empty((h, w), dtype=np.int16)
+    down = np.empty((h, w), dtype=np.int16)
+    nb = (w + 255) // 256
+    for b in prange(nb):
+        x0 = b * 256
+        x1 = min(w, x0 + 256)
+        for x in range(x0, x1):
+            up[0, x] = 0 if mask[0, x] else -1
+        for y in range(1, h):
+            for x in range(x0, x1):
+                if mask[y, x]:
+                    up[y, x] = min(up[y - 1, x] + 1, cap)
+                else:
+                    up[y, x] = -1
+        for x in range(x0, x1):
+            down[h - 1, x] = 0 if mask[h - 1, x] else -1
+        for y in range(h - 2, -1, -1):
+            for x in range(x0, x1):
+                if mask[y, x]:
+                    down[y, x] = min(down[y + 1, x] + 1, cap)
+                else:
+                    down[y, x] = -1
+    return up, down
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _exp_neg(z):
+    """exp(-z) for 0 <= z <= 1/8: Taylor polynomial of degree 7 (error < z^8 / 8!)."""
+    return 1.0 - z * (1.0 - z * (0.5 - z * (1.0 / 6.0 - z * (1.0 / 24.0 - z * (1.0 / 120.0 - z * (
+        1.0 / 720.0 - z * (1.0 / 5040.0)))))))
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, wt, st, sr) -> int:
+    """Half kernels of the ``m`` texels whose spacing is ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``).
+
+    Writes ``wt[k * CHUNK + j]`` (k = 0..R, unnormalised, zero beyond each texel's own radius)
+    and the full-window sum ``w_0 + 2 sum_k w_k`` at ``wt[DEN + j]``; returns R, the largest
+    radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS, CHUNK)
+    float32 scratch. The loops over texels are branch-free and touch two arrays, so they vectorise.
+    """
+    um = uint64(m)
+    us0 = uint64(s0)
+    ch = uint64(CHUNK)
+    o_t = uint64(0)  # st sections: sigma^2, q^(2k - 1), q^2, w_(k-1), full-window sum
+    o_q = ch
+    o_q2 = uint64(2) * ch
+    o_w = uint64(3) * ch
+    o_d = uint64(4) * ch
+    dn = uint64(DEN)
+    sw2 = np.float32(_SW2)
+    tmax = np.float32(0.0)
+    tmin = np.float32(np.inf)
+    s2f = np.float32(s2)
+    for j in range(um):
+        u = sp[0] if uniform else sp[us0 + j]
+        t = s2f / (u * u)  # sigma_texels^2 (u = inf: 0, no blur; the caller excludes u = 0)
+        st[o_t + j] = t
+        tmax = max(tmax, t)
+        tmin = min(tmin, t)
+    rr = 0
+    if tmax >= sw2:
+        rr = min(MAX_RADIUS, int(math.ceil(truncate * math.sqrt(tmax))))
+    anysmall = tmin < sw2
+    allsmall = tmax < sw2
+    nrow = tab_r.shape[0]
+    if anysmall:  # the discrete-Gaussian texels' table radius (tab_r is a running maximum)
+        top = int(min(tmax, sw2) / TABLE_DT) + 1
+        rr = min(MAX_RADIUS, max(rr, tab_r[min(top, nrow - 1)]))
+    if not allsmall:
+        thr = np.float32(math.exp(-0.5 * truncate * truncate))
+        for j in range(um):
+            z = np.float32(0.5) / max(st[o_t + j], sw2)
+            q = _exp_neg(z)
+            st[o_q + j] = q
+            st[o_q2 + j] = q * q
+            st[o_w + j] = 1.0
+            st[o_d + j] = 1.0
+            wt[j] = 1.0
+        # four taps per sweep (the state stays in registers in between); a tap past every texel's
+        # radius is 0, so the rows up to rr + 3 it may write are harmless (wt has MAX_RADIUS + 4 rows)
+        for k in range(1, rr + 1, 4):
+            o1 = uint64(k) * ch
+            o2 = o1 + ch
+            o3 = o2 + ch
+            o4 = o3 + ch
+            for j in range(um):
+                wp = st[o_w + j]
+                tq = st[o_q + j]
+                qq = st[o_q2 + j]
+                live = wp >= thr  # tap k kept while k - 1 <= truncate sigma: k <= ceil(truncate sigma)
+                nw = wp * tq
+                w1 = nw if live else np.float32(0.0)
+                wp = nw if live else wp
+                tq = tq * qq if live else tq
+                live = wp >= thr
+                nw = wp * tq
+                w2 = nw if live else np.float32(0.0)
+                wp = nw if live else wp
+                tq = tq * qq if live else tq
+                live = wp >= thr
+                nw = wp * tq
+                w3 = nw if live else np.float32(0.0)
+                wp = nw if live else wp
+                tq = tq * qq if live else tq
+                live = wp >= thr
+                nw = wp * tq
+                w4 = nw if live else np.float32(0.0)
+                wt[o1 + j] = w1
+                wt[o2 + j] = w2
+                wt[o3 + j] = w3
+                wt[o4 + j] = w4
+                st[o_d + j] += np.float32(2.0) * ((w1 + w2) + (w3 + w4))
+                st[o_w + j] = nw if live else wp
+                st[o_q + j] = tq * qq if live else tq
+        for j in range(um):
+            wt[dn + j] = st[o_d + j]
+    if anysmall:
+        _discrete(st[:CHUNK], st[CHUNK:2 * CHUNK], st[2 * CHUNK:3 * CHUNK], st[3 * CHUNK:4 * CHUNK],
+                  sr, um, min(rr, TABLE_RADIUS), rr, allsmall, wt)
+    return rr
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _miller_step(nj, it, r0, r1, r2, um, n: int) -> None:
+    """``r0 = r2 + (2 n / t) r1``, plus the start value where ``n - 1`` is a texel's start order.
+
+    (1D arrays, one loop: vectorised; a separate function so that the rows are separate arrays.)"""
+    fn = np.float32(n)
+    fm = np.float32(n - 1)
+    for j in range(um):
+        inj = np.float32(1e-30) if nj[j] == fm else np.float32(0.0)
+        r0[j] = r2[j] + fn * it[j] * r1[j] + inj
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _discrete(tt, nj, it, ssum, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
+    """Lindeberg's discrete Gaussian ``T(n; t) = exp(-t) I_n(t)`` (1990, eq. 19) for the texels with
+    ``t = tt[j] < SIGMA_SWITCH_TEXELS^2``, taps ``n = 0..kt``, into ``wt`` (and 0 for ``kt < n <= rr``).
+
+    ``I_n(t)`` by Miller's backward recurrence ``I_(n-1) = I_(n+1) + (2 n / t) I_n`` (Abramowitz and
+    Stegun 1964, 9.6.26; downwards is the stable direction), started at each texel's own
+    ``N = floor(MILLER_A + MILLER_B sqrt(t))`` (3 to 6 orders above its radius) with
+    ``I_(N+1) = 0``, ``I_N = 1e-30`` (so float32 neither overflows nor underflows for
+    t >= TINY_T) and normalised by ``I_0 + 2 sum_n I_n = exp(t)`` (A&S 9.6.37): within 1e-7 of
+    scipy's ``ive``. Texels with ``t < TINY_T`` take the identity (the first neighbour's weight
+    would be t / 2 < 5e-5). The normalised convolution divides by the weights' sum.
+    ``nj``, ``it``, ``ssum`` (CHUNK,) and ``sr`` (MILLER_ROWS, CHUNK) float32 are scratch.
+    """
+    ch = uint64(CHUNK)
+    sw2 = np.float32(_SW2)
+    tiny = np.float32(TINY_T)
+    dn = uint64(DEN)
+    top = 0
+    for j in range(um):  # per-texel start order, and the chunk's highest
+        t = tt[j]
+        n0 = np.float32(math.floor(np.float32(MILLER_A) + np.float32(MILLER_B) * math.sqrt(t)))
+        nj[j] = n0 if (t < sw2 and t >= tiny) else np.float32(-1.0)
+        it[j] = np.float32(2.0) / max(t, tiny)
+        top = max(top, int(nj[j]))
+    for n in range(top + 3):  # rows 0 .. top + 2 (I_(N+1) = 0 above every start)
+        row = sr[n]
+        for j in range(um):
+            row[j] = 0.0
+    for n in range(top + 1, 0, -1):
+        _miller_step(nj, it, sr[n - 1], sr[n], sr[n + 1], um, n)
+    for j in range(um):
+        ssum[j] = 0.0
+    for n in range(1, top + 1):
+        row = sr[n]
+        for j in range(um):
+            ssum[j] += row[j]
+    r0 = sr[0]
+    for j in range(um):
+        ssum[j] = np.float32(1.0) / (r0[j] + np.float32(2.0) * ssum[j]) if nj[j] >= 0 else np.float32(0.0)
+        it[j] = 0.0  # now the sum of the weights kept
+    for k in range(kt + 1):
+        o = uint64(k) * ch
+        two = np.float32(1.0 if k == 0 else 2.0)
+        row = sr[k]
+        for j in range(um):
+            t = tt[j]
+            small = allsmall or t < sw2
+            w = row[j] * ssum[j]
+            w = w if t >= tiny else np.float32(1.0 if k == 0 else 0.0)
+            it[j] += two * w if small else np.float32(0.0)
+            wt[o + j] = w if small else wt[o + j]
+    for k in range(kt + 1, rr + 1):
+        o = uint64(k) * ch
+        for j in range(um):
+            wt[o + j] = np.float32(0.0) if (allsmall or tt[j] < sw2) else wt[o + j]
+    for j in range(um):
+        wt[dn + j] = it[j] if (allsmall or tt[j] < sw2) else wt[dn + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _sym_scalar(dst, d0, src, b0, pp, pm, w, r: int, m) -> None:
+    """``dst[d0 + j] = w_0 src[b0 + j] + sum_k w_k (src[pp_k + j] + src[pm_k + j])`` (normalised ``w``).
+
+    ``pp[k]``, ``pm[k]``: uint64 positions of taps +k and -k for ``j = 0``."""
+    w0 = w[0]
+    for j in range(m):
+        dst[d0 + j] = w0 * src[b0 + j]
+    k = 1
+    while k + 3 <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        p2 = pp[k + 1]
+        m2 = pm[k + 1]
+        p3 = pp[k + 2]
+        m3 = pm[k + 2]
+        p4 = pp[k + 3]
+        m4 = pm[k + 3]
+        w1 = w[k]
+        w2 = w[k + 1]
+        w3 = w[k + 2]
+        w4 = w[k + 3]
+        for j in range(m):
+            dst[d0 + j] += (w1 * (src[p1 + j] + src[m1 + j]) + w2 * (src[p2 + j] + src[m2 + j])
+                            + w3 * (src[p3 + j] + src[m3 + j]) + w4 * (src[p4 + j] + src[m4 + j]))
+        k += 4
+    while k <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        w1 = w[k]
+        for j in range(m):
+            dst[d0 + j] += w1 * (src[p1 + j] + src[m1 + j])
+        k += 1
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _sym_vector(dst, d0, src, b0, pp, pm, wt, r: int, m) -> None:
+    """As :func:`_sym_scalar` with per-texel weights ``wt[k * CHUNK + j]``, divided by ``wt[DEN + j]``."""
+    for j in range(m):
+        dst[d0 + j] = wt[j] * src[b0 + j]
+    ch = uint64(CHUNK)
+    k = 1
+    while k + 3 <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        p2 = pp[k + 1]
+        m2 = pm[k + 1]
+        p3 = pp[k + 2]
+        m3 = pm[k + 2]
+        p4 = pp[k + 3]
+        m4 = pm[k + 3]
+        o1 = uint64(k) * ch
+        o2 = o1 + ch
+        o3 = o2 + ch
+        o4 = o3 + ch
+        for j in range(m):
+            dst[d0 + j] += (wt[o1 + j] * (src[p1 + j] + src[m1 + j]) + wt[o2 + j] * (src[p2 + j] + src[m2 + j])
+                            + wt[o3 + j] * (src[p3 + j] + src[m3 + j]) + wt[o4 + j] * (src[p4 + j] + src[m4 + j]))
+        k += 4
+    while k <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        o1 = uint64(k) * ch
+        for j in range(m):
+            dst[d0 + j] += wt[o1 + j] * (src[p1 + j] + src[m1 + j])
+        k += 1
+    dn = uint64(DEN)
+    for j in range(m):
+        dst[d0 + j] = dst[d0 + j] / wt[dn + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _asym(dst, d0, src, b0, pp, pm, wt, lo, hi, r: int, m, acc) -> None:
+    """Extent-limited normalised taps: ``-k`` only where ``k <= lo[j]``, ``+k`` only where ``k <= hi[j]``.
+
+    ``lo[j] < 0`` (outside the mask) leaves ``dst = src`` (the centre weight alone)."""
+    for j in range(m):
+        dst[d0 + j] = wt[j] * src[b0 + j]
+        acc[j] = wt[j]
+    ch = uint64(CHUNK)
+    for k in range(1, r + 1):
+        p1 = pp[k]
+        m1 = pm[k]
+        o1 = uint64(k) * ch
+        for j in range(m):
+            wk = wt[o1 + j]
+            wl = wk if k <= lo[j] else np.float32(0.0)
+            wr = wk if k <= hi[j] else np.float32(0.0)
+            dst[d0 + j] += wl * src[m1 + j] + wr * src[p1 + j]
+            acc[j] += wl + wr
+    for j in range(m):
+        dst[d0 + j] = dst[d0 + j] / acc[j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _broadcast(w, r: int, m: int, wt) -> None:
+    """A uniform half kernel ``w`` into the per-texel layout of :func:`_weights`."""
+    for k in range(r + 1):
+        wk = w[k]
+        for j in range(m):
+            wt[k * CHUNK + j] = wk
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _row_extents(mask, y: int, w: int, lo, hi) -> int:
+    """Run extents left / right of each texel of row ``y`` (-1 outside); returns the in-mask count."""
+    n = 0
+    run = -1
+    for x in range(w):
+        if mask[y, x]:
+            run += 1
+            lo[x] = run
+            n += 1
+        else:
+            run = -1
+            lo[x] = -1
+    run = -1
+    for x in range(w - 1, -1, -1):
+        if mask[y, x]:
+            run += 1
+            hi[x] = run
+        else:
+            run = -1
+            hi[x] = -1
+    return n
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def uniform_kernel(spacing: float, s2: float, truncate: float, tab_r):
+    """(normalised half kernel (MAX_RADIUS + 1,) float32, radius) at one spacing, as :func:`_weights`."""
+    sp = np.full(1, spacing, dtype=np.float32)
+    wt = np.zeros(DEN + CHUNK, dtype=np.float32)
+    st = np.empty(6 * CHUNK, dtype=np.float32)
+    sr = np.empty((MILLER_ROWS, CHUNK), dtype=np.float32)
+    r = _weights(sp, 0, 1, 1, s2, truncate, tab_r, wt, st, sr)
+    w = np.zeros(MAX_RADIUS + 1, dtype=np.float32)
+    d = 0.0
+    for k in range(r + 1):
+        d += wt[k * CHUNK] * (1.0 if k == 0 else 2.0)
+    for k in range(r + 1):
+        w[k] = wt[k * CHUNK] / d
+    return w, r
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _interleave(dst, d0, acc, cc: int, m) -> None:
+    """``dst[d0 + j C + c] = acc[c CHUNK + j]``, with constant strides for C = 1, 3, 4 (vectorised)."""
+    ch = uint64(CHUNK)
+    if cc == 3:
+        for j in range(m):
+            dst[d0 + uint64(3) * j] = acc[j]
+            dst[d0 + uint64(3) * j + uint64(1)] = acc[ch + j]
+            dst[d0 + uint64(3) * j + uint64(2)] = acc[uint64(2) * ch + j]
+    elif cc == 4:
+        for j in range(m):
+            dst[d0 + uint64(4) * j] = acc[j]
+            dst[d0 + uint64(4) * j + uint64(1)] = acc[ch + j]
+            dst[d0 + uint64(4) * j + uint64(2)] = acc[uint64(2) * ch + j]
+            dst[d0 + uint64(4) * j + uint64(3)] = acc[uint64(3) * ch + j]
+    elif cc == 1:
+        for j in range(m):
+            dst[d0 + j] = acc[j]
+    else:
+        ucc = uint64(cc)
+        for c in range(cc):
+            for j in range(m):
+                dst[d0 + ucc * j + uint64(c)] = acc[uint64(c) * ch + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _band(y0: int, y1: int, src, out, img, mask, full: int, up, down, su, vu: int, sv, vv: int,
+          groups, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r) -> None:
+    """Output rows ``y0 .. y1`` (see the module docstring).
+
+    src (C, H, W + 2 PAD) planar input; out, img (H, W, C); su, sv flat spacings ((H W,) when
+    ``vu`` / ``vv``, else unused); groups (C,) channel -> sigma group; gs2 (G,) sigma_mm^2;
+    wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
+    rvmax the largest V radius (ring of 2 rvmax + 1 rows).
+    """
+    cc, hh, rs = src.shape
+    ww = rs - 2 * PAD
+    ng = gs2.shape[0]
+    nslot = 2 * rvmax + ROWS_PER_GROUP
+    flat_src = src.reshape(-1)
+    ring = np.zeros(nslot * cc * rs, dtype=np.float32)
+    flat_out = out.reshape(-1)
+    flat_img = img.reshape(-1)
+    wsz = DEN + CHUNK
+    wt = np.zeros(ng * wsz, dtype=np.float32)
+    st = np.empty(6 * CHUNK, dtype=np.float32)
+    sr = np.empty((MILLER_ROWS, CHUNK), dtype=np.float32)
+    wrk = np.empty(CHUNK, dtype=np.float32)
+    acc = np.empty(cc * CHUNK, dtype=np.float32)
+    lo = np.empty(ww, dtype=np.int32)
+    hi = np.empty(ww, dtype=np.int32)
+    vlo = np.empty(CHUNK, dtype=np.int32)
+    vhi = np.empty(CHUNK, dtype=np.int32)
+    rad = np.zeros(ng, dtype=np.int64)
+    pp = np.empty(MAX_RADIUS + 1, dtype=np.uint64)
+    pm = np.empty(MAX_RADIUS + 1, dtype=np.uint64)
+    anyrow = np.empty(ROWS_PER_GROUP, dtype=np.bool_)
+    plane = uint64(rs)
+    cplane = uint64(rs) * uint64(hh)
+    slot = uint64(cc * rs)
+    nxt = max(0, y0 - rvmax)
+    for yg in range(y0, y1, ROWS_PER_GROUP):
+        ye = min(y1, yg + ROWS_PER_GROUP)
+        last = min(hh - 1, ye - 1 + rvmax)
+        # --- pass along U into the ring, rows up to the group's last + R ------------------
+        while nxt <= last:
+            yy = nxt
+            nxt += 1
+            if not full:
+                if _row_extents(mask, yy, ww, lo, hi) == 0:
+                    continue  # no chart texel: never read with a non-zero weight
+            sbase = uint64(PAD) + uint64(yy) * plane
+            rbase = uint64(yy % nslot) * slot + uint64(PAD)
+            for x0 in range(0, ww, CHUNK):
+                m = min(CHUNK, ww - x0)
+                um = uint64(m)
+                for g in range(ng):
+                    if vu:
+                        rad[g] = _weights(su, yy * ww + x0, m, 0, gs2[g], truncate, tab_r,
+                                          wt[g * wsz:], st, sr)
+                    else:
+                        rad[g] = ru[g]
+                inner = True
+                for g in range(ng):
+                    r = rad[g]
+                    if full:
+                        if x0 < r or x0 + m + r > ww:
+                            inner = False
+                    else:
+                        for j in range(m):
+                            if lo[x0 + j] < r or hi[x0 + j] < r:
+                                inner = False
+                                break
+                if full and not inner:
+                    for j in range(m):
+                        lo[x0 + j] = x0 + j
+                        hi[x0 + j] = ww - 1 - x0 - j
+                for c in range(cc):
+                    g = groups[c]
+                    r = rad[g]
+                    b0 = sbase + uint64(c) * cplane + uint64(x0)
+                    d0 = rbase + uint64(c) * plane + uint64(x0)
+                    for k in range(r + 1):
+                        pp[k] = b0 + uint64(k)
+                        pm[k] = b0 - uint64(k)
+                    if inner:
+                        if vu:
+                            _sym_vector(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], r, um)
+                        else:
+                            _sym_scalar(ring, d0, flat_src, b0, pp, pm, wu[g], r, um)
+                    else:
+                        if not vu:
+                            _broadcast(wu[g], r, m, wt[g * wsz:])
+                        _asym(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], lo[x0:], hi[x0:], r, um, wrk)
+        # --- pass along V from the ring, the group's rows chunk by chunk (the chunk's ring
+        # window stays in L1 across the rows) ------------------------------------------------
+        for y in range(yg, ye):
+            anyrow[y - yg] = True
+            if not full:
+                anyrow[y - yg] = False
+                for x in range(ww):
+                    if mask[y, x]:
+                        anyrow[y - yg] = True
+                        break
+                if not anyrow[y - yg]:
+                    obase = y * ww * cc
+                    for j in range(ww * cc):
+                        flat_out[obase + j] = flat_img[obase + j]
+        for x0 in range(0, ww, CHUNK):
+            m = min(CHUNK, ww - x0)
+            um = uint64(m)
+            for y in range(yg, ye):
+                if not anyrow[y - yg]:
+                    continue
+                rmax = 0
+                for g in range(ng):
+                    if vv:
+                        rad[g] = _weights(sv, y * ww + x0, m, 0, gs2[g], truncate, tab_r,
+                                          wt[g * wsz:], st, sr)
+                    else:
+                        rad[g] = rvu[g]
+                    rmax = max(rmax, rad[g])
+                if full:
+                    inner = y >= rmax and y + rmax < hh
+                    if not inner:
+                        for j in range(m):
+                            vlo[j] = y
+                            vhi[j] = hh - 1 - y
+                else:
+                    inner = True
+                    for j in range(m):
+                        vlo[j] = up[y, x0 + j]
+                        vhi[j] = down[y, x0 + j]
+                        if vlo[j] < rmax or vhi[j] < rmax:
+                            inner = False
+                for c in range(cc):
+                    g = groups[c]
+                    r = rad[g]
+                    coff = uint64(c) * plane + uint64(PAD + x0)
+                    b0 = uint64(y % nslot) * slot + coff
+                    for k in range(r + 1):
+                        pp[k] = uint64((y + k) % nslot) * slot + coff
+                        pm[k] = uint64((y - k + nslot * (MAX_RADIUS + 1)) % nslot) * slot + coff
+                    a0 = uint64(c * CHUNK)
+                    if inner:
+                        if vv:
+                            _sym_vector(acc, a0, ring, b0, pp, pm, wt[g * wsz:], r, um)
+                        else:
+                            _sym_scalar(acc, a0, ring, b0, pp, pm, wvu[g], r, um)
+                    else:
+                        if not vv:
+                            _broadcast(wvu[g], r, m, wt[g * wsz:])
+                        _asym(acc, a0, ring, b0, pp, pm, wt[g * wsz:], vlo, vhi, r, um, wrk)
+                # interleave into the output row; texels outside the mask keep the input
+                ob = (y * ww + x0) * cc
+                if full:
+                    _interleave(flat_out, uint64(ob), acc, cc, um)
+                else:
+                    for j in range(m):
+                        if mask[y, x0 + j]:
+                            for c in range(cc):
+                                flat_out[ob + j * cc + c] = acc[c * CHUNK + j]
+                        else:
+                            for c in range(cc):
+                                flat_out[ob + j * cc + c] = flat_img[ob + j * cc + c]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _bands_parallel(nb: int, src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
+                    rvu, rvmax, truncate, tab_r) -> None:
+    hh = out.shape[0]
+    step = (hh + nb - 1) // nb
+    for b in prange(nb):
+        _band(b * step, min(hh, (b + 1) * step), src, out, img, mask, full, up, down, su, vu, sv, vv, groups,
+              gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _bands_serial(nb: int, src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
+                  rvu, rvmax, truncate, tab_r) -> None:
+    _band(0, out.shape[0], src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu, rvu,
+          rvmax, truncate, tab_r)
+
+
+#: Images smaller than this run on one thread.
+PARALLEL_MIN_TEXELS = 256 * 256
+
+#: Row bands per thread (load balance against the ring's halo rows recomputed per band).
+BANDS_PER_THREAD = 4
+
+
+def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndarray) -> int:
+    """An upper bound of the radii :func:`_weights` returns for local sigmas in [s_min_t, s_max_t]."""
+    r = 0
+    if s_max_t >= SIGMA_SWITCH_TEXELS:
+        r = int(np.ceil(truncate * s_max_t))
+    if s_min_t < SIGMA_SWITCH_TEXELS:
+        top = min(s_max_t, SIGMA_SWITCH_TEXELS) ** 2 / TABLE_DT
+        r = max(r, int(tab_r[: min(int(top) + 2, tab_r.shape[0])].max()))
+    return min(r, MAX_RADIUS)
+
+
+def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
+              truncate: float = 4.0, *, src: np.ndarray | None = None, extents: tuple | None = None,
+              full: bool | None = None) -> np.ndarray:
+    """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
+
+    img : (H, W, C) float32 C-contiguous, finite
+    su, sv : mm per texel, (1, 1) uniform or (H, W); >= 0 or +inf (no blur); every local sigma
+        ``sigma_mm / spacing`` inside ``mask`` must be <= :func:`max_sigma_texels` (:func:`fits`)
+    mask : (H, W) bool; texels outside are returned unchanged
+    src : :func:`planar` of ``img`` when the caller already has it (a stack reuses one)
+    extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
+    Returns (H, W, C) float32.
+    """
+    h, w, cc = img.shape
+    tab_r = _table_radii()
+    full = bool(mask.all()) if full is None else full
+    sig = np.asarray(sigma_mm, dtype=np.float64)
+    uniq = sorted(set(sig.tolist()))
+    groups = np.array([uniq.index(s) for s in sig], dtype=np.int64)
+    gs2 = np.array([s * s for s in uniq], dtype=np.float64)
+    inside = mask if not full else None
+    kernels = []
+    radii = []
+    for sp in (su, sv):
+        vary = sp.shape != (1, 1)
+        if vary:
+            vals = sp[inside] if inside is not None else sp
+            lo_sp, hi_sp = float(vals.min()), float(vals.max())
+        else:
+            lo_sp = hi_sp = float(sp[0, 0])
+        ks = np.zeros((len(uniq), MAX_RADIUS + 1), dtype=np.float32)
+        rs = np.zeros(len(uniq), dtype=np.int64)
+        bound = 0
+        for g, s in enumerate(uniq):
+            with np.errstate(divide="ignore"):
+                s_max_t = s / lo_sp if lo_sp > 0 else np.inf
+                s_min_t = s / hi_sp if hi_sp > 0 else np.inf
+            if not fits(s_max_t, truncate):
+                raise ValueError(f"local sigma {s_max_t:.3g} texels exceeds the FIR radius (fits() first)")
+            if not vary:
+                ks[g], rs[g] = uniform_kernel(lo_sp, s * s, truncate, tab_r)
+                bound = max(bound, int(rs[g]))
+            else:
+                bound = max(bound, _axis_radius(s_max_t, s_min_t, truncate, tab_r))
+        kernels.append(ks)
+        radii.append(rs)
+        if vary:
+            radii[-1] = np.full(len(uniq), bound, dtype=np.int64)
+    rvmax = int(radii[1].max())
+    if src is None:
+        src = planar(img)
+    if full:
+        up = down = np.zeros((1, 1), dtype=np.int16)
+    else:
+        up, down = extents if extents is not None else vertical_extents(mask, MAX_RADIUS + 1)
+    vu = int(su.shape != (1, 1))
+    vv = int(sv.shape != (1, 1))
+    fu = np.ascontiguousarray(su, dtype=np.float32).reshape(-1)
+    fv = np.ascontiguousarray(sv, dtype=np.float32).reshape(-1)
+    out = np.empty_like(img)
+    m8 = np.ascontiguousarray(mask, dtype=np.bool_)
+    args = (src, out, img, m8, int(full), up, down, fu, vu, fv, vv, groups, gs2, kernels[0], radii[0],
+            kernels[1], radii[1], rvmax, float(truncate), tab_r)
+    if h * w >= PARALLEL_MIN_TEXELS:
+        _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
+    else:
+        _bands_serial(1, *args)
+    return out
+
+
+_TAB_R: np.ndarray | None = None
+
+
+def _table_radii() -> np.ndarray:
+    """:func:`table_radii` of the discrete-Gaussian table, cached."""
+    global _TAB_R
+    if _TAB_R is None:
+        from skinbake.diffusion import discrete_gaussian as dg
+
+        _TAB_R = table_radii(dg.table())
+    return _TAB_R

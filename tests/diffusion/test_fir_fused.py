@@ -1,0 +1,156 @@
+"""The fused two-pass FIR (skinbake.diffusion.fir_fused) against independent references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.special import ive
+
+from skinbake.diffusion import fir_fused as ff
+from skinbake.diffusion.blur import blur_mm
+from skinbake.diffusion.brute_force import brute_force_at
+
+
+def _uni(sp: float) -> np.ndarray:
+    return np.full((1, 1), sp, np.float32)
+
+
+def _run(img, sigma_mm, su, sv, mask):
+    return ff.fir_fused(np.ascontiguousarray(img, np.float32), np.broadcast_to(np.asarray(sigma_mm, float),
+                        (img.shape[2],)).copy(), su, sv, mask)
+
+
+@pytest.mark.parametrize("t", [1e-6, 0.01, 0.09, 0.64, 1.5, 2.5, 3.99])
+def test_discrete_kernel_matches_bessel_function(t):
+    # Lindeberg 1990 eq. 19: T(n; t) = exp(-t) I_n(t), here from scipy's ive, not from the code.
+    w, r = ff.uniform_kernel(1.0, t, 4.0, ff._table_radii())
+    ref = ive(np.arange(r + 1), t)
+    ref = ref / (ref[0] + 2 * ref[1:].sum())
+    # below TINY_T the kernel is the identity, off by the first neighbour's weight t / 2
+    assert np.abs(w[: r + 1] - ref).max() < (1e-7 if t >= ff.TINY_T else t)
+    assert ive(r + 1, t) <= ff.TABLE_TAIL * ive(0, t)  # the radius covers the kernel to float32 precision
+
+
+@pytest.mark.parametrize("sigma", [2.0, 2.7, 6.5, 15.5])
+def test_sampled_kernel_is_the_truncated_gaussian(sigma):
+    w, r = ff.uniform_kernel(1.0, sigma**2, 4.0, ff._table_radii())
+    assert r == int(np.ceil(4.0 * sigma))
+    k = np.exp(-np.arange(r + 1) ** 2 / (2 * sigma**2))
+    assert np.abs(w[: r + 1] - k / (k[0] + 2 * k[1:].sum())).max() < 1e-6
+
+
+@pytest.mark.parametrize("shape", [(96, 130), (300, 257)])
+@pytest.mark.parametrize("sigma_texels", [0.3, 0.8, 2.2, 4.3, 9.0])
+def test_uniform_matches_brute_force_2d(shape, sigma_texels):
+    h, w = shape
+    rng = np.random.default_rng(1)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    mask = np.ones((h, w), bool)
+    out = _run(img, 0.1 * sigma_texels, _uni(0.1), _uni(0.1), mask)
+    pts = np.concatenate([rng.integers(0, [h, w], size=(40, 2)), [[0, 0], [h - 1, w - 1], [0, w - 1]]])
+    ref = brute_force_at(img, 0.1 * sigma_texels, np.full((h, w, 2), 0.1), mask, pts, truncate=4.0)
+    assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-5  # borders included (normalised)
+
+
+def test_varying_stretch_and_mask_match_brute_force():
+    # U spacing varies along x only and V spacing along y only, so the separable passes see the
+    # output texel's own sigmas and agree with the direct 2D kernel wherever it lies in the chart.
+    from scipy import ndimage
+
+    h, w = 120, 150
+    rng = np.random.default_rng(2)
+    img = rng.random((h, w, 3), dtype=np.float32) * 4.0  # HDR
+    yy, xx = np.mgrid[0:h, 0:w]
+    st = np.stack([0.1 * (1 + 0.4 * np.sin(xx / 17.0)), 0.1 * (1 + 0.3 * np.cos(yy / 11.0))], -1).astype(np.float32)
+    mask = ((xx - 60) ** 2 + (yy - 55) ** 2 < 45**2) | ((xx > 112) & (yy > 20) & (yy < 100))
+    for s in (0.05, 0.15, 0.3):
+        out = _run(img, s, np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1]), mask)
+        radius = int(np.ceil(4 * s / 0.06)) + 1  # widest local kernel (spacing >= 0.06 mm)
+        inside = ndimage.binary_erosion(np.pad(mask, 1), np.ones((2 * radius + 1,) * 2))[1:-1, 1:-1]
+        cand = np.argwhere(inside)
+        assert len(cand) > 100
+        pts = cand[rng.integers(0, len(cand), 60)]
+        ref = brute_force_at(img, s, st, mask, pts, truncate=4.0)
+        got = out[pts[:, 0], pts[:, 1]]
+        assert np.abs(got - ref).max() < 2e-5 * 4.0
+        assert np.array_equal(out[~mask], img[~mask])  # outside the charts: unchanged
+
+
+def test_matches_the_reference_fir_method_per_run():
+    # Same definition as fir_truncated (normalised per chart run, per-texel sigma): agree closely.
+    h, w = 90, 110
+    rng = np.random.default_rng(3)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    st = (0.1 * (1 + 0.5 * rng.random((h, w, 2)))).astype(np.float32)
+    mask = rng.random((h, w)) > 0.15
+    for s in (0.08, 0.22, 0.45):
+        got = _run(img, s, np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1]), mask)
+        ref = blur_mm(img, s, st, mask, quality="fir")
+        # fir interpolates Lindeberg's kernel linearly in t between table rows (a mixture of two
+        # kernels, ~5e-5 off T(t) itself at small t); the fused kernel computes T(t) per texel
+        assert np.abs(got - ref).max() < 1e-4
+
+
+def test_no_leak_across_a_one_texel_gap_and_constants_kept():
+    h, w = 64, 70
+    img = np.full((h, w, 3), 100.0, np.float32)  # bright background and a second chart
+    mask = np.zeros((h, w), bool)
+    mask[10:50, 5:30] = True
+    mask[10:50, 31:60] = True  # one-texel gap at column 30
+    img[10:50, 5:30] = 0.25
+    img[10:50, 31:60] = 3.0
+    out = _run(img, 0.6, _uni(0.1), _uni(0.1), mask)
+    assert np.abs(out[10:50, 5:30] - 0.25).max() < 1e-6 * 0.25
+    assert np.abs(out[10:50, 31:60] - 3.0).max() < 1e-6 * 3.0
+    assert np.array_equal(out[~mask], img[~mask])
+
+
+@pytest.mark.parametrize("channels", [1, 2, 4, 5])
+def test_channel_counts_and_per_channel_sigma(channels):
+    h, w = 40, 57
+    rng = np.random.default_rng(4)
+    img = rng.random((h, w, channels), dtype=np.float32)
+    sig = np.linspace(0.05, 0.4, channels)
+    mask = np.ones((h, w), bool)
+    out = _run(img, sig, _uni(0.1), _uni(0.1), mask)
+    for c in range(channels):
+        one = _run(img[..., c : c + 1].copy(), sig[c], _uni(0.1), _uni(0.1), mask)
+        assert np.abs(out[..., c] - one[..., 0]).max() < 1e-6
+
+
+def test_parallel_and_serial_bands_agree(monkeypatch):
+    h, w = 300, 280
+    rng = np.random.default_rng(5)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    mask = rng.random((h, w)) > 0.05
+    st = (0.1 * (1 + 0.3 * rng.random((h, w, 2)))).astype(np.float32)
+    su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
+    a = _run(img, 0.3, su, sv, mask)
+    monkeypatch.setattr(ff, "PARALLEL_MIN_TEXELS", 10**12)
+    b = _run(img, 0.3, su, sv, mask)
+    assert np.array_equal(a, b)
+
+
+def test_degenerate_sizes_and_infinite_spacing():
+    rng = np.random.default_rng(6)
+    for h, w in ((1, 1), (1, 9), (9, 1), (3, 200)):
+        img = rng.random((h, w, 3), dtype=np.float32)
+        out = _run(img, 0.5, _uni(0.1), _uni(0.1), np.ones((h, w), bool))
+        assert np.all(np.isfinite(out))
+        # a constant stays constant whatever the image size against the kernel
+        const = _run(np.full((h, w, 3), 2.0, np.float32), 0.5, _uni(0.1), _uni(0.1), np.ones((h, w), bool))
+        assert np.abs(const - 2.0).max() < 1e-6
+    img = rng.random((20, 30, 3), dtype=np.float32)
+    inf = np.full((20, 30), np.inf, np.float32)
+    # no blur at +inf spacing or sigma 0 (to float32 rounding of the normalisation)
+    assert np.allclose(_run(img, 0.5, inf, inf, np.ones((20, 30), bool)), img, rtol=1e-6, atol=0)
+    assert np.allclose(_run(img, 0.0, _uni(0.1), _uni(0.1), np.ones((20, 30), bool)), img, rtol=1e-6, atol=0)
+
+
+def test_fits_guards_the_tap_radius():
+    assert ff.fits(ff.max_sigma_texels(4.0), 4.0)
+    assert not ff.fits(ff.max_sigma_texels(4.0) * 1.01, 4.0)
+    assert not ff.fits(np.inf, 4.0)
+    img = np.zeros((8, 8, 3), np.float32)
+    with pytest.raises(ValueError, match="fits"):
+        _run(img, 10.0, _uni(0.1), _uni(0.1), np.ones((8, 8), bool))
