@@ -143,7 +143,8 @@ class Spacing:
             else:
                 labels, count = ndimage.label(mask)
                 labels = labels.astype(np.int32, copy=False)
-            boxes = ndimage.find_objects(labels)
+            boxes = [(slice(0, mask.shape[0]), slice(0, mask.shape[1]))] if self.mask_full else \
+                ndimage.find_objects(labels)
             index = np.arange(1, count + 1)
             if self.u.shape == (1, 1) and self.v.shape == (1, 1):
                 hi = np.full(count, max(float(self.u[0, 0]), float(self.v[0, 0])))
@@ -286,20 +287,17 @@ def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None
             cmask = den > 0.0
             extra = pyr.extra_variance(d)
             for s, chans in groups.items():
-                sub = np.ascontiguousarray(coarse[..., chans + [cc]])
-                # coarse spacing giving the coarse sigma sqrt((s / spacing)^2 - K) / D (pyramid module docstring)
+                # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
                 if vary:
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        lsp = [np.where(cmask, coarse[..., cc + 1 + a] / np.where(cmask, den, 1.0), 0.0)
-                               for a in range(2)]
+                    sub = np.ascontiguousarray(coarse[..., chans + [cc]])
+                    csp = list(pyr.coarse_spacing(coarse, cc, s, d))
                 else:
-                    lsp = [np.log(np.array([[spacing.u[0, 0]]], np.float64)),
-                           np.log(np.array([[spacing.v[0, 0]]], np.float64))]
-                csp = []
-                for ls in lsp:
-                    sig_t2 = (s * np.exp(-ls)) ** 2
-                    sig_c = np.sqrt(np.maximum(sig_t2 - extra, 1e-6)) / d
-                    csp.append(np.ascontiguousarray((s / sig_c).astype(np.float32)))
+                    sub = coarse if len(chans) == cc else np.ascontiguousarray(coarse[..., chans + [cc]])
+                    csp = []
+                    for sp in (spacing.u[0, 0], spacing.v[0, 0]):
+                        sig_t2 = (s / float(sp)) ** 2
+                        sig_c = np.sqrt(max(sig_t2 - extra, 1e-6)) / d
+                        csp.append(np.array([[s / sig_c]], dtype=np.float32))
                 res = full_res(sub, np.full(len(chans) + 1, s), Spacing(*csp), cmask)
                 pyr.upsample(res, d, labels, int(k) + 1, box[0].start, box[0].stop, box[1].start, box[1].stop,
                              np.asarray(chans, dtype=np.int64), img, out)
@@ -383,8 +381,10 @@ def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> 
 
 
 def _all_finite(a: np.ndarray) -> bool:
-    """No NaN or inf in ``a`` (float32): its float64 sum is finite (it cannot overflow), one pass, no copy."""
-    return bool(np.isfinite(np.add.reduce(a, axis=None, dtype=np.float64)))
+    """No NaN or inf in ``a`` (:func:`skinbake.diffusion.checks.all_finite`: a parallel scan)."""
+    from skinbake.diffusion.checks import all_finite
+
+    return all_finite(a)
 
 
 def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.ndarray) -> tuple:

@@ -687,3 +687,32 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
                  ia, wa, wb, ni, aw, bw, ch, whole, srf, sw, scc, of, ow, cout)
     if not out.flags.c_contiguous:
         out[:, :, :] = oc
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
+    """(U, V) spacing (mm per coarse texel, float32 (h, w)) of a ``vary`` level for a blur of ``sigma_mm``.
+
+    Per coarse texel the mean log spacing ``ls = level[..., cc + 1 + a] / level[..., cc]`` gives
+    the fine sigma ``s = sigma_mm exp(-ls)`` texels; the coarse blur must add
+    ``sqrt(s^2 - K(D)) / D`` coarse texels (module docstring), i.e. a coarse spacing of
+    ``sigma_mm D / sqrt(s^2 - K)`` (``s^2 - K`` floored at 1e-6). Texels with no weight get 1.
+    """
+    h, w, _ = level.shape
+    ext = (5.0 * factor * factor - 2.0) / 12.0  # extra_variance(factor)
+    out_u = np.empty((h, w), dtype=np.float32)
+    out_v = np.empty((h, w), dtype=np.float32)
+    for y in numba.prange(h):
+        for x in range(w):
+            den = level[y, x, cc]
+            for a in range(2):
+                sp = 1.0
+                if den > 0.0:
+                    ls = level[y, x, cc + 1 + a] / den
+                    st = sigma_mm * np.exp(-ls)
+                    sp = sigma_mm * factor / np.sqrt(max(st * st - ext, 1e-6))
+                if a == 0:
+                    out_u[y, x] = sp
+                else:
+                    out_v[y, x] = sp
+    return out_u, out_v
