@@ -24,7 +24,8 @@ Tables:
 
 Before each size a child process touches and frees memory for 16 images, so
 that no method pays a virtual machine's first-touch cost for the others
-(``--no-warm-memory`` to skip). The FIR levels cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
+(``--no-warm-memory`` to skip). The full-resolution FIR methods (``fir``, ``fir_wide``: the reference
+level) cost ~sigma per texel: at sizes above ``--fir-max-size`` they are
 skipped (printed as such). ``--quick`` runs 64 and 128 px in a few seconds.
 Timings on the shared 2-core development machine are noisy and pessimistic.
 """
@@ -51,8 +52,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="sizes 64 and 128, few samples (smoke test)")
     parser.add_argument("--texels-per-mm", type=float, default=10.0, help="uniform texel density (default 10)")
     parser.add_argument("--samples", type=int, default=64, help="brute-force sample texels per map (default 64)")
-    parser.add_argument("--repeat", type=int, default=1, help="runs per timing; the best is reported")
-    parser.add_argument("--fir-max-size", type=int, default=2048, help="largest size for the FIR levels")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="runs per timing, the best reported (default 2: the first run of a configuration
+                             "pays this VM's first-touch cost for its fresh output pages)")
+    parser.add_argument("--fir-max-size", type=int, default=2048, help="largest size for the full-resolution FIR methods (fir, fir_wide)")
     parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
     parser.add_argument("--slow-baselines-max-size", type=int, default=4096,
                         help="largest size for scipy.ndimage and skimage (slow)")
@@ -186,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{'method':<34}{'seconds':>9}{'rms 2-6':>10}{'max 2-6':>10}{'rms 1':>10}{'max 1':>10}")
         for m in methods:
             label = f"{m} ({level_of[m]})" if m in level_of else m
-            if m.startswith("fir") and n > args.fir_max_size:
+            if METHODS[m].cost_grows_with_sigma and n > args.fir_max_size:
                 print(f"{label:<34}{'skipped (cost ~ sigma; --fir-max-size)':>49}")
                 continue
             sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), args.repeat)

@@ -96,19 +96,28 @@ class Spacing:
             self._extents = (mask, vertical_extents(mask, MAX_RADIUS + 1))
         return self._extents[1]
 
-    def narrowest(self, mask: np.ndarray) -> tuple[float, bool]:
-        """(smallest spacing along U or V inside ``mask``, whether ``mask`` is all True), once per mask."""
+    def extremes(self, mask: np.ndarray) -> tuple:
+        """((min, max) of the U spacing, (min, max) of V) inside ``mask``, whether ``mask`` is all
+        True; once per mask."""
         hit = self._narrowest
         if hit is None or hit[0] is not mask:
             full = bool(mask.all())
-            lo = np.inf
+            ext = []
             for sp in (self.u, self.v):
                 if sp.shape == (1, 1):
-                    lo = min(lo, float(sp[0, 0]))
-                elif mask.any():
-                    lo = min(lo, float(sp.min() if full else sp[mask].min()))
-            hit = self._narrowest = (mask, lo, full)
+                    ext.append((float(sp[0, 0]), float(sp[0, 0])))
+                elif not mask.any():
+                    ext.append((np.inf, np.inf))
+                else:
+                    vals = sp if full else sp[mask]
+                    ext.append((float(vals.min()), float(vals.max())))
+            hit = self._narrowest = (mask, tuple(ext), full)
         return hit[1], hit[2]
+
+    def narrowest(self, mask: np.ndarray) -> tuple[float, bool]:
+        """(smallest spacing along U or V inside ``mask``, whether ``mask`` is all True)."""
+        ext, full = self.extremes(mask)
+        return min(ext[0][0], ext[1][0]), full
 
     def submask(self, mask: np.ndarray, labels: np.ndarray, keep: np.ndarray) -> np.ndarray:
         """``mask`` restricted to the charts ``keep`` (1-based labels), the same array for the same charts."""
@@ -193,6 +202,7 @@ class Method:
     name: str
     description: str
     run: Callable[..., np.ndarray]
+    cost_grows_with_sigma: bool = False  # every blur at full resolution with a kernel ~ sigma wide
 
 
 def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
@@ -243,7 +253,8 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
         if not ff.fits(widest, truncate):
             return fallback(img, sigma_mm, spacing, mask)
         return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img),
-                            extents=None if full else spacing.extents(mask), full=full)
+                            extents=None if full else spacing.extents(mask), full=full,
+                            extremes=spacing.extremes(mask)[0])
 
     return run
 
@@ -334,8 +345,9 @@ def _register() -> None:
     METHODS["fir_pyramid_high"] = Method(
         "fir_pyramid_high", "fused separable FIR, 5 sigma; wide blurs on the pyramid (coarse sigma >= 3.5)",
         _pyramid(_fused(5.0), coarse_min_sigma=3.5))
-    METHODS["fir"] = Method("fir", "truncated separable FIR, 4 sigma", _separable(MODE_FIR, truncate=4.0))
-    METHODS["fir_wide"] = Method("fir_wide", "truncated separable FIR, 6 sigma", _separable(MODE_FIR, truncate=6.0))
+    METHODS["fir"] = Method("fir", "truncated separable FIR, 4 sigma", _separable(MODE_FIR, truncate=4.0), True)
+    METHODS["fir_wide"] = Method("fir_wide", "truncated separable FIR, 6 sigma", _separable(MODE_FIR, truncate=6.0),
+                                 True)
     METHODS["fft"] = Method("fft", "FFT per chart, uniform stretch per chart (its median)", _fft)
 
 

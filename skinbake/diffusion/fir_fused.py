@@ -676,7 +676,7 @@ def _bands_serial(nb: int, src, out, img, mask, full, up, down, su, vu, sv, vv, 
 PARALLEL_MIN_TEXELS = 256 * 256
 
 #: Row bands per thread (load balance against the ring's halo rows recomputed per band).
-BANDS_PER_THREAD = 4
+BANDS_PER_THREAD = 2
 
 
 def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndarray) -> int:
@@ -692,7 +692,7 @@ def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndar
 
 def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
               truncate: float = 4.0, *, src: np.ndarray | None = None, extents: tuple | None = None,
-              full: bool | None = None) -> np.ndarray:
+              full: bool | None = None, extremes: tuple | None = None) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
     img : (H, W, C) float32 C-contiguous, finite
@@ -701,6 +701,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     mask : (H, W) bool; texels outside are returned unchanged
     src : :func:`planar` of ``img`` when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
+    extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
     Returns (H, W, C) float32.
     """
     h, w, cc = img.shape
@@ -713,9 +714,11 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     inside = mask if not full else None
     kernels = []
     radii = []
-    for sp in (su, sv):
+    for a, sp in enumerate((su, sv)):
         vary = sp.shape != (1, 1)
-        if vary:
+        if vary and extremes is not None:
+            lo_sp, hi_sp = extremes[a]
+        elif vary:
             vals = sp[inside] if inside is not None else sp
             lo_sp, hi_sp = float(vals.min()), float(vals.max())
         else:
