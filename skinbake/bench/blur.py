@@ -53,9 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--texels-per-mm", type=float, default=10.0, help="uniform texel density (default 10)")
     parser.add_argument("--samples", type=int, default=64, help="brute-force sample texels per map (default 64)")
     parser.add_argument("--repeat", type=int, default=2,
-                        help="runs per timing, the best reported (default 2: the first run of a configuration
+                        help="runs per timing, the best reported (default 2: the first run of a configuration "
                              "pays this VM's first-touch cost for its fresh output pages)")
-    parser.add_argument("--fir-max-size", type=int, default=2048, help="largest size for the full-resolution FIR methods (fir, fir_wide)")
+    parser.add_argument("--fir-max-size", type=int, default=2048,
+                        help="largest size for the full-resolution FIR methods (fir, fir_wide)")
     parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
     parser.add_argument("--slow-baselines-max-size", type=int, default=4096,
                         help="largest size for scipy.ndimage and skimage (slow)")
