@@ -8,10 +8,11 @@ loads nothing heavy):
 - :func:`skinbake.diffusion.stretch.stretch_map`, :func:`skinbake.diffusion.stretch.chart_areas`;
 - :func:`skinbake.diffusion.brute_force.brute_force_at` (the reference of tests and bench).
 
-One module per method: :mod:`.iir_young_van_vliet` (recursive Gaussian),
+One module per method: :mod:`.fir_fused` (the default levels' fused two-pass
+FIR), :mod:`.iir_young_van_vliet` (recursive Gaussian),
 :mod:`.fir_truncated` (truncated separable FIR), :mod:`.fft_gaussian` (FFT per
 chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas),
-:mod:`.pyramid` (wide blurs at reduced resolution, the default level);
+:mod:`.pyramid` (wide blurs at reduced resolution), :mod:`.checks` (finiteness scan);
 :mod:`.separable` drives the 1D kernels over images, :mod:`.full_lines` is
 their fast path for blocks inside the mask at uniform stretch.
 """

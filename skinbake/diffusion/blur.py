@@ -15,30 +15,36 @@ local ``stretch[..., 0]`` followed by a pass along V (columns) with
 | :func:`blur_stack` | image, variances_mm2 (M,) or (M, C), stretch, mask | list of M (H, W, C) float32 |
 
 Methods (registry :data:`METHODS`), chosen by quality level (:data:`QUALITY_LEVELS`).
-RMS error: on white noise in [0, 1] against the brute-force 2D convolution,
-the six skin Gaussians at 10 texels/mm, from ``skinbake bench blur``:
+Time and RMS error of the six-map RGB stack at 4096^2 (white noise in [0, 1],
+the six skin Gaussians at 10 texels/mm, against the brute-force 2D
+convolution, maps 2-6), from ``skinbake bench blur`` on the 2-core machine;
+OpenCV's ``GaussianBlur`` took 3.07 s in the same run:
 
-| level | method | module | cost per texel | kernel L2 error | RMS error |
-| --- | --- | --- | --- | --- | --- |
-| draft | ``iir_vyv3`` | :mod:`.iir_young_van_vliet`, order 3 | constant | 1.3e-2 | 5e-4 |
-| default | ``iir_vyv5_pyramid`` | order 5; sigma >= ~6 texels at 1/D resolution (:mod:`.pyramid`) | constant, / D^2 | 1.3e-3 | 5e-5 |
-| high | ``fir`` | :mod:`.fir_truncated`, 4 sigma | ~ sigma | truncation | 1e-6 |
-| reference | ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma | ~ sigma | truncation | 2e-8 |
-| (method) | ``iir_vyv5`` | order 5, every blur at full resolution | constant | 1.3e-3 | 5e-5 |
-| (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | ~ log(size) | discrete Gaussian | 6e-4 * |
+| level | method | how | time | RMS error |
+| --- | --- | --- | --- | --- |
+| draft | ``fir_pyramid_draft`` | :mod:`.fir_fused` 3 sigma; pyramid where the coarse sigma stays >= 1.6 | 0.73 s | 2.8e-4 |
+| default | ``fir_pyramid`` | :mod:`.fir_fused` 4 sigma; pyramid where the coarse sigma stays >= 2 | 0.76 s | 3.8e-5 |
+| high | ``fir_pyramid_high`` | :mod:`.fir_fused` 5 sigma; pyramid where the coarse sigma stays >= 3.5 | 1.02 s | 3.8e-6 |
+| reference | ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma, every blur at full resolution | ~ sigma | 2e-8 (1024^2) |
+| (method) | ``fir`` | :mod:`.fir_truncated`, 4 sigma, full resolution | ~ sigma | 1e-6 (1024^2) |
+| (method) | ``iir_vyv5_pyramid`` | :mod:`.iir_young_van_vliet` order 5 + pyramid (coarse sigma >= 2.5) | 1.66 s | 5.1e-5 |
+| (method) | ``iir_vyv5``, ``iir_vyv3`` | recursive Gaussian, every blur at full resolution | 2.7, 3.3 s | 5.0e-5, 4.9e-4 |
+| (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | 21.8 s | 5.4e-4 * |
 
 (*) the FFT applies the discrete Gaussian exactly, which differs from the
 sampled Gaussian of the reference by that much at sigma 2-4 texels.
-The order-3 filter is no faster than order 5 in practice (the passes are
-bound by memory traffic), so ``draft`` only trades accuracy.
 
-The default level computes each Gaussian whose narrowest local sigma on a
-chart is wide enough (:func:`~skinbake.diffusion.pyramid.level_for`: at 10
-texels/mm the skin Gaussians 4, 5, 6 at D = 2, 4, 8) on a binomial pyramid
-of that chart with exact variance bookkeeping; per map its RMS error on
-white noise is 1e-5 .. 3e-5, within the full-resolution filter's error of
-the narrower maps (map 2, sigma 2.2 texels: 1.1e-4). Charts there are the
-4-connected components of the mask, blurred one at a time.
+The pyramid levels compute each Gaussian whose narrowest local sigma on a
+chart is wide enough (:func:`~skinbake.diffusion.pyramid.level_for`; at 10
+texels/mm and the default level the skin Gaussians 3-6 at D = 2, 2, 4, 8) on a
+binomial pyramid of that chart with exact variance bookkeeping, and the
+narrower ones at full resolution; the pyramid's own error (bilinear
+upsampling, aliasing of the binomial low-pass) is what the coarse-sigma
+floor trades against time. Charts there are the 4-connected components of
+the mask, blurred one at a time. The FIR kernel is the recursive filter
+where a local sigma is wider than its tap radius
+(:func:`~skinbake.diffusion.fir_fused.fits`: zero stretch, or a chart whose
+widest local sigma is far above its narrowest).
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
@@ -137,7 +143,8 @@ class Spacing:
     def logs(self) -> tuple[np.ndarray, np.ndarray]:
         if self._logs is None:
             with np.errstate(divide="ignore"):
-                self._logs = (np.log(self.u).astype(np.float32), np.log(self.v).astype(np.float32))
+                self._logs = (np.log(self.u).astype(np.float32, copy=False),
+                              np.log(self.v).astype(np.float32, copy=False))
         return self._logs
 
     def charts(self, mask: np.ndarray) -> tuple:

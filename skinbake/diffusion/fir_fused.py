@@ -36,7 +36,7 @@ and the sum is divided by the weights used. Texels outside the mask are
 returned unchanged. Lines whose taps all lie inside the run take the
 symmetric loop; the others an extent-limited loop.
 
-The caller keeps every local sigma at most :data:`MAX_SIGMA_TEXELS` (the
+The caller keeps every local sigma at most :func:`max_sigma_texels` (the
 pyramid takes wider blurs to a coarser grid; :func:`fits`).
 """
 
@@ -185,7 +185,9 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
     s2f = np.float32(s2)
     for j in range(um):
         u = sp[0] if uniform else sp[us0 + j]
-        t = s2f / (u * u)  # sigma_texels^2 (u = inf: 0, no blur; the caller excludes u = 0)
+        # sigma_texels^2; u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask (the
+        # caller sends a chart with zero spacing to the recursive filter): 0 there too
+        t = s2f / (u * u) if u > np.float32(0.0) else np.float32(0.0)
         st[o_t + j] = t
         tmax = max(tmax, t)
         tmin = min(tmin, t)

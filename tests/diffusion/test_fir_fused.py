@@ -154,3 +154,19 @@ def test_fits_guards_the_tap_radius():
     img = np.zeros((8, 8, 3), np.float32)
     with pytest.raises(ValueError, match="fits"):
         _run(img, 10.0, _uni(0.1), _uni(0.1), np.ones((8, 8), bool))
+
+
+def test_spacing_outside_the_mask_is_ignored():
+    # A baked stretch map is 0 outside the charts (the sample head's): it must not reach the kernels.
+    h, w = 70, 90
+    rng = np.random.default_rng(7)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    mask = rng.random((h, w)) > 0.3
+    st = (0.1 * (1 + 0.5 * rng.random((h, w, 2)))).astype(np.float32)
+    ref = _run(img, 0.15, np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1]), mask)
+    for junk in (0.0, np.nan, -1.0):
+        bad = st.copy()
+        bad[~mask] = junk
+        out = _run(img, 0.15, np.ascontiguousarray(bad[..., 0]), np.ascontiguousarray(bad[..., 1]), mask)
+        assert np.all(np.isfinite(out))
+        assert np.array_equal(out, ref)
