@@ -68,12 +68,12 @@ ROWS_PER_GROUP: int = 8
 
 #: Start order of Miller's backward recurrence, ``floor(MILLER_A + MILLER_B sqrt(t))``: 3 to 6 orders
 #: above the radius of every table row (float32 result within 1e-7 of scipy's ive, largest
-#: intermediate ~1e4, over 1e-4 <= t < 4).
-MILLER_A: float = 7.0
-MILLER_B: float = 5.75
+#: intermediate < 1e-6, over 1e-4 <= t < 4; fitted to the radii at TABLE_TAIL).
+MILLER_A: float = 5.75
+MILLER_B: float = 5.25
 
-#: Rows of the recurrence scratch: the highest start order, floor(MILLER_A + 2 MILLER_B) = 18, + 3.
-MILLER_ROWS: int = 21
+#: Rows of the recurrence scratch: the highest start order, floor(MILLER_A + 2 MILLER_B) = 16, + 3.
+MILLER_ROWS: int = 19
 
 #: Below this t (texels^2) the discrete Gaussian is taken as the identity (neighbour weight < 5e-5).
 TINY_T: float = 1e-4
@@ -291,7 +291,7 @@ def _discrete(tt, nj, it, ssum, sr, um, kt: int, rr: int, allsmall: bool, wt) ->
         nj[j] = n0 if (t < sw2 and t >= tiny) else np.float32(-1.0)
         it[j] = np.float32(2.0) / max(t, tiny)
         top = max(top, int(nj[j]))
-    for n in range(top + 3):  # rows 0 .. top + 2 (I_(N+1) = 0 above every start)
+    for n in range(top + 1, top + 3):  # I_(N+1) = I_(N+2) = 0 above every start; the rest is written first
         row = sr[n]
         for j in range(um):
             row[j] = 0.0

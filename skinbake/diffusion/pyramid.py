@@ -716,3 +716,4 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
                 else:
                     out_v[y, x] = sp
     return out_u, out_v
+
