@@ -170,3 +170,27 @@ def test_spacing_outside_the_mask_is_ignored():
         out = _run(img, 0.15, np.ascontiguousarray(bad[..., 0]), np.ascontiguousarray(bad[..., 1]), mask)
         assert np.all(np.isfinite(out))
         assert np.array_equal(out, ref)
+
+
+def test_default_level_falls_back_to_the_recursive_filter_beyond_the_tap_radius():
+    # A chart whose widest local sigma exceeds MAX_RADIUS / 4 texels at its pyramid level (here
+    # a 12x spread of spacing inside one chart) takes the recursive filter: finite, close to the
+    # brute force, and identical to the recursive method on that input.
+    h, w = 96, 96
+    rng = np.random.default_rng(8)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    mask = np.ones((h, w), bool)
+    st = np.full((h, w, 2), 0.1, np.float32)
+    st[:, :10] = 0.0083  # 12x denser texels on the left: sigma 0.2 mm = 24 texels there
+    s = 0.2
+    lo = 0.0083
+    from skinbake.diffusion.blur import _spacings
+
+    assert not ff.fits(s / lo, 4.0)
+    out = blur_mm(img, s, st, mask)
+    assert np.all(np.isfinite(out))
+    assert np.array_equal(out, blur_mm(img, s, st, mask, quality="iir_vyv5"))
+    assert _spacings(st, mask).narrowest(mask)[0] == pytest.approx(lo)
+    pts = np.array([[48, 48], [20, 70], [70, 30]])
+    ref = brute_force_at(img, s, st, mask, pts)
+    assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-3
