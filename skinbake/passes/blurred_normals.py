@@ -67,7 +67,7 @@ def _run(ctx) -> None:
 
 PASS = BakePass(
     name="blurred_normals",
-    version=1,
+    version=2,  # 2: the blur quality levels are the fused FIR (new values)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",
     run=_run,
     outputs=tuple(

@@ -149,7 +149,7 @@ def _run(ctx) -> None:
 
 PASS = BakePass(
     name="diffuse_blur",
-    version=2,  # 2: default level computes the wide Gaussians on a pyramid (new values)
+    version=3,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,
