@@ -114,7 +114,7 @@ def planar(img: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _to_planar(img, out) -> None:
-    h, w, cc = img.shape
+    h, w = img.shape[:2]
     for y in prange(h):
         for c in range(cc):
             for x in range(PAD):
@@ -706,7 +706,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
     Returns (H, W, C) float32.
     """
-    h, w, cc = img.shape
+    h, w = img.shape[:2]
     tab_r = _table_radii()
     full = bool(mask.all()) if full is None else full
     sig = np.asarray(sigma_mm, dtype=np.float64)
