@@ -114,7 +114,7 @@ def planar(img: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _to_planar(img, out) -> None:
-    h, w = img.shape[:2]
+    h, w, cc = img.shape
     for y in prange(h):
         for c in range(cc):
             for x in range(PAD):
