@@ -41,10 +41,10 @@ binomial pyramid of that chart with exact variance bookkeeping, and the
 narrower ones at full resolution; the pyramid's own error (bilinear
 upsampling, aliasing of the binomial low-pass) is what the coarse-sigma
 floor trades against time. Charts there are the 4-connected components of
-the mask, blurred one at a time. The FIR kernel is the recursive filter
-where a local sigma is wider than its tap radius
-(:func:`~skinbake.diffusion.fir_fused.fits`: zero stretch, or a chart whose
-widest local sigma is far above its narrowest).
+the mask, blurred one at a time. Where a local sigma is wider than the FIR
+kernel's tap radius (:func:`~skinbake.diffusion.fir_fused.fits`: zero
+stretch, or a chart whose widest local sigma is far above its narrowest) the
+FIR levels fall back to the order-5 recursive filter for that blur.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
@@ -83,7 +83,7 @@ class Spacing:
     _planar: tuple | None = None
     _extents: tuple | None = None
     _submasks: dict = field(default_factory=dict)
-    _narrowest: tuple | None = None
+    _extremes: tuple | None = None
     mask_full: bool = False
 
     def planar(self, img: np.ndarray) -> np.ndarray:
@@ -105,7 +105,7 @@ class Spacing:
     def extremes(self, mask: np.ndarray) -> tuple:
         """((min, max) of the U spacing, (min, max) of V) inside ``mask``, whether ``mask`` is all
         True; once per mask."""
-        hit = self._narrowest
+        hit = self._extremes
         if hit is None or hit[0] is not mask:
             full = bool(mask.all())
             ext = []
@@ -117,7 +117,7 @@ class Spacing:
                 else:
                     vals = sp if full else sp[mask]
                     ext.append((float(vals.min()), float(vals.max())))
-            hit = self._narrowest = (mask, tuple(ext), full)
+            hit = self._extremes = (mask, tuple(ext), full)
         return hit[1], hit[2]
 
     def narrowest(self, mask: np.ndarray) -> tuple[float, bool]:
@@ -254,14 +254,14 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
         from skinbake.diffusion import fir_fused as ff
 
-        lo, full = spacing.narrowest(mask)
+        extremes, full = spacing.extremes(mask)
+        lo = min(extremes[0][0], extremes[1][0])
         with np.errstate(divide="ignore"):
             widest = float(sigma_mm.max()) / lo if lo > 0 else np.inf
         if not ff.fits(widest, truncate):
             return fallback(img, sigma_mm, spacing, mask)
         return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img),
-                            extents=None if full else spacing.extents(mask), full=full,
-                            extremes=spacing.extremes(mask)[0])
+                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes)
 
     return run
 
