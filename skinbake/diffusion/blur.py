@@ -86,13 +86,15 @@ class Spacing:
     _extremes: tuple | None = None
     mask_full: bool = False
 
-    def planar(self, img: np.ndarray) -> np.ndarray:
-        """:func:`~skinbake.diffusion.fir_fused.planar` of ``img``, made once per stack."""
+    def planar(self, img: np.ndarray, chans: np.ndarray | None = None) -> np.ndarray:
+        """:func:`~skinbake.diffusion.fir_fused.planar` of ``img`` (channels ``chans``), made once per stack."""
         from skinbake.diffusion.fir_fused import planar
 
-        if self._planar is None or self._planar[0] is not img:
-            self._planar = (img, planar(img))
-        return self._planar[1]
+        key = None if chans is None else tuple(int(c) for c in chans)
+        hit = self._planar
+        if hit is None or hit[0] is not img or hit[1] != key:
+            hit = self._planar = (img, key, planar(img, chans))
+        return hit[2]
 
     def extents(self, mask: np.ndarray) -> tuple:
         """:func:`~skinbake.diffusion.fir_fused.vertical_extents` of ``mask``, once per mask."""
@@ -191,11 +193,11 @@ class Spacing:
             labels = self._charts[1]
             vary = int(self.u.shape != (1, 1) or self.v.shape != (1, 1))
             if vary:
-                lsu, lsv = (np.ascontiguousarray(np.broadcast_to(a, labels.shape)) for a in self.logs())
+                su, sv = (np.ascontiguousarray(np.broadcast_to(a, labels.shape)) for a in (self.u, self.v))
             else:
-                lsu = lsv = np.zeros((1, 1), np.float32)
+                su = sv = np.zeros((1, 1), np.float32)
             lev = pyr.down_first(img, labels, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
-                                 lsu, lsv, vary)
+                                 su, sv, vary)
         else:
             lev = pyr.down_next(self.level(img, lab, box, depth - 1))
         self._levels[key] = (img, lev)
@@ -204,7 +206,10 @@ class Spacing:
 
 @dataclass(frozen=True)
 class Method:
-    """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask) -> image``."""
+    """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask, chans=None) -> image``.
+
+    ``chans`` (C,) picks the channels of ``image`` to blur (default all of them); the result has C.
+    """
 
     name: str
     description: str
@@ -212,14 +217,21 @@ class Method:
     cost_grows_with_sigma: bool = False  # every blur at full resolution with a kernel ~ sigma wide
 
 
+def _pick(img: np.ndarray, chans: np.ndarray | None) -> np.ndarray:
+    """``img[..., chans]`` C-contiguous (``img`` itself when ``chans`` is None)."""
+    return img if chans is None else np.ascontiguousarray(np.take(img, chans, axis=2))
+
+
 def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
     """A method running one pass along U (rows) then one along V (columns)."""
 
-    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
+            chans: np.ndarray | None = None) -> np.ndarray:
         from skinbake.diffusion import discrete_gaussian as dg
         from skinbake.diffusion import iir_young_van_vliet as iir
         from skinbake.diffusion import separable as sep
 
+        img = _pick(img, chans)
         coef = iir.coefficient_table(order)
         mult = iir.section_multiplicity(order)
         table = dg.table()
@@ -251,7 +263,8 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
     than its tap radius (zero stretch, a chart much wider than its narrowest part)."""
     fallback = _separable(MODE_IIR_, order=5)
 
-    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
+            chans: np.ndarray | None = None) -> np.ndarray:
         from skinbake.diffusion import fir_fused as ff
 
         extremes, full = spacing.extremes(mask)
@@ -259,9 +272,10 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
         with np.errstate(divide="ignore"):
             widest = float(sigma_mm.max()) / lo if lo > 0 else np.inf
         if not ff.fits(widest, truncate):
-            return fallback(img, sigma_mm, spacing, mask)
-        return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img),
-                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes)
+            return fallback(img, sigma_mm, spacing, mask, chans)
+        return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
+                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
+                            chans=chans)
 
     return run
 
@@ -275,9 +289,11 @@ def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None
     ``full_res`` at full resolution, and the coarse blurs take ``full_res`` too.
     """
 
-    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+    def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
+            chans: np.ndarray | None = None) -> np.ndarray:
         from skinbake.diffusion import pyramid as pyr
 
+        img = _pick(img, chans)
         labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
         usable = np.isfinite(sp_hi) & (sp_lo > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -307,16 +323,15 @@ def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None
             for s, chans in groups.items():
                 # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
                 if vary:
-                    sub = np.ascontiguousarray(coarse[..., chans + [cc]])
                     csp = list(pyr.coarse_spacing(coarse, cc, s, d))
                 else:
-                    sub = coarse if len(chans) == cc else np.ascontiguousarray(coarse[..., chans + [cc]])
                     csp = []
                     for sp in (spacing.u[0, 0], spacing.v[0, 0]):
                         sig_t2 = (s / float(sp)) ** 2
                         sig_c = np.sqrt(max(sig_t2 - extra, 1e-6)) / d
                         csp.append(np.array([[s / sig_c]], dtype=np.float32))
-                res = full_res(sub, np.full(len(chans) + 1, s), Spacing(*csp), cmask)
+                res = full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask,
+                               chans=np.asarray(chans + [cc], dtype=np.int64))
                 pyr.upsample(res, d, labels, int(k) + 1, box[0].start, box[0].stop, box[1].start, box[1].stop,
                              np.asarray(chans, dtype=np.int64), img, out)
         return out
@@ -324,10 +339,10 @@ def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None
     return run
 
 
-def _fft(img, sigma_mm, spacing: Spacing, mask):
+def _fft(img, sigma_mm, spacing: Spacing, mask, chans=None):
     from skinbake.diffusion.fft_gaussian import fft_blur
 
-    return fft_blur(img, sigma_mm, spacing.u, spacing.v, mask)
+    return fft_blur(_pick(img, chans), sigma_mm, spacing.u, spacing.v, mask)
 
 
 METHODS: dict[str, Method] = {}
@@ -377,14 +392,14 @@ def method_for(quality: str) -> str:
     return QUALITY_LEVELS[quality]
 
 
-def _sanitize_spacing(spacing: np.ndarray, mask: np.ndarray, axis_name: str) -> np.ndarray:
-    """float32 (H, W) spacing, or (1, 1) when uniform over the mask."""
-    sp = np.asarray(spacing, dtype=np.float32)
-    lo, hi = sp.min(), sp.max()
-    if lo == hi and np.isfinite(lo) and lo >= 0:  # uniform everywhere (two reductions, no copies)
+def _sanitize_spacing(sp: np.ndarray, lo: float, hi: float, mask: np.ndarray, axis_name: str) -> np.ndarray:
+    """float32 (H, W) spacing, or (1, 1) when uniform over the mask.
+
+    ``sp`` C-contiguous float32 (H, W), ``lo`` and ``hi`` its min and max (NaN if it holds a NaN)."""
+    if lo == hi and np.isfinite(lo) and lo >= 0:  # uniform everywhere
         return np.array([[lo]], dtype=np.float32)
     if lo >= 0 and np.isfinite(hi) and mask.all():  # every value usable and inside: varying
-        return np.ascontiguousarray(sp)
+        return sp
     valid = mask & np.isfinite(sp) & (sp >= 0)
     valid_inf = mask & (sp == np.inf)
     usable = valid | valid_inf
@@ -470,9 +485,16 @@ def blur_mm(
 
 def _spacings(st: np.ndarray, m: np.ndarray) -> Spacing | None:
     """Sanitised U and V spacings (see :func:`_sanitize_spacing`), None for an empty mask."""
+    from skinbake.diffusion.checks import split_pair
+
     if not m.any():
         return None
-    return Spacing(_sanitize_spacing(st[..., 0], m, "U"), _sanitize_spacing(st[..., 1], m, "V"))
+    u, v, ext_u, ext_v = split_pair(st)  # one pass: both channels and their ranges
+    sp = Spacing(_sanitize_spacing(u, *ext_u, m, "U"), _sanitize_spacing(v, *ext_v, m, "V"))
+    if (sp.u is u or sp.u.shape == (1, 1)) and (sp.v is v or sp.v.shape == (1, 1)) and m.all():
+        # unchanged and the mask is everything: the ranges are the ones Spacing.extremes would find
+        sp._extremes = (m, (ext_u, ext_v), True)
+    return sp
 
 
 def _blur_checked(img: np.ndarray, sig: np.ndarray, spacings, m: np.ndarray, method: Method) -> np.ndarray:

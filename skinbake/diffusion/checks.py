@@ -34,3 +34,51 @@ def all_finite(a: np.ndarray) -> bool:
     if flat.size < 1 << 16 or flat.dtype != np.float32:
         return bool(np.isfinite(flat).all())
     return _bad_count(flat.view(np.uint32), 4 * numba.get_num_threads()) == 0
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _split_pair(st, u, v, stats) -> None:
+    """``u = st[..., 0]``, ``v = st[..., 1]`` as float32, and per row ``stats[y]`` = (min u, max u,
+    NaN count u, min v, max v, NaN count v) over the row (NaN left out of min and max)."""
+    h, w, _ = st.shape
+    for y in prange(h):
+        lo_u = np.float32(np.inf)
+        hi_u = np.float32(-np.inf)
+        lo_v = np.float32(np.inf)
+        hi_v = np.float32(-np.inf)
+        nan_u = 0
+        nan_v = 0
+        for x in range(w):
+            a = np.float32(st[y, x, 0])
+            b = np.float32(st[y, x, 1])
+            u[y, x] = a
+            v[y, x] = b
+            nan_u += 1 if a != a else 0
+            nan_v += 1 if b != b else 0
+            lo_u = min(lo_u, a) if a == a else lo_u
+            hi_u = max(hi_u, a) if a == a else hi_u
+            lo_v = min(lo_v, b) if b == b else lo_v
+            hi_v = max(hi_v, b) if b == b else hi_v
+        stats[y, 0] = lo_u
+        stats[y, 1] = hi_u
+        stats[y, 2] = nan_u
+        stats[y, 3] = lo_v
+        stats[y, 4] = hi_v
+        stats[y, 5] = nan_v
+
+
+def split_pair(st: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[float, float], tuple[float, float]]:
+    """The two channels of ``st (H, W, 2)`` as C-contiguous float32 (H, W) arrays, with each one's
+    (min, max) (both NaN if it holds a NaN), in one parallel pass."""
+    h, w, _ = st.shape
+    u = np.empty((h, w), np.float32)
+    v = np.empty((h, w), np.float32)
+    stats = np.empty((h, 6), np.float64)
+    _split_pair(st, u, v, stats)
+    ext = []
+    for a in (0, 3):
+        if stats[:, a + 2].any():
+            ext.append((np.nan, np.nan))
+        else:
+            ext.append((float(stats[:, a].min()), float(stats[:, a + 1].max())))
+    return u, v, ext[0], ext[1]

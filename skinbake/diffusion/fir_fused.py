@@ -72,8 +72,8 @@ ROWS_PER_GROUP: int = 8
 MILLER_A: float = 5.75
 MILLER_B: float = 5.25
 
-#: Rows of the recurrence scratch: the highest start order, floor(MILLER_A + 2 MILLER_B) = 16, + 3.
-MILLER_ROWS: int = 19
+#: Rows I_0 .. I_N of the recurrence scratch: the highest start order, floor(MILLER_A + 2 MILLER_B) = 16, + 1.
+MILLER_ROWS: int = 17
 
 #: Below this t (texels^2) the discrete Gaussian is taken as the identity (neighbour weight < 5e-5).
 TINY_T: float = 1e-4
@@ -104,24 +104,28 @@ def table_radii(table: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(np.where(keep, idx, 0).max(axis=1)).astype(np.int64)
 
 
-def planar(img: np.ndarray) -> np.ndarray:
-    """(C, H, W + 2 PAD) float32 copy of ``img (H, W, C)``, zero beyond each row's ends."""
-    h, w, c = img.shape
-    out = np.empty((c, h, w + 2 * PAD), dtype=np.float32)
-    _to_planar(img, out)
+def planar(img: np.ndarray, chans: np.ndarray | None = None) -> np.ndarray:
+    """(C, H, W + 2 PAD) float32 copy of the channels ``chans`` (all by default) of ``img (H, W, K)``,
+    zero beyond each row's ends."""
+    h, w, k = img.shape
+    chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
+    out = np.empty((chans.shape[0], h, w + 2 * PAD), dtype=np.float32)
+    _to_planar(img, chans, out)
     return out
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _to_planar(img, out) -> None:
-    h, w, cc = img.shape
+def _to_planar(img, chans, out) -> None:
+    h, w, _ = img.shape
+    cc = chans.shape[0]
     for y in prange(h):
         for c in range(cc):
+            ci = chans[c]
             for x in range(PAD):
                 out[c, y, x] = 0.0
                 out[c, y, PAD + w + x] = 0.0
             for x in range(w):
-                out[c, y, PAD + x] = img[y, x, c]
+                out[c, y, PAD + x] = img[y, x, ci]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
@@ -167,7 +171,7 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
 
     Writes ``wt[k * CHUNK + j]`` (k = 0..R, unnormalised, zero beyond each texel's own radius)
     and the full-window sum ``w_0 + 2 sum_k w_k`` at ``wt[DEN + j]``; returns R, the largest
-    radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS, CHUNK)
+    radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS CHUNK,)
     float32 scratch. The loops over texels are branch-free and touch two arrays, so they vectorise.
     """
     um = uint64(m)
@@ -249,27 +253,81 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
         for j in range(um):
             wt[dn + j] = st[o_d + j]
     if anysmall:
-        _discrete(st[:CHUNK], st[CHUNK:2 * CHUNK], st[2 * CHUNK:3 * CHUNK], st[3 * CHUNK:4 * CHUNK],
-                  sr, um, min(rr, TABLE_RADIUS), rr, allsmall, wt)
+        _discrete(st, sr, um, min(rr, TABLE_RADIUS), rr, allsmall, wt)
     return rr
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _miller_step(nj, it, r0, r1, r2, um, n: int) -> None:
-    """``r0 = r2 + (2 n / t) r1``, plus the start value where ``n - 1`` is a texel's start order.
-
-    (1D arrays, one loop: vectorised; a separate function so that the rows are separate arrays.)"""
-    fn = np.float32(n)
-    fm = np.float32(n - 1)
-    for j in range(um):
-        inj = np.float32(1e-30) if nj[j] == fm else np.float32(0.0)
-        r0[j] = r2[j] + fn * it[j] * r1[j] + inj
+#: Sections of the (6 CHUNK,) per-texel scratch ``st`` used by :func:`_discrete` (section 0 holds t).
+_S_START = 1  # the start order N
+_S_RATIO = 2  # 2 / t, then the sum of the weights kept
+_S_SUM = 3  # the sum of I_n over n >= 1, then its normalising factor
+_S_PREV = 4  # I_(n+1)
+_S_CUR = 5  # I_n
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _discrete(tt, nj, it, ssum, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
+def _miller_sweep(st, sr, n: int, steps: int, um) -> None:
+    """``steps`` (1 or 4) steps of Miller's recurrence from order ``n`` down, for the texels of ``st``.
+
+    Step ``n`` makes ``I_(n-1) = I_(n+1) + (2 n / t) I_n``, plus the start value 1e-30 where
+    ``n - 1`` is a texel's start order; each ``I_(n-1)`` goes to row ``n - 1`` of ``sr`` and
+    (``n - 1 >= 1``) into the running sum. The state ``I_(n+1)``, ``I_n`` stays in registers
+    across the steps of one sweep. (One loop over texels touching two arrays at constant offsets,
+    in a function of its own: LLVM vectorises it here, not when it is inlined into the caller.)
+    """
+    ch = uint64(CHUNK)
+    o_n = uint64(_S_START) * ch
+    o_c = uint64(_S_RATIO) * ch
+    o_s = uint64(_S_SUM) * ch
+    o_p = uint64(_S_PREV) * ch
+    o_q = uint64(_S_CUR) * ch
+    zero = np.float32(0.0)
+    one = np.float32(1.0)
+    eps = np.float32(1e-30)
+    fa = np.float32(n)
+    o1 = uint64(n - 1) * ch
+    if steps == 4:
+        fb = np.float32(n - 1)
+        fc = np.float32(n - 2)
+        fd = np.float32(n - 3)
+        fe = np.float32(n - 4)
+        o2 = o1 - ch
+        o3 = o2 - ch
+        o4 = o3 - ch
+        last = zero if n == 4 else one  # I_0 is not in the sum
+        for j in range(um):
+            p = st[o_p + j]
+            q = st[o_q + j]
+            c = st[o_c + j]
+            s = st[o_n + j]
+            r1 = p + fa * c * q + (eps if s == fb else zero)
+            r2 = q + fb * c * r1 + (eps if s == fc else zero)
+            r3 = r1 + fc * c * r2 + (eps if s == fd else zero)
+            r4 = r2 + fd * c * r3 + (eps if s == fe else zero)
+            sr[o1 + j] = r1
+            sr[o2 + j] = r2
+            sr[o3 + j] = r3
+            sr[o4 + j] = r4
+            st[o_s + j] += (r1 + r2) + (r3 + last * r4)
+            st[o_p + j] = r3
+            st[o_q + j] = r4
+    else:
+        fb = np.float32(n - 1)
+        last = zero if n == 1 else one
+        for j in range(um):
+            p = st[o_p + j]
+            q = st[o_q + j]
+            r1 = p + fa * st[o_c + j] * q + (eps if st[o_n + j] == fb else zero)
+            sr[o1 + j] = r1
+            st[o_s + j] += last * r1
+            st[o_p + j] = q
+            st[o_q + j] = r1
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _discrete(st, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
     """Lindeberg's discrete Gaussian ``T(n; t) = exp(-t) I_n(t)`` (1990, eq. 19) for the texels with
-    ``t = tt[j] < SIGMA_SWITCH_TEXELS^2``, taps ``n = 0..kt``, into ``wt`` (and 0 for ``kt < n <= rr``).
+    ``t = st[j] < SIGMA_SWITCH_TEXELS^2``, taps ``n = 0..kt``, into ``wt`` (and 0 for ``kt < n <= rr``).
 
     ``I_n(t)`` by Miller's backward recurrence ``I_(n-1) = I_(n+1) + (2 n / t) I_n`` (Abramowitz and
     Stegun 1964, 9.6.26; downwards is the stable direction), started at each texel's own
@@ -278,52 +336,56 @@ def _discrete(tt, nj, it, ssum, sr, um, kt: int, rr: int, allsmall: bool, wt) ->
     t >= TINY_T) and normalised by ``I_0 + 2 sum_n I_n = exp(t)`` (A&S 9.6.37): within 1e-7 of
     scipy's ``ive``. Texels with ``t < TINY_T`` take the identity (the first neighbour's weight
     would be t / 2 < 5e-5). The normalised convolution divides by the weights' sum.
-    ``nj``, ``it``, ``ssum`` (CHUNK,) and ``sr`` (MILLER_ROWS, CHUNK) float32 are scratch.
+    ``st`` (6 CHUNK,) per-texel scratch (sections ``_S_*``), ``sr`` (MILLER_ROWS CHUNK,) the rows I_n.
     """
     ch = uint64(CHUNK)
+    o_n = uint64(_S_START) * ch
+    o_c = uint64(_S_RATIO) * ch
+    o_s = uint64(_S_SUM) * ch
+    o_p = uint64(_S_PREV) * ch
+    o_q = uint64(_S_CUR) * ch
     sw2 = np.float32(_SW2)
     tiny = np.float32(TINY_T)
+    zero = np.float32(0.0)
     dn = uint64(DEN)
-    top = 0
-    for j in range(um):  # per-texel start order, and the chunk's highest
-        t = tt[j]
+    for j in range(um):  # per-texel start order
+        t = st[j]
         n0 = np.float32(math.floor(np.float32(MILLER_A) + np.float32(MILLER_B) * math.sqrt(t)))
-        nj[j] = n0 if (t < sw2 and t >= tiny) else np.float32(-1.0)
-        it[j] = np.float32(2.0) / max(t, tiny)
-        top = max(top, int(nj[j]))
-    for n in range(top + 1, top + 3):  # I_(N+1) = I_(N+2) = 0 above every start; the rest is written first
-        row = sr[n]
-        for j in range(um):
-            row[j] = 0.0
-    for n in range(top + 1, 0, -1):
-        _miller_step(nj, it, sr[n - 1], sr[n], sr[n + 1], um, n)
+        st[o_n + j] = n0 if (t < sw2 and t >= tiny) else np.float32(-1.0)
+        st[o_c + j] = np.float32(2.0) / max(t, tiny)
+        st[o_s + j] = zero
+        st[o_p + j] = zero
+        st[o_q + j] = zero
+    top = 0
     for j in range(um):
-        ssum[j] = 0.0
-    for n in range(1, top + 1):
-        row = sr[n]
-        for j in range(um):
-            ssum[j] += row[j]
-    r0 = sr[0]
+        top = max(top, int(st[o_n + j]))
+    n = top + 1
+    while n >= 4:
+        _miller_sweep(st, sr, n, 4, um)
+        n -= 4
+    while n >= 1:
+        _miller_sweep(st, sr, n, 1, um)
+        n -= 1
     for j in range(um):
-        ssum[j] = np.float32(1.0) / (r0[j] + np.float32(2.0) * ssum[j]) if nj[j] >= 0 else np.float32(0.0)
-        it[j] = 0.0  # now the sum of the weights kept
+        st[o_s + j] = np.float32(1.0) / (sr[j] + np.float32(2.0) * st[o_s + j]) if st[o_n + j] >= 0 else zero
+        st[o_c + j] = zero  # now the sum of the weights kept
     for k in range(kt + 1):
         o = uint64(k) * ch
         two = np.float32(1.0 if k == 0 else 2.0)
-        row = sr[k]
+        idv = np.float32(1.0 if k == 0 else 0.0)
         for j in range(um):
-            t = tt[j]
+            t = st[j]
             small = allsmall or t < sw2
-            w = row[j] * ssum[j]
-            w = w if t >= tiny else np.float32(1.0 if k == 0 else 0.0)
-            it[j] += two * w if small else np.float32(0.0)
+            w = sr[o + j] * st[o_s + j]
+            w = w if t >= tiny else idv
+            st[o_c + j] += two * w if small else zero
             wt[o + j] = w if small else wt[o + j]
     for k in range(kt + 1, rr + 1):
         o = uint64(k) * ch
         for j in range(um):
-            wt[o + j] = np.float32(0.0) if (allsmall or tt[j] < sw2) else wt[o + j]
+            wt[o + j] = zero if (allsmall or st[j] < sw2) else wt[o + j]
     for j in range(um):
-        wt[dn + j] = it[j] if (allsmall or tt[j] < sw2) else wt[dn + j]
+        wt[dn + j] = st[o_c + j] if (allsmall or st[j] < sw2) else wt[dn + j]
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
@@ -459,7 +521,7 @@ def uniform_kernel(spacing: float, s2: float, truncate: float, tab_r):
     sp = np.full(1, spacing, dtype=np.float32)
     wt = np.zeros(DEN + CHUNK, dtype=np.float32)
     st = np.empty(6 * CHUNK, dtype=np.float32)
-    sr = np.empty((MILLER_ROWS, CHUNK), dtype=np.float32)
+    sr = np.empty(MILLER_ROWS * CHUNK, dtype=np.float32)
     r = _weights(sp, 0, 1, 1, s2, truncate, tab_r, wt, st, sr)
     w = np.zeros(MAX_RADIUS + 1, dtype=np.float32)
     d = 0.0
@@ -496,11 +558,12 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _band(y0: int, y1: int, src, out, img, mask, full: int, up, down, su, vu: int, sv, vv: int,
+def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
           groups, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
-    src (C, H, W + 2 PAD) planar input; out, img (H, W, C); su, sv flat spacings ((H W,) when
+    src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
+    channels ``chans`` (C,) filtered; su, sv flat spacings ((H W,) when
     ``vu`` / ``vv``, else unused); groups (C,) channel -> sigma group; gs2 (G,) sigma_mm^2;
     wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
     rvmax the largest V radius (ring of 2 rvmax + 1 rows).
@@ -513,10 +576,11 @@ def _band(y0: int, y1: int, src, out, img, mask, full: int, up, down, su, vu: in
     ring = np.zeros(nslot * cc * rs, dtype=np.float32)
     flat_out = out.reshape(-1)
     flat_img = img.reshape(-1)
+    ic = img.shape[2]
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
     st = np.empty(6 * CHUNK, dtype=np.float32)
-    sr = np.empty((MILLER_ROWS, CHUNK), dtype=np.float32)
+    sr = np.empty(MILLER_ROWS * CHUNK, dtype=np.float32)
     wrk = np.empty(CHUNK, dtype=np.float32)
     acc = np.empty(cc * CHUNK, dtype=np.float32)
     lo = np.empty(ww, dtype=np.int32)
@@ -596,8 +660,10 @@ def _band(y0: int, y1: int, src, out, img, mask, full: int, up, down, su, vu: in
                         break
                 if not anyrow[y - yg]:
                     obase = y * ww * cc
-                    for j in range(ww * cc):
-                        flat_out[obase + j] = flat_img[obase + j]
+                    ibase = y * ww * ic
+                    for j in range(ww):
+                        for c in range(cc):
+                            flat_out[obase + j * cc + c] = flat_img[ibase + j * ic + chans[c]]
         for x0 in range(0, ww, CHUNK):
             m = min(CHUNK, ww - x0)
             um = uint64(m)
@@ -648,29 +714,30 @@ def _band(y0: int, y1: int, src, out, img, mask, full: int, up, down, su, vu: in
                 if full:
                     _interleave(flat_out, uint64(ob), acc, cc, um)
                 else:
+                    ib = (y * ww + x0) * ic
                     for j in range(m):
                         if mask[y, x0 + j]:
                             for c in range(cc):
                                 flat_out[ob + j * cc + c] = acc[c * CHUNK + j]
                         else:
                             for c in range(cc):
-                                flat_out[ob + j * cc + c] = flat_img[ob + j * cc + c]
+                                flat_out[ob + j * cc + c] = flat_img[ib + j * ic + chans[c]]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _bands_parallel(nb: int, src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
+def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
                     rvu, rvmax, truncate, tab_r) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
-        _band(b * step, min(hh, (b + 1) * step), src, out, img, mask, full, up, down, su, vu, sv, vv, groups,
+        _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
               gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _bands_serial(nb: int, src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
+def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
                   rvu, rvmax, truncate, tab_r) -> None:
-    _band(0, out.shape[0], src, out, img, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu, rvu,
+    _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu, rvu,
           rvmax, truncate, tab_r)
 
 
@@ -694,19 +761,22 @@ def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndar
 
 def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
               truncate: float = 4.0, *, src: np.ndarray | None = None, extents: tuple | None = None,
-              full: bool | None = None, extremes: tuple | None = None) -> np.ndarray:
+              full: bool | None = None, extremes: tuple | None = None,
+              chans: np.ndarray | None = None) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
-    img : (H, W, C) float32 C-contiguous, finite
+    img : (H, W, K) float32 C-contiguous, finite
+    chans : the C channels of ``img`` to blur (default all, C = K)
     su, sv : mm per texel, (1, 1) uniform or (H, W); >= 0 or +inf (no blur); every local sigma
         ``sigma_mm / spacing`` inside ``mask`` must be <= :func:`max_sigma_texels` (:func:`fits`)
     mask : (H, W) bool; texels outside are returned unchanged
-    src : :func:`planar` of ``img`` when the caller already has it (a stack reuses one)
+    src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
     extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
     Returns (H, W, C) float32.
     """
-    h, w = img.shape[:2]
+    h, w, k = img.shape
+    chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
     tab_r = _table_radii()
     full = bool(mask.all()) if full is None else full
     sig = np.asarray(sigma_mm, dtype=np.float64)
@@ -745,7 +815,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
             radii[-1] = np.full(len(uniq), bound, dtype=np.int64)
     rvmax = int(radii[1].max())
     if src is None:
-        src = planar(img)
+        src = planar(img, chans)
     if full:
         up = down = np.zeros((1, 1), dtype=np.int16)
     else:
@@ -754,9 +824,9 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     vv = int(sv.shape != (1, 1))
     fu = np.ascontiguousarray(su, dtype=np.float32).reshape(-1)
     fv = np.ascontiguousarray(sv, dtype=np.float32).reshape(-1)
-    out = np.empty_like(img)
+    out = np.empty((h, w, chans.shape[0]), dtype=np.float32)
     m8 = np.ascontiguousarray(mask, dtype=np.bool_)
-    args = (src, out, img, m8, int(full), up, down, fu, vu, fv, vv, groups, gs2, kernels[0], radii[0],
+    args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, gs2, kernels[0], radii[0],
             kernels[1], radii[1], rvmax, float(truncate), tab_r)
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)

@@ -39,9 +39,11 @@ interpolates both with the same weights; the result ``N / D`` is a
 positive-weighted average of that chart's texels only, so a constant stays
 constant up to the border and nothing outside the chart contributes.
 
-Stretch: the log spacing is carried through the pyramid (weighted by ``m``)
-and the coarse spacing is set per coarse texel so that its local coarse
-sigma is ``sqrt((sigma_mm / spacing)^2 - K) / D``.
+Stretch: the inverse squared spacing ``1 / spacing^2`` (the local variance
+per mm^2 of sigma, in fine texels^2) is carried through the pyramid (weighted
+by ``m``), so each coarse texel knows the mean variance ``s^2`` its fine
+texels ask for; its coarse spacing is set so that its local coarse sigma is
+``sqrt(s^2 - K) / D``.
 
 This module holds the numba kernels; :mod:`skinbake.diffusion.blur` chooses
 ``D`` per chart and map (:func:`level_for`).
@@ -151,13 +153,24 @@ def _label_as(labels, lab: int):
     return tmp[0], tmp[0] == lab
 
 
+#: Cap of :func:`_inv_sq` (a spacing below 1e-15 mm; sums of a few thousand stay finite in float32).
+_INV_SQ_MAX = np.float32(1e30)
+
+
+@numba.njit(**_INLINE)
+def _inv_sq(u):
+    """``1 / u^2`` (0 for u = inf), capped at ``_INV_SQ_MAX``."""
+    r = np.float32(1.0) / u
+    return min(r * r, _INV_SQ_MAX)
+
+
 @numba.njit(**_INLINE)
 def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad, pe: int, tm: bool) -> None:
     """One fine row of the chart into the even/odd planes of ``pad``.
 
     Reads texels ``x = 0 .. w-1`` at flat offsets ``ib + x cc`` (image), ``lb + x``
-    (labels), ``sb + x`` (log spacings ``uf``, ``vf``). Plane ``k`` (``f m`` for the C
-    channels, ``m``, then when ``vary`` ``log(spacing) m``) has its even part ``E`` at
+    (labels), ``sb + x`` (spacings ``uf``, ``vf``). Plane ``k`` (``f m`` for the C
+    channels, ``m``, then when ``vary`` ``m / spacing^2``, :func:`_inv_sq`) has its even part ``E`` at
     ``2 k pe`` and its odd part ``O`` at ``(2 k + 1) pe``: texel ``2 q`` goes to ``O[q]``,
     ``2 q + 1`` to ``E[q + 1]`` (``E[0]``, texel -1, and the tails stay zero).
     ``tm``: ``cc`` is the constant 1 or 3 and the channels are written texel by texel;
@@ -217,10 +230,10 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
             xb = xa + _U1
             ea = lf[lb + xa] == lab
             eb = lf[lb + xb] == lab
-            ua = np.float32(uf[sb + xa])
-            ub = np.float32(uf[sb + xb])
-            va = np.float32(vf[sb + xa])
-            vb = np.float32(vf[sb + xb])
+            ua = _inv_sq(np.float32(uf[sb + xa]))
+            ub = _inv_sq(np.float32(uf[sb + xb]))
+            va = _inv_sq(np.float32(vf[sb + xa]))
+            vb = _inv_sq(np.float32(vf[sb + xb]))
             pad[ku + un + q] = ua if ea else zero
             pad[ku + q + _U1] = ub if eb else zero
             pad[kv + un + q] = va if ea else zero
@@ -232,8 +245,8 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
             pad[c * pp + un + half] = np.float32(imf[ib + xa * ucc + c]) if ea else zero
         pad[km + un + half] = one if ea else zero
         if vary:
-            pad[ku + un + half] = np.float32(uf[sb + xa]) if ea else zero
-            pad[kv + un + half] = np.float32(vf[sb + xa]) if ea else zero
+            pad[ku + un + half] = _inv_sq(np.float32(uf[sb + xa])) if ea else zero
+            pad[kv + un + half] = _inv_sq(np.float32(vf[sb + xa])) if ea else zero
 
 
 @numba.njit(**_INLINE)
@@ -355,10 +368,11 @@ def _first_band(imf, iw: int, lf, lw: int, labv, uf, vf, sw: int, y0: int, h: in
 
 
 @numba.njit(**_PARALLEL)
-def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, lsu, lsv, vary: int):
+def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, su, sv, vary: int):
     """Level 1 of chart ``lab`` in the box ``[y0, y1) x [x0, x1)``: (h2, w2, C + 1 + 2 vary) float32.
 
-    Channels: ``f m`` (C), ``m``, then when ``vary`` ``log(spacing_u) m`` and ``log(spacing_v) m``.
+    Channels: ``f m`` (C), ``m``, then when ``vary`` ``m / su^2`` and ``m / sv^2`` (``su``, ``sv``
+    the (H, W) spacings, mm per texel; :func:`_inv_sq`).
     """
     h = y1 - y0
     w = x1 - x0
@@ -374,11 +388,11 @@ def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, lsu, l
     imf = np.ascontiguousarray(img).reshape(-1)
     lf = np.ascontiguousarray(labels).reshape(-1)
     if vary:
-        uf = np.ascontiguousarray(lsu).reshape(-1)
-        vf = np.ascontiguousarray(lsv).reshape(-1)
-        sw = lsu.shape[1]
+        uf = np.ascontiguousarray(su).reshape(-1)
+        vf = np.ascontiguousarray(sv).reshape(-1)
+        sw = su.shape[1]
     else:  # not read
-        uf = np.ascontiguousarray(lsu[:1, :1]).reshape(-1)
+        uf = np.ascontiguousarray(su[:1, :1]).reshape(-1)
         vf = uf
         sw = 0
     of = out.reshape(-1)
@@ -689,31 +703,35 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
         out[:, :, :] = oc
 
 
-@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+@numba.njit(**_PARALLEL)
 def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
     """(U, V) spacing (mm per coarse texel, float32 (h, w)) of a ``vary`` level for a blur of ``sigma_mm``.
 
-    Per coarse texel the mean log spacing ``ls = level[..., cc + 1 + a] / level[..., cc]`` gives
-    the fine sigma ``s = sigma_mm exp(-ls)`` texels; the coarse blur must add
-    ``sqrt(s^2 - K(D)) / D`` coarse texels (module docstring), i.e. a coarse spacing of
+    Per coarse texel the mean inverse squared spacing ``level[..., cc + 1 + a] / level[..., cc]``
+    gives the fine variance ``s^2 = sigma_mm^2 mean(1 / spacing^2)`` texels^2; the coarse blur
+    must add ``sqrt(s^2 - K(D)) / D`` coarse texels (module docstring), i.e. a coarse spacing of
     ``sigma_mm D / sqrt(s^2 - K)`` (``s^2 - K`` floored at 1e-6). Texels with no weight get 1.
     """
-    h, w, _ = level.shape
-    ext = (5.0 * factor * factor - 2.0) / 12.0  # extra_variance(factor)
+    h, w, kk = level.shape
+    ext = np.float32((5.0 * factor * factor - 2.0) / 12.0)  # extra_variance(factor)
+    s2 = np.float32(sigma_mm * sigma_mm)
+    num = np.float32(sigma_mm * factor)
+    floor = np.float32(1e-6)
+    one = np.float32(1.0)
+    zero = np.float32(0.0)
     out_u = np.empty((h, w), dtype=np.float32)
     out_v = np.empty((h, w), dtype=np.float32)
+    lf = level.reshape(-1)
+    ukk = uint64(kk)
     for y in numba.prange(h):
-        for x in range(w):
-            den = level[y, x, cc]
-            for a in range(2):
-                sp = 1.0
-                if den > 0.0:
-                    ls = level[y, x, cc + 1 + a] / den
-                    st = sigma_mm * np.exp(-ls)
-                    sp = sigma_mm * factor / np.sqrt(max(st * st - ext, 1e-6))
-                if a == 0:
-                    out_u[y, x] = sp
-                else:
-                    out_v[y, x] = sp
+        row = uint64(y) * uint64(w)
+        for x in range(uint64(w)):
+            b = (row + x) * ukk + uint64(cc)
+            den = lf[b]
+            pos = den > zero
+            rd = one / den if pos else zero
+            su = num / np.sqrt(max(s2 * lf[b + _U1] * rd - ext, floor))
+            sv = num / np.sqrt(max(s2 * lf[b + _U2] * rd - ext, floor))
+            out_u[y, x] = su if pos else one
+            out_v[y, x] = sv if pos else one
     return out_u, out_v
-

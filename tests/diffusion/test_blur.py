@@ -49,6 +49,22 @@ def test_flat_chart_matches_brute_force(quality):
         assert np.sqrt(np.mean(err**2)) < RMS_TOL, (quality, v)
 
 
+@pytest.mark.parametrize("name", sorted(METHODS))
+def test_every_method_blurs_a_channel_subset_as_the_copied_channels(name):
+    from skinbake.diffusion.blur import Spacing
+
+    h, w = 40, 48
+    img = _noise(h, w, 5, seed=9)
+    mask = np.ones((h, w), bool)
+    mask[18:21, :] = False
+    sp = Spacing(np.full((1, 1), 0.1, np.float32), np.full((1, 1), 0.1, np.float32))
+    chans = np.array([3, 1])
+    sig = np.array([0.3, 0.15])
+    got = METHODS[name].run(img, sig, sp, mask, chans)
+    ref = METHODS[name].run(np.ascontiguousarray(img[..., chans]), sig, sp, mask)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-6)
+
+
 def test_every_method_is_registered_with_a_level():
     assert set(QUALITY_LEVELS.values()) <= set(METHODS)
     with pytest.raises(ParameterError, match="valid"):

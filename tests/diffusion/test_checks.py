@@ -28,3 +28,21 @@ def test_small_and_float64_arrays_use_numpy():
     assert all_finite(np.array([1.0, 2.0]))
     assert not all_finite(np.array([1.0, np.nan]))
     assert not all_finite(np.full(100_000, np.inf, np.float64))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_split_pair_matches_numpy(dtype):
+    from skinbake.diffusion.checks import split_pair
+
+    rng = np.random.default_rng(5)
+    st = (rng.random((37, 53, 2)) * 3 - 1).astype(dtype)
+    st[4, 7, 0] = np.inf
+    u, v, ext_u, ext_v = split_pair(st)
+    assert u.flags.c_contiguous and v.flags.c_contiguous and u.dtype == v.dtype == np.float32
+    np.testing.assert_array_equal(u, st[..., 0].astype(np.float32))
+    np.testing.assert_array_equal(v, st[..., 1].astype(np.float32))
+    assert ext_u == (float(u.min()), np.inf)
+    assert ext_v == (float(v.min()), float(v.max()))
+    st[30, 50, 1] = np.nan  # a NaN makes both bounds NaN, as numpy's min and max
+    _, _, ext_u, ext_v = split_pair(st)
+    assert ext_u[0] == float(st[..., 0].astype(np.float32).min()) and np.isnan(ext_v[0]) and np.isnan(ext_v[1])

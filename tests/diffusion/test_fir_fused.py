@@ -194,3 +194,26 @@ def test_default_level_falls_back_to_the_recursive_filter_beyond_the_tap_radius(
     pts = np.array([[48, 48], [20, 70], [70, 30]])
     ref = brute_force_at(img, s, st, mask, pts)
     assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-3
+
+
+def test_channel_subset_of_a_wider_image():
+    # ``chans`` blurs some channels of a wider image (a pyramid level's numerators and weight),
+    # exactly as blurring the copied channels; outside the mask the picked input comes back.
+    from scipy import ndimage
+
+    h, w = 70, 90
+    rng = np.random.default_rng(8)
+    img = rng.random((h, w, 6), dtype=np.float32)
+    mask = np.zeros((h, w), bool)
+    mask[5:60, 8:80] = True
+    mask[30:34, :] = False
+    st = (0.1 * (1 + 0.3 * rng.random((h, w, 2)))).astype(np.float32)
+    su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
+    chans = np.array([4, 0, 3])
+    sig = np.array([0.2, 0.2, 0.12])
+    got = ff.fir_fused(img, sig, su, sv, mask, chans=chans)
+    ref = ff.fir_fused(np.ascontiguousarray(img[..., chans]), sig, su, sv, mask)
+    assert got.shape == (h, w, 3)
+    np.testing.assert_array_equal(got, ref)
+    np.testing.assert_array_equal(got[~mask], img[..., chans][~mask])
+    assert ndimage.label(mask)[1] == 2

@@ -109,11 +109,13 @@ def _ref_decimate(v: np.ndarray) -> np.ndarray:
     return sum(t * p[s:s + 2 * h2:2] for s, t in enumerate(_TAPS))
 
 
-def _ref_down_first(img, labels, lab, box, lsu=None, lsv=None):
+def _ref_down_first(img, labels, lab, box, su=None, sv=None):
     m = labels[box] == lab
     chans = [np.where(m[..., None], img[box], 0.0), m[..., None].astype(float)]
-    if lsu is not None:
-        chans += [np.where(m, lsu[box], 0.0)[..., None], np.where(m, lsv[box], 0.0)[..., None]]
+    if su is not None:  # the inverse squared spacings
+        with np.errstate(divide="ignore", invalid="ignore"):
+            chans += [np.where(m, 1.0 / su[box].astype(float) ** 2, 0.0)[..., None],
+                      np.where(m, 1.0 / sv[box].astype(float) ** 2, 0.0)[..., None]]
     return _ref_decimate(np.concatenate(chans, axis=-1))
 
 
@@ -162,9 +164,9 @@ def test_pyramid_levels_match_the_reference(channels, vary):
     rng = np.random.default_rng(1)
     img = rng.random((h, w, channels)).astype(np.float32)
     img[~mask] = np.nan
-    lsu = (rng.random((h, w)) - 2.5).astype(np.float32)
-    lsv = (rng.random((h, w)) - 2.5).astype(np.float32)
-    lsu[~mask] = -np.inf
+    lsu = (rng.random((h, w)) + 0.5).astype(np.float32)  # spacings (mm per texel)
+    lsv = (rng.random((h, w)) + 0.5).astype(np.float32)
+    lsu[~mask] = 0.0  # 1 / 0^2 = inf outside the chart, and NaN: neither reaches it
     lsv[~mask] = np.nan
     z = np.zeros((1, 1), np.float32)
     biggest = int(np.argmax([(b[0].stop - b[0].start) * (b[1].stop - b[1].start) for b in boxes])) + 1
@@ -200,3 +202,24 @@ def test_upsample_matches_the_reference(factor):
                          chans, src, out)
             # every texel, including the box's first D // 2 columns (left of coarse column 0)
             np.testing.assert_allclose(out, ref, rtol=2e-6, atol=1e-6)
+
+
+def test_coarse_spacing_gives_the_remaining_variance():
+    # A level carrying m / spacing^2: the coarse spacing makes the coarse sigma
+    # sqrt(sigma_mm^2 mean(1 / spacing^2) - K(D)) / D (module docstring), computed here directly.
+    rng = np.random.default_rng(3)
+    h, w, cc, d, s = 9, 11, 3, 4, 1.3
+    m = rng.random((h, w)) + 0.2
+    inv_u = 1.0 / (0.05 + 0.1 * rng.random((h, w))) ** 2
+    inv_v = 1.0 / (0.05 + 0.1 * rng.random((h, w))) ** 2
+    level = np.zeros((h, w, cc + 3), np.float32)
+    level[..., cc] = m
+    level[..., cc + 1] = m * inv_u
+    level[..., cc + 2] = m * inv_v
+    level[0, 0, cc] = 0.0  # no weight: spacing 1
+    su, sv = pyr.coarse_spacing(level, cc, s, d)
+    k = pyr.extra_variance(d)
+    for got, inv in ((su, inv_u), (sv, inv_v)):
+        sig_c = np.sqrt(s * s * inv - k) / d  # coarse texels
+        np.testing.assert_allclose((s / got)[1:, 1:], sig_c[1:, 1:], rtol=1e-5)
+        assert got[0, 0] == 1.0
