@@ -85,12 +85,15 @@ class Spacing:
     _submasks: dict = field(default_factory=dict)
     _extremes: tuple | None = None
     mask_full: bool = False
+    #: (sigma_mm, texels per pyramid level (LEVELS,), promoted, capped) per blur group of the varying
+    #: pyramid (:func:`skinbake.diffusion.pyramid.texel_levels`), for reports
+    level_stats: list = field(default_factory=list)
 
     def planar(self, img: np.ndarray, chans: np.ndarray | None = None) -> np.ndarray:
         """:func:`~skinbake.diffusion.fir_fused.planar` of ``img`` (channels ``chans``), made once per stack."""
         from skinbake.diffusion.fir_fused import planar
 
-        key = None if chans is None else tuple(int(c) for c in chans)
+        key = tuple(range(img.shape[2])) if chans is None else tuple(int(c) for c in chans)
         hit = self._planar
         if hit is None or hit[0] is not img or hit[1] != key:
             hit = self._planar = (img, key, planar(img, chans))
@@ -163,7 +166,6 @@ class Spacing:
                 labels = labels.astype(np.int32, copy=False)
             boxes = [(slice(0, mask.shape[0]), slice(0, mask.shape[1]))] if self.mask_full else \
                 ndimage.find_objects(labels)
-            index = np.arange(1, count + 1)
             if self.u.shape == (1, 1) and self.v.shape == (1, 1):
                 hi = np.full(count, max(float(self.u[0, 0]), float(self.v[0, 0])))
                 lo = np.full(count, min(float(self.u[0, 0]), float(self.v[0, 0])))
@@ -171,10 +173,9 @@ class Spacing:
                 hi = np.array([max(float(self.u.max()), float(self.v.max()))])
                 lo = np.array([min(float(self.u.min()), float(self.v.min()))])
             else:
-                u = np.broadcast_to(self.u, mask.shape)
-                v = np.broadcast_to(self.v, mask.shape)
-                hi = np.maximum(ndimage.maximum(u, labels, index), ndimage.maximum(v, labels, index))
-                lo = np.minimum(ndimage.minimum(u, labels, index), ndimage.minimum(v, labels, index))
+                from skinbake.diffusion.checks import label_ranges
+
+                lo, hi = label_ranges(self.u, self.v, labels, count)
             self._charts = (mask, labels, boxes, np.asarray(hi, float), np.asarray(lo, float))
             self._levels = {}
         return self._charts[1:]
@@ -206,9 +207,14 @@ class Spacing:
 
 @dataclass(frozen=True)
 class Method:
-    """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask, chans=None) -> image``.
+    """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask, chans=None, *, active=None,
+    out=None, clamp=False) -> image``.
 
     ``chans`` (C,) picks the channels of ``image`` to blur (default all of them); the result has C.
+    ``active`` (a subset of ``mask``) and ``out``: only the active texels' results are needed, and
+    are written to ``out[..., out_chans]`` (``out_chans`` default ``chans``; returned). ``clamp``: local sigmas
+    beyond what the method represents may be capped at texels whose result is not used (the FIR
+    otherwise falls back to the recursive filter).
     """
 
     name: str
@@ -222,16 +228,26 @@ def _pick(img: np.ndarray, chans: np.ndarray | None) -> np.ndarray:
     return img if chans is None else np.ascontiguousarray(np.take(img, chans, axis=2))
 
 
+def _put(res: np.ndarray, chans: np.ndarray | None, active: np.ndarray | None, out: np.ndarray | None) -> np.ndarray:
+    """``res`` (H, W, C), or its ``active`` texels written to ``out[..., chans]`` when ``active`` is given."""
+    if active is None:
+        return res
+    for i, c in enumerate(range(res.shape[2]) if chans is None else chans):
+        out[..., int(c)][active] = res[..., i][active]
+    return out
+
+
 def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
     """A method running one pass along U (rows) then one along V (columns)."""
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
-            chans: np.ndarray | None = None) -> np.ndarray:
+            chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
+            clamp: bool = False, out_chans: np.ndarray | None = None) -> np.ndarray:
         from skinbake.diffusion import discrete_gaussian as dg
         from skinbake.diffusion import iir_young_van_vliet as iir
         from skinbake.diffusion import separable as sep
 
-        img = _pick(img, chans)
+        dst_all, img = out, _pick(img, chans)
         coef = iir.coefficient_table(order)
         mult = iir.section_multiplicity(order)
         table = dg.table()
@@ -250,12 +266,13 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
                 if np.all(sig_t < SIGMA_SWITCH_TEXELS):
                     pass_mode = sep.MODE_FIR
             driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
-        return out
+        return _put(out, chans if out_chans is None else out_chans, active, dst_all)
 
     return run
 
 
 MODE_IIR_ = 0  # separable.MODE_IIR (kept here so that importing blur loads no numba module)
+_FIR_MAX_RADIUS = 64  # fir_fused.MAX_RADIUS, likewise (a test checks that they agree)
 
 
 def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
@@ -264,85 +281,184 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
     fallback = _separable(MODE_IIR_, order=5)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
-            chans: np.ndarray | None = None) -> np.ndarray:
+            chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
+            clamp: bool = False, out_chans: np.ndarray | None = None) -> np.ndarray:
         from skinbake.diffusion import fir_fused as ff
 
         extremes, full = spacing.extremes(mask)
         lo = min(extremes[0][0], extremes[1][0])
         with np.errstate(divide="ignore"):
             widest = float(sigma_mm.max()) / lo if lo > 0 else np.inf
-        if not ff.fits(widest, truncate):
+        if not (clamp or active is not None) and not ff.fits(widest, truncate):
             return fallback(img, sigma_mm, spacing, mask, chans)
         return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
                             extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
-                            chans=chans)
+                            chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans)
 
+    run.max_sigma_texels = (_FIR_MAX_RADIUS - 1) / truncate  # what the kernel represents (fir_fused)
     return run
 
 
 def _pyramid(full_res: Callable[..., np.ndarray], coarse_min_sigma: float | None = None) -> Callable[..., np.ndarray]:
     """``full_res`` (a method's run), with each wide blur computed at reduced resolution (:mod:`.pyramid`).
 
-    Per chart and channel group of equal sigma, the decimation ``D`` is
-    :func:`~skinbake.diffusion.pyramid.level_for` the chart's narrowest local
-    sigma; charts at ``D = 1`` (or with zero or infinite stretch) take
-    ``full_res`` at full resolution, and the coarse blurs take ``full_res`` too.
+    Uniform stretch: per chart and channel group of equal sigma, the decimation
+    ``D`` is :func:`~skinbake.diffusion.pyramid.level_for` the chart's sigma;
+    charts at ``D = 1`` take ``full_res`` at full resolution, and the coarse
+    blurs take ``full_res`` too.
+
+    Varying stretch: the level is chosen per texel
+    (:func:`~skinbake.diffusion.pyramid.texel_levels`): the texels at ``D = 1``
+    take ``full_res`` restricted to them, and for each coarser level a chart
+    holds, its coarse blur is upsampled to that level's texels only. A few
+    outlier texels (a sliver triangle's extreme stretch) so no longer hold the
+    whole chart at full resolution or send it to the recursive filter.
+    Charts with zero stretch take ``full_res`` at full resolution.
     """
+    cmin = COARSE_MIN_SIGMA_ if coarse_min_sigma is None else coarse_min_sigma
+    smax = getattr(full_res, "max_sigma_texels", np.inf)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
-            chans: np.ndarray | None = None) -> np.ndarray:
-        from skinbake.diffusion import pyramid as pyr
-
+            chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
+            clamp: bool = False, out_chans: np.ndarray | None = None) -> np.ndarray:
         img = _pick(img, chans)
-        labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
-        usable = np.isfinite(sp_hi) & (sp_lo > 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
-        kw = {} if coarse_min_sigma is None else {"coarse_min": coarse_min_sigma}
-        factors = np.array([pyr.level_for(s, **kw) for s in sig_min], dtype=np.int64)
-        if not np.any(factors > 1):
-            return full_res(img, sigma_mm, spacing, mask)
-        if np.any(factors == 1):
-            out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, np.flatnonzero(factors == 1) + 1))
-        elif spacing.mask_full:
-            out = np.empty_like(img)  # every texel is written below
+        if spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1):
+            res = _per_texel_levels(full_res, cmin, smax, img, sigma_mm, spacing, mask)
         else:
-            out = img.copy()
-        cc = img.shape[2]
-        groups: dict[float, list[int]] = {}
-        for c, s in enumerate(sigma_mm):
-            groups.setdefault(float(s), []).append(c)
-        vary = spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1)
-        for k in np.flatnonzero(factors > 1):
-            box = boxes[k]
-            d = int(factors[k])
-            coarse = spacing.level(img, int(k) + 1, box, int(np.log2(d)))
-            den = coarse[..., cc]
-            cmask = den > 0.0
-            extra = pyr.extra_variance(d)
-            for s, chans in groups.items():
-                # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
-                if vary:
-                    csp = list(pyr.coarse_spacing(coarse, cc, s, d))
-                else:
-                    csp = []
-                    for sp in (spacing.u[0, 0], spacing.v[0, 0]):
-                        sig_t2 = (s / float(sp)) ** 2
-                        sig_c = np.sqrt(max(sig_t2 - extra, 1e-6)) / d
-                        csp.append(np.array([[s / sig_c]], dtype=np.float32))
-                res = full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask,
-                               chans=np.asarray(chans + [cc], dtype=np.int64))
-                pyr.upsample(res, d, labels, int(k) + 1, box[0].start, box[0].stop, box[1].start, box[1].stop,
-                             np.asarray(chans, dtype=np.int64), img, out)
-        return out
+            res = _per_chart_levels(full_res, cmin, img, sigma_mm, spacing, mask)
+        return _put(res, chans if out_chans is None else out_chans, active, out)
 
     return run
 
 
-def _fft(img, sigma_mm, spacing: Spacing, mask, chans=None):
+COARSE_MIN_SIGMA_ = 2.5  # pyramid.COARSE_MIN_SIGMA (kept here so that importing blur loads no numba module)
+
+
+def _groups(sigma_mm: np.ndarray) -> dict[float, list[int]]:
+    """Channel indices per distinct sigma."""
+    groups: dict[float, list[int]] = {}
+    for c, s in enumerate(sigma_mm):
+        groups.setdefault(float(s), []).append(c)
+    return groups
+
+
+def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s: float, chans: list[int],
+                 code: np.ndarray, lab: int, out: np.ndarray, clamp: bool, need: np.ndarray | None = None) -> None:
+    """Chart ``k`` (0-based) blurred by ``s`` mm on pyramid level ``D = d``, upsampled into ``out[..., chans]``
+    at the texels whose ``code`` is ``lab``; ``need``: only those coarse texels are read (the others
+    are not computed)."""
+    from skinbake.diffusion import pyramid as pyr
+
+    cc = img.shape[2]
+    coarse = spacing.level(img, k + 1, box, int(np.log2(d)))
+    cmask = coarse[..., cc] > 0.0
+    # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
+    if spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1):
+        csp = list(pyr.coarse_spacing(coarse, cc, s, d))
+    else:
+        csp = []
+        for sp in (spacing.u[0, 0], spacing.v[0, 0]):
+            sig_c = np.sqrt(max((s / float(sp)) ** 2 - pyr.extra_variance(d), 1e-6)) / d
+            csp.append(np.array([[s / sig_c]], dtype=np.float32))
+    picked = np.asarray(chans + [cc], dtype=np.int64)
+    if need is None:
+        res = full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask, chans=picked, clamp=clamp)
+    else:
+        res = np.zeros(coarse.shape[:2] + (len(chans) + 1,), dtype=np.float32)
+        full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask, chans=picked, clamp=clamp,
+                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1))
+    pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
+                 np.asarray(chans, dtype=np.int64), img, out)
+
+
+def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, mask) -> np.ndarray:
+    """The uniform-stretch pyramid: one level per chart and group (see :func:`_pyramid`)."""
+    from skinbake.diffusion import pyramid as pyr
+
+    labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
+    usable = np.isfinite(sp_hi) & (sp_lo > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
+    factors = np.array([pyr.level_for(s, coarse_min=cmin) for s in sig_min], dtype=np.int64)
+    if not np.any(factors > 1):
+        return full_res(img, sigma_mm, spacing, mask)
+    if np.any(factors == 1):
+        out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, np.flatnonzero(factors == 1) + 1))
+    elif spacing.mask_full:
+        out = np.empty_like(img)  # every texel is written below
+    else:
+        out = img.copy()
+    for k in np.flatnonzero(factors > 1):
+        for s, chans in _groups(sigma_mm).items():
+            _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), s, chans, labels, int(k) + 1,
+                         out, False)
+    return out
+
+
+def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing: Spacing, mask) -> np.ndarray:
+    """The varying-stretch pyramid (see :func:`_pyramid`).
+
+    A chart whose narrowest sigma's level (:func:`_per_chart_levels`) also fits its widest sigma,
+    and where at most half of the texels (counted on every 4th row and column) could go coarser,
+    keeps that one level: the per-chart pyramid, without per-texel bookkeeping. The other charts
+    take one level per texel.
+    """
+    from skinbake.diffusion import pyramid as pyr
+
+    labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
+    nlab = len(boxes)
+    usable = sp_lo > 0  # zero stretch: the whole chart at full resolution (the recursive filter)
+    groups = _groups(sigma_mm)
+    plans = []
+    sub = np.s_[::4, ::4]
+    su = spacing.u if spacing.u.shape == (1, 1) else spacing.u[sub]
+    sv = spacing.v if spacing.v.shape == (1, 1) else spacing.v[sub]
+    for s, chans in groups.items():
+        thr_n, thr_w = pyr.level_thresholds(s, cmin, smax)
+        lc = (sp_hi[:, None] <= thr_n[None, 1:]).sum(axis=1)  # level_for(s / sp_hi), per chart
+        fits = sp_lo >= thr_w[lc]
+        few, _, _ = pyr.texel_levels(su, sv, mask[sub], labels[sub], nlab, s, cmin, smax)
+        coarser = np.array([few[k + 1, lc[k] + 1:].sum() for k in range(nlab)])
+        keep = (fits & (2 * coarser <= few[1:].sum(axis=1))) | ~usable
+        plans.append((s, chans, np.concatenate([[-1], np.where(keep, lc, -1)])))
+    if all((force[1:] >= 0).all() for _, _, force in plans):
+        return _per_chart_levels(full_res, cmin, img, sigma_mm, spacing, mask)
+    out = np.empty_like(img) if spacing.mask_full else img.copy()
+    if not usable.all():  # (the FIR takes zero spacing for no blur: full_res's own fallback decides)
+        bad = spacing.submask(mask, labels, np.flatnonzero(~usable) + 1)
+        out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]
+        mask = mask & ~bad
+    for s, chans, force in plans:
+        code, zero, counts, promoted, capped = pyr.texel_codes(spacing.u, spacing.v, mask, labels, nlab, s, cmin,
+                                                               smax, force)
+        spacing.level_stats.append((s, counts.sum(axis=0), promoted, capped))
+        if counts[:, 0].any():
+            full_res(img, np.full(len(chans), s), spacing, mask, chans=np.asarray(chans, dtype=np.int64),
+                     active=zero, out=out)
+        for k in range(nlab):
+            levels = np.flatnonzero(counts[k + 1, 1:]) + 1
+            if not len(levels):
+                continue
+            box = boxes[k]
+            need = None
+            if force[k + 1] < 0:  # per texel: the coarse texels each level's texels read
+                h2, w2 = (box[0].stop - box[0].start + 2) // 2, (box[1].stop - box[1].start + 2) // 2
+                need = pyr.coarse_needs(code, k + 1, box[0].start, box[0].stop, box[1].start, box[1].stop, h2, w2)
+            for lev in levels:
+                nd = None
+                if need is not None:
+                    hl, wl = spacing.level(img, k + 1, box, int(lev)).shape[:2]
+                    nd = np.ascontiguousarray(need[lev, :hl, :wl])
+                _coarse_blur(full_res, img, spacing, k, box, 2 ** int(lev), s, chans, code,
+                             (k + 1) * 8 + int(lev), out, True, nd)
+    return out
+
+
+def _fft(img, sigma_mm, spacing: Spacing, mask, chans=None, *, active=None, out=None, clamp=False, out_chans=None):
     from skinbake.diffusion.fft_gaussian import fft_blur
 
-    return fft_blur(_pick(img, chans), sigma_mm, spacing.u, spacing.v, mask)
+    res = fft_blur(_pick(img, chans), sigma_mm, spacing.u, spacing.v, mask)
+    return _put(res, chans if out_chans is None else out_chans, active, out)
 
 
 METHODS: dict[str, Method] = {}

@@ -82,3 +82,37 @@ def split_pair(st: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[float, flo
         else:
             ext.append((float(stats[:, a].min()), float(stats[:, a + 1].max())))
     return u, v, ext[0], ext[1]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _range_rows(u, v, vu: bool, vv: bool, labels, ya: int, yb: int, lo, hi) -> None:
+    w = labels.shape[1]
+    for y in range(ya, yb):
+        for x in range(w):
+            lab = labels[y, x]
+            if lab > 0:
+                a = u[y, x] if vu else u[0, 0]
+                b = v[y, x] if vv else v[0, 0]
+                lo[lab] = min(lo[lab], min(a, b))
+                hi[lab] = max(hi[lab], max(a, b))
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _label_ranges(u, v, labels, nlab: int, nb: int):
+    h, w = labels.shape
+    vu = u.shape[0] == h and u.shape[1] == w
+    vv = v.shape[0] == h and v.shape[1] == w
+    nb = max(1, min(h, nb))
+    lo = np.full((nb, nlab + 1), np.inf)
+    hi = np.full((nb, nlab + 1), -np.inf)
+    for b in prange(nb):
+        _range_rows(u, v, vu, vv, labels, b * h // nb, (b + 1) * h // nb, lo[b], hi[b])
+    return lo, hi
+
+
+def label_ranges(u: np.ndarray, v: np.ndarray, labels: np.ndarray, nlab: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per label ``1..nlab``: (smallest, largest) of the spacings ``u`` and ``v`` ((H, W) or (1, 1))
+    over its texels, float64 (nlab,) each; one parallel pass (scipy.ndimage's labelled min and max
+    take four)."""
+    lo, hi = _label_ranges(u, v, labels, nlab, 4 * numba.get_num_threads())
+    return lo.min(axis=0)[1:], hi.max(axis=0)[1:]

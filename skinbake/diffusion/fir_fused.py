@@ -187,11 +187,13 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
     tmax = np.float32(0.0)
     tmin = np.float32(np.inf)
     s2f = np.float32(s2)
+    tcap = np.float32(((MAX_RADIUS - 1) / truncate) ** 2)  # max_sigma_texels^2
     for j in range(um):
         u = sp[0] if uniform else sp[us0 + j]
-        # sigma_texels^2; u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask (the
-        # caller sends a chart with zero spacing to the recursive filter): 0 there too
-        t = s2f / (u * u) if u > np.float32(0.0) else np.float32(0.0)
+        # sigma_texels^2, at most tcap (only texels the caller does not read are ever capped: see
+        # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
+        # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
+        t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
         st[o_t + j] = t
         tmax = max(tmax, t)
         tmin = min(tmin, t)
@@ -559,7 +561,7 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r) -> None:
+          groups, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, rc, ochans) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -567,6 +569,9 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     ``vu`` / ``vv``, else unused); groups (C,) channel -> sigma group; gs2 (G,) sigma_mm^2;
     wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
     rvmax the largest V radius (ring of 2 rvmax + 1 rows).
+    act (H, W) bool, rc (H, chunks) uint8 (:func:`_active_chunks`), ochans (C,): with an ``act`` of
+    shape (H, W), only its texels are computed and written, to ``out[..., ochans[c]]`` (``out``
+    (H, W, K)); (1, 1): every texel, ``out`` (H, W, C).
     """
     cc, hh, rs = src.shape
     ww = rs - 2 * PAD
@@ -577,6 +582,8 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     flat_out = out.reshape(-1)
     flat_img = img.reshape(-1)
     ic = img.shape[2]
+    useact = act.shape[0] == hh and act.shape[1] == ww and act.shape[0] * act.shape[1] > 1
+    oc = out.shape[2]
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
     st = np.empty(6 * CHUNK, dtype=np.float32)
@@ -602,12 +609,22 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
         while nxt <= last:
             yy = nxt
             nxt += 1
+            if useact:
+                needed = False
+                for ci in range(rc.shape[1]):
+                    if rc[yy, ci] & 2:
+                        needed = True
+                        break
+                if not needed:
+                    continue  # no active texel within rvmax rows: never read
             if not full:
                 if _row_extents(mask, yy, ww, lo, hi) == 0:
                     continue  # no chart texel: never read with a non-zero weight
             sbase = uint64(PAD) + uint64(yy) * plane
             rbase = uint64(yy % nslot) * slot + uint64(PAD)
             for x0 in range(0, ww, CHUNK):
+                if useact and not rc[yy, x0 // CHUNK] & 2:
+                    continue
                 m = min(CHUNK, ww - x0)
                 um = uint64(m)
                 for g in range(ng):
@@ -652,7 +669,13 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
         # window stays in L1 across the rows) ------------------------------------------------
         for y in range(yg, ye):
             anyrow[y - yg] = True
-            if not full:
+            if useact:
+                anyrow[y - yg] = False
+                for ci in range(rc.shape[1]):
+                    if rc[y, ci] & 1:
+                        anyrow[y - yg] = True
+                        break
+            elif not full:
                 anyrow[y - yg] = False
                 for x in range(ww):
                     if mask[y, x]:
@@ -669,6 +692,8 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
             um = uint64(m)
             for y in range(yg, ye):
                 if not anyrow[y - yg]:
+                    continue
+                if useact and not rc[y, x0 // CHUNK] & 1:
                     continue
                 rmax = 0
                 for g in range(ng):
@@ -711,7 +736,13 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                         _asym(acc, a0, ring, b0, pp, pm, wt[g * wsz:], vlo, vhi, r, um, wrk)
                 # interleave into the output row; texels outside the mask keep the input
                 ob = (y * ww + x0) * cc
-                if full:
+                if useact:
+                    ab = (y * ww + x0) * oc
+                    for j in range(m):
+                        if act[y, x0 + j]:
+                            for c in range(cc):
+                                flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j]
+                elif full:
                     _interleave(flat_out, uint64(ob), acc, cc, um)
                 else:
                     ib = (y * ww + x0) * ic
@@ -726,19 +757,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
-                    rvu, rvmax, truncate, tab_r) -> None:
+                    rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r)
+              gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
-                  rvu, rvmax, truncate, tab_r) -> None:
+                  rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
     _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu, rvu,
-          rvmax, truncate, tab_r)
+          rvmax, truncate, tab_r, act, rc, ochans)
 
 
 #: Images smaller than this run on one thread.
@@ -759,17 +790,62 @@ def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndar
     return min(r, MAX_RADIUS)
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _active_chunks(act, reach: int):
+    """(H, chunks) uint8 of ``act (H, W)``: bit 0 where the row's chunk holds an active texel (its
+    pass along V runs), bit 1 where one lies within ``reach`` rows (its pass along U runs)."""
+    h, w = act.shape
+    nc = (w + CHUNK - 1) // CHUNK
+    rc = np.zeros((h, nc), dtype=np.uint8)
+    for y in prange(h):
+        for c in range(nc):
+            for x in range(c * CHUNK, min(w, (c + 1) * CHUNK)):
+                if act[y, x]:
+                    rc[y, c] = 1
+                    break
+    for c in prange(nc):
+        _reach_column(rc, c, reach)
+    return rc
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _reach_column(rc, c: int, reach: int) -> None:
+    """Bit 1 of column ``c`` of ``rc`` within ``reach`` rows of a bit 0 (a function of its own: the
+    prange body above holds no conditionally assigned variable)."""
+    h = rc.shape[0]
+    last = -(reach + 1)  # the latest row with bit 0 seen, scanning down; then up
+    for y in range(h):
+        if rc[y, c] & 1:
+            last = y
+        if y - last <= reach:
+            rc[y, c] |= 2
+    last = h + reach + 1
+    for y in range(h - 1, -1, -1):
+        if rc[y, c] & 1:
+            last = y
+        if last - y <= reach:
+            rc[y, c] |= 2
+
+
 def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
               truncate: float = 4.0, *, src: np.ndarray | None = None, extents: tuple | None = None,
               full: bool | None = None, extremes: tuple | None = None,
-              chans: np.ndarray | None = None) -> np.ndarray:
+              chans: np.ndarray | None = None, active: np.ndarray | None = None,
+              out: np.ndarray | None = None, clamp: bool = False,
+              out_chans: np.ndarray | None = None) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
     img : (H, W, K) float32 C-contiguous, finite
     chans : the C channels of ``img`` to blur (default all, C = K)
     su, sv : mm per texel, (1, 1) uniform or (H, W); >= 0 or +inf (no blur); every local sigma
-        ``sigma_mm / spacing`` inside ``mask`` must be <= :func:`max_sigma_texels` (:func:`fits`)
-    mask : (H, W) bool; texels outside are returned unchanged
+        ``sigma_mm / spacing`` inside ``mask`` must be <= :func:`max_sigma_texels` (:func:`fits`),
+        unless ``clamp``: local sigmas above it are taken as it (for texels whose result is not
+        used: the caller's ``active`` texels must fit)
+    active, out : (H, W) bool, a subset of ``mask``, and (H, W, K') float32: only the active texels
+        are computed (the rows and chunks within reach of one) and written, to
+        ``out[..., out_chans]`` (default ``chans``); the rest of ``out`` is left as it is.
+        Implies ``clamp``.
+    mask : (H, W) bool; texels outside are returned unchanged (not written with ``active``)
     src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
     extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
@@ -777,6 +853,11 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     """
     h, w, k = img.shape
     chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
+    if active is not None and h * w == 1:  # one texel: the plain kernel, then the copy
+        res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True)
+        if active[0, 0]:
+            out[0, 0, chans if out_chans is None else out_chans] = res[0, 0]
+        return out
     tab_r = _table_radii()
     full = bool(mask.all()) if full is None else full
     sig = np.asarray(sigma_mm, dtype=np.float64)
@@ -802,7 +883,10 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
             with np.errstate(divide="ignore"):
                 s_max_t = s / lo_sp if lo_sp > 0 else np.inf
                 s_min_t = s / hi_sp if hi_sp > 0 else np.inf
-            if not fits(s_max_t, truncate):
+            if clamp or active is not None:
+                s_max_t = min(s_max_t, max_sigma_texels(truncate))
+                s_min_t = min(s_min_t, s_max_t)
+            elif not fits(s_max_t, truncate):
                 raise ValueError(f"local sigma {s_max_t:.3g} texels exceeds the FIR radius (fits() first)")
             if not vary:
                 ks[g], rs[g] = uniform_kernel(lo_sp, s * s, truncate, tab_r)
@@ -824,10 +908,19 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     vv = int(sv.shape != (1, 1))
     fu = np.ascontiguousarray(su, dtype=np.float32).reshape(-1)
     fv = np.ascontiguousarray(sv, dtype=np.float32).reshape(-1)
-    out = np.empty((h, w, chans.shape[0]), dtype=np.float32)
     m8 = np.ascontiguousarray(mask, dtype=np.bool_)
+    if active is None:
+        out = np.empty((h, w, chans.shape[0]), dtype=np.float32)
+        act = np.zeros((1, 1), dtype=np.bool_)
+        rc = np.zeros((1, 1), dtype=np.uint8)
+    else:
+        if out is None or out.shape[:2] != (h, w) or not out.flags.c_contiguous or out.dtype != np.float32:
+            raise ValueError("active needs out: (H, W, K) float32 C-contiguous")
+        act = np.ascontiguousarray(active, dtype=np.bool_)
+        rc = _active_chunks(act, rvmax)
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, gs2, kernels[0], radii[0],
-            kernels[1], radii[1], rvmax, float(truncate), tab_r)
+            kernels[1], radii[1], rvmax, float(truncate), tab_r, act, rc,
+            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64))
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
     else:

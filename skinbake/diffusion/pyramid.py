@@ -735,3 +735,183 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
             out_u[y, x] = su if pos else one
             out_v[y, x] = sv if pos else one
     return out_u, out_v
+
+
+#: Levels of the per-texel choice: factor 2^l for l = 0 .. LEVELS - 1 (up to MAX_FACTOR).
+LEVELS: int = 5
+assert 2 ** (LEVELS - 1) == MAX_FACTOR
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _texel_level(u, v, thr_n, thr_w):
+    """(level, promoted, capped) of one texel with spacings ``u``, ``v`` (see :func:`texel_levels`):
+    ``max(u, v) <= thr_n[l]`` where level ``l`` keeps the narrow axis' coarse sigma >= cmin,
+    ``min(u, v) >= thr_w[l]`` where it keeps the wide axis' <= smax (:func:`level_thresholds`)."""
+    hi = max(u, v)
+    lo = min(u, v)
+    ln = 0
+    for lev in range(1, LEVELS):
+        ln += 1 if hi <= thr_n[lev] else 0
+    lw = 0
+    for lev in range(LEVELS):
+        lw += 1 if lo < thr_w[lev] else 0
+    capped = lw == LEVELS
+    lw = min(lw, LEVELS - 1)
+    return max(ln, lw), lw > ln, capped
+
+
+def level_thresholds(sigma_mm: float, cmin: float, smax: float) -> tuple[np.ndarray, np.ndarray]:
+    """Spacing thresholds (float32 (LEVELS,)) of the per-texel level choice for a blur of ``sigma_mm``.
+
+    Level ``l`` (``D = 2^l``) keeps the coarse sigma of an axis of spacing ``a`` (mm per fine texel),
+    ``sqrt((sigma_mm / a)^2 - K(D)) / D`` (module docstring), at least ``cmin`` where
+    ``a <= sigma_mm / sqrt(K(D) + cmin^2 D^2)`` (``thr_n``; level 0 always) and at most ``smax``
+    where ``a >= sigma_mm / sqrt(K(D) + smax^2 D^2)`` (``thr_w``). Both decrease with ``l``.
+    """
+    d = 2.0 ** np.arange(LEVELS)
+    k = np.where(d > 1, (5.0 * d * d - 2.0) / 12.0, 0.0)
+    with np.errstate(divide="ignore"):
+        thr_n = sigma_mm / np.sqrt(k + cmin * cmin * d * d)
+        thr_w = sigma_mm / np.sqrt(k + smax * smax * d * d) if np.isfinite(smax) else np.zeros(LEVELS)
+    thr_n[0] = np.inf
+    return thr_n.astype(np.float32), thr_w.astype(np.float32)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _count_band(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, ya: int, yb: int, part, extra) -> None:
+    """Rows ``ya .. yb-1`` of :func:`texel_levels` into ``part`` (nlab + 1, LEVELS) and ``extra`` (2,).
+    (A function of its own: the prange body holds no conditionally assigned variable.)"""
+    w = mask.shape[1]
+    for y in range(ya, yb):
+        for x in range(w):
+            if mask[y, x]:
+                uu = u[y, x] if vu else u[0, 0]
+                vvv = v[y, x] if vv else v[0, 0]
+                lev, prom, cap = _texel_level(uu, vvv, thr_n, thr_w)
+                part[labels[y, x], lev] += 1
+                extra[0] += 1 if prom else 0
+                extra[1] += 1 if cap else 0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _texel_levels(u, v, mask, labels, nlab: int, thr_n, thr_w, nb: int):
+    h, w = mask.shape
+    vu = u.shape[0] == h and u.shape[1] == w
+    vv = v.shape[0] == h and v.shape[1] == w
+    nb = max(1, min(h, nb))
+    part = np.zeros((nb, nlab + 1, LEVELS), dtype=np.int64)
+    extra = np.zeros((nb, 2), dtype=np.int64)
+    for b in numba.prange(nb):
+        _count_band(u, v, vu, vv, mask, labels, thr_n, thr_w, b * h // nb, (b + 1) * h // nb, part[b], extra[b])
+    counts = np.zeros((nlab + 1, LEVELS), dtype=np.int64)
+    promoted = 0
+    capped = 0
+    for b in range(nb):
+        counts += part[b]
+        promoted += extra[b, 0]
+        capped += extra[b, 1]
+    return counts, promoted, capped
+
+
+def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float):
+    """Per chart, how many texels take each pyramid level, for a blur of ``sigma_mm``.
+
+    A texel's level ``l`` (factor ``D = 2^l``) is the coarsest at which its narrow-axis sigma
+    ``sigma_mm / max(u, v)`` keeps the coarse sigma ``sqrt(s^2 - K(D)) / D >= cmin``
+    (:func:`level_for`, per texel instead of per chart), raised where needed until its wide-axis
+    coarse sigma ``sqrt((sigma_mm / min(u, v))^2 - K(D)) / D`` is at most ``smax`` (the coarse
+    kernel's widest; "promoted": the narrow axis then gets the level's floor, variance ``K(D)``
+    plus the coarse minimum, instead of less). A texel no level fits ("capped") takes the coarsest.
+    u, v : (H, W) spacings (mm per texel; (1, 1): uniform); labels (H, W) int32 1..nlab in the mask.
+    Returns (counts (nlab + 1, LEVELS) int64, promoted, capped).
+    """
+    thr_n, thr_w = level_thresholds(sigma_mm, cmin, smax)
+    return _texel_levels(u, v, mask, labels, nlab, thr_n, thr_w, 4 * numba.get_num_threads())
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _texel_codes(u, v, mask, labels, nlab: int, thr_n, thr_w, force, nb: int):
+    h, w = mask.shape
+    vu = u.shape[0] == h and u.shape[1] == w
+    vv = v.shape[0] == h and v.shape[1] == w
+    code = np.empty((h, w), dtype=np.int32)
+    zero = np.empty((h, w), dtype=np.bool_)
+    nb = max(1, min(h, nb))
+    part = np.zeros((nb, nlab + 1, LEVELS), dtype=np.int64)
+    extra = np.zeros((nb, 2), dtype=np.int64)
+    for b in numba.prange(nb):
+        _code_rows(u, v, vu, vv, mask, labels, thr_n, thr_w, force, b * h // nb, (b + 1) * h // nb, code, zero,
+                   part[b], extra[b])
+    counts = np.zeros((nlab + 1, LEVELS), dtype=np.int64)
+    promoted = 0
+    capped = 0
+    for b in range(nb):
+        counts += part[b]
+        promoted += extra[b, 0]
+        capped += extra[b, 1]
+    return code, zero, counts, promoted, capped
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _code_rows(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, force, ya: int, yb: int, code, zero, part,
+               extra) -> None:
+    """Rows ``ya .. yb-1`` of :func:`texel_codes` (a function of its own: the prange body holds no
+    conditionally assigned variable)."""
+    w = mask.shape[1]
+    for y in range(ya, yb):
+        for x in range(w):
+            uu = u[y, x] if vu else u[0, 0]
+            vvv = v[y, x] if vv else v[0, 0]
+            lev, prom, cap = _texel_level(uu, vvv, thr_n, thr_w)
+            inside = mask[y, x]
+            lab = labels[y, x] if inside else 0
+            fl = force[lab]
+            if fl >= 0:
+                lev = fl
+                prom = False
+                cap = False
+            code[y, x] = lab * 8 + lev if inside else -1
+            zero[y, x] = inside and lev == 0
+            if inside:
+                part[lab, lev] += 1
+                extra[0] += 1 if prom else 0
+                extra[1] += 1 if cap else 0
+
+
+def texel_codes(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float,
+                force: np.ndarray | None = None):
+    """The levels of :func:`texel_levels` per texel, in one pass.
+
+    force : (nlab + 1,) int64, a level imposed on every texel of a chart (-1: per texel).
+    Returns (code (H, W) int32 = ``label * 8 + level`` (-1 outside the mask; :func:`upsample`
+    writes the texels of one code), level 0 (H, W) bool, counts (nlab + 1, LEVELS), promoted, capped).
+    """
+    thr_n, thr_w = level_thresholds(sigma_mm, cmin, smax)
+    if force is None:
+        force = np.full(nlab + 1, -1, dtype=np.int64)
+    return _texel_codes(u, v, mask, labels, nlab, thr_n, thr_w, np.asarray(force, dtype=np.int64),
+                        4 * numba.get_num_threads())
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int):
+    """Which coarse texels each level's upsampling reads: (LEVELS, hc, wc) bool, level ``l`` in the
+    top-left (hc_l, wc_l) of its plane (``hc``, ``wc``: level 1's size).
+
+    Fine texel ``x`` of the box (code ``lab * 8 + l``) interpolates coarse columns ``floor(u)``
+    and ``floor(u) + 1`` at ``u = (x - (D - 1) / 2) / D`` (:func:`upsample`), likewise rows.
+    """
+    need = np.zeros((LEVELS, hc, wc), dtype=np.bool_)
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            c = code[y, x]
+            lev = c - lab * 8
+            if lev >= 1 and lev < LEVELS:
+                d = 1 << lev
+                off = 0.5 * (d - 1)
+                iy = int(np.floor((y - y0 - off) / d))
+                ix = int(np.floor((x - x0 - off) / d))
+                for ry in range(max(iy, 0), min(iy + 2, hc)):
+                    for rx in range(max(ix, 0), min(ix + 2, wc)):
+                        need[lev, ry, rx] = True
+    return need

@@ -46,3 +46,24 @@ def test_split_pair_matches_numpy(dtype):
     st[30, 50, 1] = np.nan  # a NaN makes both bounds NaN, as numpy's min and max
     _, _, ext_u, ext_v = split_pair(st)
     assert ext_u[0] == float(st[..., 0].astype(np.float32).min()) and np.isnan(ext_v[0]) and np.isnan(ext_v[1])
+
+
+def test_label_ranges_match_scipy():
+    from scipy import ndimage
+
+    from skinbake.diffusion.checks import label_ranges
+
+    rng = np.random.default_rng(6)
+    labels = rng.integers(0, 5, (41, 67)).astype(np.int32)
+    labels[labels == 3] = 0  # a label with no texel
+    u = rng.random((41, 67)).astype(np.float32)
+    v = rng.random((41, 67)).astype(np.float32)
+    index = np.arange(1, 5)
+    lo, hi = label_ranges(u, v, labels, 4)
+    for k in (0, 1, 3):
+        lab = index[k]
+        assert lo[k] == min(ndimage.minimum(u, labels, lab), ndimage.minimum(v, labels, lab))
+        assert hi[k] == max(ndimage.maximum(u, labels, lab), ndimage.maximum(v, labels, lab))
+    assert lo[2] == np.inf and hi[2] == -np.inf
+    lo1, hi1 = label_ranges(np.full((1, 1), 0.5, np.float32), v, labels, 4)
+    assert lo1[0] == min(0.5, ndimage.minimum(v, labels, 1)) and hi1[0] == max(0.5, ndimage.maximum(v, labels, 1))

@@ -172,28 +172,35 @@ def test_spacing_outside_the_mask_is_ignored():
         assert np.array_equal(out, ref)
 
 
-def test_default_level_falls_back_to_the_recursive_filter_beyond_the_tap_radius():
-    # A chart whose widest local sigma exceeds MAX_RADIUS / 4 texels at its pyramid level (here
-    # a 12x spread of spacing inside one chart) takes the recursive filter: finite, close to the
-    # brute force, and identical to the recursive method on that input.
+def test_a_dense_strip_takes_a_coarse_level_and_the_rest_stays_at_full_resolution():
+    # A strip of 12x denser texels (sigma 0.2 mm = 24 texels there, beyond the 15.75-texel reach of
+    # the 4-sigma FIR) inside a chart of 2-texel sigma. Per chart, the pyramid would have had to
+    # send the whole chart to the recursive filter; per texel, the strip takes level 3 (D = 8)
+    # and the rest the full-resolution FIR: closer to the brute force than the recursive filter
+    # everywhere, and exact to float32 away from the strip.
+    from skinbake.diffusion.blur import METHODS, _blur_checked, _spacings
+
     h, w = 96, 96
     rng = np.random.default_rng(8)
     img = rng.random((h, w, 3), dtype=np.float32)
     mask = np.ones((h, w), bool)
     st = np.full((h, w, 2), 0.1, np.float32)
-    st[:, :10] = 0.0083  # 12x denser texels on the left: sigma 0.2 mm = 24 texels there
+    st[:, :10] = 0.0083
     s = 0.2
-    lo = 0.0083
-    from skinbake.diffusion.blur import _spacings
-
-    assert not ff.fits(s / lo, 4.0)
-    out = blur_mm(img, s, st, mask)
-    assert np.all(np.isfinite(out))
-    assert np.array_equal(out, blur_mm(img, s, st, mask, quality="iir_vyv5"))
-    assert _spacings(st, mask).narrowest(mask)[0] == pytest.approx(lo)
-    pts = np.array([[48, 48], [20, 70], [70, 30]])
-    ref = brute_force_at(img, s, st, mask, pts)
-    assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-3
+    assert not ff.fits(s / 0.0083, 4.0)
+    sp = _spacings(st, mask)
+    out = _blur_checked(img, np.full(3, s), sp, mask, METHODS["fir_pyramid"])
+    assert np.array_equal(out, blur_mm(img, s, st, mask))
+    (sig, per_level, promoted, capped), = sp.level_stats
+    assert sig == s and per_level.tolist() == [86 * 96, 0, 0, 10 * 96, 0] and promoted == capped == 0
+    iir = blur_mm(img, s, st, mask, quality="iir_vyv5")
+    far = np.array([[48, 48], [20, 70], [70, 30], [50, 20]])
+    strip = np.array([[48, 4], [30, 8]])
+    for pts, tol in ((far, 1e-6), (strip, 3e-3)):
+        ref = brute_force_at(img, s, st, mask, pts)
+        err = np.abs(out[pts[:, 0], pts[:, 1]] - ref).max(axis=1)
+        assert err.max() < tol
+        assert np.all(err < np.abs(iir[pts[:, 0], pts[:, 1]] - ref).max(axis=1))
 
 
 def test_channel_subset_of_a_wider_image():
@@ -217,3 +224,43 @@ def test_channel_subset_of_a_wider_image():
     np.testing.assert_array_equal(got, ref)
     np.testing.assert_array_equal(got[~mask], img[..., chans][~mask])
     assert ndimage.label(mask)[1] == 2
+
+
+def test_active_texels_only_match_the_whole_blur():
+    # ``active``: only those texels are computed and written (into ``out[..., chans]``), with
+    # the values the whole blur gives them; every other texel of ``out`` is left as it was.
+    h, w = 150, 610  # several chunks per row, several bands
+    rng = np.random.default_rng(11)
+    img = rng.random((h, w, 4), dtype=np.float32)
+    yy, xx = np.mgrid[0:h, 0:w]
+    mask = ((xx - 200) ** 2 / 180**2 + (yy - 70) ** 2 / 60**2 < 1) | (xx > 420)
+    st = np.stack([0.1 * (1 + 0.4 * np.sin(xx / 37.0)), 0.1 * (1 + 0.3 * np.cos(yy / 23.0))], -1).astype(np.float32)
+    su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
+    active = mask & (((xx // 50 + yy // 40) % 3 == 0) | (xx > 590))
+    chans = np.array([0, 2, 3])
+    for s in (0.07, 0.3):
+        ref = ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans)
+        out = np.full((h, w, 4), -7.0, np.float32)
+        ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans, active=active, out=out)
+        np.testing.assert_array_equal(out[active][:, chans], ref[active])
+        assert np.all(out[~active] == -7.0) and np.all(out[..., 1] == -7.0)
+
+
+def test_clamp_caps_only_the_texels_that_do_not_fit():
+    # A strip of near-zero spacing (local sigma far beyond the tap radius) next to normal texels:
+    # without clamp the kernel refuses; with it, texels whose row and column kernels never reach
+    # the strip are exactly the unclamped result of an image without the strip.
+    h, w = 80, 300
+    rng = np.random.default_rng(12)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    mask = np.ones((h, w), bool)
+    su = np.full((h, w), 0.1, np.float32)
+    su[:, :6] = 1e-4  # sigma 2000 texels along U there
+    sv = np.full((h, w), 0.1, np.float32)
+    with pytest.raises(ValueError, match="FIR radius"):
+        ff.fir_fused(img, np.full(3, 0.2), su, sv, mask)
+    got = ff.fir_fused(img, np.full(3, 0.2), su, sv, mask, clamp=True)
+    assert np.isfinite(got).all()
+    ref = ff.fir_fused(img, np.full(3, 0.2), np.full((1, 1), 0.1, np.float32), sv, mask)
+    far = np.s_[:, 6 + 64:]  # beyond the widest radius from the strip
+    np.testing.assert_array_equal(got[far], ref[far])

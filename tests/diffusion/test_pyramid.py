@@ -223,3 +223,38 @@ def test_coarse_spacing_gives_the_remaining_variance():
         sig_c = np.sqrt(s * s * inv - k) / d  # coarse texels
         np.testing.assert_allclose((s / got)[1:, 1:], sig_c[1:, 1:], rtol=1e-5)
         assert got[0, 0] == 1.0
+
+
+def test_texel_levels_follow_the_coarse_sigma_rule():
+    # Per texel, independently: the coarsest level keeping the narrow axis' coarse sigma
+    # sqrt(s^2 - K(D)) / D >= cmin (level_for's rule), raised until the wide axis' is <= smax;
+    # capped where no level fits the wide axis.
+    rng = np.random.default_rng(0)
+    h, w = 60, 90
+    u = (0.002 + 0.4 * rng.random((h, w)) ** 2).astype(np.float32)
+    v = (0.002 + 0.4 * rng.random((h, w)) ** 2).astype(np.float32)
+    mask = rng.random((h, w)) > 0.1
+    labels = np.where(mask, 1 + (np.arange(w)[None, :] >= 45), 0).astype(np.int32)
+    s, cmin, smax = 0.75, 2.0, 15.75
+    ref = np.full((h, w), -1)
+    prom = cap = 0
+    for y, x in zip(*np.nonzero(mask)):
+        sn, sw = s / float(max(u[y, x], v[y, x])), s / float(min(u[y, x], v[y, x]))
+        ln = max(lv for lv in range(5) if lv == 0 or sn**2 - pyr.extra_variance(2**lv) >= (cmin * 2**lv) ** 2)
+        fit = [lv for lv in range(5) if (sw**2 - (pyr.extra_variance(2**lv) if lv else 0)) / 4**lv <= smax**2]
+        lw = min(fit) if fit else 4
+        ref[y, x] = max(ln, lw)
+        prom += lw > ln
+        cap += not fit
+    counts, promoted, capped = pyr.texel_levels(u, v, mask, labels, 2, s, cmin, smax)
+    code, zero, counts2, promoted2, capped2 = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax)
+    assert np.array_equal(code[mask] % 8, ref[mask]) and np.array_equal(code[mask] // 8, labels[mask])
+    assert np.all(code[~mask] == -1) and np.array_equal(zero, mask & (ref == 0))
+    for lab in (1, 2):
+        assert counts[lab].tolist() == np.bincount(ref[labels == lab], minlength=5).tolist()
+    assert counts[0].sum() == 0 and (promoted, capped) == (prom, cap) and prom > 0 and cap > 0
+    assert np.array_equal(counts2, counts) and (promoted2, capped2) == (promoted, capped)
+    # a level imposed on chart 2: its texels all take it, chart 1 keeps its own
+    code, zero, counts2, _, _ = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax, np.array([-1, -1, 3]))
+    assert np.all(code[labels == 2] == 2 * 8 + 3) and np.array_equal(code[labels == 1] % 8, ref[labels == 1])
+    assert counts2[2].tolist() == [0, 0, 0, int((labels == 2).sum()), 0] and not zero[labels == 2].any()
