@@ -631,6 +631,7 @@ def blur_stack(
     *,
     quality: str = "default",
     incremental: bool = False,
+    stats: list | None = None,
 ) -> list[np.ndarray]:
     """The M blurred maps of a sum-of-Gaussians profile (GPU Gems 3 sec. 14.4.2).
 
@@ -641,6 +642,9 @@ def blur_stack(
         away from borders, it makes the FIR levels cheaper (narrower kernels)
         but compounds the recursive filters' error and renormalises at borders
         once per step. Default: every map from the input.
+    stats : a list that receives, per map, a list of (sigma_mm, texels per pyramid level,
+        promoted, capped) per group of the per-texel pyramid (empty where a map took one level per
+        chart; :func:`skinbake.diffusion.pyramid.texel_levels` says what promoted and capped mean)
     Returns M arrays (H, W, C) float32.
     """
     img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
@@ -665,4 +669,8 @@ def blur_stack(
         else:
             res = _blur_checked(img, np.sqrt(row), spacings, m, method)
         out.append(res)
+        if stats is not None:
+            stats.append(list(spacings.level_stats) if spacings is not None else [])
+            if spacings is not None:
+                spacings.level_stats.clear()
     return out

@@ -368,6 +368,10 @@ def _discrete(st, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
     while n >= 1:
         _miller_sweep(st, sr, n, 1, um)
         n -= 1
+    for k in range(top + 1, kt + 1):  # above every start order I_n is 0 (rows 0..top were written)
+        o = uint64(k) * ch
+        for j in range(um):
+            sr[o + j] = zero
     for j in range(um):
         st[o_s + j] = np.float32(1.0) / (sr[j] + np.float32(2.0) * st[o_s + j]) if st[o_n + j] >= 0 else zero
         st[o_c + j] = zero  # now the sum of the weights kept

@@ -120,7 +120,9 @@ def _run(ctx) -> None:
         image = resample(image, width, height)
     if not mask.any():
         raise InputError("the chart mask is empty: no UV chart covers a texel; nothing to blur")
-    blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental)
+    level_stats: list = []
+    blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
+                       stats=level_stats)
     inside = stretch[mask]
     common = {
         "source": f"textures.{key}",
@@ -143,13 +145,21 @@ def _run(ctx) -> None:
             "variance_mm2_rgb": variances[i - 1].tolist(),
             "sigma_mm_rgb": np.sqrt(np.maximum(variances[i - 1], 0.0)).tolist(),
             "weights_rgb": weights[i - 1].tolist(),
+            # where the stretch varies, the pyramid level of each texel (skinbake.diffusion.pyramid.
+            # texel_levels): texels per level D = 1, 2, 4, 8, 16, and the texels whose stretch is so
+            # anisotropic that their narrow axis was blurred at the level's floor (promoted) or whose
+            # wide axis no level fits (capped at the kernel's widest)
+            "pyramid_texels_per_level": [[float(g[0]), [int(c) for c in g[1]]] for g in level_stats[i - 1]],
+            "anisotropic_texels_promoted": int(sum(g[2] for g in level_stats[i - 1])),
+            "anisotropic_texels_capped": int(sum(g[3] for g in level_stats[i - 1])),
         })
         ctx.write_image(f"diffuse_blur_{i}", padded, data=data)
 
 
 PASS = BakePass(
     name="diffuse_blur",
-    version=3,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values)
+    version=4,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,

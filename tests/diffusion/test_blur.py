@@ -265,3 +265,24 @@ def test_input_types_and_errors():
         blur_mm(_noise(h, w), 0.3, np.full((h, w, 2), np.nan, np.float32), mask)
     empty = blur_mm(_noise(h, w), 0.3, st, np.zeros((h, w), bool))
     assert np.array_equal(empty, _noise(h, w))
+
+
+def test_stack_stats_report_per_texel_levels_and_anisotropic_texels():
+    # A chart with a strip of extreme anisotropy (U spacing 0.004 mm: sigma_u 75 texels for map 3;
+    # V spacing 0.1 mm): the strip's narrow axis cannot keep a coarse level's minimum while its wide
+    # axis fits the FIR, so its texels are promoted; the stats say so, per map, and the maps stay
+    # finite and close to the brute force away from the strip (there at D = 2, coarse sigma 2.1).
+    h, w = 96, 128
+    img = _noise(h, w, seed=4)
+    mask = np.ones((h, w), bool)
+    st = _uniform(h, w, 0.1)
+    st[:, :12, 0] = 0.004
+    stats = []
+    maps = blur_stack(img, VARIANCES[:3], st, mask, stats=stats)
+    assert len(stats) == 3 and all(np.isfinite(m).all() for m in maps)
+    (s3, per_level, promoted, capped), = stats[2]
+    assert s3 == pytest.approx(np.sqrt(VARIANCES[2])) and per_level.sum() == h * w
+    assert promoted == 12 * h and capped == 0 and per_level.tolist() == [0, (w - 12) * h, 0, 12 * h, 0]
+    pts = np.array([[48, 60], [20, 100], [70, 40]])
+    ref = brute_force_at(img, np.sqrt(VARIANCES[2]), st, mask, pts)
+    assert np.abs(maps[2][pts[:, 0], pts[:, 1]] - ref).max() < 5e-4  # level 1, coarse sigma 2.1 (module doc)

@@ -264,3 +264,21 @@ def test_clamp_caps_only_the_texels_that_do_not_fit():
     ref = ff.fir_fused(img, np.full(3, 0.2), np.full((1, 1), 0.1, np.float32), sv, mask)
     far = np.s_[:, 6 + 64:]  # beyond the widest radius from the strip
     np.testing.assert_array_equal(got[far], ref[far])
+
+
+def test_a_chunk_mixing_sub_texel_and_wide_sigmas():
+    # Regression: in a chunk whose widest sigma (8 texels: radius 33) is far above its sub-texel
+    # ones (0.8 texel: Miller's rows 0..~10), the discrete-Gaussian taps above the texels' start
+    # orders must be 0 (they were read from stale scratch rows: NaN or wrong weights).
+    h, w = 96, 128
+    img = np.random.default_rng(4).random((h, w, 3)).astype(np.float32)
+    mask = np.ones((h, w), bool)
+    u = np.full((h, w), 0.1, np.float32)
+    u[:, :12] = 0.01
+    v = np.full((1, 1), 0.1, np.float32)
+    out = ff.fir_fused(img, np.full(3, 0.08), u, v, mask)
+    assert np.isfinite(out).all()
+    st = np.stack([u, np.full((h, w), 0.1, np.float32)], -1)
+    pts = np.array([[48, 20], [30, 40], [60, 13]])  # sub-texel sigma, within 33 texels of the strip
+    ref = brute_force_at(img, 0.08, st, mask, pts, truncate=4.0)
+    assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-5
