@@ -17,10 +17,15 @@ Tables:
    (``cv2``), ``scipy.ndimage.gaussian_filter``, ``skimage.filters.gaussian``
    (each 4 sigma truncation), with the same errors;
 3. ratios: default level / OpenCV (target <= 0.3), stretch-corrected / uniform
-   (target <= 2: a smoothly varying stretch map), masked (real head chart mask
-   when the shared asset is present, else synthetic charts) / uniform; cost
+   (target <= 2: a smoothly varying stretch map; its error against the brute
+   force at the texels' local sigma is printed too), masked (real head chart mask
+   when the shared asset is present, else synthetic charts) / uniform, and, when
+   the head is present, the head's own stretch map (sliver triangles: 0.01 to
+   tens of mm per texel in one chart) against a uniform one on its mask, with
+   the share of texels per pyramid level and the anisotropic texels; cost
    against sigma (one blur at several sigmas); time per texel against size
-   (linearity); peak memory (process peak RSS after the default stack).
+   (linearity); peak memory (the process's peak RSS during the default stack,
+   input included).
 
 Before each size a child process touches and frees memory for 16 images, so
 that no method pays a virtual machine's first-touch cost for the others
@@ -91,7 +96,26 @@ def _warm_memory(nbytes: int) -> None:
     subprocess.run([sys.executable, "-c", code], check=False, capture_output=True)
 
 
+def _reset_peak_rss() -> bool:
+    """Reset the process's peak resident set size (Linux >= 4.0: ``5`` to /proc/self/clear_refs), so
+    that the next :func:`_peak_rss_gib` measures one stack, not what earlier sizes left behind."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return True
+    except OSError:
+        return False
+
+
 def _peak_rss_gib() -> float:
+    """Peak resident memory since the last reset (VmHWM), else since the process started."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 2**20  # KiB
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
 
 
@@ -123,6 +147,20 @@ def _varying_stretch(n: int, base: float) -> np.ndarray:
     su = base * (1.0 + 0.4 * np.sin(2 * np.pi * x) * np.cos(np.pi * y))
     sv = base * (1.0 + 0.3 * np.cos(2 * np.pi * y + 1.0))
     return np.stack([su, sv], axis=-1).astype(np.float32)
+
+
+def _head_stretch(n: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The Lee Perry-Smith head's stretch map (mm per texel) and chart mask at n x n, if the asset is there."""
+    if not HEAD.is_file():
+        return None
+    try:
+        from skinbake.diffusion.stretch import stretch_map
+        from skinbake.io.meshes import load_mesh
+
+        sm = stretch_map(load_mesh(HEAD, 50.35), n, n)
+        return sm.stretch_mm_per_texel, sm.mask
+    except Exception:  # noqa: BLE001 - the row is left out
+        return None
 
 
 def _chart_mask(n: int, synthetic: bool = False) -> tuple[np.ndarray, str]:
@@ -193,6 +231,8 @@ def run(args: argparse.Namespace) -> int:
             if METHODS[m].cost_grows_with_sigma and n > args.fir_max_size:
                 print(f"{label:<34}{'skipped (cost ~ sigma; --fir-max-size)':>49}")
                 continue
+            if m == QUALITY_LEVELS["default"]:
+                _reset_peak_rss()
             sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), args.repeat)
             if m == QUALITY_LEVELS["default"]:
                 res["peak_rss_gib"] = _peak_rss_gib()
@@ -210,13 +250,44 @@ def run(args: argparse.Namespace) -> int:
         print(f"{default + ' incremental':<34}{sec_inc:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}")
         # stretch-corrected and masked versions of the default level
         vst = _varying_stretch(n, spacing)
-        sec_v, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default), args.repeat)
+        sec_v, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default),
+                            args.repeat)
+        # margins for the densest texels of the field (0.6x the base spacing)
+        pts_v = [_sample_points(n, min(int(np.ceil(4 * s * tpm / 0.6)) + 1, n // 2 - 1), samples, seed=10 + i)
+                 for i, s in enumerate(sigmas_mm)]
+        e_v = _errors(maps, img, sigmas_mm, vst, full, pts_v)
+        del maps
         res["stretch"] = sec_v
         mask, mask_name = _chart_mask(n, synthetic=args.quick)
-        sec_m, _ = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
+        sec_m, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
         res["masked"] = sec_m
-        print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}   (smooth stretch field 0.6x..1.4x)")
+        maps = None
+        print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}{e_v[0]:>10.1e}{e_v[1]:>10.1e}{e_v[2]:>10.1e}"
+              f"{e_v[3]:>10.1e}   (smooth stretch field 0.6x..1.4x)")
         print(f"{default + ' masked':<34}{sec_m:>9.3f}   ({mask_name}, {mask.mean() * 100:.0f} % of texels)")
+        head = None if args.quick else _head_stretch(n)
+        if head is not None:
+            hst, hmask = head
+            inside = hst[hmask]
+            med = float(np.median(inside))
+            uni = np.full_like(hst, med)
+            sec_hu, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, uni, hmask, quality=default),
+                              args.repeat)
+            stats: list = []
+            maps = None
+            sec_hr, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, hst, hmask, quality=default,
+                                                 stats=stats), args.repeat)
+            res["head_uniform"], res["head_stretch"] = sec_hu, sec_hr
+            maps = hst = hmask = uni = head = None  # nothing of this size outlives it
+            last = stats[-len(PUBLISHED_VARIANCES_MM2):]
+            prom = sum(g[2] for m in last for g in m)
+            cap = sum(g[3] for m in last for g in m)
+            per_map = ["/".join(str(int(c)) for c in (g[1] * 100 // max(1, g[1].sum()))) for m in last for g in m]
+            print(f"{default + ' head, uniform stretch':<34}{sec_hu:>9.3f}   (head mask, median {med:.3f} mm/texel)")
+            print(f"{default + ' head, its stretch map':<34}{sec_hr:>9.3f}   (mm/texel p1 {np.percentile(inside, 1):.3f}"
+                  f", p99 {np.percentile(inside, 99):.3f}, range {inside.min():.3g}..{inside.max():.3g})")
+            print(f"{'':<34}   % of texels per pyramid level D=1/2/4/8/16, maps with per-texel levels: "
+                  f"{' '.join(per_map) or 'none'}; anisotropic texels promoted {prom}, capped {cap}")
         if not args.no_baselines:
             def cv2_stack():
                 return [cv2.GaussianBlur(img, (0, 0), float(s * tpm), borderType=cv2.BORDER_REFLECT)
@@ -267,6 +338,8 @@ def run(args: argparse.Namespace) -> int:
         parts.append(f"stretch/uniform {ratio_s:.2f} (target <= {TARGET_STRETCH_VS_UNIFORM}: "
                      f"{'met' if ratio_s <= TARGET_STRETCH_VS_UNIFORM else 'NOT met'})")
         parts.append(f"masked/uniform {r['masked'] / r[default]:.2f}")
+        if "head_stretch" in r:
+            parts.append(f"head: its stretch map / uniform {r['head_stretch'] / r['head_uniform']:.2f}")
         parts.append(f"incremental/direct {r['incremental'] / r[default]:.2f}")
         print(f"  {n}: " + "; ".join(parts))
     print("time per texel of the default stack (linear in texel count if constant):")
@@ -274,7 +347,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {n}: {results[n][default] / (n * n) * 1e9:.1f} ns/texel")
     big = sizes[-1]
     peak = results[big].get("peak_rss_gib", float("nan"))
-    print(f"peak memory (process peak RSS after the default stack at {big}): {peak:.2f} GiB "
+    print(f"peak memory (process peak RSS during the default stack at {big}, input included): {peak:.2f} GiB "
           f"(target < {TARGET_PEAK_GIB:g} GiB at 4096: {'met' if peak < TARGET_PEAK_GIB else 'NOT met'})")
     print("(timings on a shared machine are noisy; the targets are stated for an idle 2-core machine)")
     if args.plot is not None:

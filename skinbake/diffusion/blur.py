@@ -41,10 +41,20 @@ binomial pyramid of that chart with exact variance bookkeeping, and the
 narrower ones at full resolution; the pyramid's own error (bilinear
 upsampling, aliasing of the binomial low-pass) is what the coarse-sigma
 floor trades against time. Charts there are the 4-connected components of
-the mask, blurred one at a time. Where a local sigma is wider than the FIR
-kernel's tap radius (:func:`~skinbake.diffusion.fir_fused.fits`: zero
-stretch, or a chart whose widest local sigma is far above its narrowest) the
-FIR levels fall back to the order-5 recursive filter for that blur.
+the mask, blurred one at a time.
+
+Where the stretch varies, a chart keeps one level when that level also fits
+its widest local sigma within the FIR's tap radius
+(:func:`~skinbake.diffusion.fir_fused.fits`) and few of its texels could go
+coarser; otherwise (a real UV layout's sliver triangles: the scanned head at
+4096^2 spans 0.012 to 27 mm per texel in one chart) the level is chosen per
+texel (:func:`~skinbake.diffusion.pyramid.texel_levels`), the full-resolution
+FIR runs on the level-0 texels only and each coarser level is upsampled to
+its own texels. A texel whose stretch is so anisotropic that its narrow axis
+wants a finer level than its wide axis fits is "promoted": its narrow axis
+is blurred with at least the level's floor variance (counted in
+``blur_stack``'s ``stats`` and the pass's manifest). Charts with zero stretch
+take the order-5 recursive filter.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
@@ -170,8 +180,9 @@ class Spacing:
                 hi = np.full(count, max(float(self.u[0, 0]), float(self.v[0, 0])))
                 lo = np.full(count, min(float(self.u[0, 0]), float(self.v[0, 0])))
             elif self.mask_full:
-                hi = np.array([max(float(self.u.max()), float(self.v.max()))])
-                lo = np.array([min(float(self.u.min()), float(self.v.min()))])
+                (lo_u, hi_u), (lo_v, hi_v) = self.extremes(mask)[0]  # (known from the split, usually)
+                hi = np.array([max(hi_u, hi_v)])
+                lo = np.array([min(lo_u, lo_v)])
             else:
                 from skinbake.diffusion.checks import label_ranges
 

@@ -793,6 +793,15 @@ def _count_band(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, ya: int, y
                 extra[1] += 1 if cap else 0
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _sum_parts(part, extra):
+    """(counts, promoted, capped) from the per-band partial counts of the level kernels."""
+    counts = part[0].copy()
+    for b in range(1, part.shape[0]):
+        counts += part[b]
+    return counts, extra[:, 0].sum(), extra[:, 1].sum()
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _texel_levels(u, v, mask, labels, nlab: int, thr_n, thr_w, nb: int):
     h, w = mask.shape
@@ -803,14 +812,7 @@ def _texel_levels(u, v, mask, labels, nlab: int, thr_n, thr_w, nb: int):
     extra = np.zeros((nb, 2), dtype=np.int64)
     for b in numba.prange(nb):
         _count_band(u, v, vu, vv, mask, labels, thr_n, thr_w, b * h // nb, (b + 1) * h // nb, part[b], extra[b])
-    counts = np.zeros((nlab + 1, LEVELS), dtype=np.int64)
-    promoted = 0
-    capped = 0
-    for b in range(nb):
-        counts += part[b]
-        promoted += extra[b, 0]
-        capped += extra[b, 1]
-    return counts, promoted, capped
+    return _sum_parts(part, extra)
 
 
 def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float):
@@ -842,13 +844,7 @@ def _texel_codes(u, v, mask, labels, nlab: int, thr_n, thr_w, force, nb: int):
     for b in numba.prange(nb):
         _code_rows(u, v, vu, vv, mask, labels, thr_n, thr_w, force, b * h // nb, (b + 1) * h // nb, code, zero,
                    part[b], extra[b])
-    counts = np.zeros((nlab + 1, LEVELS), dtype=np.int64)
-    promoted = 0
-    capped = 0
-    for b in range(nb):
-        counts += part[b]
-        promoted += extra[b, 0]
-        capped += extra[b, 1]
+    counts, promoted, capped = _sum_parts(part, extra)
     return code, zero, counts, promoted, capped
 
 
