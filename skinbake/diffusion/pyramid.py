@@ -46,7 +46,9 @@ texels ask for; its coarse spacing is set so that its local coarse sigma is
 ``sqrt(s^2 - K) / D``.
 
 This module holds the numba kernels; :mod:`skinbake.diffusion.blur` chooses
-``D`` per chart and map (:func:`level_for`).
+``D`` per chart and map (:func:`level_for`), or, where the stretch varies too
+much inside a chart, per texel (:func:`texel_levels`, :func:`texel_codes`,
+:func:`coarse_needs`).
 """
 
 from __future__ import annotations
