@@ -91,6 +91,9 @@ def test_bake_writes_stretch_and_six_maps_with_shader_data(tmp_path, quiet):
         assert d["data"]["variance_mm2_rgb"] == profile["variances_mm2"][i - 1]
         assert d["data"]["weights_rgb"] == profile["weights_rgb"][i - 1]
         assert d["data"]["sigma_mm_rgb"] == pytest.approx(np.sqrt(profile["variances_mm2"][i - 1]).tolist())
+        # uniform stretch: one pyramid level per chart, no per-texel levels, no anisotropic texel
+        assert d["data"]["pyramid_texels_per_level"] == []
+        assert d["data"]["anisotropic_texels_promoted"] == d["data"]["anisotropic_texels_capped"] == 0
         meta = read_metadata(tmp_path / "out" / d["path"])
         assert meta["data"]["weights_rgb"] == profile["weights_rgb"][i - 1]
         img = read_image(tmp_path / "out" / d["path"])
