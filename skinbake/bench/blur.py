@@ -163,16 +163,10 @@ def _head_stretch(n: int) -> tuple[np.ndarray, np.ndarray] | None:
         return None
 
 
-def _chart_mask(n: int, synthetic: bool = False) -> tuple[np.ndarray, str]:
-    if HEAD.is_file() and not synthetic:
-        try:
-            from skinbake.diffusion.stretch import stretch_map
-            from skinbake.io.meshes import load_mesh
-
-            mesh = load_mesh(HEAD, 50.35)
-            return stretch_map(mesh, n, n).mask, "Lee Perry-Smith head charts"
-        except Exception:  # noqa: BLE001 - fall back to synthetic charts
-            pass
+def _chart_mask(n: int, head: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, str]:
+    """The head's chart mask (``head``: :func:`_head_stretch`), else synthetic charts."""
+    if head is not None:
+        return head[1], "Lee Perry-Smith head charts"
     yy, xx = np.mgrid[0:n, 0:n] / n
     m = ((xx - 0.3) ** 2 + (yy - 0.35) ** 2 < 0.25**2) | ((xx > 0.6) & (xx < 0.95) & (yy > 0.1) & (yy < 0.9))
     return m, "synthetic charts (disc + rectangle)"
@@ -258,14 +252,14 @@ def run(args: argparse.Namespace) -> int:
         e_v = _errors(maps, img, sigmas_mm, vst, full, pts_v)
         del maps
         res["stretch"] = sec_v
-        mask, mask_name = _chart_mask(n, synthetic=args.quick)
+        head = None if args.quick else _head_stretch(n)  # loaded and rasterised once per size
+        mask, mask_name = _chart_mask(n, head)
         sec_m, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
         res["masked"] = sec_m
         maps = None
         print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}{e_v[0]:>10.1e}{e_v[1]:>10.1e}{e_v[2]:>10.1e}"
               f"{e_v[3]:>10.1e}   (smooth stretch field 0.6x..1.4x)")
         print(f"{default + ' masked':<34}{sec_m:>9.3f}   ({mask_name}, {mask.mean() * 100:.0f} % of texels)")
-        head = None if args.quick else _head_stretch(n)
         if head is not None:
             hst, hmask = head
             inside = hst[hmask]

@@ -52,8 +52,9 @@ texel (:func:`~skinbake.diffusion.pyramid.texel_levels`), the full-resolution
 FIR runs on the level-0 texels only and each coarser level is upsampled to
 its own texels. A texel whose stretch is so anisotropic that its narrow axis
 wants a finer level than its wide axis fits is "promoted": its narrow axis
-is blurred with at least the level's floor variance (counted in
-``blur_stack``'s ``stats`` and the pass's manifest). Charts with zero stretch
+gets a coarse sigma below the level's minimum (less accurate, and variance
+``max(s^2, K(D))`` instead of ``s^2``; counted in ``blur_stack``'s ``stats``
+and the pass's manifest). Charts with zero stretch
 take the order-5 recursive filter.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
@@ -219,7 +220,7 @@ class Spacing:
 @dataclass(frozen=True)
 class Method:
     """A blur method: ``run(image, sigma_mm (C,), spacing: Spacing, mask, chans=None, *, active=None,
-    out=None, clamp=False) -> image``.
+    out=None, clamp=False, out_chans=None) -> image``.
 
     ``chans`` (C,) picks the channels of ``image`` to blur (default all of them); the result has C.
     ``active`` (a subset of ``mask``) and ``out``: only the active texels' results are needed, and

@@ -824,8 +824,10 @@ def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, sm
     ``sigma_mm / max(u, v)`` keeps the coarse sigma ``sqrt(s^2 - K(D)) / D >= cmin``
     (:func:`level_for`, per texel instead of per chart), raised where needed until its wide-axis
     coarse sigma ``sqrt((sigma_mm / min(u, v))^2 - K(D)) / D`` is at most ``smax`` (the coarse
-    kernel's widest; "promoted": the narrow axis then gets the level's floor, variance ``K(D)``
-    plus the coarse minimum, instead of less). A texel no level fits ("capped") takes the coarsest.
+    kernel's widest; "promoted": the narrow axis then gets a coarse sigma below ``cmin``, with the
+    pyramid's lower accuracy there, and variance ``max(s^2, K(D))`` where ``s^2 < K(D)``: the
+    coarse variance is floored at 0, :func:`coarse_spacing`). A texel no level fits ("capped")
+    takes the coarsest, and its wide axis the coarse kernel's widest.
     u, v : (H, W) spacings (mm per texel; (1, 1): uniform); labels (H, W) int32 1..nlab in the mask.
     Returns (counts (nlab + 1, LEVELS) int64, promoted, capped).
     """

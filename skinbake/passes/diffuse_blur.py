@@ -147,8 +147,8 @@ def _run(ctx) -> None:
             "weights_rgb": weights[i - 1].tolist(),
             # where the stretch varies, the pyramid level of each texel (skinbake.diffusion.pyramid.
             # texel_levels): texels per level D = 1, 2, 4, 8, 16, and the texels whose stretch is so
-            # anisotropic that their narrow axis was blurred at the level's floor (promoted) or whose
-            # wide axis no level fits (capped at the kernel's widest)
+            # anisotropic that their narrow axis was blurred below the level's coarse minimum
+            # (promoted) or whose wide axis no level fits (capped at the kernel's widest)
             "pyramid_texels_per_level": [[float(g[0]), [int(c) for c in g[1]]] for g in level_stats[i - 1]],
             "anisotropic_texels_promoted": int(sum(g[2] for g in level_stats[i - 1])),
             "anisotropic_texels_capped": int(sum(g[3] for g in level_stats[i - 1])),

@@ -286,3 +286,13 @@ def test_stack_stats_report_per_texel_levels_and_anisotropic_texels():
     pts = np.array([[48, 60], [20, 100], [70, 40]])
     ref = brute_force_at(img, np.sqrt(VARIANCES[2]), st, mask, pts)
     assert np.abs(maps[2][pts[:, 0], pts[:, 1]] - ref).max() < 5e-4  # level 1, coarse sigma 2.1 (module doc)
+
+
+def test_constants_mirrored_to_keep_blur_free_of_numba_match_their_modules():
+    # blur.py repeats two constants so that importing it loads no numba module
+    from skinbake.diffusion import blur, fir_fused, pyramid
+
+    assert blur._FIR_MAX_RADIUS == fir_fused.MAX_RADIUS
+    assert blur.COARSE_MIN_SIGMA_ == pyramid.COARSE_MIN_SIGMA
+    assert blur.METHODS["fir_pyramid"].run is not None
+    assert blur._fused(4.0).max_sigma_texels == fir_fused.max_sigma_texels(4.0)
