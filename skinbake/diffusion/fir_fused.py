@@ -165,27 +165,28 @@ def _exp_neg(z):
         1.0 / 720.0 - z * (1.0 / 5040.0)))))))
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, wt, st, sr) -> int:
-    """Half kernels of the ``m`` texels whose spacing is ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``).
+#: Sections of the (6 CHUNK,) per-texel scratch ``st`` used by the sampled-Gaussian kernels (section 0
+#: holds t = sigma_texels^2): q, q^2 (:func:`_setup`), then the running w_(k-1), the full-window sum
+#: and q^(2k - 1) (:func:`_sampled`, :func:`_gen_sym1`, :func:`_gen_sym3`).
+_S_Q = 1
+_S_Q2 = 2
+_S_W = 3
+_S_D = 4
+_S_TQ = 5
 
-    Writes ``wt[k * CHUNK + j]`` (k = 0..R, unnormalised, zero beyond each texel's own radius)
-    and the full-window sum ``w_0 + 2 sum_k w_k`` at ``wt[DEN + j]``; returns R, the largest
-    radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS CHUNK,)
-    float32 scratch. The loops over texels are branch-free and touch two arrays, so they vectorise.
-    """
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, st):
+    """Per texel ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``), j < m: ``t = sigma_texels^2`` into ``st``
+    section 0 and, unless every t is below the switch, the sampled Gaussian's ``q``, ``q^2``
+    (sections ``_S_Q``, ``_S_Q2``). Returns (R, any t below the switch, every t below it); R is
+    the largest radius of the chunk's texels."""
     um = uint64(m)
     us0 = uint64(s0)
     ch = uint64(CHUNK)
-    o_t = uint64(0)  # st sections: sigma^2, q^(2k - 1), q^2, w_(k-1), full-window sum
-    o_q = ch
-    o_q2 = uint64(2) * ch
-    o_w = uint64(3) * ch
-    o_d = uint64(4) * ch
-    dn = uint64(DEN)
+    o_q = uint64(_S_Q) * ch
+    o_q2 = uint64(_S_Q2) * ch
     sw2 = np.float32(_SW2)
-    tmax = np.float32(0.0)
-    tmin = np.float32(np.inf)
     s2f = np.float32(s2)
     tcap = np.float32(((MAX_RADIUS - 1) / truncate) ** 2)  # max_sigma_texels^2
     for j in range(um):
@@ -194,9 +195,20 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
         # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
         # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
         t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
-        st[o_t + j] = t
-        tmax = max(tmax, t)
-        tmin = min(tmin, t)
+        st[j] = t
+    # the range of t by an integer reduction over its bits: t >= 0 and finite, so the bit patterns
+    # are ordered as the values (LLVM vectorises an integer min / max reduction, not a float one)
+    ti = st.view(np.int32)
+    bmax = np.int32(0)
+    bmin = np.int32(2147483647)
+    for j in range(um):
+        b = ti[j]
+        bmax = max(bmax, b)
+        bmin = min(bmin, b)
+    ti[o_q] = bmax  # back to float through the scratch (o_q is written below)
+    tmax = st[o_q]
+    ti[o_q] = bmin
+    tmin = st[o_q]
     rr = 0
     if tmax >= sw2:
         rr = min(MAX_RADIUS, int(math.ceil(truncate * math.sqrt(tmax))))
@@ -207,56 +219,103 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
         top = int(min(tmax, sw2) / TABLE_DT) + 1
         rr = min(MAX_RADIUS, max(rr, tab_r[min(top, nrow - 1)]))
     if not allsmall:
-        thr = np.float32(math.exp(-0.5 * truncate * truncate))
         for j in range(um):
-            z = np.float32(0.5) / max(st[o_t + j], sw2)
+            z = np.float32(0.5) / max(st[j], sw2)
             q = _exp_neg(z)
             st[o_q + j] = q
             st[o_q2 + j] = q * q
-            st[o_w + j] = 1.0
-            st[o_d + j] = 1.0
-            wt[j] = 1.0
-        # four taps per sweep (the state stays in registers in between); a tap past every texel's
-        # radius is 0, so the rows up to rr + 3 it may write are harmless (wt has MAX_RADIUS + 4 rows)
-        for k in range(1, rr + 1, 4):
-            o1 = uint64(k) * ch
-            o2 = o1 + ch
-            o3 = o2 + ch
-            o4 = o3 + ch
-            for j in range(um):
-                wp = st[o_w + j]
-                tq = st[o_q + j]
-                qq = st[o_q2 + j]
-                live = wp >= thr  # tap k kept while k - 1 <= truncate sigma: k <= ceil(truncate sigma)
-                nw = wp * tq
-                w1 = nw if live else np.float32(0.0)
-                wp = nw if live else wp
-                tq = tq * qq if live else tq
-                live = wp >= thr
-                nw = wp * tq
-                w2 = nw if live else np.float32(0.0)
-                wp = nw if live else wp
-                tq = tq * qq if live else tq
-                live = wp >= thr
-                nw = wp * tq
-                w3 = nw if live else np.float32(0.0)
-                wp = nw if live else wp
-                tq = tq * qq if live else tq
-                live = wp >= thr
-                nw = wp * tq
-                w4 = nw if live else np.float32(0.0)
-                wt[o1 + j] = w1
-                wt[o2 + j] = w2
-                wt[o3 + j] = w3
-                wt[o4 + j] = w4
-                st[o_d + j] += np.float32(2.0) * ((w1 + w2) + (w3 + w4))
-                st[o_w + j] = nw if live else wp
-                st[o_q + j] = tq * qq if live else tq
+    return rr, anysmall, allsmall
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _tap_state(st, um) -> None:
+    """Start the sampled Gaussian's recurrence: ``w_0 = 1``, the full-window sum 1, ``q^(2k - 1) = q``."""
+    ch = uint64(CHUNK)
+    o_q = uint64(_S_Q) * ch
+    o_w = uint64(_S_W) * ch
+    o_d = uint64(_S_D) * ch
+    o_x = uint64(_S_TQ) * ch
+    for j in range(um):
+        st[o_w + j] = 1.0
+        st[o_d + j] = 1.0
+        st[o_x + j] = st[o_q + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _sampled(st, um, rr: int, truncate: float, wt) -> None:
+    """The sampled Gaussian's half kernels ``w_k = q^(k^2)`` of :func:`_setup`'s texels into ``wt``
+    (rows k = 0..R, and the full-window sum ``w_0 + 2 sum_k w_k`` at ``wt[DEN + j]``)."""
+    ch = uint64(CHUNK)
+    o_q2 = uint64(_S_Q2) * ch
+    o_w = uint64(_S_W) * ch
+    o_d = uint64(_S_D) * ch
+    o_x = uint64(_S_TQ) * ch
+    dn = uint64(DEN)
+    thr = np.float32(math.exp(-0.5 * truncate * truncate))
+    _tap_state(st, um)
+    for j in range(um):
+        wt[j] = 1.0
+    # four taps per sweep (the state stays in registers in between); a tap past every texel's
+    # radius is 0, so the rows up to rr + 3 it may write are harmless (wt has MAX_RADIUS + 4 rows)
+    for k in range(1, rr + 1, 4):
+        o1 = uint64(k) * ch
+        o2 = o1 + ch
+        o3 = o2 + ch
+        o4 = o3 + ch
         for j in range(um):
-            wt[dn + j] = st[o_d + j]
+            wp = st[o_w + j]
+            tq = st[o_x + j]
+            qq = st[o_q2 + j]
+            live = wp >= thr  # tap k kept while k - 1 <= truncate sigma: k <= ceil(truncate sigma)
+            nw = wp * tq
+            w1 = nw if live else np.float32(0.0)
+            wp = nw if live else wp
+            tq = tq * qq if live else tq
+            live = wp >= thr
+            nw = wp * tq
+            w2 = nw if live else np.float32(0.0)
+            wp = nw if live else wp
+            tq = tq * qq if live else tq
+            live = wp >= thr
+            nw = wp * tq
+            w3 = nw if live else np.float32(0.0)
+            wp = nw if live else wp
+            tq = tq * qq if live else tq
+            live = wp >= thr
+            nw = wp * tq
+            w4 = nw if live else np.float32(0.0)
+            wt[o1 + j] = w1
+            wt[o2 + j] = w2
+            wt[o3 + j] = w3
+            wt[o4 + j] = w4
+            st[o_d + j] += np.float32(2.0) * ((w1 + w2) + (w3 + w4))
+            st[o_w + j] = nw if live else wp
+            st[o_x + j] = tq * qq if live else tq
+    for j in range(um):
+        wt[dn + j] = st[o_d + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
+def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, wt, st, sr) -> int:
+    """Half kernels of the ``m`` texels whose spacing is ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``).
+
+    Writes ``wt[k * CHUNK + j]`` (k = 0..R, unnormalised, zero beyond each texel's own radius)
+    and the full-window sum ``w_0 + 2 sum_k w_k`` at ``wt[DEN + j]``; returns R, the largest
+    radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS CHUNK,)
+    float32 scratch. The loops over texels are branch-free and touch few arrays, so they vectorise.
+    """
+    rr, anysmall, allsmall = _setup(sp, s0, m, uniform, s2, truncate, tab_r, st)
+    _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
+    return rr
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _fill(st, sr, um, rr: int, anysmall: bool, allsmall: bool, truncate: float, wt) -> None:
+    """The half kernels of :func:`_setup`'s texels into ``wt`` (see :func:`_weights`)."""
+    if not allsmall:
+        _sampled(st, um, rr, truncate, wt)
     if anysmall:
         _discrete(st, sr, um, min(rr, TABLE_RADIUS), rr, allsmall, wt)
-    return rr
 
 
 #: Sections of the (6 CHUNK,) per-texel scratch ``st`` used by :func:`_discrete` (section 0 holds t).
@@ -466,6 +525,120 @@ def _sym_vector(dst, d0, src, b0, pp, pm, wt, r: int, m) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _gen_step(wp, tq, qq, thr):
+    """One step of the sampled Gaussian's recurrence (see :func:`_sampled`): (w_k, w_k or w_(k-1)
+    once past the texel's radius, the next q^(2k - 1))."""
+    live = wp >= thr
+    nw = wp * tq
+    return (nw if live else np.float32(0.0)), (nw if live else wp), (tq * qq if live else tq)
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _gen_sym1(dst, d0, src, b0, pp, pm, st, r: int, m, thr) -> None:
+    """As :func:`_sym_vector` with the sampled-Gaussian weights of :func:`_setup`'s texels generated
+    on the fly (the recurrence of :func:`_sampled`, same weights): no weight rows go to memory."""
+    ch = uint64(CHUNK)
+    o_q2 = uint64(_S_Q2) * ch
+    o_w = uint64(_S_W) * ch
+    o_d = uint64(_S_D) * ch
+    o_x = uint64(_S_TQ) * ch
+    _tap_state(st, m)
+    for j in range(m):
+        dst[d0 + j] = src[b0 + j]
+    k = 1
+    while k + 3 <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        p2 = pp[k + 1]
+        m2 = pm[k + 1]
+        p3 = pp[k + 2]
+        m3 = pm[k + 2]
+        p4 = pp[k + 3]
+        m4 = pm[k + 3]
+        for j in range(m):
+            qq = st[o_q2 + j]
+            w1, wp, tq = _gen_step(st[o_w + j], st[o_x + j], qq, thr)
+            w2, wp, tq = _gen_step(wp, tq, qq, thr)
+            w3, wp, tq = _gen_step(wp, tq, qq, thr)
+            w4, wp, tq = _gen_step(wp, tq, qq, thr)
+            dst[d0 + j] += (w1 * (src[p1 + j] + src[m1 + j]) + w2 * (src[p2 + j] + src[m2 + j])
+                            + w3 * (src[p3 + j] + src[m3 + j]) + w4 * (src[p4 + j] + src[m4 + j]))
+            st[o_d + j] += np.float32(2.0) * ((w1 + w2) + (w3 + w4))
+            st[o_w + j] = wp
+            st[o_x + j] = tq
+        k += 4
+    while k <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        for j in range(m):
+            w1, wp, tq = _gen_step(st[o_w + j], st[o_x + j], st[o_q2 + j], thr)
+            dst[d0 + j] += w1 * (src[p1 + j] + src[m1 + j])
+            st[o_d + j] += np.float32(2.0) * w1
+            st[o_w + j] = wp
+            st[o_x + j] = tq
+        k += 1
+    for j in range(m):
+        dst[d0 + j] = dst[d0 + j] / st[o_d + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _gen_sym3(dst, d0, dstep, src, b0, sstep, pp, pm, st, r: int, m, thr) -> None:
+    """:func:`_gen_sym1` for three channels of one sigma at once (planes ``sstep`` apart in ``src``,
+    ``dstep`` in ``dst``): each weight is generated once and used three times."""
+    ch = uint64(CHUNK)
+    o_q2 = uint64(_S_Q2) * ch
+    o_w = uint64(_S_W) * ch
+    o_d = uint64(_S_D) * ch
+    o_x = uint64(_S_TQ) * ch
+    da = d0
+    db = d0 + dstep
+    dc = db + dstep
+    sb = sstep
+    sc = sstep + sstep
+    _tap_state(st, m)
+    for j in range(m):
+        dst[da + j] = src[b0 + j]
+        dst[db + j] = src[b0 + sb + j]
+        dst[dc + j] = src[b0 + sc + j]
+    k = 1
+    while k + 1 <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        p2 = pp[k + 1]
+        m2 = pm[k + 1]
+        for j in range(m):
+            qq = st[o_q2 + j]
+            w1, wp, tq = _gen_step(st[o_w + j], st[o_x + j], qq, thr)
+            w2, wp, tq = _gen_step(wp, tq, qq, thr)
+            dst[da + j] += w1 * (src[p1 + j] + src[m1 + j]) + w2 * (src[p2 + j] + src[m2 + j])
+            dst[db + j] += (w1 * (src[p1 + sb + j] + src[m1 + sb + j])
+                            + w2 * (src[p2 + sb + j] + src[m2 + sb + j]))
+            dst[dc + j] += (w1 * (src[p1 + sc + j] + src[m1 + sc + j])
+                            + w2 * (src[p2 + sc + j] + src[m2 + sc + j]))
+            st[o_d + j] += np.float32(2.0) * (w1 + w2)
+            st[o_w + j] = wp
+            st[o_x + j] = tq
+        k += 2
+    while k <= r:
+        p1 = pp[k]
+        m1 = pm[k]
+        for j in range(m):
+            w1, wp, tq = _gen_step(st[o_w + j], st[o_x + j], st[o_q2 + j], thr)
+            dst[da + j] += w1 * (src[p1 + j] + src[m1 + j])
+            dst[db + j] += w1 * (src[p1 + sb + j] + src[m1 + sb + j])
+            dst[dc + j] += w1 * (src[p1 + sc + j] + src[m1 + sc + j])
+            st[o_d + j] += np.float32(2.0) * w1
+            st[o_w + j] = wp
+            st[o_x + j] = tq
+        k += 1
+    for j in range(m):
+        inv = np.float32(1.0) / st[o_d + j]
+        dst[da + j] = dst[da + j] * inv
+        dst[db + j] = dst[db + j] * inv
+        dst[dc + j] = dst[dc + j] * inv
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
 def _asym(dst, d0, src, b0, pp, pm, wt, lo, hi, r: int, m, acc) -> None:
     """Extent-limited normalised taps: ``-k`` only where ``k <= lo[j]``, ``+k`` only where ``k <= hi[j]``.
 
@@ -563,14 +736,28 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
                 dst[d0 + ucc * j + uint64(c)] = acc[uint64(c) * ch + j]
 
 
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st, sr, lazy, g: int) -> int:
+    """:func:`_setup` for one chunk and sigma group ``g``; the weight rows are filled (:func:`_fill`)
+    only where a texel takes the discrete Gaussian, else ``lazy[g]`` is set: the symmetric loops
+    generate the weights on the fly. Returns the chunk's radius."""
+    rr, anysmall, allsmall = _setup(sp, s0, m, 0, s2, truncate, tab_r, st)
+    lazy[g] = not anysmall
+    if anysmall:
+        _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
+    return rr
+
+
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, rc, ochans) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, rc, ochans) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
     channels ``chans`` (C,) filtered; su, sv flat spacings ((H W,) when
-    ``vu`` / ``vv``, else unused); groups (C,) channel -> sigma group; gs2 (G,) sigma_mm^2;
+    ``vu`` / ``vv``, else unused); groups (C,) channel -> sigma group; fuse (C,) 3 where channels
+    c .. c + 2 share a group (filtered together where the weights are generated on the fly), else 1;
+    gs2 (G,) sigma_mm^2;
     wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
     rvmax the largest V radius (ring of 2 rvmax + 1 rows).
     act (H, W) bool, rc (H, chunks) uint8 (:func:`_active_chunks`), ochans (C,): with an ``act`` of
@@ -590,9 +777,12 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     oc = out.shape[2]
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
-    st = np.empty(6 * CHUNK, dtype=np.float32)
+    ssz = 6 * CHUNK
+    st = np.empty(ng * ssz, dtype=np.float32)  # per group: the kernels' per-texel state (_setup)
     sr = np.empty(MILLER_ROWS * CHUNK, dtype=np.float32)
     wrk = np.empty(CHUNK, dtype=np.float32)
+    lazy = np.zeros(ng, dtype=np.bool_)  # per group: sampled weights generated on the fly (no rows in wt)
+    thr = np.float32(math.exp(-0.5 * truncate * truncate))
     acc = np.empty(cc * CHUNK, dtype=np.float32)
     lo = np.empty(ww, dtype=np.int32)
     hi = np.empty(ww, dtype=np.int32)
@@ -633,8 +823,8 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 um = uint64(m)
                 for g in range(ng):
                     if vu:
-                        rad[g] = _weights(su, yy * ww + x0, m, 0, gs2[g], truncate, tab_r,
-                                          wt[g * wsz:], st, sr)
+                        rad[g] = _chunk_kernel(su, yy * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
+                                               st[g * ssz:], sr, lazy, g)
                     else:
                         rad[g] = ru[g]
                 inner = True
@@ -652,23 +842,34 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                     for j in range(m):
                         lo[x0 + j] = x0 + j
                         hi[x0 + j] = ww - 1 - x0 - j
-                for c in range(cc):
+                c = 0
+                while c < cc:
                     g = groups[c]
                     r = rad[g]
+                    nc = 1
                     b0 = sbase + uint64(c) * cplane + uint64(x0)
                     d0 = rbase + uint64(c) * plane + uint64(x0)
                     for k in range(r + 1):
                         pp[k] = b0 + uint64(k)
                         pm[k] = b0 - uint64(k)
                     if inner:
-                        if vu:
-                            _sym_vector(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], r, um)
-                        else:
+                        if not vu:
                             _sym_scalar(ring, d0, flat_src, b0, pp, pm, wu[g], r, um)
+                        elif not lazy[g]:
+                            _sym_vector(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], r, um)
+                        elif fuse[c] == 3:
+                            _gen_sym3(ring, d0, plane, flat_src, b0, cplane, pp, pm, st[g * ssz:], r, um, thr)
+                            nc = 3
+                        else:
+                            _gen_sym1(ring, d0, flat_src, b0, pp, pm, st[g * ssz:], r, um, thr)
                     else:
                         if not vu:
                             _broadcast(wu[g], r, m, wt[g * wsz:])
+                        elif lazy[g]:  # the extent-limited loop reads weight rows
+                            _sampled(st[g * ssz:], um, r, truncate, wt[g * wsz:])
+                            lazy[g] = False
                         _asym(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], lo[x0:], hi[x0:], r, um, wrk)
+                    c += nc
         # --- pass along V from the ring, the group's rows chunk by chunk (the chunk's ring
         # window stays in L1 across the rows) ------------------------------------------------
         for y in range(yg, ye):
@@ -702,8 +903,8 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 rmax = 0
                 for g in range(ng):
                     if vv:
-                        rad[g] = _weights(sv, y * ww + x0, m, 0, gs2[g], truncate, tab_r,
-                                          wt[g * wsz:], st, sr)
+                        rad[g] = _chunk_kernel(sv, y * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
+                                               st[g * ssz:], sr, lazy, g)
                     else:
                         rad[g] = rvu[g]
                     rmax = max(rmax, rad[g])
@@ -720,9 +921,11 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                         vhi[j] = down[y, x0 + j]
                         if vlo[j] < rmax or vhi[j] < rmax:
                             inner = False
-                for c in range(cc):
+                c = 0
+                while c < cc:
                     g = groups[c]
                     r = rad[g]
+                    nc = 1
                     coff = uint64(c) * plane + uint64(PAD + x0)
                     b0 = uint64(y % nslot) * slot + coff
                     for k in range(r + 1):
@@ -730,14 +933,23 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                         pm[k] = uint64((y - k + nslot * (MAX_RADIUS + 1)) % nslot) * slot + coff
                     a0 = uint64(c * CHUNK)
                     if inner:
-                        if vv:
-                            _sym_vector(acc, a0, ring, b0, pp, pm, wt[g * wsz:], r, um)
-                        else:
+                        if not vv:
                             _sym_scalar(acc, a0, ring, b0, pp, pm, wvu[g], r, um)
+                        elif not lazy[g]:
+                            _sym_vector(acc, a0, ring, b0, pp, pm, wt[g * wsz:], r, um)
+                        elif fuse[c] == 3:
+                            _gen_sym3(acc, a0, uint64(CHUNK), ring, b0, plane, pp, pm, st[g * ssz:], r, um, thr)
+                            nc = 3
+                        else:
+                            _gen_sym1(acc, a0, ring, b0, pp, pm, st[g * ssz:], r, um, thr)
                     else:
                         if not vv:
                             _broadcast(wvu[g], r, m, wt[g * wsz:])
+                        elif lazy[g]:  # the extent-limited loop reads weight rows
+                            _sampled(st[g * ssz:], um, r, truncate, wt[g * wsz:])
+                            lazy[g] = False
                         _asym(acc, a0, ring, b0, pp, pm, wt[g * wsz:], vlo, vhi, r, um, wrk)
+                    c += nc
                 # interleave into the output row; texels outside the mask keep the input
                 ob = (y * ww + x0) * cc
                 if useact:
@@ -760,20 +972,20 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
-                    rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
+def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
+                    wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu,
-                  rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
-    _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, gs2, wu, ru, wvu, rvu,
-          rvmax, truncate, tab_r, act, rc, ochans)
+def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
+                  wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
+    _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
+          rvu, rvmax, truncate, tab_r, act, rc, ochans)
 
 
 #: Images smaller than this run on one thread.
@@ -922,7 +1134,8 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
             raise ValueError("active needs out: (H, W, K) float32 C-contiguous")
         act = np.ascontiguousarray(active, dtype=np.bool_)
         rc = _active_chunks(act, rvmax)
-    args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, gs2, kernels[0], radii[0],
+    args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
+            kernels[0], radii[0],
             kernels[1], radii[1], rvmax, float(truncate), tab_r, act, rc,
             chans if out_chans is None else np.asarray(out_chans, dtype=np.int64))
     if h * w >= PARALLEL_MIN_TEXELS:
@@ -930,6 +1143,20 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     else:
         _bands_serial(1, *args)
     return out
+
+
+def _fuse(groups: np.ndarray) -> np.ndarray:
+    """(C,) int64: 3 at the first of each run of three consecutive channels of one sigma group (the
+    band filters them together), 1 elsewhere."""
+    fuse = np.ones(groups.shape[0], dtype=np.int64)
+    c = 0
+    while c + 2 < groups.shape[0]:
+        if groups[c] == groups[c + 1] == groups[c + 2]:
+            fuse[c] = 3
+            c += 3
+        else:
+            c += 1
+    return fuse
 
 
 _TAB_R: np.ndarray | None = None

@@ -118,6 +118,30 @@ def test_channel_counts_and_per_channel_sigma(channels):
         assert np.abs(out[..., c] - one[..., 0]).max() < 1e-6
 
 
+def test_channels_of_one_sigma_filtered_together_agree_with_one_channel_at_a_time():
+    # Varying stretch with every local sigma above the switch: the weights are generated inside
+    # the tap loops, three channels of one sigma in one loop (_gen_sym3), others one at a time
+    # (_gen_sym1), and chunks at a run's end from stored weight rows (_asym). Each path must give
+    # what the single-channel blur gives.
+    h, w = 70, 300  # two chunks per row
+    rng = np.random.default_rng(11)
+    img = rng.random((h, w, 5), dtype=np.float32)
+    yy, xx = np.mgrid[0:h, 0:w]  # U spacing along x only, V along y only: the 2D kernel is separable
+    st = np.stack([0.1 * (1 + 0.3 * np.sin(xx / 13.0)), 0.1 * (1 + 0.3 * np.cos(yy / 7.0))], -1).astype(np.float32)
+    mask = np.ones((h, w), bool)
+    mask[:, 140] = False  # a run end inside the first chunk
+    sig = np.array([0.3, 0.3, 0.3, 0.45, 0.3])
+    su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
+    assert ff._fuse(np.array([0, 0, 0, 1, 0])).tolist() == [3, 1, 1, 1, 1]
+    out = ff.fir_fused(img, sig, su, sv, mask)
+    for c in range(5):
+        one = ff.fir_fused(np.ascontiguousarray(img[..., c : c + 1]), sig[c : c + 1], su, sv, mask)
+        assert np.abs(out[..., c] - one[..., 0]).max() < 1e-6
+    pts = np.array([[35, 70], [35, 220], [5, 141], [60, 299]])
+    ref = brute_force_at(img[..., :3], 0.3, st, mask, pts, truncate=4.0)
+    assert np.abs(out[pts[:, 0], pts[:, 1], :3] - ref).max() < 2e-5
+
+
 def test_parallel_and_serial_bands_agree(monkeypatch):
     h, w = 300, 280
     rng = np.random.default_rng(5)
