@@ -94,6 +94,7 @@ class Spacing:
     _planar: tuple | None = None
     _extents: tuple | None = None
     _submasks: dict = field(default_factory=dict)
+    _level_parts: dict = field(default_factory=dict)
     _extremes: tuple | None = None
     mask_full: bool = False
     #: (sigma_mm, texels per pyramid level (LEVELS,), promoted, capped) per blur group of the varying
@@ -192,6 +193,23 @@ class Spacing:
             self._levels = {}
         return self._charts[1:]
 
+    def level_parts(self, lev: np.ndarray, chans: np.ndarray) -> tuple:
+        """(mask, whether it is all True, :func:`~skinbake.diffusion.fir_fused.planar` of channels
+        ``chans``, :func:`~skinbake.diffusion.fir_fused.vertical_extents`) of a pyramid level
+        ``lev`` (channel ``chans[-1]`` its weight), once per level and channels: every map blurred
+        on the level shares them."""
+        from skinbake.diffusion.fir_fused import MAX_RADIUS, planar, vertical_extents
+
+        key = (id(lev), tuple(int(c) for c in chans))
+        hit = self._level_parts.get(key)
+        if hit is None or hit[0] is not lev:
+            cmask = lev[..., int(chans[-1])] > 0.0
+            full = bool(cmask.all())
+            ext = None if full else vertical_extents(cmask, MAX_RADIUS + 1)
+            hit = (lev, (cmask, full, planar(lev, chans), ext))
+            self._level_parts[key] = hit
+        return hit[1]
+
     def level(self, img: np.ndarray, lab: int, box: tuple, depth: int) -> np.ndarray:
         """Pyramid level ``depth`` (>= 1) of chart ``lab`` of ``img`` (see :mod:`.pyramid`), cached."""
         from skinbake.diffusion import pyramid as pyr
@@ -202,6 +220,7 @@ class Spacing:
             return hit[1]
         if any(v[0] is not img for v in self._levels.values()):  # a new image (incremental stack)
             self._levels = {k: v for k, v in self._levels.items() if v[0] is img}
+            self._level_parts = {}
         if depth == 1:
             labels = self._charts[1]
             vary = int(self.u.shape != (1, 1) or self.v.shape != (1, 1))
@@ -363,21 +382,26 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
 
     cc = img.shape[2]
     coarse = spacing.level(img, k + 1, box, int(np.log2(d)))
-    cmask = coarse[..., cc] > 0.0
+    picked = np.asarray(chans + [cc], dtype=np.int64)
+    cmask, cfull, cplanar, cext = spacing.level_parts(coarse, picked)
     # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
     if spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1):
-        csp = list(pyr.coarse_spacing(coarse, cc, s, d))
+        cu, cv, ranges = pyr.coarse_spacing(coarse, cc, s, d)
+        sub = Spacing(cu, cv, _extremes=(cmask, ranges, cfull))
     else:
         csp = []
         for sp in (spacing.u[0, 0], spacing.v[0, 0]):
             sig_c = np.sqrt(max((s / float(sp)) ** 2 - pyr.extra_variance(d), 1e-6)) / d
             csp.append(np.array([[s / sig_c]], dtype=np.float32))
-    picked = np.asarray(chans + [cc], dtype=np.int64)
+        sub = Spacing(*csp)
+    sub._planar = (coarse, tuple(int(c) for c in picked), cplanar)
+    if cext is not None:
+        sub._extents = (cmask, cext)
     if need is None:
-        res = full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask, chans=picked, clamp=clamp)
+        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp)
     else:
         res = np.zeros(coarse.shape[:2] + (len(chans) + 1,), dtype=np.float32)
-        full_res(coarse, np.full(len(chans) + 1, s), Spacing(*csp), cmask, chans=picked, clamp=clamp,
+        full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp,
                  active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1))
     pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
                  np.asarray(chans, dtype=np.int64), img, out)
@@ -435,7 +459,12 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
         plans.append((s, chans, np.concatenate([[-1], np.where(keep, lc, -1)])))
     if all((force[1:] >= 0).all() for _, _, force in plans):
         return _per_chart_levels(full_res, cmin, img, sigma_mm, spacing, mask)
-    out = np.empty_like(img) if spacing.mask_full else img.copy()
+    if spacing.mask_full:
+        out = np.empty_like(img)
+    else:  # every texel in the mask is written below (level 0's FIR or a level's upsampling)
+        from skinbake.diffusion.checks import outside_copied
+
+        out = outside_copied(img, mask)
     if not usable.all():  # (the FIR takes zero spacing for no blur: full_res's own fallback decides)
         bad = spacing.submask(mask, labels, np.flatnonzero(~usable) + 1)
         out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]

@@ -117,3 +117,22 @@ def label_ranges(u: np.ndarray, v: np.ndarray, labels: np.ndarray, nlab: int) ->
     take four)."""
     lo, hi = _label_ranges(u, v, labels, nlab, 4 * numba.get_num_threads())
     return lo.min(axis=0)[1:], hi.max(axis=0)[1:]
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _outside_rows(img, mask, out) -> None:
+    h, w, c = img.shape
+    for y in prange(h):
+        for x in range(w):
+            if not mask[y, x]:
+                for k in range(c):
+                    out[y, x, k] = img[y, x, k]
+
+
+def outside_copied(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """A new (H, W, C) float32 array holding ``img``'s texels outside ``mask`` (the texels inside
+    are left for the caller to write), filled in parallel: at 4096^2 RGB a new array's first
+    touch costs more than the copy itself, and ``img.copy()`` touches it on one thread."""
+    out = np.empty_like(img)
+    _outside_rows(img, mask, out)
+    return out

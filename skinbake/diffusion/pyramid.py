@@ -707,7 +707,8 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
 
 @numba.njit(**_PARALLEL)
 def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
-    """(U, V) spacing (mm per coarse texel, float32 (h, w)) of a ``vary`` level for a blur of ``sigma_mm``.
+    """(U, V) spacing (mm per coarse texel, float32 (h, w)) of a ``vary`` level for a blur of ``sigma_mm``,
+    and their ranges ((min, max) of U, of V) over the texels with weight (inf, inf where none).
 
     Per coarse texel the mean inverse squared spacing ``level[..., cc + 1 + a] / level[..., cc]``
     gives the fine variance ``s^2 = sigma_mm^2 mean(1 / spacing^2)`` texels^2; the coarse blur
@@ -723,20 +724,61 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
     zero = np.float32(0.0)
     out_u = np.empty((h, w), dtype=np.float32)
     out_v = np.empty((h, w), dtype=np.float32)
+    # per row: the range of the bit patterns (positive floats are ordered as their bits, and an
+    # integer min / max vectorises where a float one does not)
+    bits = np.empty((h, 5), dtype=np.int32)  # and whether the row has a texel with weight
     lf = level.reshape(-1)
     ukk = uint64(kk)
     for y in numba.prange(h):
-        row = uint64(y) * uint64(w)
-        for x in range(uint64(w)):
-            b = (row + x) * ukk + uint64(cc)
-            den = lf[b]
-            pos = den > zero
-            rd = one / den if pos else zero
-            su = num / np.sqrt(max(s2 * lf[b + _U1] * rd - ext, floor))
-            sv = num / np.sqrt(max(s2 * lf[b + _U2] * rd - ext, floor))
-            out_u[y, x] = su if pos else one
-            out_v[y, x] = sv if pos else one
-    return out_u, out_v
+        _spacing_row(lf, y, w, ukk, cc, ext, s2, num, floor, one, zero, out_u, out_v, bits)
+    top = np.int32(2139095040)  # the bits of +inf
+    lo_u, hi_u, lo_v, hi_v = top, np.int32(0), top, np.int32(0)
+    anyw = 0
+    for y in range(h):
+        anyw += bits[y, 4]
+        lo_u = min(lo_u, bits[y, 0])
+        hi_u = max(hi_u, bits[y, 1])
+        lo_v = min(lo_v, bits[y, 2])
+        hi_v = max(hi_v, bits[y, 3])
+    if anyw == 0:  # no texel with weight
+        hi_u = hi_v = top
+    fb = np.array([lo_u, hi_u, lo_v, hi_v], dtype=np.int32).view(np.float32)
+    return out_u, out_v, ((float(fb[0]), float(fb[1])), (float(fb[2]), float(fb[3])))
+
+
+@numba.njit(**_JIT)
+def _spacing_row(lf, y: int, w: int, ukk, cc: int, ext, s2, num, floor, one, zero, out_u, out_v, bits) -> None:
+    """Row ``y`` of :func:`coarse_spacing` (a function of its own: the prange body holds no
+    conditionally assigned variable)."""
+    row = uint64(y) * uint64(w)
+    bu = out_u[y].view(np.int32)
+    bv = out_v[y].view(np.int32)
+    top = np.int32(2139095040)
+    lo_u, hi_u, lo_v, hi_v = top, np.int32(0), top, np.int32(0)
+    npos = 0
+    for x in range(uint64(w)):
+        b = (row + x) * ukk + uint64(cc)
+        den = lf[b]
+        pos = den > zero
+        rd = one / den if pos else zero
+        su = num / np.sqrt(max(s2 * lf[b + _U1] * rd - ext, floor))
+        sv = num / np.sqrt(max(s2 * lf[b + _U2] * rd - ext, floor))
+        out_u[y, x] = su if pos else one
+        out_v[y, x] = sv if pos else one
+        npos += 1 if pos else 0
+    for x in range(w):
+        pos = lf[(row + uint64(x)) * ukk + uint64(cc)] > zero
+        iu = bu[x]
+        iv = bv[x]
+        lo_u = min(lo_u, iu if pos else top)
+        hi_u = max(hi_u, iu if pos else np.int32(0))
+        lo_v = min(lo_v, iv if pos else top)
+        hi_v = max(hi_v, iv if pos else np.int32(0))
+    bits[y, 0] = lo_u
+    bits[y, 1] = hi_u
+    bits[y, 2] = lo_v
+    bits[y, 3] = hi_v
+    bits[y, 4] = 1 if npos > 0 else 0
 
 
 #: Levels of the per-texel choice: factor 2^l for l = 0 .. LEVELS - 1 (up to MAX_FACTOR).
@@ -894,24 +936,43 @@ def texel_codes(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, sma
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _needs_rows(code, base: int, y0: int, ya: int, yb: int, x0: int, x1: int, hc: int, wc: int, ixs, need) -> None:
+    """Rows ``ya .. yb-1`` of :func:`coarse_needs` (a function of its own: the prange body holds no
+    conditionally assigned variable)."""
+    for y in range(ya, yb):
+        for x in range(x0, x1):
+            lev = code[y, x] - base
+            if lev >= 1 and lev < LEVELS:
+                d = 1 << lev
+                # floor((y - y0 - (D - 1) / 2) / D) in integers: an arithmetic shift floors
+                iy = (2 * (y - y0) - d + 1) >> (lev + 1)
+                ix = ixs[lev, x - x0]
+                for ry in range(max(iy, 0), min(iy + 2, hc)):
+                    for rx in range(max(ix, 0), min(ix + 2, wc)):
+                        need[lev, ry, rx] = True
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int):
     """Which coarse texels each level's upsampling reads: (LEVELS, hc, wc) bool, level ``l`` in the
     top-left (hc_l, wc_l) of its plane (``hc``, ``wc``: level 1's size).
 
     Fine texel ``x`` of the box (code ``lab * 8 + l``) interpolates coarse columns ``floor(u)``
     and ``floor(u) + 1`` at ``u = (x - (D - 1) / 2) / D`` (:func:`upsample`), likewise rows.
+    Row bands of at least 2 MAX_FACTOR rows, the even ones and then the odd ones in parallel:
+    two bands that run at once never touch the same coarse row.
     """
     need = np.zeros((LEVELS, hc, wc), dtype=np.bool_)
-    for y in range(y0, y1):
-        for x in range(x0, x1):
-            c = code[y, x]
-            lev = c - lab * 8
-            if lev >= 1 and lev < LEVELS:
-                d = 1 << lev
-                off = 0.5 * (d - 1)
-                iy = int(np.floor((y - y0 - off) / d))
-                ix = int(np.floor((x - x0 - off) / d))
-                for ry in range(max(iy, 0), min(iy + 2, hc)):
-                    for rx in range(max(ix, 0), min(ix + 2, wc)):
-                        need[lev, ry, rx] = True
+    ixs = np.empty((LEVELS, max(x1 - x0, 1)), dtype=np.int64)
+    for lev in range(LEVELS):
+        d = 1 << lev
+        for x in range(x1 - x0):
+            ixs[lev, x] = (2 * x - d + 1) >> (lev + 1)
+    h = y1 - y0
+    nb = max(1, min(h // (2 * MAX_FACTOR), 64))
+    for parity in range(2):
+        for b in numba.prange((nb + 1 - parity) // 2):
+            band = 2 * b + parity
+            _needs_rows(code, lab * 8, y0, y0 + band * h // nb, y0 + (band + 1) * h // nb, x0, x1, hc, wc, ixs,
+                        need)
     return need

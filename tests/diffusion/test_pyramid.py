@@ -217,12 +217,18 @@ def test_coarse_spacing_gives_the_remaining_variance():
     level[..., cc + 1] = m * inv_u
     level[..., cc + 2] = m * inv_v
     level[0, 0, cc] = 0.0  # no weight: spacing 1
-    su, sv = pyr.coarse_spacing(level, cc, s, d)
+    su, sv, ranges = pyr.coarse_spacing(level, cc, s, d)
     k = pyr.extra_variance(d)
-    for got, inv in ((su, inv_u), (sv, inv_v)):
+    weighted = m > 0
+    weighted[0, 0] = False
+    for got, inv, rng_a in ((su, inv_u, ranges[0]), (sv, inv_v, ranges[1])):
         sig_c = np.sqrt(s * s * inv - k) / d  # coarse texels
         np.testing.assert_allclose((s / got)[1:, 1:], sig_c[1:, 1:], rtol=1e-5)
         assert got[0, 0] == 1.0
+        # the ranges cover the texels with weight only (texel (0, 0)'s 1 lies outside them)
+        assert rng_a == (float(got[weighted].min()), float(got[weighted].max())) and rng_a[1] < 1.0
+    level[..., cc] = 0.0  # no texel with weight: empty ranges
+    assert pyr.coarse_spacing(level, cc, s, d)[2] == ((np.inf, np.inf), (np.inf, np.inf))
 
 
 def test_texel_levels_follow_the_coarse_sigma_rule():
@@ -258,3 +264,28 @@ def test_texel_levels_follow_the_coarse_sigma_rule():
     code, zero, counts2, _, _ = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax, np.array([-1, -1, 3]))
     assert np.all(code[labels == 2] == 2 * 8 + 3) and np.array_equal(code[labels == 1] % 8, ref[labels == 1])
     assert counts2[2].tolist() == [0, 0, 0, int((labels == 2).sum()), 0] and not zero[labels == 2].any()
+
+
+@pytest.mark.parametrize("box", [(0, 150, 0, 97), (7, 133, 11, 90)])
+def test_coarse_needs_are_the_texels_upsampling_reads(box):
+    # Independently, per fine texel of level l >= 1 in the box: the coarse rows and columns
+    # floor(u), floor(u) + 1 at u = (x - x0 - (D - 1) / 2) / D that exist in the level.
+    rng = np.random.default_rng(5)
+    code = np.where(rng.random((150, 97)) > 0.2, 3 * 8 + rng.integers(0, 5, (150, 97)), 2 * 8 + 1).astype(np.int32)
+    y0, y1, x0, x1 = box
+    hc, wc = (y1 - y0 + 2) // 2, (x1 - x0 + 2) // 2
+    need = pyr.coarse_needs(code, 3, y0, y1, x0, x1, hc, wc)
+    ref = np.zeros((5, hc, wc), bool)
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            lev = code[y, x] - 24
+            if 1 <= lev < 5:
+                d = 2**lev
+                iy = int(np.floor((y - y0 - (d - 1) / 2) / d))
+                ix = int(np.floor((x - x0 - (d - 1) / 2) / d))
+                for ry in (iy, iy + 1):
+                    for rx in (ix, ix + 1):
+                        if 0 <= ry < hc and 0 <= rx < wc:
+                            ref[lev, ry, rx] = True
+    assert ref[1:].any(axis=(1, 2)).all() and not ref[0].any()
+    assert np.array_equal(need, ref)
