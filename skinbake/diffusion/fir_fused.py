@@ -43,6 +43,7 @@ pyramid takes wider blurs to a coarser grid; :func:`fits`).
 from __future__ import annotations
 
 import math
+import threading
 
 import numba
 import numpy as np
@@ -83,6 +84,13 @@ TINY_T: float = 1e-4
 TABLE_TAIL = 1e-7
 
 _SW2 = SIGMA_SWITCH_TEXELS * SIGMA_SWITCH_TEXELS
+
+#: LLVM fast-math flags of :func:`_setup`, the one kernel that reads the spacings: reassociation,
+#: contraction and cheap reciprocals, but not "no NaN / no inf": +inf spacing (no blur) and NaN
+#: spacing outside the mask are legitimate inputs, and under those flags an infinite operand is
+#: undefined (a vectorised 0.25 / inf^2 came out NaN). Every later kernel sees finite values only
+#: and takes all the flags.
+_FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
 
 
 def max_sigma_texels(truncate: float) -> float:
@@ -175,12 +183,30 @@ _S_D = 4
 _S_TQ = 5
 
 
-@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, st):
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _texel_t(sp, us0, um, uniform: int, s2f, tcap, st) -> None:
+    """``st[j] = sigma_texels^2`` of :func:`_setup`'s texels, without fast-math (see ``_FASTMATH``):
+    an infinite spacing must give 0."""
+    for j in range(um):
+        u = sp[0] if uniform else sp[us0 + j]
+        # sigma_texels^2, at most tcap (only texels the caller does not read are ever capped: see
+        # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
+        # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
+        t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
+        st[j] = t
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH, error_model="numpy")
+def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, st, care, usecare: bool):
     """Per texel ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``), j < m: ``t = sigma_texels^2`` into ``st``
     section 0 and, unless every t is below the switch, the sampled Gaussian's ``q``, ``q^2``
     (sections ``_S_Q``, ``_S_Q2``). Returns (R, any t below the switch, every t below it); R is
-    the largest radius of the chunk's texels."""
+    the largest radius of the chunk's texels.
+
+    ``usecare``: only the texels with ``care[s0 + j]`` (flat bool) count; the others' t is
+    clamped into their range (their result is not used: it only has to stay finite), so that a
+    texel the caller does not need neither widens the chunk's radius nor changes its kernel type.
+    """
     um = uint64(m)
     us0 = uint64(s0)
     ch = uint64(CHUNK)
@@ -189,26 +215,31 @@ def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r,
     sw2 = np.float32(_SW2)
     s2f = np.float32(s2)
     tcap = np.float32(((MAX_RADIUS - 1) / truncate) ** 2)  # max_sigma_texels^2
-    for j in range(um):
-        u = sp[0] if uniform else sp[us0 + j]
-        # sigma_texels^2, at most tcap (only texels the caller does not read are ever capped: see
-        # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
-        # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
-        t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
-        st[j] = t
+    _texel_t(sp, us0, um, uniform, s2f, tcap, st)
     # the range of t by an integer reduction over its bits: t >= 0 and finite, so the bit patterns
     # are ordered as the values (LLVM vectorises an integer min / max reduction, not a float one)
     ti = st.view(np.int32)
     bmax = np.int32(0)
     bmin = np.int32(2147483647)
-    for j in range(um):
-        b = ti[j]
-        bmax = max(bmax, b)
-        bmin = min(bmin, b)
+    if usecare:
+        for j in range(um):
+            b = ti[j]
+            c = care[us0 + j]
+            bmax = max(bmax, b if c else np.int32(0))
+            bmin = min(bmin, b if c else np.int32(2147483647))
+        bmin = min(bmin, bmax)  # (no texel to care about: t = 0 for all)
+    else:
+        for j in range(um):
+            b = ti[j]
+            bmax = max(bmax, b)
+            bmin = min(bmin, b)
     ti[o_q] = bmax  # back to float through the scratch (o_q is written below)
     tmax = st[o_q]
     ti[o_q] = bmin
     tmin = st[o_q]
+    if usecare:
+        for j in range(um):
+            st[j] = min(max(st[j], tmin), tmax)
     rr = 0
     if tmax >= sw2:
         rr = min(MAX_RADIUS, int(math.ceil(truncate * math.sqrt(tmax))))
@@ -304,7 +335,7 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
     radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS CHUNK,)
     float32 scratch. The loops over texels are branch-free and touch few arrays, so they vectorise.
     """
-    rr, anysmall, allsmall = _setup(sp, s0, m, uniform, s2, truncate, tab_r, st)
+    rr, anysmall, allsmall = _setup(sp, s0, m, uniform, s2, truncate, tab_r, st, sp, False)
     _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
     return rr
 
@@ -737,11 +768,12 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
-def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st, sr, lazy, g: int) -> int:
+def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st, sr, lazy, g: int, care,
+                  usecare: bool) -> int:
     """:func:`_setup` for one chunk and sigma group ``g``; the weight rows are filled (:func:`_fill`)
     only where a texel takes the discrete Gaussian, else ``lazy[g]`` is set: the symmetric loops
     generate the weights on the fly. Returns the chunk's radius."""
-    rr, anysmall, allsmall = _setup(sp, s0, m, 0, s2, truncate, tab_r, st)
+    rr, anysmall, allsmall = _setup(sp, s0, m, 0, s2, truncate, tab_r, st, care, usecare)
     lazy[g] = not anysmall
     if anysmall:
         _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
@@ -750,7 +782,7 @@ def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, rc, ochans) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -760,20 +792,25 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     gs2 (G,) sigma_mm^2;
     wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
     rvmax the largest V radius (ring of 2 rvmax + 1 rows).
-    act (H, W) bool, rc (H, chunks) uint8 (:func:`_active_chunks`), ochans (C,): with an ``act`` of
-    shape (H, W), only its texels are computed and written, to ``out[..., ochans[c]]`` (``out``
-    (H, W, K)); (1, 1): every texel, ``out`` (H, W, C).
+    act (H, W) bool, need (H, W) bool (:func:`_vertical_reach` of ``act``), rc (H, chunks) uint8
+    (:func:`_active_chunks`), ochans (C,): with an ``act`` of shape (H, W), only its texels are
+    computed and written, to ``out[..., ochans[c]]`` (``out`` (H, W, K)), and a chunk's radius is
+    the largest of its texels in ``act`` (pass along V) or ``need`` (along U: the texels the pass
+    along V reads); (1, 1): every texel, ``out`` (H, W, C).
     """
     cc, hh, rs = src.shape
     ww = rs - 2 * PAD
     ng = gs2.shape[0]
     nslot = 2 * rvmax + ROWS_PER_GROUP
-    flat_src = src.reshape(-1)
+    # (allocated here: a ring from one buffer shared by the bands ran 10% slower, cache placement)
     ring = np.zeros(nslot * cc * rs, dtype=np.float32)
+    flat_src = src.reshape(-1)
     flat_out = out.reshape(-1)
     flat_img = img.reshape(-1)
     ic = img.shape[2]
     useact = act.shape[0] == hh and act.shape[1] == ww and act.shape[0] * act.shape[1] > 1
+    flat_act = act.reshape(-1)
+    flat_need = need.reshape(-1)
     oc = out.shape[2]
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
@@ -824,7 +861,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 for g in range(ng):
                     if vu:
                         rad[g] = _chunk_kernel(su, yy * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
-                                               st[g * ssz:], sr, lazy, g)
+                                               st[g * ssz:], sr, lazy, g, flat_need, useact)
                     else:
                         rad[g] = ru[g]
                 inner = True
@@ -904,7 +941,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 for g in range(ng):
                     if vv:
                         rad[g] = _chunk_kernel(sv, y * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
-                                               st[g * ssz:], sr, lazy, g)
+                                               st[g * ssz:], sr, lazy, g, flat_act, useact)
                     else:
                         rad[g] = rvu[g]
                     rmax = max(rmax, rad[g])
@@ -973,19 +1010,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                    wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
+                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                  wvu, rvu, rvmax, truncate, tab_r, act, rc, ochans) -> None:
+                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans) -> None:
     _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
-          rvu, rvmax, truncate, tab_r, act, rc, ochans)
+          rvu, rvmax, truncate, tab_r, act, need, rc, ochans)
 
 
 #: Images smaller than this run on one thread.
@@ -1041,6 +1078,45 @@ def _reach_column(rc, c: int, reach: int) -> None:
             last = y
         if last - y <= reach:
             rc[y, c] |= 2
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _vertical_reach(act, reach: int, out) -> None:
+    """``out`` (H, W) uint8: 1 where a texel of ``act`` (H, W) uint8 lies within ``reach`` rows in the same
+    column (the texels whose pass along U the pass along V of an active texel reads)."""
+    h, w = act.shape
+    nb = (w + 255) // 256
+    fa = act.reshape(-1)
+    fo = out.reshape(-1)
+    for b in prange(nb):
+        _reach_block(fa, h, w, reach, b * 256, min(w, b * 256 + 256), fo)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _reach_block(fa, h: int, w: int, reach: int, x0: int, x1: int, fo) -> None:
+    """Columns ``x0 .. x1-1`` of :func:`_vertical_reach`: the last active row seen per column, scanning
+    down and then up (flat arrays and unsigned offsets, so the loops over columns vectorise; a
+    function of its own: the prange body holds no conditionally assigned variable)."""
+    n = uint64(x1 - x0)
+    uw = uint64(w)
+    r = np.int32(reach)
+    last = np.full(x1 - x0, -(reach + 1), dtype=np.int32)
+    for y in range(h):
+        yy = np.int32(y)
+        base = uint64(y) * uw + uint64(x0)
+        for i in range(n):
+            row = yy if fa[base + i] != 0 else last[i]
+            last[i] = row
+            fo[base + i] = np.uint8(1) if yy - row <= r else np.uint8(0)
+    for i in range(n):
+        last[i] = h + reach + 1
+    for y in range(h - 1, -1, -1):
+        yy = np.int32(y)
+        base = uint64(y) * uw + uint64(x0)
+        for i in range(n):
+            row = yy if fa[base + i] != 0 else last[i]
+            last[i] = row
+            fo[base + i] = fo[base + i] | (np.uint8(1) if row - yy <= r else np.uint8(0))
 
 
 def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
@@ -1127,22 +1203,43 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     m8 = np.ascontiguousarray(mask, dtype=np.bool_)
     if active is None:
         out = np.empty((h, w, chans.shape[0]), dtype=np.float32)
-        act = np.zeros((1, 1), dtype=np.bool_)
+        act = need = np.zeros((1, 1), dtype=np.bool_)
         rc = np.zeros((1, 1), dtype=np.uint8)
     else:
         if out is None or out.shape[:2] != (h, w) or not out.flags.c_contiguous or out.dtype != np.float32:
             raise ValueError("active needs out: (H, W, K) float32 C-contiguous")
         act = np.ascontiguousarray(active, dtype=np.bool_)
         rc = _active_chunks(act, rvmax)
+        need = _scratch("need", (h, w), np.bool_)
+        _vertical_reach(act.view(np.uint8), rvmax, need.view(np.uint8))
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
             kernels[0], radii[0],
-            kernels[1], radii[1], rvmax, float(truncate), tab_r, act, rc,
+            kernels[1], radii[1], rvmax, float(truncate), tab_r, act, need, rc,
             chans if out_chans is None else np.asarray(out_chans, dtype=np.int64))
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
     else:
         _bands_serial(1, *args)
     return out
+
+
+_LOCAL = threading.local()
+
+
+def _scratch(name: str, shape: tuple, dtype) -> np.ndarray:
+    """A scratch array of ``shape``, reused across calls on this thread (zero when first made, then
+    whatever the last call left: the caller overwrites it). A new large array costs its first
+    touch, page by page; at 4096^2 a fresh (H, W) mask per call cost as much as blurring the few
+    texels of a wide map that take the full-resolution level."""
+    cache = getattr(_LOCAL, "arrays", None)
+    if cache is None:
+        cache = _LOCAL.arrays = {}
+    n = int(np.prod(shape))
+    buf = cache.get((name, np.dtype(dtype).str))
+    if buf is None or buf.size < n:
+        buf = np.zeros(n, dtype=dtype)
+        cache[(name, np.dtype(dtype).str)] = buf
+    return buf[:n].reshape(shape)
 
 
 def _fuse(groups: np.ndarray) -> np.ndarray:

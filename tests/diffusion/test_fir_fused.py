@@ -266,7 +266,9 @@ def test_active_texels_only_match_the_whole_blur():
         ref = ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans)
         out = np.full((h, w, 4), -7.0, np.float32)
         ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans, active=active, out=out)
-        np.testing.assert_array_equal(out[active][:, chans], ref[active])
+        # the same kernels (the chunks' radii come from the texels needed, so only the summation's
+        # grouping of the taps may differ: float32 rounding)
+        np.testing.assert_allclose(out[active][:, chans], ref[active], rtol=0, atol=1e-6)
         assert np.all(out[~active] == -7.0) and np.all(out[..., 1] == -7.0)
 
 
