@@ -95,6 +95,7 @@ class Spacing:
     _extents: tuple | None = None
     _submasks: dict = field(default_factory=dict)
     _level_parts: dict = field(default_factory=dict)
+    _buffers: dict = field(default_factory=dict)
     _extremes: tuple | None = None
     mask_full: bool = False
     #: (sigma_mm, texels per pyramid level (LEVELS,), promoted, capped) per blur group of the varying
@@ -150,6 +151,16 @@ class Spacing:
             hit = (mask, mask & np.isin(labels, keep))
             self._submasks = {key: hit}
         return hit[1]
+
+    def buffer(self, name: str, shape: tuple, dtype) -> np.ndarray:
+        """An array of ``shape`` for one use at a time (its contents are whatever the last use left),
+        from a buffer the stack keeps: the per-texel pyramid's codes, coarse spacings and needs
+        would otherwise be new arrays per map, chart and level, each paying its first touch."""
+        n = int(np.prod(shape))
+        buf = self._buffers.get(name)
+        if buf is None or buf.size < n or buf.dtype != np.dtype(dtype):
+            buf = self._buffers[name] = np.empty(max(n, 1), dtype=dtype)
+        return buf[:n].reshape(shape)
 
     def scratch(self, shape: tuple) -> np.ndarray:
         """A float32 buffer of ``shape``, reused by every blur of a stack (no new pages to fault in)."""
@@ -386,7 +397,9 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
     cmask, cfull, cplanar, cext = spacing.level_parts(coarse, picked)
     # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
     if spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1):
-        cu, cv, ranges = pyr.coarse_spacing(coarse, cc, s, d)
+        n = coarse.shape[0] * coarse.shape[1]
+        cu, cv, ranges = pyr.coarse_spacing(coarse, cc, s, d, (spacing.buffer("coarse_u", (n,), np.float32),
+                                                                spacing.buffer("coarse_v", (n,), np.float32)))
         sub = Spacing(cu, cv, _extremes=(cmask, ranges, cfull))
     else:
         csp = []
@@ -400,7 +413,8 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
     if need is None:
         res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp)
     else:
-        res = np.zeros(coarse.shape[:2] + (len(chans) + 1,), dtype=np.float32)
+        res = spacing.buffer("coarse_res", coarse.shape[:2] + (len(chans) + 1,), np.float32)
+        res.fill(0.0)  # (upsampling reads the needed texels outside the chart too: weight 0)
         full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp,
                  active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1))
     pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
@@ -470,8 +484,9 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
         out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]
         mask = mask & ~bad
     for s, chans, force in plans:
-        code, zero, counts, promoted, capped = pyr.texel_codes(spacing.u, spacing.v, mask, labels, nlab, s, cmin,
-                                                               smax, force)
+        code, zero, counts, promoted, capped = pyr.texel_codes(
+            spacing.u, spacing.v, mask, labels, nlab, s, cmin, smax, force,
+            (spacing.buffer("code", mask.shape, np.int32), spacing.buffer("zero", mask.shape, np.bool_)))
         spacing.level_stats.append((s, counts.sum(axis=0), promoted, capped))
         if counts[:, 0].any():
             full_res(img, np.full(len(chans), s), spacing, mask, chans=np.asarray(chans, dtype=np.int64),
@@ -484,7 +499,8 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
             need = None
             if force[k + 1] < 0:  # per texel: the coarse texels each level's texels read
                 h2, w2 = (box[0].stop - box[0].start + 2) // 2, (box[1].stop - box[1].start + 2) // 2
-                need = pyr.coarse_needs(code, k + 1, box[0].start, box[0].stop, box[1].start, box[1].stop, h2, w2)
+                need = pyr.coarse_needs(code, k + 1, box[0].start, box[0].stop, box[1].start, box[1].stop, h2, w2,
+                                        spacing.buffer("needs", (pyr.LEVELS * h2 * w2,), np.bool_))
             for lev in levels:
                 nd = None
                 if need is not None:

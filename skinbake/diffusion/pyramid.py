@@ -705,8 +705,7 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
         out[:, :, :] = oc
 
 
-@numba.njit(**_PARALLEL)
-def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
+def coarse_spacing(level, cc: int, sigma_mm: float, factor: int, out: tuple | None = None):
     """(U, V) spacing (mm per coarse texel, float32 (h, w)) of a ``vary`` level for a blur of ``sigma_mm``,
     and their ranges ((min, max) of U, of V) over the texels with weight (inf, inf where none).
 
@@ -714,7 +713,19 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
     gives the fine variance ``s^2 = sigma_mm^2 mean(1 / spacing^2)`` texels^2; the coarse blur
     must add ``sqrt(s^2 - K(D)) / D`` coarse texels (module docstring), i.e. a coarse spacing of
     ``sigma_mm D / sqrt(s^2 - K)`` (``s^2 - K`` floored at 1e-6). Texels with no weight get 1.
+    ``out``: two float32 buffers of at least h w values to fill (a stack reuses them).
     """
+    h, w = level.shape[:2]
+    if out is None:
+        out_u, out_v = np.empty((h, w), dtype=np.float32), np.empty((h, w), dtype=np.float32)
+    else:
+        out_u, out_v = (b.reshape(-1)[: h * w].reshape(h, w) for b in out)
+    ranges = _coarse_spacing(level, cc, sigma_mm, factor, out_u, out_v)
+    return out_u, out_v, ranges
+
+
+@numba.njit(**_PARALLEL)
+def _coarse_spacing(level, cc: int, sigma_mm: float, factor: int, out_u, out_v):
     h, w, kk = level.shape
     ext = np.float32((5.0 * factor * factor - 2.0) / 12.0)  # extra_variance(factor)
     s2 = np.float32(sigma_mm * sigma_mm)
@@ -722,8 +733,6 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
     floor = np.float32(1e-6)
     one = np.float32(1.0)
     zero = np.float32(0.0)
-    out_u = np.empty((h, w), dtype=np.float32)
-    out_v = np.empty((h, w), dtype=np.float32)
     # per row: the range of the bit patterns (positive floats are ordered as their bits, and an
     # integer min / max vectorises where a float one does not)
     bits = np.empty((h, 5), dtype=np.int32)  # and whether the row has a texel with weight
@@ -743,7 +752,7 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int):
     if anyw == 0:  # no texel with weight
         hi_u = hi_v = top
     fb = np.array([lo_u, hi_u, lo_v, hi_v], dtype=np.int32).view(np.float32)
-    return out_u, out_v, ((float(fb[0]), float(fb[1])), (float(fb[2]), float(fb[3])))
+    return (float(fb[0]), float(fb[1])), (float(fb[2]), float(fb[3]))
 
 
 @numba.njit(**_JIT)
@@ -878,12 +887,10 @@ def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, sm
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _texel_codes(u, v, mask, labels, nlab: int, thr_n, thr_w, force, nb: int):
+def _texel_codes(u, v, mask, labels, nlab: int, thr_n, thr_w, force, nb: int, code, zero):
     h, w = mask.shape
     vu = u.shape[0] == h and u.shape[1] == w
     vv = v.shape[0] == h and v.shape[1] == w
-    code = np.empty((h, w), dtype=np.int32)
-    zero = np.empty((h, w), dtype=np.bool_)
     nb = max(1, min(h, nb))
     part = np.zeros((nb, nlab + 1, LEVELS), dtype=np.int64)
     extra = np.zeros((nb, 2), dtype=np.int64)
@@ -921,18 +928,22 @@ def _code_rows(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, force, ya: 
 
 
 def texel_codes(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float,
-                force: np.ndarray | None = None):
+                force: np.ndarray | None = None, out: tuple | None = None):
     """The levels of :func:`texel_levels` per texel, in one pass.
 
     force : (nlab + 1,) int64, a level imposed on every texel of a chart (-1: per texel).
+    out : (code, zero) buffers of the results' shapes and types to fill (a stack reuses them:
+        a new 84 MB pair at 4096^2 costs more in first touches than the pass itself).
     Returns (code (H, W) int32 = ``label * 8 + level`` (-1 outside the mask; :func:`upsample`
     writes the texels of one code), level 0 (H, W) bool, counts (nlab + 1, LEVELS), promoted, capped).
     """
     thr_n, thr_w = level_thresholds(sigma_mm, cmin, smax)
     if force is None:
         force = np.full(nlab + 1, -1, dtype=np.int64)
+    if out is None:
+        out = (np.empty(mask.shape, dtype=np.int32), np.empty(mask.shape, dtype=np.bool_))
     return _texel_codes(u, v, mask, labels, nlab, thr_n, thr_w, np.asarray(force, dtype=np.int64),
-                        4 * numba.get_num_threads())
+                        4 * numba.get_num_threads(), out[0], out[1])
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -952,17 +963,27 @@ def _needs_rows(code, base: int, y0: int, ya: int, yb: int, x0: int, x1: int, hc
                         need[lev, ry, rx] = True
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int):
+def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int,
+                 out: np.ndarray | None = None) -> np.ndarray:
     """Which coarse texels each level's upsampling reads: (LEVELS, hc, wc) bool, level ``l`` in the
-    top-left (hc_l, wc_l) of its plane (``hc``, ``wc``: level 1's size).
+    top-left (hc_l, wc_l) of its plane (``hc``, ``wc``: level 1's size); ``out``: a buffer of
+    at least that many bools to fill (a stack reuses one).
 
     Fine texel ``x`` of the box (code ``lab * 8 + l``) interpolates coarse columns ``floor(u)``
     and ``floor(u) + 1`` at ``u = (x - (D - 1) / 2) / D`` (:func:`upsample`), likewise rows.
     Row bands of at least 2 MAX_FACTOR rows, the even ones and then the odd ones in parallel:
     two bands that run at once never touch the same coarse row.
     """
-    need = np.zeros((LEVELS, hc, wc), dtype=np.bool_)
+    n = LEVELS * hc * wc
+    need = np.zeros((LEVELS, hc, wc), dtype=np.bool_) if out is None else out.reshape(-1)[:n].reshape(LEVELS, hc, wc)
+    if out is not None:
+        need.fill(False)
+    _coarse_needs(code, lab, y0, y1, x0, x1, hc, wc, need)
+    return need
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
+def _coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int, need) -> None:
     ixs = np.empty((LEVELS, max(x1 - x0, 1)), dtype=np.int64)
     for lev in range(LEVELS):
         d = 1 << lev
@@ -975,4 +996,3 @@ def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc
             band = 2 * b + parity
             _needs_rows(code, lab * 8, y0, y0 + band * h // nb, y0 + (band + 1) * h // nb, x0, x1, hc, wc, ixs,
                         need)
-    return need

@@ -227,6 +227,9 @@ def test_coarse_spacing_gives_the_remaining_variance():
         assert got[0, 0] == 1.0
         # the ranges cover the texels with weight only (texel (0, 0)'s 1 lies outside them)
         assert rng_a == (float(got[weighted].min()), float(got[weighted].max())) and rng_a[1] < 1.0
+    bufs = (np.full(h * w + 5, -3.0, np.float32), np.full(h * w + 5, -3.0, np.float32))
+    su2, sv2, ranges2 = pyr.coarse_spacing(level, cc, s, d, bufs)  # into reused buffers: the same
+    assert np.array_equal(su2, su) and np.array_equal(sv2, sv) and ranges2 == ranges
     level[..., cc] = 0.0  # no texel with weight: empty ranges
     assert pyr.coarse_spacing(level, cc, s, d)[2] == ((np.inf, np.inf), (np.inf, np.inf))
 
@@ -260,6 +263,9 @@ def test_texel_levels_follow_the_coarse_sigma_rule():
         assert counts[lab].tolist() == np.bincount(ref[labels == lab], minlength=5).tolist()
     assert counts[0].sum() == 0 and (promoted, capped) == (prom, cap) and prom > 0 and cap > 0
     assert np.array_equal(counts2, counts) and (promoted2, capped2) == (promoted, capped)
+    bufs = (np.full((h, w), 99, np.int32), np.ones((h, w), bool))  # reused buffers: the same results
+    code3, zero3 = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax, out=bufs)[:2]
+    assert code3 is bufs[0] and np.array_equal(code3, code) and np.array_equal(zero3, zero)
     # a level imposed on chart 2: its texels all take it, chart 1 keeps its own
     code, zero, counts2, _, _ = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax, np.array([-1, -1, 3]))
     assert np.all(code[labels == 2] == 2 * 8 + 3) and np.array_equal(code[labels == 1] % 8, ref[labels == 1])
@@ -289,3 +295,6 @@ def test_coarse_needs_are_the_texels_upsampling_reads(box):
                             ref[lev, ry, rx] = True
     assert ref[1:].any(axis=(1, 2)).all() and not ref[0].any()
     assert np.array_equal(need, ref)
+    # into a reused buffer (larger, holding an earlier call's values): the same
+    dirty = np.ones(ref.size + 13, bool)
+    assert np.array_equal(pyr.coarse_needs(code, 3, y0, y1, x0, x1, hc, wc, dirty), ref)
