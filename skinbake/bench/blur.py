@@ -21,7 +21,9 @@ Tables:
    force at the texels' local sigma is printed too), masked (real head chart mask
    when the shared asset is present, else synthetic charts) / uniform, and, when
    the head is present, the head's own stretch map (sliver triangles: 0.01 to
-   tens of mm per texel in one chart) against a uniform one on its mask, with
+   tens of mm per texel in one chart) against a uniform one on its mask (both
+   stretch ratios timed alternately with their uniform stack, best of at least 3
+   runs each: on a shared machine a slow spell then falls on both), with
    the share of texels per pyramid level and the anisotropic texels; cost
    against sigma (one blur at several sigmas); time per texel against size
    (linearity); peak memory (the process's peak RSS during the default stack,
@@ -68,6 +70,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-warm-memory", action="store_true",
                         help="skip pre-touching memory in a child process (see _warm_memory)")
     parser.add_argument("--plot", type=Path, default=None, help="write a time-vs-size plot (PNG) here")
+
+
+def _paired(fa: Callable[[], object], fb: Callable[[], object], rounds: int) -> tuple[float, float, object]:
+    """(best time of ``fa``, best of ``fb``, ``fb``'s last result) over ``rounds`` alternating runs:
+    a ratio of two timings taken side by side, so that a slow spell of a shared machine falls on
+    both (timed apart, the same pair of stacks gave ratios from 1.7 to 2.1)."""
+    ta = tb = np.inf
+    out = None
+    for _ in range(max(1, rounds)):
+        out = None
+        t0 = time.perf_counter()
+        fa()
+        ta = min(ta, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        out = fb()
+        tb = min(tb, time.perf_counter() - t0)
+    return ta, tb, out
 
 
 def _best(fn: Callable[[], object], repeat: int) -> tuple[float, object]:
@@ -244,33 +263,33 @@ def run(args: argparse.Namespace) -> int:
         print(f"{default + ' incremental':<34}{sec_inc:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}")
         # stretch-corrected and masked versions of the default level
         vst = _varying_stretch(n, spacing)
-        sec_v, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default),
-                            args.repeat)
+        sec_vu, sec_v, maps = _paired(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=default),
+                                      lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default),
+                                      max(3, args.repeat))
         # margins for the densest texels of the field (0.6x the base spacing)
         pts_v = [_sample_points(n, min(int(np.ceil(4 * s * tpm / 0.6)) + 1, n // 2 - 1), samples, seed=10 + i)
                  for i, s in enumerate(sigmas_mm)]
         e_v = _errors(maps, img, sigmas_mm, vst, full, pts_v)
         del maps
-        res["stretch"] = sec_v
+        res["stretch"], res["stretch_uniform"] = sec_v, sec_vu
         head = None if args.quick else _head_stretch(n)  # loaded and rasterised once per size
         mask, mask_name = _chart_mask(n, head)
         sec_m, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
         res["masked"] = sec_m
         maps = None
         print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}{e_v[0]:>10.1e}{e_v[1]:>10.1e}{e_v[2]:>10.1e}"
-              f"{e_v[3]:>10.1e}   (smooth stretch field 0.6x..1.4x)")
+              f"{e_v[3]:>10.1e}   (smooth stretch field 0.6x..1.4x; uniform, timed alternately: {sec_vu:.3f} s)")
         print(f"{default + ' masked':<34}{sec_m:>9.3f}   ({mask_name}, {mask.mean() * 100:.0f} % of texels)")
         if head is not None:
             hst, hmask = head
             inside = hst[hmask]
             med = float(np.median(inside))
             uni = np.full_like(hst, med)
-            sec_hu, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, uni, hmask, quality=default),
-                              args.repeat)
             stats: list = []
-            maps = None
-            sec_hr, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, hst, hmask, quality=default,
-                                                 stats=stats), args.repeat)
+            sec_hu, sec_hr, maps = _paired(
+                lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, uni, hmask, quality=default),
+                lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, hst, hmask, quality=default, stats=stats),
+                max(3, args.repeat))
             res["head_uniform"], res["head_stretch"] = sec_hu, sec_hr
             maps = hst = hmask = uni = head = None  # nothing of this size outlives it
             last = stats[-len(PUBLISHED_VARIANCES_MM2):]
@@ -328,7 +347,7 @@ def run(args: argparse.Namespace) -> int:
             for label in ("scipy.ndimage.gaussian_filter", "skimage.filters.gaussian"):
                 if label in r:
                     parts.append(f"{label.split('.')[0]}/default {r[label] / r[default]:.1f}x")
-        ratio_s = r["stretch"] / r[default]
+        ratio_s = r["stretch"] / r["stretch_uniform"]  # timed side by side (_paired)
         parts.append(f"stretch/uniform {ratio_s:.2f} (target <= {TARGET_STRETCH_VS_UNIFORM}: "
                      f"{'met' if ratio_s <= TARGET_STRETCH_VS_UNIFORM else 'NOT met'})")
         parts.append(f"masked/uniform {r['masked'] / r[default]:.2f}")

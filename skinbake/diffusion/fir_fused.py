@@ -26,7 +26,15 @@ Kernel weights, per output texel ``n`` at local width ``sigma = sigma_mm / spaci
   vectorised over texels), ``q`` from a degree-7 Taylor polynomial of
   ``exp(-z)`` on ``z <= 1 / (2 SIGMA_SWITCH_TEXELS^2) = 1/8`` (truncation
   error < z^8 / 8! < 2e-12); taps ``k <= ceil(truncate sigma)`` (as
-  :func:`skinbake.diffusion.fir_truncated.half_kernel`).
+  :func:`skinbake.diffusion.fir_truncated.half_kernel`). Where a chunk of a row
+  holds no discrete-Gaussian texel and its taps stay inside the chart, the
+  recurrence runs inside the tap loop (:func:`_gen_sym3`: three channels of one
+  sigma share each weight), so no weight rows go to memory; the smooth-stretch
+  stack at 4096^2 went from 1.24 s to 1.12 s with it.
+
+With ``active`` texels (the pyramid's full-resolution texels of a real UV
+layout), a chunk's radius is the largest of the texels whose result is used
+(:func:`_setup`'s ``care``): a texel whose sigma is capped does not widen it.
 
 Chart safety and borders: normalised convolution over each contiguous run of
 chart texels along the line (Knutsson and Westin 1993), exactly as
