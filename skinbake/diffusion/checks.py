@@ -1,5 +1,6 @@
 """Whole-image checks of the blur's inputs and outputs, in parallel (numba): finiteness, and the
-ranges of the stretch map (:func:`split_pair` per image, :func:`label_ranges` per chart).
+ranges of the stretch map (:func:`split_pair` per image, :func:`label_ranges` per chart); and
+:func:`outside_copied`, the per-texel pyramid's output started in parallel.
 
 Every blurred map is checked before it leaves :mod:`skinbake.diffusion.blur`
 ("no NaN or Inf ever reaches an output"); at 4096^2 RGB a numpy reduction

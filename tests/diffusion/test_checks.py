@@ -67,3 +67,14 @@ def test_label_ranges_match_scipy():
     assert lo[2] == np.inf and hi[2] == -np.inf
     lo1, hi1 = label_ranges(np.full((1, 1), 0.5, np.float32), v, labels, 4)
     assert lo1[0] == min(0.5, ndimage.minimum(v, labels, 1)) and hi1[0] == max(0.5, ndimage.maximum(v, labels, 1))
+
+
+def test_outside_copied_holds_the_texels_outside_the_mask():
+    from skinbake.diffusion.checks import outside_copied
+
+    rng = np.random.default_rng(9)
+    img = rng.random((37, 53, 3), dtype=np.float32)
+    mask = rng.random((37, 53)) > 0.4
+    out = outside_copied(img, mask)
+    assert out.shape == img.shape and out.dtype == np.float32 and out is not img
+    assert np.array_equal(out[~mask], img[~mask])

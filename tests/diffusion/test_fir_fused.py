@@ -308,3 +308,17 @@ def test_a_chunk_mixing_sub_texel_and_wide_sigmas():
     pts = np.array([[48, 20], [30, 40], [60, 13]])  # sub-texel sigma, within 33 texels of the strip
     ref = brute_force_at(img, 0.08, st, mask, pts, truncate=4.0)
     assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 2e-5
+
+
+@pytest.mark.parametrize("reach", [0, 3, 64])
+def test_vertical_reach_marks_the_texels_within_reach_of_an_active_one(reach):
+    # Independently: a texel is marked where its column holds an active texel at most ``reach``
+    # rows away (columns in several 256-wide blocks).
+    rng = np.random.default_rng(12)
+    act = rng.random((150, 600)) > 0.995
+    out = np.zeros(act.shape, np.uint8)
+    ff._vertical_reach(act.view(np.uint8), reach, out)
+    ref = np.zeros(act.shape, bool)
+    for y, x in zip(*np.nonzero(act)):
+        ref[max(0, y - reach): y + reach + 1, x] = True
+    assert np.array_equal(out.astype(bool), ref)
