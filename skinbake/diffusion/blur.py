@@ -90,7 +90,6 @@ class Spacing:
     _logs: tuple[np.ndarray, np.ndarray] | None = None
     _charts: tuple | None = None
     _levels: dict = field(default_factory=dict)
-    _scratch: np.ndarray | None = None
     _planar: tuple | None = None
     _extents: tuple | None = None
     _submasks: dict = field(default_factory=dict)
@@ -164,9 +163,7 @@ class Spacing:
 
     def scratch(self, shape: tuple) -> np.ndarray:
         """A float32 buffer of ``shape``, reused by every blur of a stack (no new pages to fault in)."""
-        if self._scratch is None or self._scratch.shape != tuple(shape):
-            self._scratch = np.empty(shape, dtype=np.float32)
-        return self._scratch
+        return self.buffer("scratch", shape, np.float32)
 
     def logs(self) -> tuple[np.ndarray, np.ndarray]:
         if self._logs is None:

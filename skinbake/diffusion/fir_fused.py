@@ -191,19 +191,6 @@ _S_D = 4
 _S_TQ = 5
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _texel_t(sp, us0, um, uniform: int, s2f, tcap, st) -> None:
-    """``st[j] = sigma_texels^2`` of :func:`_setup`'s texels, without fast-math (see ``_FASTMATH``):
-    an infinite spacing must give 0."""
-    for j in range(um):
-        u = sp[0] if uniform else sp[us0 + j]
-        # sigma_texels^2, at most tcap (only texels the caller does not read are ever capped: see
-        # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
-        # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
-        t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
-        st[j] = t
-
-
 @numba.njit(cache=True, nogil=True, fastmath=_FASTMATH, error_model="numpy")
 def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, st, care, usecare: bool):
     """Per texel ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``), j < m: ``t = sigma_texels^2`` into ``st``
@@ -223,7 +210,13 @@ def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r,
     sw2 = np.float32(_SW2)
     s2f = np.float32(s2)
     tcap = np.float32(((MAX_RADIUS - 1) / truncate) ** 2)  # max_sigma_texels^2
-    _texel_t(sp, us0, um, uniform, s2f, tcap, st)
+    for j in range(um):
+        u = sp[0] if uniform else sp[us0 + j]
+        # sigma_texels^2, at most tcap (only texels the caller does not read are ever capped: see
+        # fir_fused's ``active``); u = inf: 0 (no blur). u <= 0 or NaN only occurs outside the mask
+        # (the caller sends a chart with zero spacing to the recursive filter): 0 there too
+        t = min(s2f / (u * u), tcap) if u > np.float32(0.0) else np.float32(0.0)
+        st[j] = t
     # the range of t by an integer reduction over its bits: t >= 0 and finite, so the bit patterns
     # are ordered as the values (LLVM vectorises an integer min / max reduction, not a float one)
     ti = st.view(np.int32)
