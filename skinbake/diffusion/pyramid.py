@@ -831,41 +831,12 @@ def level_thresholds(sigma_mm: float, cmin: float, smax: float) -> tuple[np.ndar
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _count_band(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, ya: int, yb: int, part, extra) -> None:
-    """Rows ``ya .. yb-1`` of :func:`texel_levels` into ``part`` (nlab + 1, LEVELS) and ``extra`` (2,).
-    (A function of its own: the prange body holds no conditionally assigned variable.)"""
-    w = mask.shape[1]
-    for y in range(ya, yb):
-        for x in range(w):
-            if mask[y, x]:
-                uu = u[y, x] if vu else u[0, 0]
-                vvv = v[y, x] if vv else v[0, 0]
-                lev, prom, cap = _texel_level(uu, vvv, thr_n, thr_w)
-                part[labels[y, x], lev] += 1
-                extra[0] += 1 if prom else 0
-                extra[1] += 1 if cap else 0
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _sum_parts(part, extra):
     """(counts, promoted, capped) from the per-band partial counts of the level kernels."""
     counts = part[0].copy()
     for b in range(1, part.shape[0]):
         counts += part[b]
     return counts, extra[:, 0].sum(), extra[:, 1].sum()
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _texel_levels(u, v, mask, labels, nlab: int, thr_n, thr_w, nb: int):
-    h, w = mask.shape
-    vu = u.shape[0] == h and u.shape[1] == w
-    vv = v.shape[0] == h and v.shape[1] == w
-    nb = max(1, min(h, nb))
-    part = np.zeros((nb, nlab + 1, LEVELS), dtype=np.int64)
-    extra = np.zeros((nb, 2), dtype=np.int64)
-    for b in numba.prange(nb):
-        _count_band(u, v, vu, vv, mask, labels, thr_n, thr_w, b * h // nb, (b + 1) * h // nb, part[b], extra[b])
-    return _sum_parts(part, extra)
 
 
 def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float):
@@ -880,10 +851,11 @@ def texel_levels(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, sm
     coarse variance is floored at 0, :func:`coarse_spacing`). A texel no level fits ("capped")
     takes the coarsest, and its wide axis the coarse kernel's widest.
     u, v : (H, W) spacings (mm per texel; (1, 1): uniform); labels (H, W) int32 1..nlab in the mask.
-    Returns (counts (nlab + 1, LEVELS) int64, promoted, capped).
+    Returns (counts (nlab + 1, LEVELS) int64, promoted, capped): :func:`texel_codes`' counts (the
+    blur plans on a subsampled grid, where the codes it also makes cost little).
     """
-    thr_n, thr_w = level_thresholds(sigma_mm, cmin, smax)
-    return _texel_levels(u, v, mask, labels, nlab, thr_n, thr_w, 4 * numba.get_num_threads())
+    _, _, counts, promoted, capped = texel_codes(u, v, mask, labels, nlab, sigma_mm, cmin, smax)
+    return counts, promoted, capped
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
