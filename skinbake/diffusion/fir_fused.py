@@ -29,8 +29,9 @@ Kernel weights, per output texel ``n`` at local width ``sigma = sigma_mm / spaci
   :func:`skinbake.diffusion.fir_truncated.half_kernel`). Where a chunk of a row
   holds no discrete-Gaussian texel and its taps stay inside the chart, the
   recurrence runs inside the tap loop (:func:`_gen_sym3`: three channels of one
-  sigma share each weight), so no weight rows go to memory; the smooth-stretch
-  stack at 4096^2 went from 1.24 s to 1.12 s with it.
+  sigma share each weight), so no weight rows go to memory (with the integer
+  range reduction of :func:`_setup`: one 4.3-texel blur of a smoothly stretched
+  4096^2 RGB image, one thread, 0.52 s -> 0.46 s).
 
 With ``active`` texels (the pyramid's full-resolution texels of a real UV
 layout), a chunk's radius is the largest of the texels whose result is used
