@@ -433,8 +433,10 @@ def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, ma
         out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, np.flatnonzero(factors == 1) + 1))
     elif spacing.mask_full:
         out = np.empty_like(img)  # every texel is written below
-    else:
-        out = img.copy()
+    else:  # every texel in the mask is written below (its chart's upsampling)
+        from skinbake.diffusion.checks import outside_copied
+
+        out = outside_copied(img, mask)
     for k in np.flatnonzero(factors > 1):
         for s, chans in _groups(sigma_mm).items():
             _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), s, chans, labels, int(k) + 1,

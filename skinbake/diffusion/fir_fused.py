@@ -36,6 +36,12 @@ Kernel weights, per output texel ``n`` at local width ``sigma = sigma_mm / spaci
 With ``active`` texels (the pyramid's full-resolution texels of a real UV
 layout), a chunk's radius is the largest of the texels whose result is used
 (:func:`_setup`'s ``care``): a texel whose sigma is capped does not widen it.
+Such calls also take narrower chunks (:data:`ACT_CHUNK` texels instead of
+:data:`CHUNK`), so that a chunk's radius follows a varying stretch closer:
+the active calls of the scanned head's stack at 4096^2, timed call by call
+(best of 5, alternating; two runs), took 2.16 / 2.09 s in chunks of 256,
+2.10 / 2.03 s in 64 and 1.98 / 1.92 s in 128 (32: 2.51 s, where the
+per-chunk set-up dominates).
 
 Chart safety and borders: normalised convolution over each contiguous run of
 chart texels along the line (Knutsson and Westin 1993), exactly as
@@ -65,6 +71,10 @@ MAX_RADIUS: int = 64
 
 #: Texels per chunk of a row (the per-texel weight arrays of one chunk stay in L1/L2).
 CHUNK: int = 256
+
+#: Texels per chunk of a call with ``active`` texels (<= CHUNK; module docstring): a chunk's radius is
+#: its widest needed texel's, so narrower chunks follow a varying stretch closer.
+ACT_CHUNK: int = 128
 
 #: Offset of the full-window weight sums in a weight buffer (after MAX_RADIUS + 4 tap rows: the
 #: four-tap sweeps of :func:`_weights` may write three rows past the radius).
@@ -784,7 +794,7 @@ def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, achunk: int) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -811,6 +821,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     flat_img = img.reshape(-1)
     ic = img.shape[2]
     useact = act.shape[0] == hh and act.shape[1] == ww and act.shape[0] * act.shape[1] > 1
+    cw = achunk if useact else CHUNK  # texels per chunk (rc's columns with active texels)
     flat_act = act.reshape(-1)
     flat_need = need.reshape(-1)
     oc = out.shape[2]
@@ -855,10 +866,10 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                     continue  # no chart texel: never read with a non-zero weight
             sbase = uint64(PAD) + uint64(yy) * plane
             rbase = uint64(yy % nslot) * slot + uint64(PAD)
-            for x0 in range(0, ww, CHUNK):
-                if useact and not rc[yy, x0 // CHUNK] & 2:
+            for x0 in range(0, ww, cw):
+                if useact and not rc[yy, x0 // cw] & 2:
                     continue
-                m = min(CHUNK, ww - x0)
+                m = min(cw, ww - x0)
                 um = uint64(m)
                 for g in range(ng):
                     if vu:
@@ -931,13 +942,13 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                     for j in range(ww):
                         for c in range(cc):
                             flat_out[obase + j * cc + c] = flat_img[ibase + j * ic + chans[c]]
-        for x0 in range(0, ww, CHUNK):
-            m = min(CHUNK, ww - x0)
+        for x0 in range(0, ww, cw):
+            m = min(cw, ww - x0)
             um = uint64(m)
             for y in range(yg, ye):
                 if not anyrow[y - yg]:
                     continue
-                if useact and not rc[y, x0 // CHUNK] & 1:
+                if useact and not rc[y, x0 // cw] & 1:
                     continue
                 rmax = 0
                 for g in range(ng):
@@ -1012,19 +1023,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans) -> None:
+                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans) -> None:
+                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw) -> None:
     _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
-          rvu, rvmax, truncate, tab_r, act, need, rc, ochans)
+          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw)
 
 
 #: Images smaller than this run on one thread.
@@ -1046,15 +1057,15 @@ def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndar
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _active_chunks(act, reach: int):
+def _active_chunks(act, reach: int, cw: int):
     """(H, chunks) uint8 of ``act (H, W)``: bit 0 where the row's chunk holds an active texel (its
     pass along V runs), bit 1 where one lies within ``reach`` rows (its pass along U runs)."""
     h, w = act.shape
-    nc = (w + CHUNK - 1) // CHUNK
+    nc = (w + cw - 1) // cw
     rc = np.zeros((h, nc), dtype=np.uint8)
     for y in prange(h):
         for c in range(nc):
-            for x in range(c * CHUNK, min(w, (c + 1) * CHUNK)):
+            for x in range(c * cw, min(w, (c + 1) * cw)):
                 if act[y, x]:
                     rc[y, c] = 1
                     break
@@ -1126,7 +1137,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
               full: bool | None = None, extremes: tuple | None = None,
               chans: np.ndarray | None = None, active: np.ndarray | None = None,
               out: np.ndarray | None = None, clamp: bool = False,
-              out_chans: np.ndarray | None = None) -> np.ndarray:
+              out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
     img : (H, W, K) float32 C-contiguous, finite
@@ -1138,7 +1149,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     active, out : (H, W) bool, a subset of ``mask``, and (H, W, K') float32: only the active texels
         are computed (the rows and chunks within reach of one) and written, to
         ``out[..., out_chans]`` (default ``chans``); the rest of ``out`` is left as it is.
-        Implies ``clamp``.
+        Implies ``clamp``. ``achunk``: texels per chunk of such a call (1 .. CHUNK).
     mask : (H, W) bool; texels outside are returned unchanged (not written with ``active``)
     src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
@@ -1210,14 +1221,16 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     else:
         if out is None or out.shape[:2] != (h, w) or not out.flags.c_contiguous or out.dtype != np.float32:
             raise ValueError("active needs out: (H, W, K) float32 C-contiguous")
+        if not 1 <= achunk <= CHUNK:
+            raise ValueError(f"achunk must be 1 .. {CHUNK}; got {achunk}")
         act = np.ascontiguousarray(active, dtype=np.bool_)
-        rc = _active_chunks(act, rvmax)
+        rc = _active_chunks(act, rvmax, achunk)
         need = _scratch("need", (h, w), np.bool_)
         _vertical_reach(act.view(np.uint8), rvmax, need.view(np.uint8))
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
             kernels[0], radii[0],
             kernels[1], radii[1], rvmax, float(truncate), tab_r, act, need, rc,
-            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64))
+            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64), int(achunk))
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
     else:

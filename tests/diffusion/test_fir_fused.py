@@ -250,9 +250,12 @@ def test_channel_subset_of_a_wider_image():
     assert ndimage.label(mask)[1] == 2
 
 
-def test_active_texels_only_match_the_whole_blur():
+@pytest.mark.parametrize("achunk", [ff.ACT_CHUNK, 48, ff.CHUNK])
+def test_active_texels_only_match_the_whole_blur(achunk):
     # ``active``: only those texels are computed and written (into ``out[..., chans]``), with
     # the values the whole blur gives them; every other texel of ``out`` is left as it was.
+    # ``achunk``: the active call's chunk width (48 does not divide the rows) changes only which
+    # texels a chunk's radius comes from.
     h, w = 150, 610  # several chunks per row, several bands
     rng = np.random.default_rng(11)
     img = rng.random((h, w, 4), dtype=np.float32)
@@ -265,7 +268,7 @@ def test_active_texels_only_match_the_whole_blur():
     for s in (0.07, 0.3):
         ref = ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans)
         out = np.full((h, w, 4), -7.0, np.float32)
-        ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans, active=active, out=out)
+        ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans, active=active, out=out, achunk=achunk)
         # the same kernels (the chunks' radii come from the texels needed, so only the summation's
         # grouping of the taps may differ: float32 rounding)
         np.testing.assert_allclose(out[active][:, chans], ref[active], rtol=0, atol=1e-6)
