@@ -795,24 +795,6 @@ LEVELS: int = 5
 assert 2 ** (LEVELS - 1) == MAX_FACTOR
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _texel_level(u, v, thr_n, thr_w):
-    """(level, promoted, capped) of one texel with spacings ``u``, ``v`` (see :func:`texel_levels`):
-    ``max(u, v) <= thr_n[l]`` where level ``l`` keeps the narrow axis' coarse sigma >= cmin,
-    ``min(u, v) >= thr_w[l]`` where it keeps the wide axis' <= smax (:func:`level_thresholds`)."""
-    hi = max(u, v)
-    lo = min(u, v)
-    ln = 0
-    for lev in range(1, LEVELS):
-        ln += 1 if hi <= thr_n[lev] else 0
-    lw = 0
-    for lev in range(LEVELS):
-        lw += 1 if lo < thr_w[lev] else 0
-    capped = lw == LEVELS
-    lw = min(lw, LEVELS - 1)
-    return max(ln, lw), lw > ln, capped
-
-
 def level_thresholds(sigma_mm: float, cmin: float, smax: float) -> tuple[np.ndarray, np.ndarray]:
     """Spacing thresholds (float32 (LEVELS,)) of the per-texel level choice for a blur of ``sigma_mm``.
 
@@ -864,39 +846,93 @@ def _texel_codes(u, v, mask, labels, nlab: int, thr_n, thr_w, force, nb: int, co
     vu = u.shape[0] == h and u.shape[1] == w
     vv = v.shape[0] == h and v.shape[1] == w
     nb = max(1, min(h, nb))
-    part = np.zeros((nb, nlab + 1, LEVELS), dtype=np.int64)
+    hist = np.zeros((nb, 8 * (nlab + 1)), dtype=np.int64)
     extra = np.zeros((nb, 2), dtype=np.int64)
+    forced = bool((force >= 0).any())
+    force32 = force.astype(np.int32)
     for b in numba.prange(nb):
-        _code_rows(u, v, vu, vv, mask, labels, thr_n, thr_w, force, b * h // nb, (b + 1) * h // nb, code, zero,
-                   part[b], extra[b])
+        _code_rows(u, v, vu, vv, mask, labels, thr_n, thr_w, force32, forced, b * h // nb, (b + 1) * h // nb,
+                   code, zero, hist[b], extra[b])
+    part = hist.reshape(nb, nlab + 1, 8)[:, :, :LEVELS].copy()
     counts, promoted, capped = _sum_parts(part, extra)
     return code, zero, counts, promoted, capped
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _code_rows(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, force, ya: int, yb: int, code, zero, part,
-               extra) -> None:
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_FASTMATH, inline="always")
+def _level_of(a, b, n1, n2, n3, n4, w0, w1, w2, w3, w4):
+    """(level, promoted, capped) of a texel with spacings ``a``, ``b`` (:func:`texel_levels`' rule):
+    ``ln`` levels keep the narrow axis' coarse sigma >= cmin (``max(a, b) <= thr_n[l]``), the wide
+    axis' exceeds smax at ``lw`` of them (``min(a, b) < thr_w[l]``; :func:`level_thresholds`),
+    branch-free so that a loop over texels vectorises."""
+    one = np.int32(1)
+    zero = np.int32(0)
+    top = np.int32(LEVELS - 1)
+    hi = a if a >= b else b
+    lo = b if a >= b else a
+    ln = (one if hi <= n1 else zero) + (one if hi <= n2 else zero) + (one if hi <= n3 else zero) \
+        + (one if hi <= n4 else zero)
+    lw = (one if lo < w0 else zero) + (one if lo < w1 else zero) + (one if lo < w2 else zero) \
+        + (one if lo < w3 else zero) + (one if lo < w4 else zero)
+    cap = lw > top
+    lwc = top if cap else lw
+    return (lwc if lwc > ln else ln), lwc > ln, cap
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_FASTMATH)
+def _code_rows(u, v, vu: bool, vv: bool, mask, labels, thr_n, thr_w, force, forced: bool, ya: int, yb: int, code,
+               zero, hist, extra) -> None:
     """Rows ``ya .. yb-1`` of :func:`texel_codes` (a function of its own: the prange body holds no
-    conditionally assigned variable)."""
+    conditionally assigned variable). Per row: the codes in a loop that vectorises
+    (:func:`_level_of`), then the counts per code from the row's runs (a chart's texels of one
+    level come in runs), where the charts with a level imposed (``forced``) take it."""
     w = mask.shape[1]
+    ur = np.empty(w, dtype=np.float32)
+    vr = np.empty(w, dtype=np.float32)
+    if not vu:
+        ur[:] = u[0, 0]
+    if not vv:
+        vr[:] = v[0, 0]
+    n1, n2, n3, n4 = thr_n[1], thr_n[2], thr_n[3], thr_n[4]
+    w0, w1, w2, w3, w4 = thr_w[0], thr_w[1], thr_w[2], thr_w[3], thr_w[4]
     for y in range(ya, yb):
+        if vu:
+            ur[:] = u[y]
+        if vv:
+            vr[:] = v[y]
+        crow = code[y]
+        zrow = zero[y]
+        mrow = mask[y]
+        lrow = labels[y]
+        nprom = 0
+        ncap = 0
         for x in range(w):
-            uu = u[y, x] if vu else u[0, 0]
-            vvv = v[y, x] if vv else v[0, 0]
-            lev, prom, cap = _texel_level(uu, vvv, thr_n, thr_w)
-            inside = mask[y, x]
-            lab = labels[y, x] if inside else 0
-            fl = force[lab]
-            if fl >= 0:
-                lev = fl
-                prom = False
-                cap = False
-            code[y, x] = lab * 8 + lev if inside else -1
-            zero[y, x] = inside and lev == 0
-            if inside:
-                part[lab, lev] += 1
-                extra[0] += 1 if prom else 0
-                extra[1] += 1 if cap else 0
+            lev, prom, cap = _level_of(ur[x], vr[x], n1, n2, n3, n4, w0, w1, w2, w3, w4)
+            inside = mrow[x]
+            crow[x] = lrow[x] * 8 + lev if inside else np.int32(-1)
+            zrow[x] = inside and lev == 0
+            nprom += 1 if inside and prom else 0
+            ncap += 1 if inside and cap else 0
+        x = 0
+        while x < w:  # run by run
+            c = crow[x]
+            e = x + 1
+            while e < w and crow[e] == c:
+                e += 1
+            if c >= 0:
+                lab = c >> 3
+                fl = force[lab] if forced else -1
+                if fl >= 0:  # the chart's own level, not the texels'
+                    for j in range(x, e):
+                        lev, prom, cap = _level_of(ur[j], vr[j], n1, n2, n3, n4, w0, w1, w2, w3, w4)
+                        nprom -= 1 if prom else 0
+                        ncap -= 1 if cap else 0
+                        crow[j] = lab * 8 + fl
+                        zrow[j] = fl == 0
+                    c = lab * 8 + fl
+                hist[c] += e - x
+            x = e
+        extra[0] += nprom
+        extra[1] += ncap
 
 
 def texel_codes(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, smax: float,

@@ -272,6 +272,39 @@ def test_texel_levels_follow_the_coarse_sigma_rule():
     assert counts2[2].tolist() == [0, 0, 0, int((labels == 2).sum()), 0] and not zero[labels == 2].any()
 
 
+def test_texel_codes_with_uniform_or_infinite_spacing_labels_outside_the_mask_and_a_forced_chart():
+    # The same rule, independently per texel, where U is one uniform spacing, V holds +inf (no
+    # blur: the finest level), the labels go on outside the mask (a sub-mask of the charts), and
+    # chart 1 has a level imposed: its texels neither count as promoted nor as capped.
+    rng = np.random.default_rng(3)
+    h, w = 41, 300  # rows with long runs and several chart changes
+    u = np.full((1, 1), 0.05, np.float32)
+    v = (0.002 + 0.3 * rng.random((h, w)) ** 2).astype(np.float32)
+    v[rng.random((h, w)) < 0.05] = np.inf
+    labels = (1 + (np.arange(w)[None, :] // 70) % 2 + np.zeros((h, 1), int)).astype(np.int32)
+    mask = rng.random((h, w)) > 0.2
+    s, cmin, smax = 0.6, 2.0, 15.75
+    thr_n, thr_w = pyr.level_thresholds(s, cmin, smax)
+    ref = np.full((h, w), -1)
+    prom = cap = 0
+    for y, x in zip(*np.nonzero(mask)):
+        hi, lo = max(0.05, float(v[y, x])), min(0.05, float(v[y, x]))
+        ln = int(sum(hi <= thr_n[lv] for lv in range(1, 5)))
+        lw = int(sum(lo < thr_w[lv] for lv in range(5)))
+        if labels[y, x] == 1:
+            ref[y, x] = 8 + 2
+        else:
+            ref[y, x] = 16 + max(ln, min(lw, 4))
+            prom += min(lw, 4) > ln
+            cap += lw == 5
+    force = np.array([-1, 2, -1])
+    code, zero, counts, promoted, capped = pyr.texel_codes(u, v, mask, labels, 2, s, cmin, smax, force)
+    assert np.array_equal(code, ref) and np.array_equal(zero, ref == 16)
+    assert (promoted, capped) == (prom, cap) and prom > 0 and (ref[mask] % 8 == 0).any()
+    for lab in (1, 2):
+        assert counts[lab].tolist() == np.bincount(ref[labels * mask == lab] % 8, minlength=5).tolist()
+
+
 @pytest.mark.parametrize("box", [(0, 150, 0, 97), (7, 133, 11, 90)])
 def test_coarse_needs_are_the_texels_upsampling_reads(box):
     # Independently, per fine texel of level l >= 1 in the box: the coarse rows and columns
