@@ -265,7 +265,7 @@ def test_active_texels_only_match_the_whole_blur(achunk):
     su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
     active = mask & (((xx // 50 + yy // 40) % 3 == 0) | (xx > 590))
     chans = np.array([0, 2, 3])
-    for s in (0.07, 0.3):
+    for s in (0.07, 0.3, 0.9):  # sigma 0.5 - 1.2, 2 - 5, 6.4 - 15 texels
         ref = ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans)
         out = np.full((h, w, 4), -7.0, np.float32)
         ff.fir_fused(img, np.full(3, s), su, sv, mask, chans=chans, active=active, out=out, achunk=achunk)
