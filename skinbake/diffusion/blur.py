@@ -572,6 +572,11 @@ def _sanitize_spacing(sp: np.ndarray, lo: float, hi: float, mask: np.ndarray, ax
         return np.array([[lo]], dtype=np.float32)
     if lo >= 0 and np.isfinite(hi) and mask.all():  # every value usable and inside: varying
         return sp
+    from skinbake.diffusion.checks import masked_range
+
+    mlo, mhi, bad = masked_range(sp, mask)
+    if bad == 0 and mask.any():  # every value inside usable: uniform or varying over the mask
+        return np.array([[mlo]], dtype=np.float32) if mlo == mhi else np.ascontiguousarray(sp)
     valid = mask & np.isfinite(sp) & (sp >= 0)
     valid_inf = mask & (sp == np.inf)
     usable = valid | valid_inf

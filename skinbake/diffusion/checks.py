@@ -137,3 +137,31 @@ def outside_copied(img: np.ndarray, mask: np.ndarray) -> np.ndarray:
     out = np.empty_like(img)
     _outside_rows(img, mask, out)
     return out
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _masked_rows(sp, mask, stats) -> None:
+    h, w = sp.shape
+    for y in prange(h):
+        lo = np.float32(np.inf)
+        hi = np.float32(-np.inf)
+        bad = 0
+        for x in range(w):
+            a = sp[y, x]
+            inside = mask[y, x]
+            ok = a >= np.float32(0.0)  # False for NaN and negatives (+inf is a usable spacing)
+            bad += 1 if inside and not ok else 0
+            lo = min(lo, a) if inside and ok else lo
+            hi = max(hi, a) if inside and ok else hi
+        stats[y, 0] = lo
+        stats[y, 1] = hi
+        stats[y, 2] = bad
+
+
+def masked_range(sp: np.ndarray, mask: np.ndarray) -> tuple[float, float, int]:
+    """(smallest, largest, number of NaN or negative values) of the spacing ``sp`` (H, W) float32
+    over the texels of ``mask``; min and max over its usable values (>= 0, +inf included), in one
+    parallel pass (boolean indexing and comparisons took several whole-image passes)."""
+    stats = np.empty((sp.shape[0], 3), dtype=np.float32)
+    _masked_rows(np.ascontiguousarray(sp, dtype=np.float32), np.ascontiguousarray(mask, dtype=np.bool_), stats)
+    return float(stats[:, 0].min()), float(stats[:, 1].max()), int(stats[:, 2].sum())

@@ -78,3 +78,24 @@ def test_outside_copied_holds_the_texels_outside_the_mask():
     out = outside_copied(img, mask)
     assert out.shape == img.shape and out.dtype == np.float32 and out is not img
     assert np.array_equal(out[~mask], img[~mask])
+
+
+def test_masked_range_matches_numpy_over_the_mask():
+    # Against numpy on the masked values: min and max of the usable ones (>= 0, +inf included),
+    # the count of NaN and negative ones; whatever lies outside the mask does not count.
+    from skinbake.diffusion.checks import masked_range
+
+    rng = np.random.default_rng(4)
+    sp = rng.random((70, 130)).astype(np.float32)
+    mask = rng.random((70, 130)) > 0.3
+    sp[~mask & (rng.random((70, 130)) > 0.5)] = np.nan  # outside: ignored
+    sp[~mask & (rng.random((70, 130)) > 0.5)] = -5.0
+    sp[5, 7], mask[5, 7] = np.inf, True
+    lo, hi, bad = masked_range(sp, mask)
+    assert (lo, hi, bad) == (float(sp[mask].min()), np.inf, 0)
+    sp[mask & (rng.random((70, 130)) > 0.95)] = np.nan
+    sp[9, 3], mask[9, 3] = -np.inf, True
+    lo, hi, bad = masked_range(sp, mask)
+    vals = sp[mask]
+    assert bad == int((np.isnan(vals) | (vals < 0)).sum()) and bad > 2
+    assert (lo, hi) == (float(vals[vals >= 0].min()), float(vals[vals >= 0].max()))
