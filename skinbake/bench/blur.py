@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=int, default=64, help="brute-force sample texels per map (default 64)")
     parser.add_argument("--repeat", type=int, default=2,
                         help="runs per timing, the best reported (default 2: the first run of a configuration "
-                             "pays this VM's first-touch cost for its fresh output pages)")
+                             "pays this VM's first-touch cost for its fresh output pages; at least 5 below 2048)")
     parser.add_argument("--fir-max-size", type=int, default=2048,
                         help="largest size for the full-resolution FIR methods (fir, fir_wide)")
     parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
@@ -226,6 +226,8 @@ def run(args: argparse.Namespace) -> int:
     results: dict[int, dict[str, float]] = {}
     summary_rows = []
     for n in sizes:
+        # small stacks take tens of ms, where one slow spell of the shared machine is a large part
+        rep = args.repeat if n >= 2048 else max(args.repeat, 5)
         if not args.no_warm_memory:
             _warm_memory(16 * n * n * 3 * 4)  # 16 RGB float32 images' worth
         rng = np.random.default_rng(n)
@@ -246,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
                 continue
             if m == QUALITY_LEVELS["default"]:
                 _reset_peak_rss()
-            sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), args.repeat)
+            sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), rep)
             if m == QUALITY_LEVELS["default"]:
                 res["peak_rss_gib"] = _peak_rss_gib()
             e = _errors(maps, img, sigmas_mm, st, full, pts)
@@ -256,7 +258,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"{label:<34}{sec:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}", flush=True)
         default = QUALITY_LEVELS["default"]
         sec_inc, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=default,
-                                                 incremental=True), args.repeat)
+                                                 incremental=True), rep)
         e = _errors(maps, img, sigmas_mm, st, full, pts)
         del maps
         res["incremental"] = sec_inc
@@ -265,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
         vst = _varying_stretch(n, spacing)
         sec_vu, sec_v, maps = _paired(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=default),
                                       lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, vst, full, quality=default),
-                                      max(3, args.repeat))
+                                      max(3, rep))
         # margins for the densest texels of the field (0.6x the base spacing)
         pts_v = [_sample_points(n, min(int(np.ceil(4 * s * tpm / 0.6)) + 1, n // 2 - 1), samples, seed=10 + i)
                  for i, s in enumerate(sigmas_mm)]
@@ -274,7 +276,7 @@ def run(args: argparse.Namespace) -> int:
         res["stretch"], res["stretch_uniform"] = sec_v, sec_vu
         head = None if args.quick else _head_stretch(n)  # loaded and rasterised once per size
         mask, mask_name = _chart_mask(n, head)
-        sec_m, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), args.repeat)
+        sec_m, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, mask, quality=default), rep)
         res["masked"] = sec_m
         maps = None
         print(f"{default + ' stretch-corrected':<34}{sec_v:>9.3f}{e_v[0]:>10.1e}{e_v[1]:>10.1e}{e_v[2]:>10.1e}"
@@ -289,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
             sec_hu, sec_hr, maps = _paired(
                 lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, uni, hmask, quality=default),
                 lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, hst, hmask, quality=default, stats=stats),
-                max(3, args.repeat))
+                max(3, rep))
             res["head_uniform"], res["head_stretch"] = sec_hu, sec_hr
             maps = hst = hmask = uni = head = None  # nothing of this size outlives it
             last = stats[-len(PUBLISHED_VARIANCES_MM2):]
@@ -318,7 +320,7 @@ def run(args: argparse.Namespace) -> int:
                     gaussian(img, sigma=s * tpm, channel_axis=-1, truncate=4.0, mode="reflect",
                              preserve_range=True) for s in sigmas_mm]))
             for label, fn in base:
-                sec, maps = _best(fn, args.repeat)
+                sec, maps = _best(fn, rep)
                 e = _errors(maps, img, sigmas_mm, st, full, pts)
                 del maps
                 res[label] = sec
