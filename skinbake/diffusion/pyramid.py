@@ -956,19 +956,28 @@ def texel_codes(u, v, mask, labels, nlab: int, sigma_mm: float, cmin: float, sma
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _needs_rows(code, base: int, y0: int, ya: int, yb: int, x0: int, x1: int, hc: int, wc: int, ixs, need) -> None:
-    """Rows ``ya .. yb-1`` of :func:`coarse_needs` (a function of its own: the prange body holds no
-    conditionally assigned variable)."""
+    """Rows ``ya .. yb-1`` of :func:`coarse_needs`, run by run: the fine texels ``xa .. xb-1`` of one
+    code along a row read the coarse columns ``ix(xa) .. ix(xb - 1) + 1`` (``ix`` grows with x)
+    of the rows ``iy``, ``iy + 1`` (a function of its own: the prange body holds no conditionally
+    assigned variable)."""
     for y in range(ya, yb):
-        for x in range(x0, x1):
-            lev = code[y, x] - base
+        x = x0
+        while x < x1:
+            c = code[y, x]
+            e = x + 1
+            while e < x1 and code[y, e] == c:
+                e += 1
+            lev = c - base
             if lev >= 1 and lev < LEVELS:
                 d = 1 << lev
                 # floor((y - y0 - (D - 1) / 2) / D) in integers: an arithmetic shift floors
                 iy = (2 * (y - y0) - d + 1) >> (lev + 1)
-                ix = ixs[lev, x - x0]
+                ia = max(ixs[lev, x - x0], 0)
+                ib = min(ixs[lev, e - 1 - x0] + 2, wc)
                 for ry in range(max(iy, 0), min(iy + 2, hc)):
-                    for rx in range(max(ix, 0), min(ix + 2, wc)):
+                    for rx in range(ia, ib):
                         need[lev, ry, rx] = True
+            x = e
 
 
 def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc: int,

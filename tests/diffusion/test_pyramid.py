@@ -305,12 +305,18 @@ def test_texel_codes_with_uniform_or_infinite_spacing_labels_outside_the_mask_an
         assert counts[lab].tolist() == np.bincount(ref[labels * mask == lab] % 8, minlength=5).tolist()
 
 
+@pytest.mark.parametrize("runs", [1, 10])
 @pytest.mark.parametrize("box", [(0, 150, 0, 97), (7, 133, 11, 90)])
-def test_coarse_needs_are_the_texels_upsampling_reads(box):
+def test_coarse_needs_are_the_texels_upsampling_reads(box, runs):
     # Independently, per fine texel of level l >= 1 in the box: the coarse rows and columns
     # floor(u), floor(u) + 1 at u = (x - x0 - (D - 1) / 2) / D that exist in the level.
+    # ``runs``: codes per texel, or ten runs of one code per row (as a chart's texels come).
     rng = np.random.default_rng(5)
     code = np.where(rng.random((150, 97)) > 0.2, 3 * 8 + rng.integers(0, 5, (150, 97)), 2 * 8 + 1).astype(np.int32)
+    if runs > 1:
+        starts = np.sort(rng.choice(97, 9, replace=False))
+        cols = np.searchsorted(starts, np.arange(97), side="right")  # 10 runs per row
+        code = np.take_along_axis(code, np.minimum(cols, 96)[None, :].repeat(150, 0), axis=1)
     y0, y1, x0, x1 = box
     hc, wc = (y1 - y0 + 2) // 2, (x1 - x0 + 2) // 2
     need = pyr.coarse_needs(code, 3, y0, y1, x0, x1, hc, wc)
