@@ -580,6 +580,13 @@ def _up_band(cf, hc: int, wc: int, kk: int, factor: int, lf, lw: int, labv, y0: 
         yb = np.float32(fy) if iy + 1 < hc else np.float32(0.0)
         ra = min(max(iy, 0), hc - 1)
         rb = min(max(iy + 1, 0), hc - 1)
+        yy = y0 + y
+        lb = uint64(yy * lw + x0)
+        nchart = 0
+        for x in range(uw):
+            nchart += 1 if lf[lb + x] == labv else 0
+        if nchart == 0:  # (the per-texel pyramid: most rows hold no texel of a rare level)
+            continue
         for r in (ra, rb):
             if have[r & 1] != r:
                 _coarse_row_x(cf, uint64(r * wc * kk), wc, kk, crow, pc, ia, wa, wb, w, xs, (r & 1) * kk * px, px,
@@ -587,22 +594,15 @@ def _up_band(cf, hc: int, wc: int, kk: int, factor: int, lf, lw: int, labv, y0: 
                 have[r & 1] = r
         oa = uint64((ra & 1) * kk * px)
         ob = uint64((rb & 1) * kk * px)
-        yy = y0 + y
-        lb = uint64(yy * lw + x0)
-        # den, 1 / den, how many chart texels, how many of them with den not positive
+        # den, 1 / den, how many chart texels with den not positive
         da = oa + uint64(gg * px)
         db = ob + uint64(gg * px)
-        nchart = 0
         nbad = 0
         for x in range(uw):
             dv = ya * xs[da + x] + yb * xs[db + x]
             den[x] = dv
             rden[x] = np.float32(1.0) / dv
-            inch = lf[lb + x] == labv
-            nchart += 1 if inch else 0
-            nbad += 1 if (inch and not dv >= _DEN_MIN) else 0
-        if nchart == 0:
-            continue
+            nbad += 1 if (lf[lb + x] == labv and not dv >= _DEN_MIN) else 0
         obase = uint64((yy * ow + x0) * cout)
         if nbad == 0:  # the runs of the chart's texels (one run: the whole row)
             x = 0
