@@ -793,6 +793,7 @@ def _spacing_row(lf, y: int, w: int, ukk, cc: int, ext, s2, num, floor, one, zer
 #: Levels of the per-texel choice: factor 2^l for l = 0 .. LEVELS - 1 (up to MAX_FACTOR).
 LEVELS: int = 5
 assert 2 ** (LEVELS - 1) == MAX_FACTOR
+assert LEVELS == 5  # _level_of and _code_rows write the five levels' thresholds out
 
 
 def level_thresholds(sigma_mm: float, cmin: float, smax: float) -> tuple[np.ndarray, np.ndarray]:
