@@ -124,16 +124,16 @@ class Spacing:
         True; once per mask."""
         hit = self._extremes
         if hit is None or hit[0] is not mask:
+            from skinbake.diffusion.checks import masked_range
+
             full = bool(mask.all())
             ext = []
             for sp in (self.u, self.v):
                 if sp.shape == (1, 1):
                     ext.append((float(sp[0, 0]), float(sp[0, 0])))
-                elif not mask.any():
-                    ext.append((np.inf, np.inf))
                 else:
-                    vals = sp if full else sp[mask]
-                    ext.append((float(vals.min()), float(vals.max())))
+                    lo, hi, _ = masked_range(sp, mask)  # (sanitised: every value inside is usable)
+                    ext.append((lo, hi) if lo <= hi else (np.inf, np.inf))  # (inf, inf): an empty mask
             hit = self._extremes = (mask, tuple(ext), full)
         return hit[1], hit[2]
 
@@ -567,28 +567,24 @@ def method_for(quality: str) -> str:
 def _sanitize_spacing(sp: np.ndarray, lo: float, hi: float, mask: np.ndarray, axis_name: str) -> np.ndarray:
     """float32 (H, W) spacing, or (1, 1) when uniform over the mask.
 
-    ``sp`` C-contiguous float32 (H, W), ``lo`` and ``hi`` its min and max (NaN if it holds a NaN)."""
+    ``sp`` C-contiguous float32 (H, W), ``lo`` and ``hi`` its min and max (NaN if it holds a NaN);
+    ``mask`` not empty. NaN and negative spacings inside the mask take the median of the finite
+    positive ones there (and so do the texels outside the mask that hold one)."""
     if lo == hi and np.isfinite(lo) and lo >= 0:  # uniform everywhere
         return np.array([[lo]], dtype=np.float32)
     if lo >= 0 and np.isfinite(hi) and mask.all():  # every value usable and inside: varying
         return sp
     from skinbake.diffusion.checks import masked_range
 
-    mlo, mhi, bad = masked_range(sp, mask)
-    if bad == 0 and mask.any():  # every value inside usable: uniform or varying over the mask
-        return np.array([[mlo]], dtype=np.float32) if mlo == mhi else np.ascontiguousarray(sp)
-    valid = mask & np.isfinite(sp) & (sp >= 0)
-    valid_inf = mask & (sp == np.inf)
-    usable = valid | valid_inf
-    if mask.any() and not usable[mask].all():
-        good = sp[valid & (sp > 0)]
+    mlo, mhi, bad = masked_range(sp, mask)  # (one parallel pass; +inf is usable: no blur)
+    if bad:
+        usable = mask & (sp >= 0)
+        good = sp[usable & np.isfinite(sp) & (sp > 0)]
         if good.size == 0:
             raise ParameterError(f"stretch along {axis_name} has no finite positive value inside the mask")
         sp = np.where(usable, sp, np.float32(np.median(good)))
-    inside = sp[mask] if mask.any() else sp.reshape(-1)[:1]
-    if inside.size and np.all(inside == inside[0]):
-        return np.array([[inside[0]]], dtype=np.float32)
-    return np.ascontiguousarray(sp)
+        mlo, mhi, _ = masked_range(sp, mask)
+    return np.array([[mlo]], dtype=np.float32) if mlo == mhi else np.ascontiguousarray(sp)
 
 
 def _all_finite(a: np.ndarray) -> bool:
