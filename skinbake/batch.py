@@ -89,7 +89,11 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    from skinbake.runtime import memory_mode, tune_memory
+
+    memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=tune_memory) as pool:
         futures = [pool.submit(bake_character, c, o, force) for c, o in jobs]
         for fut in as_completed(futures):
             r = fut.result()

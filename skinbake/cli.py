@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        from skinbake.runtime import tune_memory
+
+        tune_memory()  # before the first large array (skinbake.runtime)
         rc = args._run(args)
         return int(rc or 0)
     except SkinbakeError as exc:

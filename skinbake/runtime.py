@@ -1,0 +1,175 @@
+"""Process-wide memory settings for a batch bake (the CLI and its worker processes).
+
+A bake allocates and frees arrays of hundreds of MB (at 4096^2 one RGB float32
+map is 200 MB; the blur stack peaks at 2.2-2.6 GiB). With the system defaults
+every such array is new memory:
+
+- glibc serves a request above ``M_MMAP_THRESHOLD`` (at most 32 MB with its
+  dynamic threshold) with a fresh ``mmap`` and gives it back with ``munmap`` on
+  free (glibc manual, "Memory Allocation Tunables"; mallopt(3)), so the next
+  array of the same size faults in and zeroes every page again;
+- NumPy marks arrays of 4 MB and more ``MADV_HUGEPAGE`` (numpy PR #11957;
+  ``NUMPY_MADVISE_HUGEPAGE``), so under ``transparent_hugepage=madvise`` (the
+  common distribution default) each 2 MB of them is a huge page, zeroed at its
+  first touch. Numpy issue #31590 describes how this can stall.
+
+Measured with ``skinbake bench memory`` (Dec 17 2026, the 2-core development VM:
+Debian 12, glibc 2.36, THP ``madvise``): a fresh process per run, the six-map
+blur stack at 4096^2, three processes per row; wall seconds (system seconds):
+
+===============================  ===========================  ===========================
+case                             system defaults              :func:`tune_memory`
+===============================  ===========================  ===========================
+uniform, full square: 1st stack  2.36 - 3.74 (3.06 - 5.60)    0.85 - 1.62 (0.66 - 1.80)
+  2nd stack of the process       0.66 - 0.82 (0.16 - 0.37)    0.58 - 0.61 (0.00 - 0.01)
+head charts, uniform: 1st        3.95 - 4.05 (4.96 - 5.19)    1.94 - 2.61 (0.80 - 2.26)
+  2nd                            1.46 - 2.76 (0.31 - 1.67)    1.26 - 1.55 (0.00)
+head's own stretch map: 1st      6.21 - 6.57 (4.82 - 5.80)    4.92 - 5.93 (2.43 - 3.33)
+  2nd                            4.51 - 5.00 (2.22 - 2.53)    3.09 - 3.45 (0.00 - 0.01)
+===============================  ===========================  ===========================
+
+Best of three, tuned / system: first stack 0.36, 0.49 and 0.79; second stack
+0.87, 0.87 and 0.68. Peak memory is the same (2.08, 2.16 and 2.55 GiB). Each
+setting alone, timed apart on the head's stretch map (first stack, three
+processes): keeping freed memory 5.4 - 6.1 s, small pages 5.0 - 5.8 s, both
+4.4 - 5.8 s, neither 7.5 - 8.0 s.
+
+The kernel time was page zeroing (``clear_page_erms``: 36 % of all samples
+under ``perf``); ``/proc/vmstat`` showed no compaction stall. The likely reason
+on a VM (not verified on the host): a huge page is taken from guest memory the
+host has not backed yet, so its first touch traps to the host, while small
+pages are mostly recycled ones. The second
+stack of a process takes no page faults at all once freed memory is kept.
+
+:func:`tune_memory` therefore, unless ``SKINBAKE_MEMORY=system``:
+
+- keeps freed memory in the process (``mallopt(M_MMAP_THRESHOLD, 1 GiB)`` and
+  ``mallopt(M_TRIM_THRESHOLD, 2 GiB - 1)``; glibc only, and not when the user
+  set ``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_`` or glibc's malloc
+  tunables). The process's memory stays at its peak until it exits;
+- turns NumPy's huge-page advice off (not when the user set
+  ``NUMPY_MADVISE_HUGEPAGE``).
+
+Results do not change (the same arithmetic on the same values). Library users
+keep their process's settings unless they call :func:`tune_memory`; a
+dask.distributed worker belongs to its cluster and is not tuned (set the
+variables above in the workers' environment instead).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import platform
+from collections.abc import Mapping
+
+from skinbake.errors import ParameterError
+
+#: Environment variable: ``tuned`` (default) or ``system`` (leave the allocator alone).
+ENV = "SKINBAKE_MEMORY"
+MODES = ("tuned", "system")
+
+#: glibc's mallopt parameters (malloc.h).
+_M_TRIM_THRESHOLD = -1
+_M_MMAP_THRESHOLD = -3
+
+#: Requests below this come from the heap and are reused after free (arrays of 1 GiB and more are still mapped).
+MMAP_THRESHOLD = 1 << 30
+#: Free memory at the top of the heap is given back above this (an int: mallopt takes one).
+TRIM_THRESHOLD = (1 << 31) - 1
+
+_USER_MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "MALLOC_MMAP_MAX_")
+
+_state: dict | None = None
+
+
+def memory_mode(environ: Mapping[str, str]) -> str:
+    """The mode that ``environ`` asks for (``SKINBAKE_MEMORY``, default ``tuned``)."""
+    mode = environ.get(ENV, "tuned").strip().lower() or "tuned"
+    if mode not in MODES:
+        raise ParameterError(f"environment variable {ENV}={environ.get(ENV)!r}: expected one of {', '.join(MODES)}")
+    return mode
+
+
+def user_set_malloc(environ: Mapping[str, str]) -> bool:
+    """Whether the user configured glibc's allocator through the environment (then it is left alone)."""
+    if any(v in environ for v in _USER_MALLOC_VARS):
+        return True
+    return "glibc.malloc." in environ.get("GLIBC_TUNABLES", "")
+
+
+def _glibc():
+    """glibc through ctypes, or None (another C library, or not Linux)."""
+    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+        return None
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+        libc.mallopt.restype = ctypes.c_int
+        return libc
+    except (OSError, AttributeError):
+        return None
+
+
+def _numpy_hugepage():
+    """(get, set) of NumPy's huge-page advice, or None where this NumPy has no such switch."""
+    try:
+        from numpy._core import multiarray as mu
+    except ImportError:  # NumPy < 2
+        try:
+            from numpy.core import multiarray as mu
+        except ImportError:
+            return None
+    get = getattr(mu, "_get_madvise_hugepage", None)
+    put = getattr(mu, "_set_madvise_hugepage", None)
+    return (get, put) if get is not None and put is not None else None
+
+
+def tune_memory(environ: Mapping[str, str] | None = None) -> dict:
+    """Apply the settings of the module docstring once per process; returns what was done.
+
+    Keys: ``mode`` (``tuned`` / ``system``), ``retain_freed`` (bool: mallopt applied),
+    ``numpy_hugepages`` (bool or None: NumPy's advice after the call), ``notes`` (why
+    something was left alone). A second call returns the first call's record.
+    Raises :class:`ParameterError` for an unknown ``SKINBAKE_MEMORY``.
+    """
+    global _state
+    if _state is not None:
+        return dict(_state)
+    env = os.environ if environ is None else environ
+    mode = memory_mode(env)
+    notes: list[str] = []
+    retained = False
+    hp = _numpy_hugepage()
+    if mode == "tuned":
+        if user_set_malloc(env):
+            notes.append("glibc malloc configured by the environment: left as set")
+        else:
+            libc = _glibc()
+            if libc is None:
+                notes.append("not glibc: allocator left as it is")
+            else:
+                ok_mmap = libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
+                ok_trim = libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
+                retained = ok_mmap and ok_trim
+                if not retained:
+                    notes.append("mallopt refused the thresholds")
+        if "NUMPY_MADVISE_HUGEPAGE" in env:
+            notes.append("NUMPY_MADVISE_HUGEPAGE set by the environment: left as set")
+        elif hp is None:
+            notes.append("this NumPy has no huge-page switch")
+        else:
+            hp[1](False)
+    _state = {"mode": mode, "retain_freed": retained, "numpy_hugepages": None if hp is None else bool(hp[0]()),
+              "notes": notes}
+    return dict(_state)
+
+
+def memory_summary(state: Mapping) -> str:
+    """One line for a report header: what :func:`tune_memory` did."""
+    hp = state.get("numpy_hugepages")
+    parts = [f"memory: {state['mode']}",
+             "freed arrays kept for reuse" if state.get("retain_freed") else "system allocator thresholds",
+             "NumPy huge pages " + ("on" if hp else "off" if hp is not None else "n/a")]
+    return "; ".join(parts) + "".join(f" ({n})" for n in state.get("notes", []))

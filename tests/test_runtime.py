@@ -1,0 +1,96 @@
+"""skinbake.runtime: the process-wide memory settings, each checked in a fresh interpreter."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+
+import pytest
+
+from skinbake.errors import ParameterError
+from skinbake.runtime import memory_mode, memory_summary, user_set_malloc
+
+GLIBC = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
+
+# In a fresh process: tune (or not), then allocate, fill and free a 200 MB array twice and count the
+# minor page faults of the second time (0 when the freed memory was kept and reused).
+_PROBE = """
+import json, resource, sys
+import numpy as np
+from skinbake.runtime import tune_memory
+state = tune_memory()
+faults = []
+for _ in range(2):
+    f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    a = np.empty(50_000_000, np.float32); a.fill(1.0); del a
+    faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
+from numpy._core import multiarray as mu
+print(json.dumps({"state": state, "faults": faults, "hugepage": bool(mu._get_madvise_hugepage()),
+                  "again": tune_memory() == state}))
+"""
+
+
+def _probe(**env) -> dict:
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("SKINBAKE_MEMORY", "NUMPY_MADVISE_HUGEPAGE", "GLIBC_TUNABLES")
+            and not k.startswith("MALLOC_")}
+    proc = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, env={**base, **env})
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(not GLIBC, reason="the allocator thresholds are glibc's (mallopt); this is not glibc")
+def test_tuned_keeps_freed_arrays_and_turns_numpy_hugepages_off():
+    r = _probe()
+    assert r["state"]["mode"] == "tuned"
+    assert r["state"]["retain_freed"] is True
+    assert r["hugepage"] is False and r["state"]["numpy_hugepages"] is False
+    assert r["faults"][0] >= 90  # the first 200 MB is new memory (>= 95 huge pages, or 49k small ones)
+    assert r["faults"][1] < 50  # the second reuses the first's pages
+    assert r["again"]  # idempotent: the second call returns the first call's record
+
+
+def test_system_mode_changes_nothing():
+    r = _probe(SKINBAKE_MEMORY="system")
+    assert r["state"] == {"mode": "system", "retain_freed": False, "numpy_hugepages": True, "notes": []}
+    assert r["hugepage"] is True  # NumPy's default
+    assert r["faults"][1] >= 90  # a 200 MB array is mapped afresh (>= 95 huge pages) and freed each time
+
+
+def test_user_settings_in_the_environment_are_kept():
+    r = _probe(NUMPY_MADVISE_HUGEPAGE="1", MALLOC_MMAP_THRESHOLD_="131072")
+    assert r["hugepage"] is True
+    assert r["state"]["retain_freed"] is False
+    assert r["faults"][1] >= 90
+    assert any("NUMPY_MADVISE_HUGEPAGE" in n for n in r["state"]["notes"])
+    assert any("glibc malloc" in n for n in r["state"]["notes"])
+
+
+def test_memory_mode_and_user_malloc_detection():
+    assert memory_mode({}) == "tuned"
+    assert memory_mode({"SKINBAKE_MEMORY": " System "}) == "system"
+    with pytest.raises(ParameterError, match="SKINBAKE_MEMORY='fast'.*tuned, system"):
+        memory_mode({"SKINBAKE_MEMORY": "fast"})
+    assert not user_set_malloc({"PATH": "/bin"})
+    assert user_set_malloc({"MALLOC_TRIM_THRESHOLD_": "0"})
+    assert user_set_malloc({"GLIBC_TUNABLES": "glibc.malloc.mmap_threshold=4096"})
+    assert not user_set_malloc({"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2"})
+
+
+def test_memory_summary_line():
+    line = memory_summary({"mode": "tuned", "retain_freed": True, "numpy_hugepages": False, "notes": []})
+    assert line == "memory: tuned; freed arrays kept for reuse; NumPy huge pages off"
+    line = memory_summary({"mode": "system", "retain_freed": False, "numpy_hugepages": True, "notes": ["x"]})
+    assert line.endswith("NumPy huge pages on (x)")
+
+
+def test_cli_rejects_a_bad_memory_mode_with_one_line():
+    env = {**os.environ, "SKINBAKE_MEMORY": "bogus"}
+    proc = subprocess.run([sys.executable, "-m", "skinbake", "bench", "nosuch"], capture_output=True, text=True,
+                          env=env)
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        "skinbake: error: environment variable SKINBAKE_MEMORY='bogus': expected one of tuned, system"]
