@@ -34,6 +34,15 @@ setting alone, timed apart on the head's stretch map (first stack, three
 processes): keeping freed memory 5.4 - 6.1 s, small pages 5.0 - 5.8 s, both
 4.4 - 5.8 s, neither 7.5 - 8.0 s.
 
+The price of small pages is paid in a warm process: one process alternating
+the head charts' uniform and own-stretch stacks four times (no page faults
+after the first pair either way) took 1.19 - 1.34 s and 3.65 - 4.00 s per
+stack with small pages, 1.10 - 1.34 s and 3.30 - 3.54 s with huge pages
+(both keeping freed memory): about 8 - 10 % on the stacks after the first. A
+long-lived worker that bakes many characters can set
+``NUMPY_MADVISE_HUGEPAGE=1``; a command-line bake (one stack per process)
+gains far more from small pages.
+
 The kernel time was page zeroing (``clear_page_erms``: 36 % of all samples
 under ``perf``); ``/proc/vmstat`` showed no compaction stall. The likely reason
 on a VM (not verified on the host): a huge page is taken from guest memory the
@@ -164,6 +173,30 @@ def tune_memory(environ: Mapping[str, str] | None = None) -> dict:
     _state = {"mode": mode, "retain_freed": retained, "numpy_hugepages": None if hp is None else bool(hp[0]()),
               "notes": notes}
     return dict(_state)
+
+
+def memory_state() -> dict:
+    """What :func:`tune_memory` did in this process, without tuning (mode ``untuned`` if it never ran)."""
+    if _state is not None:
+        return dict(_state)
+    hp = _numpy_hugepage()
+    return {"mode": "untuned", "retain_freed": False, "numpy_hugepages": None if hp is None else bool(hp[0]()),
+            "notes": []}
+
+
+def release_free_memory() -> bool:
+    """Give the free memory the allocator keeps back to the system (glibc ``malloc_trim(0)``: the top of
+    the heap and every whole free page inside it). For a measurement of one step's own peak memory in a
+    process that keeps freed memory (:func:`tune_memory`); True where it ran."""
+    libc = _glibc()
+    if libc is None:
+        return False
+    try:
+        libc.malloc_trim.argtypes = [ctypes.c_size_t]
+        libc.malloc_trim(0)
+    except AttributeError:
+        return False
+    return True
 
 
 def memory_summary(state: Mapping) -> str:

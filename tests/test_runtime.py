@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from skinbake.errors import ParameterError
-from skinbake.runtime import memory_mode, memory_summary, user_set_malloc
+from skinbake.runtime import memory_mode, memory_state, memory_summary, user_set_malloc
 
 GLIBC = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
 
@@ -28,8 +28,16 @@ for _ in range(2):
     a = np.empty(50_000_000, np.float32); a.fill(1.0); del a
     faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
 from numpy._core import multiarray as mu
+from skinbake.runtime import memory_state, release_free_memory
+def rss():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024  # MiB
+before = rss()
+released = release_free_memory()
 print(json.dumps({"state": state, "faults": faults, "hugepage": bool(mu._get_madvise_hugepage()),
-                  "again": tune_memory() == state}))
+                  "again": tune_memory() == state and memory_state() == state, "released": released,
+                  "rss_drop_mib": before - rss()}))
 """
 
 
@@ -51,6 +59,7 @@ def test_tuned_keeps_freed_arrays_and_turns_numpy_hugepages_off():
     assert r["faults"][0] >= 90  # the first 200 MB is new memory (>= 95 huge pages, or 49k small ones)
     assert r["faults"][1] < 50  # the second reuses the first's pages
     assert r["again"]  # idempotent: the second call returns the first call's record
+    assert r["released"] and r["rss_drop_mib"] > 150  # malloc_trim gives the kept 200 MB back
 
 
 def test_system_mode_changes_nothing():
@@ -58,6 +67,7 @@ def test_system_mode_changes_nothing():
     assert r["state"] == {"mode": "system", "retain_freed": False, "numpy_hugepages": True, "notes": []}
     assert r["hugepage"] is True  # NumPy's default
     assert r["faults"][1] >= 90  # a 200 MB array is mapped afresh (>= 95 huge pages) and freed each time
+    assert r["rss_drop_mib"] < 50  # nothing was kept to give back
 
 
 def test_user_settings_in_the_environment_are_kept():
@@ -78,6 +88,14 @@ def test_memory_mode_and_user_malloc_detection():
     assert user_set_malloc({"MALLOC_TRIM_THRESHOLD_": "0"})
     assert user_set_malloc({"GLIBC_TUNABLES": "glibc.malloc.mmap_threshold=4096"})
     assert not user_set_malloc({"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2"})
+
+
+def test_memory_state_before_tuning_reports_untuned():
+    code = "import json; from skinbake.runtime import memory_state; print(json.dumps(memory_state()))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    st = json.loads(proc.stdout)
+    assert st["mode"] == "untuned" and st["retain_freed"] is False and st["numpy_hugepages"] is True
 
 
 def test_memory_summary_line():

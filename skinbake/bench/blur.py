@@ -195,6 +195,7 @@ def run(args: argparse.Namespace) -> int:
     import cv2
 
     from skinbake.diffusion.blur import METHODS, QUALITY_LEVELS, blur_mm, blur_stack
+    from skinbake.runtime import memory_state, memory_summary, release_free_memory
 
     sizes = [64, 128] if args.quick else sorted(args.sizes)
     samples = 8 if args.quick else args.samples
@@ -220,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"skinbake bench blur: RGB float32 white noise, six published Gaussians at {tpm:g} texels/mm "
           f"(sigma {sigmas_mm[0] * tpm:.2f} .. {sigmas_mm[-1] * tpm:.1f} texels), 18 single-channel blurs per stack")
     print(f"(numba compile / cache load on 32x32 and 512x512 first: {warm:.2f} s, not counted)")
+    print(f"({memory_summary(memory_state())}; skinbake bench memory times a fresh process)")
     print("errors vs brute-force 2D convolution at sample texels >= 4 sigma from borders, signal range 1;")
     print("  maps 2-6: sampled Gaussian; map 1 (sub-texel): discrete Gaussian (Lindeberg 1990), skinbake's treatment")
     print()
@@ -247,6 +249,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"{label:<34}{'skipped (cost ~ sigma; --fir-max-size)':>49}")
                 continue
             if m == QUALITY_LEVELS["default"]:
+                release_free_memory()  # what the process kept of earlier runs (skinbake.runtime) is not the stack's
                 _reset_peak_rss()
             sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), rep)
             if m == QUALITY_LEVELS["default"]:

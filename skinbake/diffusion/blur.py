@@ -18,18 +18,19 @@ Methods (registry :data:`METHODS`), chosen by quality level (:data:`QUALITY_LEVE
 Time and RMS error of the six-map RGB stack at 4096^2 (white noise in [0, 1],
 the six skin Gaussians at 10 texels/mm, against the brute-force 2D
 convolution, maps 2-6), from ``skinbake bench blur`` on the 2-core machine
-(Dec 17 2026); OpenCV's ``GaussianBlur`` took 3.59 s in the same run:
+(Dec 17 2026, the command line's memory settings: :mod:`skinbake.runtime`);
+OpenCV's ``GaussianBlur`` took 3.46 s in the same run:
 
 | level | method | how | time | RMS error |
 | --- | --- | --- | --- | --- |
-| draft | ``fir_pyramid_draft`` | :mod:`.fir_fused` 3 sigma; pyramid where the coarse sigma stays >= 1.6 | 0.61 s | 2.8e-4 |
-| default | ``fir_pyramid`` | :mod:`.fir_fused` 4 sigma; pyramid where the coarse sigma stays >= 2 | 0.65 s | 3.8e-5 |
-| high | ``fir_pyramid_high`` | :mod:`.fir_fused` 5 sigma; pyramid where the coarse sigma stays >= 3.5 | 0.93 s | 3.8e-6 |
+| draft | ``fir_pyramid_draft`` | :mod:`.fir_fused` 3 sigma; pyramid where the coarse sigma stays >= 1.6 | 0.56 s | 2.8e-4 |
+| default | ``fir_pyramid`` | :mod:`.fir_fused` 4 sigma; pyramid where the coarse sigma stays >= 2 | 0.72 s | 3.8e-5 |
+| high | ``fir_pyramid_high`` | :mod:`.fir_fused` 5 sigma; pyramid where the coarse sigma stays >= 3.5 | 0.94 s | 3.8e-6 |
 | reference | ``fir_wide`` | :mod:`.fir_truncated`, 6 sigma, every blur at full resolution | ~ sigma | 2e-8 (1024^2) |
 | (method) | ``fir`` | :mod:`.fir_truncated`, 4 sigma, full resolution | ~ sigma | 1e-6 (1024^2) |
-| (method) | ``iir_vyv5_pyramid`` | :mod:`.iir_young_van_vliet` order 5 + pyramid (coarse sigma >= 2.5) | 1.65 s | 5.1e-5 |
-| (method) | ``iir_vyv5``, ``iir_vyv3`` | recursive Gaussian, every blur at full resolution | 2.7, 2.8 s | 5.0e-5, 4.9e-4 |
-| (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | 21.3 s | 5.4e-4 * |
+| (method) | ``iir_vyv5_pyramid`` | :mod:`.iir_young_van_vliet` order 5 + pyramid (coarse sigma >= 2.5) | 1.77 s | 5.1e-5 |
+| (method) | ``iir_vyv5``, ``iir_vyv3`` | recursive Gaussian, every blur at full resolution | 2.6, 2.2 s | 5.0e-5, 4.9e-4 |
+| (method) | ``fft`` | :mod:`.fft_gaussian`, uniform stretch per chart | 18.7 s | 5.4e-4 * |
 
 (*) the FFT applies the discrete Gaussian exactly, which differs from the
 sampled Gaussian of the reference by that much at sigma 2-4 texels.
