@@ -58,6 +58,9 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
         result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}")
     result["seconds"] = round(time.perf_counter() - t0, 3)
     result["host"] = os.uname().nodename
+    from skinbake.runtime import memory_state
+
+    result["memory"] = memory_state()["mode"]  # tuned in skinbake's own workers; a dask worker's is its own
     return result
 
 
@@ -74,7 +77,11 @@ def _jobs(root: Path, out_root: Path) -> list[tuple[str, str]]:
 
 def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: bool = False,
               on_result: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
-    """Bake every character under ``root`` in parallel worker processes."""
+    """Bake every character under ``root`` in parallel worker processes (each tuned by
+    :func:`skinbake.runtime.tune_memory`)."""
+    from skinbake.runtime import memory_mode
+
+    memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
     jobs = _jobs(root, out_root)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
     results: list[dict[str, Any]] = []
@@ -89,9 +96,8 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
 
-    from skinbake.runtime import memory_mode, tune_memory
+    from skinbake.runtime import tune_memory
 
-    memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=tune_memory) as pool:
         futures = [pool.submit(bake_character, c, o, force) for c, o in jobs]

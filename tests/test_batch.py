@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from skinbake import batch
+from skinbake.errors import ParameterError
 from tests.pipeline.fake_passes import make_character
 
 
@@ -34,6 +35,14 @@ def test_local_batch_continues_past_a_failure(characters, tmp_path):
     assert by["a"]["status"] == "ok" and by["b"]["status"] == "ok"
     assert by["broken"]["status"] == "failed" and "mesh.mm_per_unit" in by["broken"]["error"]
     assert (tmp_path / "out" / "a" / "manifest.json").is_file()
+    assert {r["memory"] for r in results} == {"tuned"}  # the pool's workers ran runtime.tune_memory
+
+
+def test_local_batch_rejects_a_bad_memory_mode_before_starting(characters, tmp_path, monkeypatch):
+    monkeypatch.setenv("SKINBAKE_MEMORY", "huge")
+    with pytest.raises(ParameterError, match="SKINBAKE_MEMORY='huge'"):
+        batch.run_local(characters, tmp_path / "out", workers=2)
+    assert not (tmp_path / "out").exists()
 
 
 def test_dask_local_cluster_batch(characters, tmp_path):
