@@ -1,7 +1,7 @@
 """Process-wide memory settings for a batch bake (the CLI and its worker processes).
 
 A bake allocates and frees arrays of hundreds of MB (at 4096^2 one RGB float32
-map is 200 MB; the blur stack peaks at 2.2-2.6 GiB). With the system defaults
+map is 200 MB; the blur stack peaks at 2.1-2.6 GiB). With the system defaults
 every such array is new memory:
 
 - glibc serves a request above ``M_MMAP_THRESHOLD`` (at most 32 MB with its
