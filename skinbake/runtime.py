@@ -69,6 +69,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 import platform
 from collections.abc import Mapping
@@ -108,14 +109,16 @@ def user_set_malloc(environ: Mapping[str, str]) -> bool:
     return "glibc.malloc." in environ.get("GLIBC_TUNABLES", "")
 
 
+@functools.cache
 def _glibc():
-    """glibc through ctypes, or None (another C library, or not Linux)."""
+    """glibc through ctypes, or None (another C library, or not Linux); loaded once."""
     if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
         return None
     try:
         libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
         libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
         libc.mallopt.restype = ctypes.c_int
+        libc.malloc_trim.argtypes = [ctypes.c_size_t]
         return libc
     except (OSError, AttributeError):
         return None
@@ -170,18 +173,20 @@ def tune_memory(environ: Mapping[str, str] | None = None) -> dict:
             notes.append("this NumPy has no huge-page switch")
         else:
             hp[1](False)
-    _state = {"mode": mode, "retain_freed": retained, "numpy_hugepages": None if hp is None else bool(hp[0]()),
-              "notes": notes}
+    _state = _record(mode, retained, notes)
     return dict(_state)
+
+
+def _record(mode: str, retained: bool, notes: list[str]) -> dict:
+    """The record :func:`tune_memory` returns, with NumPy's huge-page advice as it is now."""
+    hp = _numpy_hugepage()
+    return {"mode": mode, "retain_freed": retained, "numpy_hugepages": None if hp is None else bool(hp[0]()),
+            "notes": notes}
 
 
 def memory_state() -> dict:
     """What :func:`tune_memory` did in this process, without tuning (mode ``untuned`` if it never ran)."""
-    if _state is not None:
-        return dict(_state)
-    hp = _numpy_hugepage()
-    return {"mode": "untuned", "retain_freed": False, "numpy_hugepages": None if hp is None else bool(hp[0]()),
-            "notes": []}
+    return dict(_state) if _state is not None else _record("untuned", False, [])
 
 
 def release_free_memory() -> bool:
@@ -191,11 +196,7 @@ def release_free_memory() -> bool:
     libc = _glibc()
     if libc is None:
         return False
-    try:
-        libc.malloc_trim.argtypes = [ctypes.c_size_t]
-        libc.malloc_trim(0)
-    except AttributeError:
-        return False
+    libc.malloc_trim(0)
     return True
 
 

@@ -36,16 +36,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-head", action="store_true", help="leave out the scanned head's cases")
 
 
-def _child(case: str, mode: str) -> dict:
-    """Run in the fresh process: tune (or not), load the kernels, time two stacks of ``case`` (.npz)."""
+def _child(case: str) -> dict:
+    """Run in the fresh process: tune as ``SKINBAKE_MEMORY`` says, load the kernels, time two stacks of
+    ``case`` (.npz)."""
     import resource
     import time
 
-    from skinbake.bench.blur import PUBLISHED_VARIANCES_MM2
+    from skinbake.bench.blur import PUBLISHED_VARIANCES_MM2, _peak_rss_gib
     from skinbake.diffusion.blur import blur_stack
     from skinbake.runtime import tune_memory
 
-    state = tune_memory({"SKINBAKE_MEMORY": mode, **{k: v for k, v in os.environ.items() if k != "SKINBAKE_MEMORY"}})
+    state = tune_memory()
     with np.load(case) as d:
         st, mask = d["stretch"], d["mask"]
     n = st.shape[0]
@@ -64,15 +65,13 @@ def _child(case: str, mode: str) -> dict:
             raise SystemExit("non-finite output")
         del maps
         stacks.append({"wall": wall, "sys": r1.ru_stime - r0.ru_stime, "faults": r1.ru_minflt - r0.ru_minflt})
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB on Linux
-    return {"state": state, "stacks": stacks, "peak_gib": peak}
+    return {"state": state, "stacks": stacks, "peak_gib": _peak_rss_gib()}
 
 
 def _spawn(case: Path, mode: str) -> dict:
-    code = ("import json, sys; from skinbake.bench.memory import _child; "
-            f"print(json.dumps(_child({str(case)!r}, {mode!r})))")
-    env = {k: v for k, v in os.environ.items() if k != "SKINBAKE_MEMORY"}
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    code = f"import json; from skinbake.bench.memory import _child; print(json.dumps(_child({str(case)!r})))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "SKINBAKE_MEMORY": mode})
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["(no output)"]
         raise RuntimeError(f"benchmark child ({mode}, {case.name}) failed: {tail[0]}")
@@ -107,7 +106,7 @@ def _ispan(vals: list[int]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from skinbake.runtime import memory_summary, tune_memory
+    from skinbake.runtime import memory_state, memory_summary
 
     n = 512 if args.quick else args.size
     rounds = 1 if args.quick else max(1, args.rounds)
@@ -118,10 +117,10 @@ def run(args: argparse.Namespace) -> int:
             for label, path in cases:
                 for s in SETTINGS:
                     res[(label, s)].append(_spawn(path, s))
-    tuned_state = next(r for (c, s), rs in res.items() if s == "tuned" for r in rs)["state"]
+    tuned_state = res[(cases[0][0], "tuned")][0]["state"]
     print(f"blur stack in a fresh process, {n}x{n} RGB float32, six published sigmas at 10 texels/mm; "
           f"{rounds} process(es) per row, settings alternating")
-    print(f"this process: {memory_summary(tune_memory())}")
+    print(f"this process: {memory_summary(memory_state())}")
     print(f"tuned child:  {memory_summary(tuned_state)}")
     print()
     head = (f"{'case':34s} {'setting':8s} {'1st stack s':>12s} {'sys s':>10s} {'faults':>16s} "
