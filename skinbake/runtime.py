@@ -31,8 +31,8 @@ head's own stretch map: 1st      6.21 - 6.57 (4.82 - 5.80)    4.92 - 5.93 (2.43 
 Best of three, tuned / system: first stack 0.36, 0.49 and 0.79; second stack
 0.87, 0.87 and 0.68. Peak memory is the same (2.08, 2.16 and 2.55 GiB). Each
 setting alone, timed apart on the head's stretch map (first stack, three
-processes): keeping freed memory 5.4 - 6.1 s, small pages 5.0 - 5.8 s, both
-4.4 - 5.8 s, neither 7.5 - 8.0 s.
+processes each, four for both): keeping freed memory 5.41 - 6.10 s, small
+pages 5.02 - 5.80 s, both 4.41 - 5.82 s, neither 7.45 - 8.01 s.
 
 The price of small pages is paid in a warm process: one process alternating
 the head charts' uniform and own-stretch stacks four times (no page faults
