@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import io
 import re
+import signal
+import subprocess
+import sys
+import tempfile
 import warnings
 from pathlib import Path
 from typing import NamedTuple
@@ -231,19 +235,50 @@ def obj_absolute_indices(text: str, source: str) -> str | None:
     return "\n".join(out) if changed else None
 
 
-def unwrap_xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray | None = None):
-    """UV-unwrap with xatlas; returns (positions, faces, uv, normals, vmapping)."""
-    import xatlas
+def unwrap_xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray | None = None,
+                  source: str = "the mesh"):
+    """UV-unwrap with xatlas; returns (positions, faces, uv, normals, vmapping).
 
-    vmapping, new_faces, uvs = xatlas.parametrize(positions.astype(np.float32), faces.astype(np.uint32))
-    vmapping = vmapping.astype(np.int64)
+    xatlas runs in a child process (:mod:`skinbake.io.xatlas_worker`): it crashes
+    with a segmentation fault on some meshes, which would otherwise end the
+    bake with no message. A crash or a failure there is an :class:`InputError`
+    naming ``source``. The child adds about 0.18 s (its start and the numpy and
+    xatlas imports: 0.21 s against 0.03 s in-process for a 320-face sphere;
+    a 20 k-face sphere's unwrap takes 2.6 s).
+    """
+    with tempfile.TemporaryDirectory(prefix="skinbake-xatlas-") as tmp:
+        src, dst = Path(tmp) / "in.npz", Path(tmp) / "out.npz"
+        np.savez(src, positions=np.ascontiguousarray(positions, dtype=np.float32),
+                 faces=np.ascontiguousarray(faces, dtype=np.uint32))
+        run = subprocess.run([sys.executable, "-m", "skinbake.io.xatlas_worker", str(src), str(dst)],
+                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        if run.returncode != 0 or not dst.is_file():
+            raise InputError(f"{source}: the automatic UV unwrap (xatlas) failed on this mesh "
+                             f"({len(faces)} faces): {_child_failure(run)}; give the mesh its own UVs "
+                             "(unwrap it in a modelling tool) and bake again")
+        with np.load(dst) as data:
+            vmapping = data["vmapping"].astype(np.int64)
+            new_faces = data["faces"].astype(np.int64)
+            uvs = data["uv"].astype(np.float64)
     return (
         positions[vmapping],
-        new_faces.astype(np.int64),
-        uvs.astype(np.float64),
+        new_faces,
+        uvs,
         None if normals is None else normals[vmapping],
         vmapping,
     )
+
+
+def _child_failure(run: subprocess.CompletedProcess) -> str:
+    """What ended the unwrap's child process, in words: its signal, or its last line of stderr."""
+    if run.returncode < 0:
+        try:
+            name = signal.Signals(-run.returncode).name
+        except ValueError:
+            name = f"signal {-run.returncode}"
+        return f"xatlas crashed ({name})"
+    lines = [ln for ln in run.stderr.decode("utf-8", "replace").splitlines() if ln.strip()]
+    return f"exit status {run.returncode}" + (f", {lines[-1].strip()}" if lines else "")
 
 
 def split_wedges(positions: np.ndarray, faces: np.ndarray, wedge_uv: np.ndarray):
@@ -419,7 +454,7 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
         raise InputError(f"{path}: UV of vertex {bad} is not finite")
     uv_generated = False
     if uv is None and unwrap:
-        positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals)
+        positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals, source=str(path))
         uv_generated = True
     extras = {}
     if path.suffix.lower() in {".glb", ".gltf"} and gltf_declares_tangents(path):

@@ -116,6 +116,53 @@ def test_mesh_without_uvs_is_unwrapped(tmp_path):
     assert load_mesh(tmp_path / "s.ply", 1.0, unwrap=False).uv is None
 
 
+def test_a_crash_of_the_unwrap_is_an_input_error_naming_the_mesh(tmp_path, monkeypatch):
+    """The unwrap's child process dies of SIGSEGV (as xatlas does on some meshes): the bake gets a clear error."""
+    import subprocess
+    import sys
+
+    import skinbake.io.meshes as meshes
+
+    real_run = subprocess.run
+
+    def crashing_run(argv, **kw):
+        assert argv[1:3] == ["-m", "skinbake.io.xatlas_worker"]
+        return real_run([sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"], **kw)
+
+    monkeypatch.setattr(meshes.subprocess, "run", crashing_run)
+    trimesh.creation.icosphere(2).export(tmp_path / "s.ply")
+    with pytest.raises(InputError) as info:
+        load_mesh(tmp_path / "s.ply", 1.0)
+    msg = str(info.value)
+    assert "s.ply" in msg and "SIGSEGV" in msg and "320 faces" in msg and "own UVs" in msg
+
+
+def test_a_failing_unwrap_names_its_last_stderr_line(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    import skinbake.io.meshes as meshes
+
+    real_run = subprocess.run
+    monkeypatch.setattr(meshes.subprocess, "run", lambda argv, **kw: real_run(
+        [sys.executable, "-c", "raise RuntimeError('no charts')"], **kw))
+    trimesh.creation.icosphere(1).export(tmp_path / "s.ply")
+    with pytest.raises(InputError, match=r"exit status 1, RuntimeError: no charts"):
+        load_mesh(tmp_path / "s.ply", 1.0)
+
+
+def test_an_icosphere_xatlas_crashes_on_does_not_take_the_process_down(tmp_path):
+    """xatlas 0.0.11 segfaults on this 81,920-face icosphere (2026-12). Run in-process, the crash would end
+    the test run; in the child it is an input error (or, with a fixed xatlas, an unwrap)."""
+    trimesh.creation.icosphere(6).export(tmp_path / "ico.ply")
+    try:
+        m = load_mesh(tmp_path / "ico.ply", 1.0)
+    except InputError as e:
+        assert "ico.ply" in str(e) and "xatlas" in str(e)
+    else:
+        assert m.uv_generated and np.isfinite(m.uv).all()
+
+
 def test_split_wedges_keeps_corner_uvs():
     pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float)
     faces = np.array([[0, 1, 2], [1, 3, 2]])
