@@ -207,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
     from skinbake.errors import InputError, check_choice, check_number
     from skinbake.geometry.subdivision import SCHEMES
 
-    check_choice("subdivision scheme", args.scheme, SCHEMES)
+    check_choice("--scheme", args.scheme, SCHEMES)
     check_number("--iterations", args.iterations, minimum=0, maximum=4, integer=True)
     if args.scale_mm is not None:
         check_number("--scale-mm", args.scale_mm, unit="mm")

@@ -35,8 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from skinbake.errors import OutputError, SkinbakeError, check_choice
-    from skinbake.io.atomic import write_text_atomic
+    from skinbake.errors import SkinbakeError, check_choice
     from skinbake.validate import Finding, Report, Severity, validate_character
     from skinbake.validate.codes import CODES
     from skinbake.validate.reporters import codes_to_json, codes_to_text, render
@@ -45,8 +44,8 @@ def run(args: argparse.Namespace) -> int:
         if args.format == "junit":  # a list of codes is not a test report
             print("skinbake: error: --list-codes: --format junit is not supported; use text or json", file=sys.stderr)
             return 2
-        sys.stdout.write(codes_to_json(CODES.values()) if args.format == "json" else codes_to_text(CODES.values()))
-        return 0
+        text = codes_to_json(CODES.values()) if args.format == "json" else codes_to_text(CODES.values())
+        return _emit(args.report, text)
     if args.character is None:
         print("skinbake validate: error: the CHARACTER folder is required", file=sys.stderr)
         return 2
@@ -67,17 +66,28 @@ def run(args: argparse.Namespace) -> int:
                                           file=str(args.character), check="validate")])
     report.findings = [f for f in report.findings if f.code not in ignored]
     text = render(report, args.format, warnings_as_errors=args.warnings_as_errors, verbose=args.verbose)
-    if args.report is not None:
-        try:
-            write_text_atomic(args.report, text)  # (creates its folder: make_folder)
-        except OutputError as exc:  # the folder cannot be created
-            print(f"skinbake: error: cannot write report {args.report}: {exc}", file=sys.stderr)
-            return 2
-        except OSError as exc:
-            print(f"skinbake: error: cannot write report {args.report}: {exc.strerror or exc}", file=sys.stderr)
-            return 2
-        if args.format != "text":
-            print(render(report, "text", warnings_as_errors=args.warnings_as_errors), end="", file=sys.stderr)
-    else:
-        sys.stdout.write(text)
+    if _emit(args.report, text):
+        return 2
+    if args.report is not None and args.format != "text":
+        print(render(report, "text", warnings_as_errors=args.warnings_as_errors), end="", file=sys.stderr)
     return report.exit_code(warnings_as_errors=args.warnings_as_errors)
+
+
+def _emit(report_file: Path | None, text: str) -> int:
+    """Write ``text`` atomically to ``report_file`` (creating its folder), or to stdout when None;
+    0, or 2 (with the reason on stderr) when the file cannot be written."""
+    from skinbake.errors import OutputError
+    from skinbake.io.atomic import write_text_atomic
+
+    if report_file is None:
+        sys.stdout.write(text)
+        return 0
+    try:
+        write_text_atomic(report_file, text)  # (creates its folder: make_folder)
+    except OutputError as exc:  # the folder cannot be created
+        print(f"skinbake: error: cannot write report {report_file}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"skinbake: error: cannot write report {report_file}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return 0

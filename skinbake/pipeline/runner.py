@@ -700,11 +700,22 @@ def _in_order(items: list[dict[str, Any]], reference: list[Any], key: str) -> li
 
 def write_depfile(path: Path, target: Path, deps: list[Path]) -> bool:
     """Write a make/ninja depfile (compiler format, with gcc ``-MP``'s empty rule per input) if its
-    content changed. Returns True if written."""
+    content changed. Returns True if written.
+
+    ``target`` is written as given (it must match the Makefile's or build.ninja's own name for it);
+    the inputs as absolute paths, so that the depfile means the same from any working directory.
+    Backslash, space, ``#`` and ``:`` are escaped with a backslash and ``$`` as ``$$``: GNU make and
+    ninja both read ``a\\:b`` as the file ``a:b`` (checked with GNU make 4.3 and ninja 1.11).
+    """
     from skinbake.io.atomic import write_text_atomic
 
     def esc(p: Path) -> str:
-        return str(p).replace("\\", "\\\\").replace(" ", "\\ ").replace("#", "\\#").replace("$", "$$")
+        s = str(p).replace("\\", "\\\\")
+        for ch in " #:":
+            s = s.replace(ch, "\\" + ch)
+        return s.replace("$", "$$")
+
+    deps = [Path(d).absolute() for d in deps]
 
     lines = [f"{esc(target)}:"]
     lines += [f"  {esc(d)}" for d in deps]

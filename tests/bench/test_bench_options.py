@@ -37,6 +37,7 @@ from skinbake.errors import PipelineError
     (["memory", "--quick", "--rounds", "0"], "--rounds: expected an integer >= 1, got 0"),
     (["mesh", "--quick", "--iterations", "-1"], "--iterations: expected an integer 0..4, got -1"),
     (["mesh", "--quick", "--scale-mm", "inf"], "--scale-mm: expected a finite number (mm), got inf"),
+    (["mesh", "--quick", "--scheme", "bad"], "unknown --scheme 'bad'; valid: butterfly, loop, ls3_loop, midpoint"),
     (["normals", "--quick", "--size", "0"], "--size: expected an integer 8..8192 texels, got 0"),
     (["normals", "--quick", "--numpy-size", "-4"], "--numpy-size: expected an integer 8..8192 texels, got -4"),
     (["normals", "--quick", "--repeats", "0"], "--repeats: expected an integer >= 1, got 0"),

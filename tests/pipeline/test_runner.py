@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -248,6 +249,34 @@ def test_depfile_lists_inputs(tmp_path):
     for d in res.inputs_read:
         assert f"\n{str(d).replace(' ', chr(92) + ' ')}:\n" in text
     assert not write_depfile(dep, tmp_path / "out" / "manifest.json", res.inputs_read)
+
+
+def test_depfile_escapes_colons_and_names_inputs_absolutely_for_make(tmp_path, monkeypatch):
+    """A folder named ``a:b $c #d`` given relative: GNU make reads every input back (a ':' was written
+    unescaped, which make takes as a rule separator) and the config is named by its absolute path
+    (it was written as typed, unlike the other inputs)."""
+    import shutil
+    import subprocess
+
+    from skinbake.pipeline.runner import write_depfile
+
+    if shutil.which("make") is None:
+        pytest.fail("GNU make is required (installed by .ci/run)")
+    root = make_character(tmp_path / "a:b $c #d", scene=ALL)
+    monkeypatch.chdir(tmp_path)
+    res = bake(Path(root.name), Path("out"), registry=registry(), echo=lambda s: None)
+    assert write_depfile(tmp_path / "bake.d", Path("stamp"), res.inputs_read)
+    text = (tmp_path / "bake.d").read_text()
+    assert f"  {tmp_path}/a\\:b\\ $$c\\ \\#d/skinbake.toml" in text
+    (tmp_path / "Makefile").write_text("stamp:\n\ttouch stamp\ninclude bake.d\n")
+    (tmp_path / "stamp").write_text("")
+    future = (tmp_path / "stamp").stat().st_mtime + 100
+    assert subprocess.run(["make", "-q", "stamp"], cwd=tmp_path).returncode == 0  # up to date
+    for dep in res.inputs_read:  # each input, made newer than the stamp, makes it out of date
+        old = dep.stat().st_mtime
+        os.utime(dep, (future, future))
+        assert subprocess.run(["make", "-q", "stamp"], cwd=tmp_path).returncode == 1, dep
+        os.utime(dep, (old, old))
 
 
 def test_mesh_without_uvs_is_unwrapped_with_a_warning_recorded_in_the_manifest(tmp_path):

@@ -129,3 +129,15 @@ def test_missing_folder_still_writes_the_junit_report(tmp_path):
     assert main(["validate", str(tmp_path / "nope"), "--format", "junit", "-o", str(report)]) == 2
     suite = ET.parse(report).getroot().find("testsuite")
     assert suite.get("errors") == "1" and suite.find("testcase/failure").get("type") == "SB-VAL-001"
+
+
+def test_list_codes_writes_the_report_file(tmp_path, capsys):
+    """``--list-codes -o FILE`` writes the table to FILE (it printed to stdout and ignored -o)."""
+    out = tmp_path / "ci" / "codes.json"
+    assert main(["validate", "--list-codes", "--format", "json", "-o", str(out)]) == 0
+    assert capsys.readouterr().out == ""
+    assert json.loads(out.read_text())[0]["code"] == "SB-CFG-001"
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["validate", "--list-codes", "-o", str(blocker / "codes.txt")]) == 2
+    assert "cannot write report" in capsys.readouterr().err
