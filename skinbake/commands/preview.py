@@ -26,8 +26,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "default: the config's back light, if any")
     p.add_argument("--no-back-light", action="store_true",
                    help="ignore the config's back light (not with --back-light)")
-    p.add_argument("--light-intensity", type=float, default=1.0, help="key light intensity, >= 0 (default 1)")
-    p.add_argument("--back-intensity", type=float, default=1.5, help="back light intensity, >= 0 (default 1.5)")
+    p.add_argument("--light-intensity", type=float, default=None,
+                   help="key light intensity, >= 0 (default: the config's key light, intensity x color; else 1)")
+    p.add_argument("--back-intensity", type=float, default=None,
+                   help="back light intensity, >= 0 (default: the config's back light, intensity x color; "
+                        "else 1.5)")
     p.add_argument("--camera", type=float, nargs=3, metavar=("X", "Y", "Z"), default=(0.0, 0.0, 1.0),
                    help="direction from the mesh centre towards the camera (default +Z, the glTF front)")
     p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
@@ -41,12 +44,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-difference", action="store_true", help="omit the third panel, 4 |skin - Lambert|")
 
 
-def _config_light(config_lights: list[dict], role: str) -> tuple[float, float, float] | None:
-    """Direction of the config's first light with ``role`` (intensities stay the command's)."""
+#: Light intensities when neither the command line nor the config gives one.
+DEFAULT_INTENSITY = {"key": 1.0, "back": 1.5}
+
+
+def _config_light(config_lights: list[dict], role: str) -> dict | None:
+    """The config's first ``[[scene.lights]]`` entry with ``role``, or None."""
     for light in config_lights:
-        if light.get("role", "key") == role and "direction" in light:
-            return tuple(light["direction"])
+        if light.get("role", "key") == role:
+            return light
     return None
+
+
+def _light(config_lights: list[dict], role: str, direction: Sequence[float] | None,
+           intensity: float | None, default_direction: Sequence[float] | None):
+    """The preview's ``role`` light: each of its direction and RGB intensity from the command line if
+    given, else from the config's light of that role (``direction``; ``intensity`` x ``color``, as the
+    schema's defaults 1 and white fill in), else the defaults; None when there is no direction."""
+    from skinbake.shading.skin_model import Light
+
+    cfg = _config_light(config_lights, role) or {}
+    if direction is None:
+        direction = cfg.get("direction", default_direction if not cfg else (0.0, 0.0, 1.0))
+    if direction is None:
+        return None
+    if intensity is not None:
+        rgb = (float(intensity),) * 3
+    elif cfg:
+        rgb = tuple(float(cfg.get("intensity", 1.0)) * float(c) for c in cfg.get("color", (1.0, 1.0, 1.0)))
+    else:
+        rgb = (DEFAULT_INTENSITY[role],) * 3
+    return Light(tuple(direction), rgb)
 
 
 def _check_vector(option: str, value: Sequence[float] | None, *, nonzero: bool = True) -> None:
@@ -60,7 +88,8 @@ def _check_vector(option: str, value: Sequence[float] | None, *, nonzero: bool =
 
 
 def check_options(*, size: int, light: Sequence[float] | None, back_light: Sequence[float] | None,
-                  light_intensity: float, back_intensity: float, camera: Sequence[float], up: Sequence[float],
+                  light_intensity: float | None, back_intensity: float | None, camera: Sequence[float],
+                  up: Sequence[float],
                   fov: float, zoom: float, exposure: float, ambient: float, target: Sequence[float] | None) -> None:
     """Raise :class:`ParameterError` naming the first option out of range, before anything is read or
     rendered (a NaN exposure used to reach the PNG writer; a zero field of view, numpy's warnings)."""
@@ -68,8 +97,10 @@ def check_options(*, size: int, light: Sequence[float] | None, back_light: Seque
     for option, vector in (("--light", light), ("--back-light", back_light), ("--camera", camera), ("--up", up)):
         _check_vector(option, vector)
     _check_vector("--target", target, nonzero=False)
-    check_number("--light-intensity", light_intensity, minimum=0.0)
-    check_number("--back-intensity", back_intensity, minimum=0.0)
+    if light_intensity is not None:
+        check_number("--light-intensity", light_intensity, minimum=0.0)
+    if back_intensity is not None:
+        check_number("--back-intensity", back_intensity, minimum=0.0)
     check_number("--fov", fov, above=0.0, below=180.0, unit="degrees")
     check_number("--zoom", zoom, above=0.0)
     check_number("--exposure", exposure, above=0.0)
@@ -77,31 +108,30 @@ def check_options(*, size: int, light: Sequence[float] | None, back_light: Seque
 
 
 def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, back_light=None,
-                   light_intensity: float = 1.0, back_intensity: float = 1.5, camera=(0.0, 0.0, 1.0),
+                   light_intensity: float | None = None, back_intensity: float | None = None,
+                   camera=(0.0, 0.0, 1.0),
                    up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,
                    ambient: float = 0.03, target=None, use_config_back_light: bool = True,
                    difference: bool = True) -> list[str]:
     """Render and write the side-by-side PNG; returns the notes (assets used or missing).
 
-    Light directions not given come from the character's ``[[scene.lights]]`` (roles ``key``
-    and ``back``), else the default key light and no back light.
+    Light directions and intensities not given come from the character's ``[[scene.lights]]``
+    (roles ``key`` and ``back``; intensity x color), else the default key light (intensity 1) and
+    no back light.
     """
     from skinbake.io.images import write_image
     from skinbake.preview.assets import load_preview_assets
     from skinbake.preview.camera import frame_mesh
     from skinbake.preview.render import compose_side_by_side, render_preview
-    from skinbake.shading.skin_model import Light
-
     check_options(size=size, light=light, back_light=back_light, light_intensity=light_intensity,
                   back_intensity=back_intensity, camera=camera, up=up, fov=fov, zoom=zoom, exposure=exposure,
                   ambient=ambient, target=target)
     assets = load_preview_assets(out_dir)
-    key = tuple(light) if light is not None else _config_light(assets.config_lights, "key") or DEFAULT_KEY_LIGHT
-    lights = [Light(key, (light_intensity,) * 3)]
-    if back_light is None and use_config_back_light:
-        back_light = _config_light(assets.config_lights, "back")
-    if back_light is not None:
-        lights.append(Light(tuple(back_light), (back_intensity,) * 3))
+    lights = [_light(assets.config_lights, "key", light, light_intensity, DEFAULT_KEY_LIGHT)]
+    back_lights = assets.config_lights if use_config_back_light else []
+    back = _light(back_lights, "back", back_light, back_intensity, None)
+    if back is not None:
+        lights.append(back)
     cam = frame_mesh(assets.mesh.positions_mm, view_direction=tuple(camera), up=tuple(up), fov_y_deg=fov, zoom=zoom,
                      target_mm=None if target is None else tuple(target))
     render = render_preview(assets, lights, size=(size, size), camera=cam, ambient=ambient)

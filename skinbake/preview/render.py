@@ -194,10 +194,13 @@ def render_preview(
 def tonemap(image: np.ndarray, exposure: float = 1.0) -> np.ndarray:
     """Linear -> display-referred linear in [0, 1]: exposure then a soft shoulder (Reinhard 2002, eq. 3 on each channel)
     applied only above 0.8 so mid-tones stay as shaded."""
-    x = np.maximum(np.asarray(image, dtype=np.float64) * exposure, 0.0)
+    with np.errstate(over="ignore"):  # a huge exposure may overflow to +inf, which maps to 1
+        x = np.maximum(np.asarray(image, dtype=np.float64) * exposure, 0.0)
     knee = 0.8
-    over = x - knee
-    soft = knee + (1.0 - knee) * over / (over + (1.0 - knee))  # x/(1+x) rescaled to the knee
+    over = np.maximum(x - knee, 0.0)
+    # x/(1+x) rescaled to the knee, knee + (1 - knee) over / (over + 1 - knee), written as
+    # 1 - (1 - knee)^2 / (over + 1 - knee) so that over = +inf gives 1 (not inf / inf = NaN)
+    soft = 1.0 - (1.0 - knee) ** 2 / (over + (1.0 - knee))
     return np.where(x > knee, soft, x)
 
 

@@ -67,3 +67,24 @@ def test_zero_light_and_ambient_are_valid(bake_dir, tmp_path):
     assert main(["preview", str(bake_dir), "-o", str(png), "--size", "32", "--light-intensity", "0",
                  "--ambient", "0", "--no-back-light"]) == 0
     assert np.isfinite(read_image(png, encoding="srgb")).all()
+
+
+def test_config_light_intensity_and_color_light_the_preview(tmp_path):
+    """The config's key light intensity x color is the preview's (it always used 1); an option wins."""
+    root = write_synthetic_bake(tmp_path / "b", texture_size=32, lut_size=16)
+    toml = root.parent / "character" / "skinbake.toml"
+    base = toml.read_text()
+    assert 'role = "key"' in base
+
+    def render(name, *args):
+        png = tmp_path / f"{name}.png"
+        assert main(["preview", str(root), "-o", str(png), "--size", "32", "--no-difference", *args]) == 0
+        return read_image(png, encoding="linear")
+
+    plain = render("plain")
+    explicit = render("explicit", "--light-intensity", "0.25")
+    toml.write_text(base.replace('role = "key"\n', 'role = "key"\nintensity = 0.5\ncolor = [0.5, 0.5, 0.5]\n'))
+    from_config = render("config")
+    assert np.array_equal(from_config, explicit)
+    assert not np.array_equal(from_config, plain)
+    assert np.array_equal(render("option_wins", "--light-intensity", "1"), plain)

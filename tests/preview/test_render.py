@@ -153,3 +153,16 @@ def test_broken_assets_on_disk_change_the_render_and_are_reported(bake_dir, tmp_
     bad = render_preview(assets, lights, size=SIZE)
     m = good.mask
     assert np.abs(good.skin[m] - bad.skin[m]).mean() > 0.02
+
+
+def test_tonemap_is_reinhard_above_the_knee_and_finite_for_any_exposure():
+    """Reinhard's x / (1 + x) rescaled to the 0.8 knee, evaluated independently; an exposure that
+    overflows to +inf maps to white (it gave inf / inf = NaN, which reached the PNG writer)."""
+    from skinbake.preview.render import tonemap
+
+    x = np.array([0.0, 0.5, 0.8, 0.9, 2.0, 100.0])
+    over = (x - 0.8) / 0.2
+    expected = np.where(x > 0.8, 0.8 + 0.2 * over / (1.0 + over), x)
+    assert tonemap(x) == pytest.approx(expected, abs=1e-12)
+    huge = tonemap(np.array([0.0, 1e-300, 0.5, 3.0]), exposure=1e308)
+    assert np.isfinite(huge).all() and huge[0] == 0.0 and huge[2] == 1.0 and huge[3] == 1.0
