@@ -49,6 +49,14 @@ from skinbake.profiles._base import DiffusionProfile
 #: FaceWorks' shadow LUT defaults: penumbra width 8 to 100 mm, sharpening 10.
 DEFAULT_WIDTH_RANGE_MM = (8.0, 100.0)
 DEFAULT_SHARPENING = 10.0
+
+#: Largest sharpening taken. The ramp's moment form below loses about eps (sharpening / 2)^3 to
+#: cancellation (the moments about 0 are ~ (w / L)^3 times the ramp's integral): 1e-7 at 1000, but
+#: 0.27 at 3e5, where the LUT came out 1.0 for a shadowed texel. Against the adaptive reference
+#: (:func:`skinbake.lut.reference.penumbra_reference`, 32 x 32, Dec 2026) the default level's
+#: error at 1000 is that at 10 (3.0e-5 / 3.6e-5 for the d'Eon sum of Gaussians). A true penumbra
+#: 1000 times narrower than the filter's is a hard shadow edge for any skin profile.
+MAX_SHARPENING = 1000.0
 V_AXES = ("inverse_width", "width")
 _CHUNK_ELEMENTS = 3_000_000
 
@@ -69,9 +77,9 @@ def _check_sharpening(sharpening: float) -> float:
     try:
         k = float(sharpening)
     except (TypeError, ValueError):
-        raise ParameterError(f"sharpening: expected a number >= 1, got {sharpening!r}") from None
-    if not np.isfinite(k) or k < 1.0:
-        raise ParameterError(f"sharpening: expected a number >= 1, got {sharpening!r}")
+        raise ParameterError(f"sharpening: expected a number in [1, {MAX_SHARPENING:g}], got {sharpening!r}") from None
+    if isinstance(sharpening, bool) or not np.isfinite(k) or not 1.0 <= k <= MAX_SHARPENING:
+        raise ParameterError(f"sharpening: expected a number in [1, {MAX_SHARPENING:g}], got {sharpening!r}")
     return k
 
 

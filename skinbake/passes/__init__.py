@@ -15,6 +15,7 @@ PASS_MODULES: list[str] = [
     "skinbake.passes.stretch",
     "skinbake.passes.diffuse_blur",
     "skinbake.passes.curvature",
+    "skinbake.passes.curvature_map",
     "skinbake.passes.thickness",
     "skinbake.passes.mesh_fix",
     "skinbake.passes.detail_normals",

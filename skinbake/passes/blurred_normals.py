@@ -70,6 +70,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset({"resolution"}),
     name="blurred_normals",
     version=2,  # 2: the blur quality levels are the fused FIR (new values)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",

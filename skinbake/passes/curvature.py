@@ -1,23 +1,17 @@
-"""Pass ``curvature``: per-vertex and per-texel surface curvature (effect ``preintegrated_skin``).
+"""Pass ``curvature``: per-vertex surface curvature (needed by ``curvature_map`` and ``mesh_fix``).
 
 mesh (mm) -> weld by position (seams are not boundaries) -> estimator
 (``[curvature] estimator``, see :mod:`skinbake.geometry.curvature`) ->
 optional surface Gaussian of ``smoothing_mm`` -> values mapped back to every
-source vertex -> barycentric rasterisation over the corner UVs -> chart padding.
+source vertex.
 
-Outputs:
+Output ``curvature_vertex`` (.npy, (V,) float32, 1/mm): one value per source
+vertex of the mesh as loaded; split vertices on both sides of a seam carry the
+same value (``mesh_fix`` stores it as a vertex attribute). The per-texel maps
+are the ``curvature_map`` pass's (:mod:`skinbake.passes.curvature_map`): a new
+output resolution or LUT range rebakes them, not this pass and ``mesh_fix``.
 
-- ``curvature_vertex`` (.npy, (V,) float32, 1/mm): one value per source vertex
-  of the mesh as loaded; split vertices on both sides of a seam carry the same
-  value (``mesh_fix`` stores it as a vertex attribute);
-- ``curvature_map`` (EXR float, 1 channel, 1/mm): the raw (signed for a signed
-  estimator) curvature per texel;
-- ``curvature_lut_map`` (1 channel, [0, 1]): the curvature already mapped to
-  the curvature LUT's v axis, ``v = clamp((|k| - lo) / (hi - lo), 0, 1)`` with
-  ``(lo, hi)`` = ``[lut] curvature_range_per_mm`` (the LUT pass's declared
-  range; (0.01, 1.0) when no ``[lut]`` section exists), so the shader samples
-  the LUT at ``(N.L * 0.5 + 0.5, map)`` directly. The mapping and the range are
-  recorded in the manifest ``data``.
+Both passes read the ``[curvature]`` section (:class:`CurvatureSettings`).
 """
 
 from __future__ import annotations
@@ -90,34 +84,38 @@ def map_to_lut_axis(curvature_per_mm: np.ndarray, range_per_mm: tuple[float, flo
 
 
 def _params(config) -> dict[str, Any]:
-    s = settings_of(config)
-    rng, _ = lut_range_of(config)
-    return {**s.model_dump(mode="json"), "lut_curvature_range_per_mm": list(rng),
-            "mm_per_unit": config.mesh.mm_per_unit, "padding_px": config.output.padding_px,
-            "resolution": list(config.output.size)}
+    return {**settings_of(config).model_dump(mode="json"), "mm_per_unit": config.mesh.mm_per_unit}
 
 
 OUTPUTS = (
     Output("curvature_vertex", "curvature/curvature_vertex.npy", kind="array", encoding="none", units="1/mm",
            description="(V,) float32 curvature per source vertex of the mesh as loaded"),
-    Output("curvature_map", "curvature/curvature_map", units="1/mm", format="exr-float",
-           description="curvature per texel (barycentric over corner UVs), padded"),
-    Output("curvature_lut_map", "curvature/curvature_lut_map", units="LUT v coordinate [0, 1]",
-           description="curvature mapped to the curvature LUT's v axis, padded"),
 )
 
 
-def _run(ctx) -> None:
-    from skinbake.errors import InputError
-    from skinbake.geometry.curvature import ESTIMATORS, mesh_curvature
-    from skinbake.texture.padding import pad_charts
-    from skinbake.texture.raster import rasterize_uv
+def describe(s: CurvatureSettings) -> dict[str, Any]:
+    """The manifest data every curvature output records about its estimate."""
+    from skinbake.geometry.curvature import ESTIMATORS
 
-    s: CurvatureSettings = ctx.settings if isinstance(ctx.settings, CurvatureSettings) else CurvatureSettings()
-    (lo, hi), range_source = lut_range_of(ctx.config)
+    est = ESTIMATORS[s.estimator]
+    return {
+        "estimator": s.estimator,
+        "estimator_description": est.description,
+        "signed": est.signed,
+        "sign_convention": "positive = convex seen from outside" if est.signed else "unsigned (>= 0)",
+        "smoothing_passes": s.smoothing_passes if s.estimator == "faceworks" else 0,
+        "smoothing_mm": s.smoothing_mm,
+        "smoothing_mm_method": "surface heat diffusion, Gaussian sigma in mm" if s.smoothing_mm else "none",
+        "normals": "recomputed on the position-welded mesh (Max 1999 weights), one per position",
+        "units": "1/mm",
+    }
+
+
+def _run(ctx) -> None:
+    from skinbake.geometry.curvature import mesh_curvature
+
+    s = settings_of(ctx.config)
     mesh = ctx.mesh()
-    if mesh.uv is None:
-        raise InputError(f"{mesh.source}: the curvature map needs UVs")
     k_vertex = mesh_curvature(mesh, estimator=s.estimator, smoothing_mm=s.smoothing_mm,
                               smoothing_passes=s.smoothing_passes, weld_tol_mm=s.weld_tolerance_mm)
     magnitude = np.abs(k_vertex)
@@ -128,57 +126,19 @@ def _run(ctx) -> None:
         shown = "undefined (flat)" if median_radius_mm is None else f"{median_radius_mm:.3g} mm"
         ctx.warn(f"median radius of curvature is {shown} (scanned heads: 10-20 mm); "
                  f"check mesh.mm_per_unit = {ctx.config.mesh.mm_per_unit}")
-    w, h = ctx.resolution()
-    raster = rasterize_uv(mesh.corner_uv, w, h)
-    mask = raster.mask
-    if not mask.any():
-        raise InputError(f"{mesh.source}: no triangle covers a texel at {w}x{h} (UVs outside [0, 1]?)")
-    k_map = raster.interpolate(k_vertex[mesh.faces])
-    k_map = pad_charts(k_map, mask, ctx.config.output.padding_px, fill=0.0)
-    v_map = map_to_lut_axis(k_map, (lo, hi), s.lut_mapping).astype(np.float32)
-    covered = pad_charts(mask.astype(np.float32), mask, ctx.config.output.padding_px, fill=0.0) > 0.5
-    v_map[~covered] = 0.0
-    inside = np.abs(k_map[mask]) if s.lut_mapping == "magnitude" else np.maximum(k_map[mask], 0.0)
-    common = {
-        "estimator": s.estimator,
-        "estimator_description": ESTIMATORS[s.estimator].description,
-        "signed": ESTIMATORS[s.estimator].signed,
-        "sign_convention": "positive = convex seen from outside" if ESTIMATORS[s.estimator].signed
-        else "unsigned (>= 0)",
-        "smoothing_passes": s.smoothing_passes if s.estimator == "faceworks" else 0,
-        "smoothing_mm": s.smoothing_mm,
-        "smoothing_mm_method": "surface heat diffusion, Gaussian sigma in mm" if s.smoothing_mm else "none",
-        "normals": "recomputed on the position-welded mesh (Max 1999 weights), one per position",
-        "median_radius_mm": median_radius_mm,
-        "units": "1/mm",
-    }
     ctx.write_array("curvature_vertex", k_vertex.astype(np.float32),
-                    data={**common, "vertices": int(len(k_vertex)),
+                    data={**describe(s), "median_radius_mm": median_radius_mm, "vertices": int(len(k_vertex)),
                           "per": "source vertex of the mesh as loaded (seam copies carry equal values)"})
-    ctx.write_image("curvature_map", k_map[..., None].astype(np.float32),
-                    data={**common, "interpolation": "barycentric over corner UVs",
-                          "padding_px": ctx.config.output.padding_px, "outside_charts": 0.0,
-                          "range_per_mm": [float(k_map[mask].min()), float(k_map[mask].max())]})
-    ctx.write_image("curvature_lut_map", v_map[..., None],
-                    data={**common,
-                          "curvature_range_per_mm": [lo, hi],
-                          "range_source": range_source,
-                          "mapping": ("v = clamp((|k| - lo) / (hi - lo), 0, 1)" if s.lut_mapping == "magnitude"
-                                      else "v = clamp((max(k, 0) - lo) / (hi - lo), 0, 1)"),
-                          "lut_mapping": s.lut_mapping,
-                          "shader": "sample lut_curvature at (N.L * 0.5 + 0.5, curvature_lut_map) with clamp",
-                          "fraction_below_range": float((inside < lo).mean()),
-                          "fraction_above_range": float((inside > hi).mean()),
-                          "padding_px": ctx.config.output.padding_px})
 
 
 PASS = BakePass(
+    output_keys=frozenset(),
     name="curvature",
-    version=2,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix
-    description="per-vertex and per-texel curvature (1/mm), and the map on the curvature LUT's axis",
+    version=3,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    # 3: the maps moved to the curvature_map pass
+    description="per-vertex curvature (1/mm) of the welded mesh",
     run=_run,
     outputs=OUTPUTS,
-    effects=frozenset({fx.PREINTEGRATED_SKIN}),
     reads=("mesh",),
     params=_params,
     settings=CurvatureSettings,

@@ -177,6 +177,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset({"resolution"}),
     name="detail_normals",
     version=1,
     description="tiling detail normal map blended onto the base normal map, with a measured method comparison",

@@ -38,6 +38,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from skinbake.pipeline import effects as fx
+from skinbake.passes.profile import MIN_FIT_ENERGY_BLUR
 from skinbake.pipeline.pass_api import BakePass, Output
 from skinbake.shading.texture_space import normalized_weights
 
@@ -142,6 +143,12 @@ def _run(ctx) -> None:
     if variances.shape != (MAP_COUNT, 3) or fit_weights.shape != (MAP_COUNT, 3):
         raise PipelineError(f"profile output: expected {MAP_COUNT} Gaussians with [r, g, b] variances and weights; "
                             f"got variances {variances.shape}, weights {fit_weights.shape}")
+    sums = fit_weights.sum(axis=0)
+    if not (sums >= MIN_FIT_ENERGY_BLUR).all():  # (normalising would present a sliver as the profile)
+        c = int(np.argmin(sums >= MIN_FIT_ENERGY_BLUR))
+        raise PipelineError(f"profile.json: the sum-of-Gaussians fit keeps {100 * sums[c]:.2g} % of channel "
+                            f"{'rgb'[c]}'s energy (under {100 * MIN_FIT_ENERGY_BLUR:g} %: the profile is wider or "
+                            "narrower than its Gaussians reach); set [profile] fit_variances = \"free\"")
     # the weights the shader uses (shading.texture_space.normalized_weights: each channel's fit
     # divided by its sum, so a uniform map stays uniform; the generated constants are the same)
     weights = normalized_weights(fit_weights)
@@ -230,6 +237,7 @@ def _check(config) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
     version=5,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);

@@ -113,6 +113,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset(),
     name="lut_curvature",
     version=1,
     description="pre-integrated skin curvature LUT (Penner and Borshukov 2011)",

@@ -12,6 +12,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from skinbake.lut.penumbra import MAX_SHARPENING
 from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
 
@@ -29,7 +30,8 @@ class PenumbraSettings(BaseModel):
     width_range_mm: tuple[float, float] = Field((8.0, 100.0), description="penumbra widths (mm) covered")
     v_axis: Literal["inverse_width", "width"] = Field(
         "inverse_width", description="rows linear in 1/width (as FaceWorks) or in width")
-    sharpening: float = Field(10.0, ge=1.0, description="true penumbra = filter penumbra / sharpening (FaceWorks: 10)")
+    sharpening: float = Field(10.0, ge=1.0, le=MAX_SHARPENING,
+                              description="true penumbra = filter penumbra / sharpening (FaceWorks: 10)")
     size: tuple[int, int] = Field((256, 256), description="LUT (width, height) in texels")
     quality: Quality = Field("default", description="quadrature level (see skinbake bench lut)")
 
@@ -88,6 +90,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset(),
     name="lut_penumbra",
     version=1,
     description="pre-integrated shadow-penumbra LUT (Penner and Borshukov 2011, FaceWorks axes)",

@@ -138,6 +138,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset(),
     name="mesh_fix",
     version=2,
     description="crack-free subdivided, displaced mesh (OBJ + GLB) with a curvature attribute",

@@ -77,12 +77,39 @@ def checked_profile(ctx, pass_name: str):
     return cfg, profile
 
 
+#: A channel whose sum-of-Gaussians fit keeps less of the profile's energy than this is warned about
+#: (the default Burley profile keeps 92-98 %, the dipole presets 91-100 %).
+MIN_FIT_ENERGY = 0.5
+
+#: Below this, the fit does not represent the profile at all (a 1e6 mm^2 Gaussian keeps 2e-5 with the
+#: fixed variances): the blur pass refuses it, since the shader's per-channel normalisation would
+#: scale up whatever sliver was fitted and present it as the profile.
+MIN_FIT_ENERGY_BLUR = 0.05
+
+
+def fit_energy_warning(record: dict[str, Any]) -> str | None:
+    """The warning for a fit that misses most of the profile in some channel, or None."""
+    kept = np.asarray(record["weights_rgb"], dtype=np.float64).sum(axis=0)
+    low = [i for i in range(3) if not kept[i] >= MIN_FIT_ENERGY]
+    if not low:
+        return None
+    v = np.asarray(record["variances_mm2"], dtype=np.float64)
+    shown = ", ".join(f"{'rgb'[i]} {100 * kept[i]:.3g} %" for i in low)
+    return (f"the {len(v)}-Gaussian fit (fit_variances = {record['fit_variances']!r}, variances "
+            f"{v.min():.3g} to {v.max():.3g} mm^2) keeps only {shown} of the profile's energy: the profile "
+            "is wider or narrower than those Gaussians reach; set [profile] fit_variances = \"free\"")
+
+
 def _run(ctx) -> None:
     record = profile_record(ctx.config.profile.model_dump(mode="json"))
+    warning = fit_energy_warning(record)
+    if warning:
+        ctx.warn(warning)
     ctx.write_json("profile", record, data=record)
 
 
 PASS = BakePass(
+    output_keys=frozenset(),
     name="profile",
     version=1,
     description="diffusion profile, total reflectance and its sum-of-Gaussians fit (blend weights)",

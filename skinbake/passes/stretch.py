@@ -106,6 +106,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset({"resolution"}),
     name="stretch",
     version=1,
     description="UV stretch map (mm per texel along U and V) and chart mask, checked against chart areas",

@@ -151,6 +151,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
+    output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
     version=2,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",

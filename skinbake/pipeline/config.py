@@ -87,6 +87,8 @@ class OutputConfig(Strict):
     def _not_bool(cls, v):  # (true would be taken as the integer 1)
         if isinstance(v, bool) or (isinstance(v, (list, tuple)) and any(isinstance(d, bool) for d in v)):
             raise ValueError(f"expected an integer or a list of 2 integers, got {v!r}")
+        if isinstance(v, list) and len(v) == 2 and all(isinstance(d, int) for d in v):
+            return tuple(v)  # (after this hook, strict mode takes a tuple only; others keep their form)
         return v
 
     @field_validator("resolution")
@@ -332,6 +334,16 @@ def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
         raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None
 
 
+def validate_strict(model: type[BaseModel], raw: dict[str, Any]) -> BaseModel:
+    """``raw`` (parsed TOML) validated against ``model`` without type coercion: ``true`` or ``"8"``
+    is not a number, nor ``1`` a boolean (pydantic's lax mode took ``size = [true, "8"]`` as 1x8).
+    It goes through JSON, where strict mode still takes a TOML array for a tuple; a TOML date
+    becomes a string, which no field takes."""
+    import json
+
+    return model.model_validate_json(json.dumps(raw, default=str), strict=True)
+
+
 def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
     """Read and validate a character's ``skinbake.toml``.
 
@@ -357,7 +369,7 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         raise ConfigError(f"{file}: not UTF-8 text") from None
     model = _schema(registry)
     try:
-        parsed = model.model_validate(raw)
+        parsed = validate_strict(model, raw)
     except ValidationError as exc:
         errors = schema_errors(exc, model)
         first = errors[0]

@@ -13,6 +13,8 @@ need is in that one declaration:
   that affect its result (hashed into the cache key);
 - ``settings``: optional pydantic model of the pass's own config section
   ``[<section>]`` (``section`` defaults to the pass name);
+- ``output_keys``: the ``[output]`` keys it reads besides the image formats of
+  its outputs (only those enter its cache key; None: the whole section);
 - ``version``: bump it when the pass's code changes its results;
 - ``run(ctx)``: computes and writes outputs through ``ctx`` only.
 
@@ -79,6 +81,11 @@ class BakePass:
     #: Raises :class:`~skinbake.errors.ConfigError` naming the key when the config cannot give the pass
     #: what it needs; the planner calls it for every planned pass, so the bake fails before it starts.
     check: Callable[["CharacterConfig"], None] | None = None
+    #: The ``[output]`` keys (:data:`OUTPUT_KEYS`) its ``params``, ``outputs`` and ``run`` read, besides
+    #: the formats the runner writes its images in (:meth:`output_material` adds those). Only these
+    #: enter its cache key, so that a new resolution does not rebake the LUTs or the mesh. None: the
+    #: whole section. A pass that reads a key it does not list fails (:func:`config_for_pass`).
+    output_keys: frozenset[str] | None = None
 
     @property
     def section_name(self) -> str:
@@ -87,6 +94,60 @@ class BakePass:
     def outputs_for(self, config: "CharacterConfig") -> tuple[Output, ...]:
         outs = self.outputs(config) if callable(self.outputs) else self.outputs
         return tuple(outs)
+
+    def output_key_set(self, config: "CharacterConfig") -> frozenset[str] | None:
+        """:attr:`output_keys` and the format key of each image output written in the config's format
+        (``data_format``, or ``color_format`` for sRGB images); None for the whole section."""
+        if self.output_keys is None:
+            return None
+        unknown = set(self.output_keys) - set(OUTPUT_KEYS)
+        if unknown:
+            raise ValueError(f"pass {self.name!r}: output_keys {sorted(unknown)} are not [output] keys "
+                             f"({', '.join(OUTPUT_KEYS)})")
+        formats = {("color_format" if o.encoding == "srgb" else "data_format")
+                   for o in self.outputs_for(config) if o.kind == "image" and o.format is None}
+        return frozenset(self.output_keys) | formats
+
+    def output_material(self, config: "CharacterConfig") -> dict[str, Any]:
+        """The part of ``[output]`` this pass's results depend on (for its cache key)."""
+        dump = config.output.model_dump(mode="json")
+        keys = self.output_key_set(config)
+        return dump if keys is None else {k: dump[k] for k in sorted(keys)}
+
+
+#: The keys of ``[output]`` a pass may depend on (``power_of_two`` only checks the resolution).
+OUTPUT_KEYS: tuple[str, ...] = ("resolution", "data_format", "color_format", "padding_px")
+
+
+class OutputView:
+    """``config.output`` as a pass with :attr:`BakePass.output_keys` sees it: the keys it declared
+    (and ``size``, with ``resolution``); reading another is a :class:`~skinbake.errors.PipelineError`,
+    so a pass cannot depend on a key its cache key leaves out."""
+
+    def __init__(self, section: Any, allowed: frozenset[str], pass_name: str):
+        self._section, self._allowed, self._pass_name = section, allowed, pass_name
+
+    def __getattr__(self, name: str) -> Any:
+        key = "resolution" if name == "size" else name
+        if key in OUTPUT_KEYS and key not in self._allowed:
+            from skinbake.errors import PipelineError
+
+            raise PipelineError(f"pass {self._pass_name!r} reads output.{key} but its output_keys do not list "
+                                f"it (so its cache key would not hold it): add it to output_keys")
+        if key not in OUTPUT_KEYS and name != "size":
+            raise AttributeError(f"output view of pass {self._pass_name!r} has no {name!r}")
+        return getattr(self._section, name)
+
+
+def config_for_pass(config: "CharacterConfig", bake_pass: BakePass) -> "CharacterConfig":
+    """``config`` with its ``output`` section seen through :class:`OutputView` when the pass lists its
+    :attr:`BakePass.output_keys` (else ``config`` itself)."""
+    import dataclasses
+
+    keys = bake_pass.output_key_set(config)
+    if keys is None:
+        return config
+    return dataclasses.replace(config, output=OutputView(config.output, keys, bake_pass.name))
 
 
 class Progress(Protocol):

@@ -37,7 +37,7 @@ from skinbake.errors import InputError, OutputError, PipelineError, SkinbakeErro
 from skinbake.io.atomic import file_hash, folder_lock, make_folder, remove_stale_temps, temp_path_for
 from skinbake.pipeline import manifest as mf
 from skinbake.pipeline.config import CharacterConfig, load_config
-from skinbake.pipeline.pass_api import BakePass, Output, Registry
+from skinbake.pipeline.pass_api import BakePass, Output, Registry, config_for_pass
 from skinbake.pipeline.planner import Plan, make_plan
 
 
@@ -127,7 +127,7 @@ class BakeContext:
     def __init__(self, session: "_Session", bake_pass: BakePass, params: dict[str, Any]):
         self._s = session
         self._pass = bake_pass
-        self.config: CharacterConfig = session.config
+        self.config: CharacterConfig = config_for_pass(session.config, bake_pass)
         self.settings = session.config.section(bake_pass.section_name)
         self.params = params
         self.out_dir = session.out_dir
@@ -401,16 +401,17 @@ class _Session:
 def pass_material(config: CharacterConfig, p: BakePass, input_hashes: dict[str, str],
                   keys: dict[str, str]) -> dict[str, Any]:
     """Everything a pass's outputs depend on: its version, parameters, settings section, the
-    ``[output]`` section, the config of the inputs it reads, their content hashes
-    (``input_hashes``, by input key) and the keys of the passes it needs (``keys``, by pass name).
+    ``[output]`` keys it reads (:meth:`~skinbake.pipeline.pass_api.BakePass.output_material`), the
+    config of the inputs it reads, their content hashes (``input_hashes``, by input key) and the
+    keys of the passes it needs (``keys``, by pass name).
     Its hash is the cache key a bake compares (:func:`pass_keys` computes them for a plan)."""
     settings = config.section(p.section_name)
     return {
         "pass": p.name,
         "version": p.version,
-        "params": to_jsonable(p.params(config)),
+        "params": to_jsonable(p.params(config_for_pass(config, p))),
         "settings": settings.model_dump(mode="json") if settings is not None else None,
-        "output": config.output.model_dump(mode="json"),
+        "output": p.output_material(config),
         "input_config": _texture_configs(config, p),
         "inputs": input_hashes,
         "needs": {d: keys[d] for d in p.needs if d in keys},

@@ -100,8 +100,10 @@ def make_profile(cfg: dict[str, Any] | None = None) -> DiffusionProfile:
 
 
 def validate_profile_config(cfg: dict[str, Any]) -> None:
-    """Raise :class:`ParameterError` (naming the key) if ``cfg`` does not describe a valid profile."""
-    make_profile(cfg)
+    """Raise :class:`ParameterError` (naming the key) if ``cfg`` does not describe a valid profile:
+    one that can be made and normalised (a channel of total reflectance 0 cannot; it used to pass
+    the config check and fail in the bake's profile pass)."""
+    make_profile(cfg).normalized()
 
 
 def fit_for_config(profile: DiffusionProfile, cfg: dict[str, Any] | None = None) -> GaussianFit:

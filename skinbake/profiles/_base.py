@@ -75,13 +75,38 @@ class DiffusionProfile(ABC):
         return {"model": self.model, **self.parameters()}
 
 
+def numbers(name: str, value: Any, expected: str) -> np.ndarray:
+    """``value`` (a number, or nested lists of numbers) as float64, else ParameterError naming ``name``
+    and saying what was ``expected``: booleans and strings are not numbers (numpy takes ``true`` as 1
+    and ``"2"`` as 2), and a ragged list is not an array."""
+
+    def has_non_number(x: Any) -> bool:
+        if isinstance(x, (list, tuple)):
+            return any(has_non_number(y) for y in x)
+        if isinstance(x, np.ndarray):
+            return x.dtype.kind not in "iuf"
+        return isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating))
+
+    if has_non_number(value):
+        raise ParameterError(f"{name}: expected {expected}, got {value!r}")
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):  # ragged
+        raise ParameterError(f"{name}: expected {expected}, got {value!r}") from None
+
+
+def number(name: str, value: Any, expected: str = "a number") -> float:
+    """``value`` as a float, refusing booleans and strings (:func:`numbers`)."""
+    arr = numbers(name, value, expected)
+    if arr.ndim != 0:
+        raise ParameterError(f"{name}: expected {expected}, got {value!r}")
+    return float(arr)
+
+
 def as_rgb(name: str, value: Any, *, lo: float | None = None, hi: float | None = None,
            lo_open: bool = False) -> np.ndarray:
     """``value`` as a finite ``(3,)`` float64 array within ``[lo, hi]``, else ParameterError naming ``name``."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name}: expected 3 numbers [r, g, b], got {value!r}") from None
+    arr = numbers(name, value, "3 numbers [r, g, b]")
     if arr.ndim == 0:
         arr = np.full(3, float(arr))
     if arr.shape != (3,):
@@ -107,7 +132,7 @@ def check_range(name: str, arr: np.ndarray, *, lo: float | None = None, hi: floa
 
 def radii(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
     """Radii as float64, refusing negative or non-finite ones."""
-    arr = np.asarray(value, dtype=np.float64)
+    arr = numbers(name, value, "radii in mm")
     check_range(name, arr, lo=0.0)
     return arr
 

@@ -67,6 +67,10 @@ S_FITS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 DEFAULT_FIT = "searchlight_dmfp"
 KEYS = ("albedo_rgb", "length_mm_rgb", "s_fit")
 
+#: Shape parameters d below this (mm) are taken as zero width, a delta: a nanometre, six orders
+#: of magnitude under the texel of any map, where R(r) is all within RADIUS_FLOOR_MM-scale radii.
+MIN_WIDTH_MM = 1e-9
+
 
 class NormalizedDiffusion(DiffusionProfile):
     """``R(r) = A (e^(-r/d) + e^(-r/3d)) / (8 pi d r)``, ``d = length / s(A)`` (Christensen and Burley 2015)."""
@@ -82,7 +86,9 @@ class NormalizedDiffusion(DiffusionProfile):
         # the shape depends on A through s(A); the amplitude is A unless normalised
         self.amplitude = self.albedo.copy() if amplitude_rgb is None else np.asarray(amplitude_rgb, float)
         self.d_mm = self.length_mm / S_FITS[self.s_fit](self.albedo)
-        self._wide = self.d_mm > 0
+        # a channel narrower than MIN_WIDTH_MM is a delta (its scales would underflow: 1e-300 mm
+        # made the fit's octave count infinite)
+        self._wide = self.d_mm > MIN_WIDTH_MM
 
     def _d(self) -> np.ndarray:
         return np.where(self._wide, self.d_mm, 1.0)

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from skinbake.errors import ParameterError
-from skinbake.profiles._base import DiffusionProfile, check_range, safe_ratio
+from skinbake.profiles._base import DiffusionProfile, check_range, numbers, safe_ratio
 
 #: GPU Gems 3 ch. 14, six-Gaussian skin fit: variances (mm^2) of the six Gaussians of the skin fit.
 DEON2007_VARIANCES_MM2: tuple[float, ...] = (0.0064, 0.0484, 0.187, 0.567, 1.99, 7.41)
@@ -53,8 +53,8 @@ class SumOfGaussians(DiffusionProfile):
     model = "sum_of_gaussians"
 
     def __init__(self, variances_mm2: Any, weights_rgb: Any, *, preset: str | None = None):
-        v = np.asarray(variances_mm2, dtype=np.float64)
-        w = np.asarray(weights_rgb, dtype=np.float64)
+        v = numbers("variances_mm2", variances_mm2, "K numbers or K lists of 3 numbers (mm^2)")
+        w = numbers("weights_rgb", weights_rgb, "K lists of 3 numbers [r, g, b]")
         if v.ndim == 1:
             v = np.repeat(v[:, None], 3, axis=1)
         if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] < 1:

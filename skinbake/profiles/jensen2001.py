@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from skinbake.errors import ParameterError
-from skinbake.profiles._base import DiffusionProfile, as_rgb, safe_ratio
+from skinbake.profiles._base import DiffusionProfile, as_rgb, number, safe_ratio
 
 #: Jensen et al. 2001, measured skin (via pbrt's medium table): sigma_s' and sigma_a in 1/mm (R, G, B).
 PRESETS: dict[str, dict[str, Any]] = {
@@ -75,10 +75,7 @@ class Dipole(DiffusionProfile):
                  preset: str | None = None, amplitude_rgb: Any = None):
         self.sigma_a = as_rgb("sigma_a_per_mm", sigma_a_per_mm, lo=0.0)
         self.sigma_s_prime = as_rgb("sigma_s_prime_per_mm", sigma_s_prime_per_mm, lo=0.0)
-        try:
-            eta = float(eta)
-        except (TypeError, ValueError):
-            raise ParameterError(f"eta: expected a number, got {eta!r}") from None
+        eta = number("eta", eta, "a relative index of refraction in [1, 3]")
         if not (1.0 <= eta <= 3.0):
             raise ParameterError(f"eta: relative index of refraction must be in [1, 3], got {eta:g}")
         self.eta = eta

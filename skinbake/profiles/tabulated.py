@@ -1,7 +1,8 @@
 """A profile given as samples, e.g. measured data.
 
-``R(r)`` is piecewise linear between the given radii and 0 beyond the last
-one. Everything else follows exactly from that interpolant:
+``R(r)`` is piecewise linear between the given radii and 0 outside them (below
+the first radius too: start the table at r = 0 for a profile that is not 0 at
+its centre). Everything else follows exactly from that interpolant:
 
 - total reflectance: per segment ``[r0, r1]`` with ``R = a + b r``,
   ``int 2 pi r (a + b r) dr = 2 pi (a (r1^2 - r0^2)/2 + b (r1^3 - r0^3)/3)``;
@@ -24,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from skinbake.errors import ParameterError
-from skinbake.profiles._base import DiffusionProfile, check_range, safe_ratio
+from skinbake.profiles._base import DiffusionProfile, check_range, numbers, safe_ratio
 
 KEYS = ("radius_mm", "reflectance_rgb")
 PRESETS: dict[str, dict[str, Any]] = {}
@@ -48,13 +49,13 @@ def _segment_line_spread(t: np.ndarray, r: np.ndarray, value: np.ndarray) -> np.
 
 
 class Tabulated(DiffusionProfile):
-    """Piecewise-linear ``R(r)`` through samples, 0 beyond the last radius."""
+    """Piecewise-linear ``R(r)`` through samples, 0 outside the first and last radius."""
 
     model = "tabulated"
 
     def __init__(self, radius_mm: Any, reflectance_rgb: Any):
-        r = np.asarray(radius_mm, dtype=np.float64)
-        v = np.asarray(reflectance_rgb, dtype=np.float64)
+        r = numbers("radius_mm", radius_mm, "a list of at least 2 radii in mm")
+        v = numbers("reflectance_rgb", reflectance_rgb, "one list of 3 numbers [r, g, b] per radius (1/mm^2)")
         if r.ndim != 1 or r.size < 2:
             raise ParameterError(f"radius_mm: expected at least 2 radii, got {np.shape(radius_mm)}")
         check_range("radius_mm", r, lo=0.0)
@@ -73,7 +74,7 @@ class Tabulated(DiffusionProfile):
 
     def reflectance(self, radius_mm):
         rr = np.asarray(radius_mm, dtype=np.float64)
-        out = np.stack([np.interp(rr, self.radius_mm, self.values[:, c], right=0.0) for c in range(3)], axis=-1)
+        out = np.stack([np.interp(rr, self.radius_mm, self.values[:, c], left=0.0, right=0.0) for c in range(3)], axis=-1)
         return out
 
     def line_spread(self, offset_mm):

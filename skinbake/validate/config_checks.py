@@ -73,11 +73,11 @@ def check_schema(v: Validation) -> bool:
     """Every schema error; True when the raw config satisfies the schema."""
     from pydantic import ValidationError
 
-    from skinbake.pipeline.config import error_message, key_path, schema_errors, schema_model
+    from skinbake.pipeline.config import error_message, key_path, schema_errors, schema_model, validate_strict
 
     model = schema_model(v.registry)
     try:
-        model.model_validate(v.raw)
+        validate_strict(model, v.raw)
     except ValidationError as exc:
         for err in schema_errors(exc, model):
             key = key_path(err["loc"])

@@ -80,8 +80,22 @@ def test_axes():
     ({"width_range_mm": (0.0, 10.0)}, "width_range_mm"),
     ({"width_range_mm": (10.0, 10.0)}, "empty range"),
     ({"sharpening": 0.5}, "sharpening"),
+    ({"sharpening": 1001.0}, r"sharpening: expected a number in \[1, 1000\]"),  # cancellation: wrong LUTs
     ({"v_axis": "log"}, "v_axis"),
 ])
 def test_bad_parameters(kwargs, key):
     with pytest.raises(ParameterError, match=key):
         penumbra_lut(PROFILES["sum_of_gaussians"], **kwargs)
+
+
+@pytest.mark.parametrize("name", ["sum_of_gaussians", "burley"])
+def test_the_largest_sharpening_is_as_accurate_as_the_default(name):
+    """At MAX_SHARPENING the moment form's cancellation (~ eps (k / 2)^3) stays far below the
+    quadrature error; at 1e6 it gave 1.0 for shadowed texels."""
+    from skinbake.lut.penumbra import MAX_SHARPENING
+
+    p, w = penumbra_lut_axes((32, 32))
+    rows = [0, 15, 31]
+    ref = penumbra_reference(PROFILES[name], p, w[rows], sharpening=MAX_SHARPENING)
+    d = preintegrate_penumbra(PROFILES[name], p, w[rows], sharpening=MAX_SHARPENING)
+    assert np.abs(d - ref).max() < 1e-4

@@ -75,7 +75,7 @@ def baked(tmp_path_factory) -> Path:
     root = make_character(tmp_path_factory.mktemp("sphere") / "char",
                           '[lut]\ncurvature_range_per_mm = [0.0, 0.1]\n[thickness]\nquality = "draft"\n')
     out = root.parent / "out"
-    bake(root, out, only=["curvature", "thickness"], echo=lambda line: None)
+    bake(root, out, only=["curvature_map", "thickness"], echo=lambda line: None)
     return out
 
 
@@ -146,7 +146,7 @@ def test_signed_estimator_and_smoothing_through_the_config(tmp_path):
     root = make_character(tmp_path / "char", '[curvature]\nestimator = "rusinkiewicz2004"\nsmoothing_mm = 2.0\n',
                           mm_per_unit=25.0)
     out = tmp_path / "out"
-    bake(root, out, only=["curvature"], echo=lambda line: None)
+    bake(root, out, only=["curvature_map"], echo=lambda line: None)
     m = _manifest(out)
     k = np.load(out / _output(m, "curvature_vertex")["path"])
     np.testing.assert_allclose(k, 1 / RADIUS_MM, rtol=0.01)  # mm_per_unit applied
@@ -171,7 +171,8 @@ def test_wrong_scale_warns(tmp_path):
 
 def test_passes_are_registered_for_their_effects():
     reg = default_registry()
-    assert "preintegrated_skin" in reg["curvature"].effects
+    assert "preintegrated_skin" in reg["curvature_map"].effects
+    assert "curvature" in reg["curvature_map"].needs and "curvature" in reg["mesh_fix"].needs
     assert "translucency" in reg["thickness"].effects
 
 
@@ -187,7 +188,7 @@ def test_real_head_curvature_pass(tmp_path):
         'name = "lps"\n[mesh]\npath = "head.glb"\nmm_per_unit = 50.35\n[output]\nresolution = 128\n'
         '[scene]\neffects = ["preintegrated_skin"]\n')
     out = tmp_path / "out"
-    bake(root, out, only=["curvature"], echo=lambda line: None)
+    bake(root, out, only=["curvature_map"], echo=lambda line: None)
     m = _manifest(out)
     data = _output(m, "curvature_vertex")["data"]
     assert 10.0 <= data["median_radius_mm"] <= 20.0

@@ -304,3 +304,24 @@ def test_a_fit_of_other_than_six_gaussians_stops_the_bake_before_it_starts(tmp_p
         ("profile.n_gaussians", "texture-space diffusion bakes 6 blurred maps, one per Gaussian of the fit")]
     res = bake(char, tmp_path / "lut", only=["lut_curvature"], echo=quiet)
     assert res.baked == ["profile", "lut_curvature"]
+
+
+def test_a_profile_wider_than_the_fit_reaches_warns_or_stops_the_blur(tmp_path, quiet):
+    """With the six fixed d'Eon variances (up to 7.41 mm^2) a 100 mm^2 Gaussian keeps 19 % of its
+    energy (a warning naming the fix), and a 1e6 mm^2 one none: the shader's weights then put the
+    channel on map 0, an unblurred diffuse presented as diffusion. That is now an error."""
+    from skinbake.errors import PipelineError
+
+    wide = '[profile]\nmodel = "sum_of_gaussians"\nvariances_mm2 = [{v}]\nweights_rgb = [[1, 1, 1]]\n'
+    lines: list[str] = []
+    char = _character(tmp_path / "w", section=wide.format(v=100.0))
+    res = bake(char, tmp_path / "w_out", echo=lines.append)
+    warned = [w["message"] for w in res.manifest["warnings"] if w["pass"] == "profile"]
+    assert len(warned) == 1 and "keeps only r 18.8 %, g 18.8 %, b 18.8 %" in warned[0]
+    assert 'fit_variances = "free"' in warned[0]
+    char = _character(tmp_path / "x", section=wide.format(v=1e6))
+    with pytest.raises(PipelineError, match=r"keeps 0.0021 % of channel r.s energy"):
+        bake(char, tmp_path / "x_out", echo=quiet)
+    char = _character(tmp_path / "f", section=wide.format(v=1e6) + 'fit_variances = "free"\n')
+    res = bake(char, tmp_path / "f_out", echo=quiet)
+    assert not [w for w in res.manifest["warnings"] if w["pass"] == "profile"]

@@ -55,6 +55,11 @@ def write(char, text):
         (BASE.replace("mm_per_unit = 10.0", "mm_per_unit = inf"),
          r"key 'mesh\.mm_per_unit': expected a finite number, got inf"),
         (BASE + '\n[[scene.lights]]\nintensity = nan\n', r"key 'scene\.lights\[0\]\.intensity': expected a finite number"),
+        # no type coercion (pydantic's lax mode took true as 1, "8" as 8 and 1 as true)
+        (BASE + '\n[output]\nresolution = "64"\n', r"key 'output\.resolution': expected an integer"),
+        (BASE + '\n[[scene.lights]]\nintensity = true\n', r"key 'scene\.lights\[0\]\.intensity': expected a number, got True"),
+        (BASE + '\n[[scene.lights]]\nshadows = 1\n', r"key 'scene\.lights\[0\]\.shadows': expected true or false, got 1"),
+        (BASE + '\n[scene]\ncamera_distance_mm = "400"\n', r"key 'scene\.camera_distance_mm': expected a number, got '400'"),
         (BASE + '\n[output]\nresolution = 200\npower_of_two = true\n',
          r"key 'output\.resolution': 200x200 is not a power of two \(output\.power_of_two = true\)"),
     ],
@@ -124,3 +129,39 @@ def test_good_config_resolves_paths(char):
     assert cfg.texture_path("albedo") == (char / "albedo.png").resolve()
     assert cfg.textures.albedo.encoding == "srgb"  # albedo defaults to sRGB
     assert cfg.output.size == (8, 8)
+
+
+def test_pass_settings_take_no_coerced_values(tmp_path):
+    """``[lut] size = [true, "8"]`` baked a 1x8 LUT and validated clean."""
+    from skinbake.passes import default_registry
+
+    char = make_character(tmp_path / "c")
+    write(char, BASE + '\n[lut]\nsize = [true, "8"]\n')
+    with pytest.raises(ConfigError, match=r"key 'lut\.size\[0\]': expected an integer, got True"):
+        load_config(char, default_registry())
+    write(char, BASE + "\n[penumbra]\nsharpening = true\n")
+    with pytest.raises(ConfigError, match=r"key 'penumbra\.sharpening': expected a number, got True"):
+        load_config(char, default_registry())
+
+
+@pytest.mark.parametrize("profile, message", [
+    ('model = "sum_of_gaussians"\nvariances_mm2 = [1.0]\nweights_rgb = [[0, 1, 1]]',
+     "weights_rgb: channel r has total weight 0"),  # passed the config check, failed in the bake
+    ('model = "sum_of_gaussians"\nvariances_mm2 = "abc"\nweights_rgb = [[1, 1, 1]]',
+     "variances_mm2: expected K numbers or K lists of 3 numbers"),  # numpy's "could not convert"
+    ('model = "sum_of_gaussians"\nvariances_mm2 = [1, 2]\nweights_rgb = [[1, 1, 1], [1, 1]]',
+     "weights_rgb: expected K lists of 3 numbers"),  # numpy's "inhomogeneous shape"
+    ('model = "dipole"\nsigma_a_per_mm = [true, false, true]\nsigma_s_prime_per_mm = [1, 1, 1]',
+     r"sigma_a_per_mm: expected 3 numbers \[r, g, b\], got \[True, False, True\]"),
+    ('model = "dipole"\npreset = "skin1"\neta = true', "eta: expected a relative index of refraction in"),
+    ('model = "tabulated"\nradius_mm = "abc"\nreflectance_rgb = [[1, 1, 1]]', "radius_mm: expected a list of"),
+    ('model = "tabulated"\nradius_mm = [0, 1]\nreflectance_rgb = [[0, 0, 0], [0, 0, 0]]',
+     "reflectance_rgb: channel r integrates to 0"),
+])
+def test_bad_profile_values_are_config_errors_naming_the_key(tmp_path, profile, message):
+    from skinbake.passes import default_registry
+
+    char = make_character(tmp_path / "c")
+    write(char, BASE + f"\n[profile]\n{profile}\n")
+    with pytest.raises(ConfigError, match=f"key 'profile': {message}"):
+        load_config(char, default_registry())

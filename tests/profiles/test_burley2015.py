@@ -87,3 +87,17 @@ def test_skin_presets_derive_from_the_dipole():
 def test_bad_parameters_name_the_key(cfg, key):
     with pytest.raises(ParameterError, match=key):
         make_profile({"model": "normalized_diffusion", **cfg})
+
+
+def test_a_vanishing_length_is_a_delta_and_fits():
+    """length 1e-300 mm: the scales underflowed and the fit's octave count overflowed (exit 3)."""
+    from skinbake.profiles import fit_for_config
+
+    p = NormalizedDiffusion([0.5] * 3, [1e-300, 1.0, 1.0])
+    assert p.delta_rgb[0] == pytest.approx(0.5) and p.delta_rgb[1] == 0.0
+    lo, hi = p.scales_mm()
+    assert 0.0 < lo < hi and np.isfinite(hi / lo)
+    fit = fit_for_config(p)
+    assert np.isfinite(fit.weights_rgb).all()
+    # the delta channel is all in the narrowest Gaussian (variance 0.0064 mm^2, the closest to 0)
+    assert fit.weights_rgb[0, 0] == pytest.approx(fit.weights_rgb[:, 0].sum(), rel=1e-6)

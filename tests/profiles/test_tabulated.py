@@ -61,3 +61,16 @@ def test_config_and_errors():
         make_profile({"model": "tabulated", "radius_mm": [0, 1]})
     with pytest.raises(ParameterError, match="channel r"):
         Tabulated([0, 1], [[0, 1, 1], [0, 1, 1]]).normalized()
+
+
+def test_zero_below_the_first_radius_as_the_total_and_line_spread_say():
+    """R(r) for r under the first radius is 0, as the total and the line spread take it (it returned
+    the first value there, so ``profile.json`` and the fit disagreed with the LUTs)."""
+    tab = Tabulated([5.0, 6.0], [[1, 1, 1], [1, 1, 1]])
+    assert (tab.reflectance([0.0, 2.5, 4.99]) == 0).all() and (tab.reflectance([5.5]) == 1).all()
+    total = 2 * np.pi * integrate.quad(lambda r: r * tab.reflectance(r)[0], 0.0, 7.0, points=[5.0, 6.0])[0]
+    assert total == pytest.approx(np.pi * (36 - 25), rel=1e-9)
+    assert tab.total_reflectance_rgb == pytest.approx([np.pi * 11] * 3, rel=1e-12)
+    # the line spread integrates to the same total: int P(t) dt = int 2 pi r R(r) dr
+    ls = _segmentwise(lambda t: 2 * tab.line_spread_exact([t])[0, 0], [0.0, 5.0, 6.0])
+    assert ls == pytest.approx(np.pi * 11, rel=1e-6)

@@ -19,7 +19,7 @@ from skinbake.shading.skin_model import Light
 from tests.conftest import SAMPLE_HEAD
 from .test_report import _parse
 
-PREVIEW_PASSES = ["lut_curvature", "lut_penumbra", "curvature", "thickness", "diffuse_blur", "blurred_normals",
+PREVIEW_PASSES = ["lut_curvature", "lut_penumbra", "curvature", "curvature_map", "thickness", "diffuse_blur", "blurred_normals",
                   "detail_normals"]
 
 
