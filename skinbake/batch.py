@@ -63,15 +63,33 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
     return result
 
 
-def _jobs(root: Path, out_root: Path) -> list[tuple[str, str]]:
+def _jobs(root: Path, out_root: Path) -> tuple[list[tuple[str, str]], list[dict[str, Any]]]:
+    """(character, output folder) per character under ``root``, and a failed result for each
+    character whose output folder another one's is too (``root`` holding a character and a
+    sub-folder of the same name: the bakes would take turns replacing each other's outputs)."""
     chars = find_characters(root)
     if not chars:
         raise ParameterError(f"{root}: no character folders (no {CONFIG_NAME} found below it)")
-    jobs = []
+    by_out: dict[Path, list[Path]] = {}
     for c in chars:
         rel = c.relative_to(root) if c != root else Path(c.name)
-        jobs.append((str(c), str(Path(out_root) / rel)))
-    return jobs
+        by_out.setdefault(Path(out_root) / rel, []).append(c)
+    jobs, clashes = [], []
+    for out, cs in by_out.items():
+        if len(cs) == 1:
+            jobs.append((str(cs[0]), str(out)))
+            continue
+        for c in cs:
+            others = ", ".join(str(o) for o in cs if o != c)
+            clashes.append({"character": str(c), "output_dir": str(out), "status": "failed", "seconds": None,
+                            "error": f"{c}: its output folder {out} is also that of {others}; rename one of "
+                                     "the folders (or bake them separately)"})
+    return jobs, clashes
+
+
+def _failed(character: str, out_dir: str, exc: BaseException, where: str) -> dict[str, Any]:
+    return {"character": character, "output_dir": out_dir, "status": "failed", "seconds": None,
+            "error": f"{where}: {type(exc).__name__}: {exc}"}
 
 
 def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: bool = False,
@@ -81,16 +99,18 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
     from skinbake.runtime import memory_mode
 
     memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
-    jobs = _jobs(root, out_root)
+    jobs, results = _jobs(root, out_root)
+    for r in results:
+        if on_result:
+            on_result(r)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: list[dict[str, Any]] = []
     if workers == 1:
         for c, o in jobs:
             r = bake_character(c, o, force)
             results.append(r)
             if on_result:
                 on_result(r)
-        return results
+        return sorted(results, key=lambda r: r["character"])
     # "spawn", not fork: forking a process whose numba/OpenMP worker threads hold
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
@@ -99,9 +119,12 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
 
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=tune_memory) as pool:
-        futures = [pool.submit(bake_character, c, o, force) for c, o in jobs]
+        futures = {pool.submit(bake_character, c, o, force): (c, o) for c, o in jobs}
         for fut in as_completed(futures):
-            r = fut.result()
+            try:
+                r = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool) fails its tasks only
+                r = _failed(*futures[fut], exc, "worker process failed")
             results.append(r)
             if on_result:
                 on_result(r)
@@ -117,7 +140,12 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     """
     from distributed import Client, LocalCluster, as_completed as dask_completed
 
-    jobs = _jobs(root, out_root)
+    jobs, clashes = _jobs(root, out_root)
+    if not jobs:
+        for r in clashes:
+            if on_result:
+                on_result(r)
+        return sorted(clashes, key=lambda r: r["character"])
     cluster = None
     try:
         if scheduler == "local":
@@ -129,7 +157,13 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
                 client = Client(scheduler, timeout=30)
             except (OSError, TimeoutError) as exc:
                 raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
-        results: list[dict[str, Any]] = []
+            except (ValueError, TypeError) as exc:  # not an address: 'notaurl', 'tcp://'
+                raise ParameterError(f"--scheduler {scheduler!r}: not a dask scheduler address "
+                                     f"(expected 'local' or e.g. tcp://host:8786): {exc}") from None
+        results: list[dict[str, Any]] = list(clashes)
+        for r in clashes:
+            if on_result:
+                on_result(r)
         with client:
             futures = {client.submit(bake_character, c, o, force, key=f"skinbake-{i}-{Path(c).name}", pure=False):
                        (c, o) for i, (c, o) in enumerate(jobs)}
@@ -138,8 +172,7 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
                 try:
                     r = fut.result()
                 except Exception as exc:  # noqa: BLE001 - e.g. a worker died
-                    r = {"character": c, "output_dir": o, "status": "failed",
-                         "error": f"task failed on the cluster: {type(exc).__name__}: {exc}", "seconds": None}
+                    r = _failed(c, o, exc, "task failed on the cluster")
                 results.append(r)
                 if on_result:
                     on_result(r)

@@ -73,3 +73,59 @@ def test_batch_cli_rejects_bad_jobs_and_summary_paths_before_baking(characters, 
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     assert message.format(clash=clash) in r.stderr
     assert not (tmp_path / "out").exists()  # nothing baked
+
+
+def test_two_characters_with_one_output_folder_both_fail_naming_each_other(tmp_path):
+    """``X`` (a character) holding ``X/X`` (another): both mapped to OUT/X, took turns replacing each
+    other's outputs, and were reported "ok"."""
+    root = tmp_path / "X"
+    make_character(root)
+    make_character(root / "X")
+    make_character(root / "other")
+    results = batch.run_local(root, tmp_path / "out", workers=1)
+    by = {r["character"]: r for r in results}
+    assert by[str(root / "other")]["status"] == "ok"
+    for me, them in ((root, root / "X"), (root / "X", root)):
+        r = by[str(me)]
+        assert r["status"] == "failed"
+        assert f"its output folder {tmp_path / 'out' / 'X'} is also that of {them}" in r["error"]
+    assert not (tmp_path / "out" / "X").exists()
+
+
+def test_a_dead_worker_fails_its_character_only(characters, tmp_path, monkeypatch):
+    """A worker killed mid-batch (BrokenProcessPool) ended the batch with exit 3, no results and no
+    summary; now its character is failed and the others keep their results."""
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    class Pool:  # runs tasks in-process; the one for "b" dies as a killed worker would
+        def __init__(self, **kw):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, character, out_dir, force):
+            fut: Future = Future()
+            if character.endswith("/b"):
+                fut.set_exception(BrokenProcessPool("A process in the process pool was terminated abruptly"))
+            else:
+                fut.set_result(fn(character, out_dir, force))
+            return fut
+
+    monkeypatch.setattr(batch, "ProcessPoolExecutor", Pool)
+    results = batch.run_local(characters, tmp_path / "out", workers=2)
+    by = {r["character"].split("/")[-1]: r for r in results}
+    assert by["a"]["status"] == "ok" and by["broken"]["status"] == "failed"
+    assert by["b"]["status"] == "failed"
+    assert by["b"]["error"].startswith("worker process failed: BrokenProcessPool: A process in the process pool")
+    assert batch.summarise(results)["failed"] == 2
+
+
+@pytest.mark.parametrize("address", ["notaurl", "tcp://"])
+def test_a_malformed_scheduler_address_names_the_option(characters, tmp_path, address):
+    with pytest.raises(ParameterError, match=f"--scheduler '{address}': not a dask scheduler address"):
+        batch.run_dask(characters, tmp_path / "out", address)

@@ -140,12 +140,22 @@ def file_hash(path: Path, *, chunk: int = 1 << 20) -> str:
 
 
 def remove_stale_temps(folder: Path) -> list[Path]:
-    """Delete temporary files a killed process left behind in ``folder`` (recursively)."""
+    """Delete temporary files a killed process left behind in ``folder`` (recursively), except in
+    subfolders that hold their own :data:`LOCK_NAME`: those are other output folders (a batch's
+    nested characters, or a bake into a folder inside this one), whose staged files may belong to a
+    bake running there now. Symlinked folders are not followed."""
     removed = []
     folder = Path(folder)
-    if folder.is_dir():
-        for p in folder.rglob(f"{TMP_PREFIX}*"):
-            with contextlib.suppress(OSError):
-                p.unlink()
-                removed.append(p)
+    if not folder.is_dir():
+        return removed
+    for here, dirs, files in os.walk(folder):
+        base = Path(here)
+        if base != folder and LOCK_NAME in files:
+            dirs[:] = []
+            continue
+        for name in files:
+            if name.startswith(TMP_PREFIX):
+                with contextlib.suppress(OSError):
+                    (base / name).unlink()
+                    removed.append(base / name)
     return removed

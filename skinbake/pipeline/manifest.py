@@ -45,8 +45,37 @@ def output_path(out_dir: Path, rel: Any) -> Path | None:
     return root / rel
 
 
+def structure_problem(data: Any) -> tuple[str, str] | None:
+    """(key, what is wrong) for the first part of a parsed manifest that does not have the format's
+    structure (the types above; ``format`` and ``format_version`` not checked here), or None. A
+    hand-edited manifest with ``"warnings": "w"`` or ``"mesh": [1]`` crashed the next bake."""
+    if not isinstance(data, dict):
+        return "", "the manifest is not a JSON object"
+    for key, kind in (("outputs", list), ("passes", dict)):
+        if not isinstance(data.get(key), kind):
+            return key, f'"{key}" is missing or not {"a list" if kind is list else "an object"}'
+    for key, kind in (("warnings", list), ("plan", list), ("mesh", dict)):
+        if key in data and not isinstance(data[key], kind):
+            return key, f'"{key}" is not {"a list" if kind is list else "an object"}'
+    for i, o in enumerate(data["outputs"]):
+        if not isinstance(o, dict) or not all(isinstance(o.get(k), str) for k in ("name", "path", "pass")):
+            return f"outputs[{i}]", 'is not an object with a "name", a "path" and a "pass" (strings)'
+        if not isinstance(o.get("data", {}), dict):
+            return f"outputs[{i}].data", "is not an object"
+    for name, entry in data["passes"].items():
+        inputs = entry.get("inputs", {}) if isinstance(entry, dict) else None
+        if not isinstance(inputs, dict) or not all(isinstance(r, dict) for r in inputs.values()):
+            return f"passes.{name}", 'is not an object with an "inputs" object of {path, hash}'
+    for key, kinds in (("warnings", ("pass", "message")), ("plan", ("pass",))):
+        for i, item in enumerate(data.get(key, [])):
+            if not isinstance(item, dict) or not all(isinstance(item.get(k), str) for k in kinds):
+                return f"{key}[{i}]", f"is not an object with {' and '.join(repr(k) for k in kinds)} (strings)"
+    return None
+
+
 def read_manifest(out_dir: Path) -> dict[str, Any] | None:
-    """The manifest in ``out_dir``, or None when absent or unreadable (then nothing is cached).
+    """The manifest in ``out_dir``, or None when absent, unreadable or not of the format's structure
+    (:func:`structure_problem`; then nothing is cached and the bake starts afresh).
 
     Output entries whose path leaves ``out_dir`` (:func:`output_path`: absolute, ``..``, a link out)
     are dropped: the runner deletes the files of stale entries, and a tampered or foreign manifest
@@ -56,15 +85,9 @@ def read_manifest(out_dir: Path) -> dict[str, Any] | None:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") != FORMAT or structure_problem(data) is not None:
         return None
-    outputs = data.get("outputs")
-    if not isinstance(outputs, list):
-        data["outputs"] = []
-    else:
-        data["outputs"] = [o for o in outputs if isinstance(o, dict) and output_path(out_dir, o.get("path"))]
-    if not isinstance(data.get("passes"), dict):
-        data["passes"] = {}
+    data["outputs"] = [o for o in data["outputs"] if output_path(out_dir, o["path"])]
     return data
 
 

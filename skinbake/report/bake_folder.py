@@ -28,7 +28,8 @@ class BakeFolder:
         root = Path(out_dir)
         path = root / MANIFEST_NAME
         if not root.is_dir():
-            raise InputError(f"{root}: bake output folder not found")
+            raise InputError(f"{root}: " + ("a file, not a bake output folder" if root.exists()
+                                            else "bake output folder not found"))
         if not path.is_file():
             raise InputError(f"{path}: no manifest; is {root} a skinbake output folder? (run `skinbake bake` first)")
         try:

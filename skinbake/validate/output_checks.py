@@ -29,10 +29,10 @@ from typing import Any
 import numpy as np
 
 from skinbake.errors import SkinbakeError
+from skinbake.pipeline.manifest import MANIFEST_NAME, structure_problem
 from skinbake.validate.context import Validation
 from skinbake.validate.findings import Severity, at_key, at_output, at_pixel, at_vertex
 
-MANIFEST_NAME = "manifest.json"
 SUPPORTED_FORMAT_VERSIONS = (1,)
 #: Half floats near 1 are spaced ~5e-4 apart: LUT tolerance for range and monotonicity.
 LUT_TOLERANCE = 2e-3
@@ -67,7 +67,8 @@ def check_manifest(v: Validation) -> None:
     out = v.output_dir
     path = out / MANIFEST_NAME
     if not out.is_dir():
-        v.add("SB-OUT-001", f"output folder {out} does not exist (not baked yet?)", file=str(out))
+        v.add("SB-OUT-001", f"output folder {out} is a file, not a folder" if out.exists()
+              else f"output folder {out} does not exist (not baked yet?)", file=str(out))
         return
     if not path.is_file():
         v.add("SB-OUT-001", f"no {MANIFEST_NAME} in {out}: not a skinbake output folder, or the bake never finished",
@@ -87,21 +88,12 @@ def check_manifest(v: Validation) -> None:
               f"(this skinbake reads {', '.join(map(str, SUPPORTED_FORMAT_VERSIONS))})", file=path,
               location=at_key("format_version"))
         return
-    for key, kind in (("outputs", list), ("passes", dict)):
-        if not isinstance(manifest.get(key), kind):
-            v.add("SB-OUT-002", f"\"{key}\" is missing or not a {kind.__name__}", file=path, location=at_key(key))
-            return
-    for i, entry in enumerate(manifest["outputs"]):
-        if not isinstance(entry, dict) or not isinstance(entry.get("name"), str):
-            v.add("SB-OUT-002", f"outputs[{i}] is not an object with a \"name\"", file=path,
-                  location=at_key(f"outputs[{i}]"))
-            return
-    for name, entry in manifest["passes"].items():
-        if not isinstance(entry, dict) or not isinstance(entry.get("inputs", {}), dict) or not all(
-                isinstance(r, dict) for r in entry.get("inputs", {}).values()):
-            v.add("SB-OUT-002", f"passes.{name} is not an object with an \"inputs\" object of {{path, hash}}",
-                  file=path, location=at_key(f"passes.{name}"))
-            return
+    problem = structure_problem(manifest)
+    if problem is not None:
+        key, what = problem
+        v.add("SB-OUT-002", f"{key} {what}" if not what.startswith('"') else what, file=path,
+              location=at_key(key))
+        return
     v.manifest = manifest
 
 

@@ -441,3 +441,30 @@ def test_a_non_finite_texel_of_any_texture_names_the_file_the_key_and_the_texel(
         bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     assert str(info.value) == (f"{(root / 'normal.exr').resolve()}: textures.normal has a non-finite value at "
                                "texel (x=3, y=5) channel 1")
+
+
+@pytest.mark.parametrize("damage, key", [
+    (lambda m: m.update(warnings="w"), "warnings"),
+    (lambda m: m.update(mesh=[1]), "mesh"),
+    (lambda m: m.update(plan=5), "plan"),
+    (lambda m: m["outputs"][0].update(data="x"), "outputs[0].data"),
+    (lambda m: m["outputs"][1].pop("pass"), "outputs[1]"),
+    (lambda m: m["warnings"].append("loose"), "warnings[0]"),
+])
+def test_a_structurally_damaged_manifest_is_rebaked_and_named_by_validate(tmp_path, damage, key):
+    """A hand-edited manifest of the wrong shape crashed the next bake (exit 3, AttributeError or
+    TypeError) and validate (SB-VAL-001, or nothing at all for "mesh": [1]); the bake now starts
+    afresh and validate names the key (SB-OUT-002)."""
+    from skinbake.validate import validate_character
+
+    root = make_character(tmp_path / "c", scene=ALL)
+    out = tmp_path / "out"
+    first = bake(root, out, registry=registry(), echo=lambda s: None)
+    man = json.loads((out / "manifest.json").read_text())
+    damage(man)
+    (out / "manifest.json").write_text(json.dumps(man))
+    found = validate_character(root, out, registry=registry()).by_code("SB-OUT-002")
+    assert [f.location.value for f in found] == [key]
+    again = bake(root, out, registry=registry(), echo=lambda s: None)
+    assert sorted(again.baked) == sorted(first.baked)  # nothing trusted from the damaged manifest
+    assert not validate_character(root, out, registry=registry()).by_code("SB-OUT-002")

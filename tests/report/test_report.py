@@ -97,6 +97,9 @@ def test_missing_output_file_is_reported_not_fatal(bake_dir, tmp_path):
 def test_no_manifest_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="manifest"):
         build_report(tmp_path)
+    (tmp_path / "afile").write_text("x")  # said "bake output folder not found"
+    with pytest.raises(InputError, match="afile: a file, not a bake output folder"):
+        build_report(tmp_path / "afile")
 
 
 def test_report_command(bake_dir, tmp_path, capsys):

@@ -51,6 +51,10 @@ def test_missing_folder_and_manifest(tmp_path):
     assert "SB-OUT-001" in _codes(char, tmp_path / "nowhere")
     (tmp_path / "empty").mkdir()
     assert "SB-OUT-001" in _codes(char, tmp_path / "empty")
+    (tmp_path / "afile").write_text("x")  # said "does not exist (not baked yet?)"
+    report = validate_character(char, tmp_path / "afile")
+    assert [f.message for f in report.by_code("SB-OUT-001")] == [f"output folder {tmp_path / 'afile'} is a file, "
+                                                                 "not a folder"]
 
 
 @pytest.mark.parametrize("edit", [
