@@ -153,13 +153,11 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
                                    processes=True, dashboard_address=None)
             client = Client(cluster)
         else:
+            _check_address(scheduler)
             try:
                 client = Client(scheduler, timeout=30)
             except (OSError, TimeoutError) as exc:
                 raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
-            except (ValueError, TypeError) as exc:  # not an address: 'notaurl', 'tcp://'
-                raise ParameterError(f"--scheduler {scheduler!r}: not a dask scheduler address "
-                                     f"(expected 'local' or e.g. tcp://host:8786): {exc}") from None
         results: list[dict[str, Any]] = list(clashes)
         for r in clashes:
             if on_result:
@@ -180,6 +178,21 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _check_address(scheduler: str) -> None:
+    """A :class:`ParameterError` naming ``--scheduler`` unless it parses as a dask address (checked
+    before ``Client``, whose own ValueError leaves its event loop half started)."""
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+
+    try:
+        scheme, location = parse_address(scheduler)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except (ValueError, TypeError) as exc:  # 'notaurl', 'tcp://'
+        raise ParameterError(f"--scheduler {scheduler!r}: not a dask scheduler address "
+                             f"(expected 'local' or e.g. tcp://host:8786): {exc}") from None
 
 
 def summarise(results: list[dict[str, Any]]) -> dict[str, Any]:
