@@ -12,7 +12,11 @@ All writes are atomic (:mod:`skinbake.io.atomic`).
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -70,16 +74,18 @@ def read_info(path: Path) -> ImageInfo:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: image file not found")
-    inp = oiio.ImageInput.open(str(path))
+    with _library_stderr():
+        inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise InputError(f"{path}: cannot open as an image ({oiio.geterror().strip() or 'unknown format'})")
+        raise InputError(f"{path}: cannot open as an image ({_first_line(oiio.geterror()) or 'unknown format'})")
     try:
         spec = inp.spec()
         attrs = {a.name: a.value for a in spec.extra_attribs}
+        display = spec.full_width > 0 and spec.full_height > 0
         return ImageInfo(
             path=path,
-            width=spec.width,
-            height=spec.height,
+            width=spec.full_width if display else spec.width,  # (the size read_image returns)
+            height=spec.full_height if display else spec.height,
             channels=spec.nchannels,
             pixel_type=str(spec.format),
             colorspace=str(attrs.get("oiio:ColorSpace", "")),
@@ -122,40 +128,92 @@ def read_image(
     # the reader premultiply it (oiio:UnassociatedAlpha keeps stored values).
     cfg = oiio.ImageSpec()
     cfg.attribute("oiio:UnassociatedAlpha", 1)
-    buf = oiio.ImageBuf(str(path), 0, 0, cfg)
-    # Force a full read now so truncation is detected here, not later.
-    ok = buf.read(force=True, convert=oiio.FLOAT)
-    if not ok or buf.has_error:
-        msg = buf.geterror().strip().splitlines()
-        raise InputError(f"{path}: cannot decode {what}: {msg[0] if msg else 'unknown error'}")
-    spec = buf.spec()
+    # ImageInput, not ImageBuf: ImageBuf.read drops the reader's error state, so a JPEG cut in half
+    # ("Premature end of JPEG file", a libjpeg warning) read as ok, its lower half filled grey.
+    with _library_stderr():
+        inp = oiio.ImageInput.open(str(path), cfg)
+        if inp is None:
+            raise InputError(f"{path}: cannot decode {what}: {_first_line(oiio.geterror()) or 'unknown format'}")
+        try:
+            spec = inp.spec()
+            raw = inp.read_image(oiio.FLOAT) if spec.width > 0 and spec.height > 0 else None
+            failed = raw is None or inp.has_error
+            error = _first_line(inp.geterror()) if failed else ""
+        finally:
+            inp.close()
     if spec.width <= 0 or spec.height <= 0:
         raise InputError(f"{path}: {what} has no pixels ({spec.width}x{spec.height})")
+    if failed:
+        raise InputError(f"{path}: cannot decode {what}: {error or 'unknown error'}")
     if channels is not None and spec.nchannels not in channels:
         raise InputError(
             f"{path}: {what} has {spec.nchannels} channel(s); expected {' or '.join(map(str, channels))}"
         )
-    if encoding == "srgb":
-        nc = spec.nchannels
-        # Alpha is never colour-encoded; convert colour channels only.
-        ncolor = 3 if nc >= 3 else nc
-        raw = np.array(buf.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
-        if raw.ndim == 2:
-            raw = raw[..., None]
-        color = oiio.ImageBuf(np.ascontiguousarray(raw[..., :ncolor]))
-        conv = oiio.ImageBufAlgo.colorconvert(color, OIIO_COLORSPACE["srgb"], OIIO_COLORSPACE["linear"])
-        if conv.has_error:
-            raise InputError(f"{path}: sRGB decode of {what} failed: {conv.geterror().strip()}")
-        pixels = raw
-        conv_px = np.asarray(conv.get_pixels(oiio.FLOAT), dtype=np.float32)
-        pixels[..., :ncolor] = conv_px.reshape(raw.shape[:2] + (ncolor,))
-    else:
-        pixels = np.array(buf.get_pixels(oiio.FLOAT), dtype=np.float32, copy=True)
+    pixels = np.array(raw, dtype=np.float32, copy=True)
     if pixels.ndim == 2:
         pixels = pixels[..., None]
     if pixels.shape[:2] != (spec.height, spec.width):
         raise InputError(f"{path}: {what} decoded to an unexpected shape {pixels.shape}")
+    pixels = _in_display_window(pixels, spec)
+    if encoding == "srgb":
+        # Alpha is never colour-encoded; convert colour channels only (grey + alpha: the grey).
+        ncolor = _colour_channels(pixels.shape[2])
+        color = oiio.ImageBuf(np.ascontiguousarray(pixels[..., :ncolor]))
+        conv = oiio.ImageBufAlgo.colorconvert(color, OIIO_COLORSPACE["srgb"], OIIO_COLORSPACE["linear"])
+        if conv.has_error:
+            raise InputError(f"{path}: sRGB decode of {what} failed: {conv.geterror().strip()}")
+        conv_px = np.asarray(conv.get_pixels(oiio.FLOAT), dtype=np.float32)
+        pixels[..., :ncolor] = conv_px.reshape(pixels.shape[:2] + (ncolor,))
     return pixels
+
+
+def _colour_channels(nc: int) -> int:
+    """How many leading channels of an ``nc``-channel image are colour: grey (+ alpha) 1, else 3."""
+    return 1 if nc <= 2 else 3
+
+
+def _in_display_window(pixels: np.ndarray, spec) -> np.ndarray:
+    """The data window's pixels placed in the image's display window (OpenEXR's ``dataWindow`` and
+    ``displayWindow``): the texture covers the display window, so a data window cropped to the
+    non-zero region (as compositing tools write) is padded with 0, and data outside is cut off.
+    Files without a separate display window are returned as they are."""
+    fx, fy, fw, fh = spec.full_x, spec.full_y, spec.full_width, spec.full_height
+    x, y, h, w = spec.x, spec.y, pixels.shape[0], pixels.shape[1]
+    if (fx, fy, fw, fh) == (x, y, w, h) or fw <= 0 or fh <= 0:
+        return pixels
+    out = np.zeros((fh, fw, pixels.shape[2]), dtype=pixels.dtype)
+    x0, y0 = max(x, fx), max(y, fy)
+    x1, y1 = min(x + w, fx + fw), min(y + h, fy + fh)
+    if x1 > x0 and y1 > y0:
+        out[y0 - fy:y1 - fy, x0 - fx:x1 - fx] = pixels[y0 - y:y1 - y, x0 - x:x1 - x]
+    return out
+
+
+def _first_line(text: str) -> str:
+    lines = [ln.strip() for ln in (text or "").splitlines() if ln.strip()]
+    return lines[0] if lines else ""
+
+
+@contextlib.contextmanager
+def _library_stderr() -> Iterator[None]:
+    """Swallow what the image libraries print on file descriptor 2 inside the block: libpng's
+    "libpng error: ..." lines precede OpenImageIO's own error, which the caller reports, so an error
+    is one line on stderr. What a read that worked prints is dropped too (libpng's warnings about a
+    file's ICC profile, say): skinbake's own checks report what matters. Not thread-safe with other
+    writers to stderr (it swaps the descriptor)."""
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all
+        yield
+        return
+    sys.stderr.flush()
+    with open(os.devnull, "wb") as null:
+        os.dup2(null.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
 
 
 def _encode_for(fmt: str, data: np.ndarray) -> np.ndarray:
@@ -203,7 +261,7 @@ def write_image(
     arr = _encode_for(fmt, arr)
     h, w, nc = arr.shape
     if encoding == "srgb":
-        ncolor = 3 if nc >= 3 else nc
+        ncolor = _colour_channels(nc)
         color = oiio.ImageBuf(np.ascontiguousarray(arr[..., :ncolor]))
         conv = oiio.ImageBufAlgo.colorconvert(color, OIIO_COLORSPACE["linear"], OIIO_COLORSPACE["srgb"])
         if conv.has_error:

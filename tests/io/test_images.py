@@ -83,13 +83,65 @@ def test_corrupt_inputs_are_clear_errors(tmp_path, content, pattern):
     assert "bad.png" in str(info.value)
 
 
-def test_truncated_file_is_an_error(tmp_path):
+def test_truncated_file_is_an_error(tmp_path, capfd):
+    """One line: libpng's own "libpng error: ..." line no longer reaches stderr beside it."""
     p = tmp_path / "t.png"
     write_image(p, np.random.default_rng(0).random((64, 64, 3)), fmt="png16")
     data = p.read_bytes()
     p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InputError, match=r"t.png: cannot decode albedo: .*end of file"):
+        read_image(p, what="albedo")
+    p.write_bytes(data[:40])  # a cut header: libpng printed its line twice
     with pytest.raises(InputError, match="t.png"):
-        read_image(p)
+        read_info(p)
+    assert "libpng" not in capfd.readouterr().err
+
+
+def test_truncated_jpeg_is_an_error(tmp_path):
+    """libjpeg reports a cut JPEG as a warning ("Premature end of JPEG file") and fills the rest
+    grey; OpenImageIO's ImageBuf read it as ok, so half an albedo baked flat grey, silently."""
+    import OpenImageIO as oiio
+
+    p = tmp_path / "a.jpg"
+    noise = np.random.default_rng(0).integers(0, 256, (256, 256, 3), dtype=np.uint8)
+    out = oiio.ImageOutput.create(str(p))
+    out.open(str(p), oiio.ImageSpec(256, 256, 3, oiio.UINT8))
+    out.write_image(noise)
+    out.close()
+    assert read_image(p, encoding="srgb").shape == (256, 256, 3)
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    with pytest.raises(InputError, match=r"a.jpg: cannot decode albedo: .*Premature end of JPEG file"):
+        read_image(p, encoding="srgb", what="albedo")
+
+
+def test_an_exr_data_window_is_placed_in_its_display_window(tmp_path):
+    """A 256^2 data window at (128, 128) of a 512^2 display window (as compositing tools crop to the
+    non-zero pixels) covers the centre of the texture; it was stretched over the whole UV square."""
+    import OpenImageIO as oiio
+
+    p = tmp_path / "dw.exr"
+    spec = oiio.ImageSpec(256, 256, 3, "float")
+    spec.x, spec.y, spec.full_x, spec.full_y, spec.full_width, spec.full_height = 128, 96, 0, 0, 512, 400
+    data = np.random.default_rng(1).random((256, 256, 3)).astype(np.float32)
+    out = oiio.ImageOutput.create(str(p))
+    out.open(str(p), spec)
+    out.write_image(data)
+    out.close()
+    img = read_image(p)
+    assert img.shape == (400, 512, 3)
+    assert np.array_equal(img[96:352, 128:384], data)
+    assert not img[:96].any() and not img[352:].any() and not img[:, :128].any() and not img[:, 384:].any()
+    info = read_info(p)
+    assert (info.width, info.height) == (512, 400)
+
+
+def test_srgb_grey_alpha_keeps_its_alpha(tmp_path):
+    """Grey + alpha: the grey is decoded, the alpha kept (both were decoded: alpha 64/255 read 0.051)."""
+    img = np.stack([np.full((2, 2), 0.5), np.full((2, 2), 64 / 255)], axis=-1).astype(np.float32)
+    write_image(tmp_path / "ga.png", img, fmt="png8")
+    out = read_image(tmp_path / "ga.png", encoding="srgb")
+    assert abs(out[0, 0, 1] - 64 / 255) < 1e-6 and abs(out[0, 0, 0] - srgb_to_linear(0.5)) < 2e-3
 
 
 def test_wrong_channel_count(tmp_path):
