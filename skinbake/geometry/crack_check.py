@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from skinbake.errors import PipelineError
+from skinbake.geometry.unique_rows import unique_rows
 
 
 def boundary_edges(faces: np.ndarray) -> np.ndarray:
@@ -194,7 +195,7 @@ def check_mesh_file(path, *, tol: float) -> dict:
     pos = np.concatenate([np.asarray(m.vertices, dtype=np.float64) for m in meshes])
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
     faces = np.concatenate([np.asarray(m.faces, dtype=np.int64) + o for m, o in zip(meshes, offsets)])
-    uniq, inv = np.unique(pos, axis=0, return_inverse=True)
+    uniq, inv = unique_rows(pos, return_inverse=True)
     welded = inv.reshape(-1)[faces]
     b = boundary_edges(welded)
     n_bad, gap = near_coincident_gap(uniq[np.unique(b.reshape(-1))], tol) if len(b) else (0, 0.0)

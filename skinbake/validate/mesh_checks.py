@@ -22,6 +22,7 @@ import numpy as np
 from skinbake.errors import SkinbakeError
 from skinbake.geometry.orientation import WELD_TOL_MM as ORIENTATION_WELD_MM
 from skinbake.geometry.orientation import directed_edges as _edges
+from skinbake.geometry.unique_rows import unique_rows
 from skinbake.geometry.orientation import orientation
 from skinbake.texture.raster import off_tile
 from skinbake.validate.config_checks import CONFIG_NAME
@@ -126,7 +127,7 @@ def check_topology(v: Validation) -> None:
     good = wf[~degenerate]
 
     keyed = np.sort(good, axis=1)
-    _, dup_inv, dup_counts = np.unique(keyed, axis=0, return_inverse=True, return_counts=True)
+    _, dup_inv, dup_counts = unique_rows(keyed, return_inverse=True, return_counts=True)
     dups = dup_counts[dup_inv.reshape(-1)] > 1
     if dups.any():
         first = int(np.flatnonzero(~degenerate)[np.argmax(dups)])
@@ -136,7 +137,7 @@ def check_topology(v: Validation) -> None:
 
     directed = _edges(good)
     undirected = np.sort(directed, axis=1)
-    uniq, inv, counts = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
+    uniq, inv, counts = unique_rows(undirected, return_inverse=True, return_counts=True)
     inv = inv.reshape(-1)
     nonmanifold = counts > 2
     if nonmanifold.any():
@@ -197,12 +198,12 @@ def uv_charts(mesh, welded_v2p: np.ndarray) -> np.ndarray:
     faces = mesh.faces
     quant = np.round(mesh.uv * (1 << 24)).astype(np.int64)
     key = np.stack([welded_v2p, quant[:, 0], quant[:, 1]], axis=1)
-    _, uvvert = np.unique(key, axis=0, return_inverse=True)
+    _, uvvert = unique_rows(key, return_inverse=True)
     uvvert = uvvert.reshape(-1)
     fu = uvvert[faces]
     edges = np.sort(_edges(fu), axis=1)
     face_of = np.tile(np.arange(len(faces)), 3)
-    _, einv = np.unique(edges, axis=0, return_inverse=True)
+    _, einv = unique_rows(edges, return_inverse=True)
     einv = einv.reshape(-1)
     order = np.argsort(einv, kind="stable")
     e_sorted, f_sorted = einv[order], face_of[order]

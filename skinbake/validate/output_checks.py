@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from skinbake.errors import SkinbakeError
+from skinbake.geometry.unique_rows import unique_rows
 from skinbake.pipeline.manifest import MANIFEST_NAME, structure_problem
 from skinbake.validate.context import Validation
 from skinbake.validate.findings import Severity, at_key, at_output, at_pixel, at_vertex
@@ -525,7 +526,7 @@ def check_seam_mesh(v: Validation, name: str) -> None:
     if len(exact) > len(loose):
         # vertices on exact-weld boundaries that the loose weld merges with another copy
         bverts = np.unique(exact.reshape(-1))
-        exact_ids = np.unique(mesh.positions_mm, axis=0, return_inverse=True)[1].reshape(-1)
+        exact_ids = unique_rows(mesh.positions_mm, return_inverse=True)[1]
         first = int(np.flatnonzero(np.isin(exact_ids, bverts))[0]) if len(bverts) else 0
         v.add("SB-SEAM-001", f"{name}: {len(exact) - len(loose)} boundary edge(s) are cracks: their vertices lie "
               f"within {CRACK_WELD_MM:g} mm of another copy without being identical", file=path,
