@@ -41,6 +41,8 @@ GREEN_CONVENTIONS: tuple[str, ...] = ("opengl", "directx")
 ZERO_LENGTH = 1e-6
 #: A blue channel at most this high everywhere is empty (one 8-bit step).
 EMPTY_BLUE = 1.0 / 255.0
+#: Channel counts of a packed normal map: 2 (x, y: BC5-style, z rebuilt), 3 (x, y, z) or 4 (x, y, z, ignored).
+PACKED_CHANNELS: tuple[int, ...] = (2, 3, 4)
 
 
 def _as_packed_float(packed: np.ndarray) -> np.ndarray:
@@ -53,6 +55,16 @@ def _as_packed_float(packed: np.ndarray) -> np.ndarray:
     if not np.issubdtype(arr.dtype, np.floating):
         raise ParameterError(f"packed normal map dtype must be float, uint8 or uint16; got {arr.dtype}")
     return arr.astype(np.float32, copy=False)
+
+
+def rebuilds_z(packed: np.ndarray) -> bool:
+    """Whether ``z`` is rebuilt from ``x, y`` (``reconstruct_z=None``, auto): the map has two
+    channels, or its blue channel is empty everywhere (at most :data:`EMPTY_BLUE`).
+
+    packed : ``(H, W, C)``, as :func:`unpack_normals` takes it.
+    """
+    p = _as_packed_float(packed)
+    return p.shape[-1] == 2 or bool(p[..., 2].max() <= EMPTY_BLUE)
 
 
 def normalize(vectors: np.ndarray, *, fallback: tuple[float, float, float] = (0.0, 0.0, 1.0)) -> np.ndarray:
@@ -96,11 +108,12 @@ def unpack_normals(
     """
     check_choice("green convention", green, GREEN_CONVENTIONS)
     p = _as_packed_float(packed)
-    if p.ndim != 3 or p.shape[2] not in (2, 3, 4):
-        raise ParameterError(f"packed normal map must have shape (H, W, 2|3|4); got {p.shape}")
+    if p.ndim != 3 or p.shape[2] not in PACKED_CHANNELS:
+        raise ParameterError(f"packed normal map must have shape (H, W, {'|'.join(map(str, PACKED_CHANNELS))}); "
+                             f"got {p.shape}")
     p = np.clip(p, 0.0, 1.0)
     if reconstruct_z is None:
-        reconstruct_z = p.shape[2] == 2 or bool(p[..., 2].max() <= EMPTY_BLUE)
+        reconstruct_z = rebuilds_z(p)
     if not reconstruct_z and p.shape[2] < 3:
         raise ParameterError("reconstruct_z=False needs a blue channel; the map has 2 channels")
     empty = ~np.any(p[..., :3] > 0.0, axis=-1) if p.shape[2] >= 3 else np.zeros(p.shape[:2], bool)
@@ -182,11 +195,12 @@ def diagnose_normal_map(
     """
     check_choice("green convention", green, GREEN_CONVENTIONS)
     p = _as_packed_float(packed)
-    if p.ndim != 3 or p.shape[2] not in (2, 3, 4):
-        raise ParameterError(f"packed normal map must have shape (H, W, 2|3|4); got {p.shape}")
+    if p.ndim != 3 or p.shape[2] not in PACKED_CHANNELS:
+        raise ParameterError(f"packed normal map must have shape (H, W, {'|'.join(map(str, PACKED_CHANNELS))}); "
+                             f"got {p.shape}")
     step = max(1, int(np.ceil(np.sqrt(p.shape[0] * p.shape[1] / max_texels))))
     p = np.clip(p[::step, ::step], 0.0, 1.0)
-    two_channel = p.shape[2] == 2 or bool(p[..., 2].max() <= EMPTY_BLUE)
+    two_channel = rebuilds_z(p)
     problems: list[str] = []
     if two_channel:
         n = unpack_normals(p, green=green, reconstruct_z=True).reshape(-1, 3)

@@ -81,17 +81,19 @@ def read_normal_map(ctx, key: str) -> tuple[np.ndarray, dict]:
 
     Returns (normals (h, w, 3), diagnosis as a dict). Raises InputError for an
     image that is clearly not a normal map; warns for a doubtful one."""
-    from skinbake.normals.codec import require_normal_map, unpack_normals
+    from skinbake.normals.codec import PACKED_CHANNELS, require_normal_map, unpack_normals
 
     tc = ctx.config.texture_config(key)
     what = f"textures.{key} ({tc.path})"
     if tc.encoding == "srgb":
         ctx.warn(f"{what} is declared encoding = 'srgb'; normal maps store vectors and should be 'linear'")
     packed = ctx.texture(key)
-    if packed.shape[2] == 1:
+    if packed.shape[2] not in PACKED_CHANNELS:  # (validate: SB-TEX-002, from the same constant)
         from skinbake.errors import InputError
 
-        raise InputError(f"{what}: a normal map needs 2-4 channels; this image has 1 (a height or bump map?)")
+        nc = packed.shape[2]
+        raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
+                         f"this image has {nc}" + (" (a height or bump map?)" if nc == 1 else ""))
     diag = require_normal_map(packed, what=what, green=tc.green)
     if diag.verdict == "suspect":
         ctx.warn(f"{what}: {diag.summary()}")

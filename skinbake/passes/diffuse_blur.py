@@ -3,7 +3,9 @@
 Effect ``texture_space_diffusion`` (d'Eon and Luebke 2007, GPU Gems 3 ch. 14,
 section 14.4). Input: ``textures.irradiance`` when declared, else the albedo
 (decoded from sRGB to linear by the runner before any filtering), resampled to
-``output.resolution`` when its size differs. Each map ``i`` is that image
+``output.resolution`` when its size differs; a grey input (1 channel, or 2 with
+alpha) is repeated to RGB, and of 3 or more channels the first three are RGB
+(:data:`GREY_CHANNELS`). Each map ``i`` is that image
 blurred by the i-th Gaussian of the ``profile`` output's fit, per channel
 (``variances_mm2[i]`` = [r, g, b] in mm^2), converted to texels by the
 ``stretch`` map and restricted to the ``chart_mask`` charts
@@ -62,6 +64,17 @@ def _settings(ctx) -> DiffuseBlurSettings:
     return s if isinstance(s, DiffuseBlurSettings) else DiffuseBlurSettings()
 
 
+#: Channel counts of the blurred input read as grey (the first channel repeated to RGB): 1 (grey) and
+#: 2 (grey + alpha). From 3 channels on, the first three are RGB (an alpha, or an EXR's further
+#: channels, are ignored). Validate's SB-TEX-002 takes the accepted counts from here.
+GREY_CHANNELS: tuple[int, ...] = (1, 2)
+
+
+def blur_source(config) -> str:
+    """The texture key the pass blurs: ``irradiance`` when declared, else ``albedo``."""
+    return "irradiance" if config.texture_config("irradiance") is not None else "albedo"
+
+
 def _outputs(config) -> tuple[Output, ...]:
     fmt = config.output.color_format
     s = config.section("diffuse_blur") or DiffuseBlurSettings()
@@ -110,11 +123,11 @@ def resample(image: np.ndarray, width: int, height: int) -> np.ndarray:
 
 
 def _input_rgb(ctx) -> tuple[np.ndarray, str]:
-    key = "irradiance" if ctx.has_texture("irradiance") else "albedo"
+    key = blur_source(ctx.config)
     img = np.asarray(ctx.texture(key), dtype=np.float32)
     if img.ndim == 2:
         img = img[..., None]
-    if img.shape[2] == 1 or img.shape[2] == 2:
+    if img.shape[2] in GREY_CHANNELS:
         img = np.repeat(img[..., :1], 3, axis=2)
     img = img[..., :3]
     # (finite: the runner's texture loader rejects a non-finite texel, naming the file and the texel)

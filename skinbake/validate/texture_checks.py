@@ -1,10 +1,13 @@
 """Checks of the input textures a config declares.
 
-Per texture: it opens and decodes; channel count fits its role; resolution
-within limits (and a power of two where ``output.power_of_two`` asks); no
-NaN/Inf; values in range for the role; declared colour encoding plausible;
-normal maps are unit vectors, face outwards and follow the declared green
-convention; a tiling detail map tiles; a displacement map has enough bits and
+Per texture: it opens and decodes; channel count fits its role (the counts
+the passes reading it take: :data:`ROLES`); resolution within limits (and a
+power of two where ``output.power_of_two`` asks); not enlarged more than the
+bake warns of; no NaN/Inf; values in range for the role (an irradiance map may
+be HDR); declared colour encoding plausible; normal maps are unit vectors, face
+outwards and follow the declared green convention (a map whose z the bake
+rebuilds, two-channel or with an empty blue channel, has no stored length or
+z to check); a tiling detail map tiles; a displacement map has enough bits and
 is not clipped.
 
 Statistics are taken over the texels inside the mesh's UV charts when the mesh
@@ -28,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from skinbake.errors import SkinbakeError
+from skinbake.normals.codec import PACKED_CHANNELS
+from skinbake.passes.diffuse_blur import GREY_CHANNELS, blur_source
 from skinbake.pipeline.config import is_power_of_two
 from skinbake.validate.config_checks import CONFIG_NAME
 from skinbake.validate.context import Validation
@@ -54,20 +59,63 @@ CLIPPED_FRACTION = 0.02
 
 @dataclass(frozen=True)
 class Role:
-    channels: tuple[int, ...]
-    kind: str  # color | normal | height | scalar
+    """What the bake takes of a texture in one role.
+
+    channels : the channel counts the passes reading it accept, (fewest, most); most = None:
+        any more (the extra channels are ignored)
+    kind : color (a reflectance, [0, 1]) | light (linear light, HDR: >= 0) | normal | height | scalar
+    tiling : repeated across the UV square (statistics over the whole image, not the charts)
+    """
+
+    channels: tuple[int, int | None]
+    kind: str
     tiling: bool = False
 
+    def accepts(self, nc: int) -> bool:
+        lo, hi = self.channels
+        return nc >= lo and (hi is None or nc <= hi)
+
+    def expected(self) -> str:
+        lo, hi = self.channels
+        return f"at least {lo}" if hi is None else str(lo) if lo == hi else f"{lo} to {hi}"
+
+
+#: The blurred input (albedo or irradiance): a grey one (passes.diffuse_blur.GREY_CHANNELS) is
+#: repeated to RGB, of more channels the first three are RGB (diffuse_blur._input_rgb).
+_BLUR_INPUT_CHANNELS = (min(GREY_CHANNELS), None)
+#: A normal map: what normals.codec.unpack_normals and passes.detail_normals.read_normal_map take.
+_NORMAL_CHANNELS = (min(PACKED_CHANNELS), max(PACKED_CHANNELS))
+#: Maps read through their first channel, with any number of channels (displacement:
+#: geometry.displacement.displace; the detail mask: passes.detail_normals; specular: preview.assets).
+_FIRST_CHANNEL = (1, None)
 
 ROLES: dict[str, Role] = {
-    "albedo": Role((3, 4), "color"),
-    "irradiance": Role((3, 4), "color"),
-    "normal": Role((3, 4), "normal"),
-    "detail_normal": Role((3, 4), "normal", tiling=True),
-    "displacement": Role((1, 2, 3, 4), "height"),
-    "specular": Role((1, 2, 3, 4), "scalar"),
-    "detail_normal.mask": Role((1, 2, 3, 4), "scalar"),
+    "albedo": Role(_BLUR_INPUT_CHANNELS, "color"),
+    "irradiance": Role(_BLUR_INPUT_CHANNELS, "light"),
+    "normal": Role(_NORMAL_CHANNELS, "normal"),
+    "detail_normal": Role(_NORMAL_CHANNELS, "normal", tiling=True),
+    "displacement": Role(_FIRST_CHANNEL, "height"),
+    "specular": Role(_FIRST_CHANNEL, "scalar"),
+    "detail_normal.mask": Role(_FIRST_CHANNEL, "scalar"),
 }
+
+
+def used_channels(role: Role, nc: int) -> int:
+    """How many leading channels of an ``nc``-channel texture in ``role`` the bake reads."""
+    if role.kind in ("color", "light"):
+        return 1 if nc in GREY_CHANNELS else 3
+    if role.kind == "normal":
+        return min(nc, 3)
+    return 1
+
+
+def resampled_keys(config) -> set[str]:
+    """The texture keys a bake resizes to ``output.resolution``, warning when it enlarges one more
+    than :data:`skinbake.texture.sampling.ENLARGE_WARN` times: the blurred input (``diffuse_blur``:
+    :func:`~skinbake.passes.diffuse_blur.blur_source`) and the base normal map (``detail_normals``,
+    ``blurred_normals``). The tiling detail map is tiled, the mask and the displacement map are
+    resized or sampled without a warning."""
+    return {blur_source(config), "normal"}
 
 
 def chart_mask(v: Validation, width: int, height: int) -> np.ndarray | None:
@@ -87,8 +135,15 @@ def _first_pixel(bad: np.ndarray) -> tuple[int, int, int | None]:
     return int(idx[1]), int(idx[0]), (int(idx[2]) if len(idx) > 2 else None)
 
 
+def _reason(exc: SkinbakeError, path: Path) -> str:
+    """The message of an I/O error without its leading ``<path>: `` (the finding names the file)."""
+    message, prefix = str(exc), f"{path}: "
+    return message[len(prefix):] if message.startswith(prefix) else message
+
+
 def check_texture(v: Validation, key: str) -> None:
     from skinbake.io.images import read_image, read_info
+    from skinbake.texture.sampling import enlargement_warning
 
     cfg = v.config
     tex_key = key.split(".")[0]
@@ -99,8 +154,8 @@ def check_texture(v: Validation, key: str) -> None:
     what = key.replace("_", " ")
     try:
         info = read_info(path)
-    except SkinbakeError as exc:
-        v.add("SB-TEX-001", f"cannot open {what}: {str(exc).split(': ', 1)[-1]}", file=path)
+    except SkinbakeError as exc:  # ("image file not found", "cannot open as an image (...)")
+        v.add("SB-TEX-001", f"{what}: {_reason(exc, path)}", file=path)
         return
     w, h, nc = info.width, info.height, info.channels
     if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
@@ -110,20 +165,23 @@ def check_texture(v: Validation, key: str) -> None:
         v.add("SB-TEX-004", f"{what} is only {w}x{h} texels", file=path)
     if cfg.output.power_of_two and not (is_power_of_two(w) and is_power_of_two(h)):
         v.add("SB-TEX-005", f"{what} is {w}x{h}, not a power of two (output.power_of_two = true)", file=path)
-    if nc not in role.channels:
-        v.add("SB-TEX-002", f"{what} has {nc} channel(s); expected {' or '.join(map(str, role.channels))}",
-              file=path)
+    if key in resampled_keys(cfg):
+        note = enlargement_warning(key, (w, h), cfg.output.size)  # the bake's own warning
+        if note:
+            v.add("SB-TEX-019", note, file=path)
+    if not role.accepts(nc):
+        v.add("SB-TEX-002", f"{what} has {nc} channel(s); expected {role.expected()}", file=path)
         return
     is_float = info.pixel_type in ("half", "float", "double")
     file_encoding = str(info.attributes.get("skinbake:encoding", ""))
-    if role.kind != "color" and declared == "srgb":
+    if role.kind not in ("color", "light") and declared == "srgb":
         v.add("SB-TEX-014", f"{what} holds data, not colour: declare encoding = \"linear\"",
               file=CONFIG_NAME, location=at_key(f"textures.{tex_key}.encoding"))
     try:
         # Read as stored (linear): the checks below reason about stored values.
         pixels = read_image(path, encoding="linear", what=what)
-    except SkinbakeError as exc:
-        v.add("SB-TEX-001", f"cannot decode {what}: {str(exc).split(': ', 1)[-1]}", file=path)
+    except SkinbakeError as exc:  # (its message names ``what``: "cannot decode albedo: ...")
+        v.add("SB-TEX-001", _reason(exc, path), file=path)
         return
     bad = ~np.isfinite(pixels)
     if bad.any():
@@ -134,11 +192,12 @@ def check_texture(v: Validation, key: str) -> None:
     mask = None if role.tiling else chart_mask(v, w, h)
     region = np.ones((h, w), bool) if mask is None else mask
     values = pixels[region]
-    ncolor = min(nc, 3)
+    ncolor = used_channels(role, nc)
     if len(values) and values[:, :ncolor].std(axis=0).max() < 1e-4:
         v.add("SB-TEX-016", f"{what} is constant ({np.round(values[0, :ncolor], 4).tolist()})", file=path)
-    if role.kind == "color":
-        _check_color(v, path, what, pixels, values, region, declared, is_float, file_encoding, info.colorspace)
+    if role.kind in ("color", "light"):
+        _check_color(v, path, what, pixels[..., :ncolor], values[:, :ncolor], region, declared, is_float,
+                     file_encoding, info.colorspace, hdr=role.kind == "light")
     elif role.kind == "normal":
         _check_normal(v, path, what, pixels, region, tex_key, role.tiling)
     elif role.kind == "scalar":
@@ -149,18 +208,27 @@ def check_texture(v: Validation, key: str) -> None:
 
 def _check_range(v: Validation, path: Path, what: str, pixels: np.ndarray, region: np.ndarray,
                  lo: float, hi: float, tol: float = 1e-3) -> None:
-    """SB-TEX-007 for texels of ``pixels`` (H, W, C) inside ``region`` beyond [lo, hi] by more than ``tol``."""
+    """SB-TEX-007 for texels of ``pixels`` (H, W, C) inside ``region`` beyond [lo, hi] by more than ``tol``
+    (``hi`` may be inf: only a lower bound)."""
     out = ((pixels < lo - tol) | (pixels > hi + tol)) & region[..., None]
     if out.any():
         x, y, c = _first_pixel(out)
         n = int(out.any(axis=2).sum())
-        v.add("SB-TEX-007", f"{what} has {n} texel(s) outside [{lo}, {hi}] (first: {float(pixels[y, x, c]):.4g})",
+        bounds = f"outside [{lo}, {hi}]" if np.isfinite(hi) else f"below {lo}"
+        v.add("SB-TEX-007", f"{what} has {n} texel(s) {bounds} (first: {float(pixels[y, x, c]):.4g})",
               file=path, location=at_pixel(x, y, c), count=n)
 
 
 def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, values: np.ndarray,
-                 region: np.ndarray, declared: str, is_float: bool, file_encoding: str, colorspace: str) -> None:
-    """Range of the decoded colour and plausibility of the declared encoding (heuristics, warnings only)."""
+                 region: np.ndarray, declared: str, is_float: bool, file_encoding: str, colorspace: str,
+                 *, hdr: bool = False) -> None:
+    """Range of the decoded colour and plausibility of the declared encoding (heuristics, warnings only).
+
+    pixels : (H, W, C) the colour channels the bake reads (1: grey, or 3); values : (N, C) those in
+    the region. ``hdr``: linear light (an irradiance map), any value >= 0, and its brightness says
+    nothing of its encoding; else a reflectance in [0, 1].
+    """
+    hi = np.inf if hdr else 1.0
     if declared == "srgb":
         if is_float or file_encoding == "linear" or colorspace.startswith("lin"):
             why = ("it is a floating-point file" if is_float
@@ -170,16 +238,18 @@ def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, value
         if is_float:  # integer files decode into [0, 1] by construction
             from skinbake.io.images import read_image
 
-            linear = read_image(path, encoding="srgb", what=what)
-            _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0)[..., :3], region, 0.0, 1.0)
+            linear = read_image(path, encoding="srgb", what=what)[..., :pixels.shape[2]]
+            _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0), region, 0.0, hi)
         return
-    _check_range(v, path, what, pixels[..., :3], region, 0.0, 1.0)
+    _check_range(v, path, what, pixels, region, 0.0, hi)
+    green = min(1, pixels.shape[2] - 1)  # (a grey map's one channel)
     if file_encoding == "srgb":
         v.add("SB-TEX-009", f"{what} is declared linear but the file says it is sRGB-encoded", file=path)
-    elif not is_float and len(values) and float(np.median(values[:, 1])) > LINEAR_SKIN_GREEN_MAX:
-        v.add("SB-TEX-009", f"{what} is declared linear but its median green {float(np.median(values[:, 1])):.2f} "
-              f"is brighter than skin reflectance (<= {LINEAR_SKIN_GREEN_MAX} linear): probably sRGB-encoded",
-              file=path)
+    elif (not hdr and not is_float and len(values)
+          and float(np.median(values[:, green])) > LINEAR_SKIN_GREEN_MAX):
+        v.add("SB-TEX-009", f"{what} is declared linear but its median {'green' if green else 'grey'} "
+              f"{float(np.median(values[:, green])):.2f} is brighter than skin reflectance "
+              f"(<= {LINEAR_SKIN_GREEN_MAX} linear): probably sRGB-encoded", file=path)
 
 
 def green_curl_energies(normal: np.ndarray, region: np.ndarray) -> tuple[float, float, float]:
@@ -191,42 +261,53 @@ def green_curl_energies(normal: np.ndarray, region: np.ndarray) -> tuple[float, 
     """
     from scipy import ndimage
 
+    interior = ndimage.binary_erosion(region, np.ones((3, 3), bool), border_value=0)
+    if not interior.any():  # (a map under 3 texels a side has none; np.gradient needs 2 a side)
+        return 0.0, 0.0, 0.0
     nz = np.maximum(normal[..., 2], 0.05)
     gx = -normal[..., 0] / nz  # h_x (both conventions)
     gy_gl = normal[..., 1] / nz  # h_y (y down) if green is up (OpenGL)
-    interior = ndimage.binary_erosion(region, np.ones((3, 3), bool), border_value=0)
     a = np.gradient(gy_gl, axis=1)  # d(gy_gl)/dx
     b = np.gradient(gx, axis=0)  # d(gx)/dy
     a, b = a[interior], b[interior]
-    if a.size == 0:
-        return 0.0, 0.0, 0.0
     return float(np.mean((a - b) ** 2)), float(np.mean((a + b) ** 2)), float(np.mean(a * a + b * b))
 
 
 def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, region: np.ndarray,
                   tex_key: str, tiling: bool) -> None:
-    """Unit length, outward z, green convention and (detail maps) tiling of a tangent-space normal map."""
-    n = pixels[..., :3] * 2.0 - 1.0
-    length = np.linalg.norm(n, axis=2)
-    off = (np.abs(length - 1.0) > UNIT_TOLERANCE) & region
-    total = max(int(region.sum()), 1)
-    frac = off.sum() / total
-    if frac > TOLERATED_FRACTION:
-        x, y, _ = _first_pixel(off)
-        code = "SB-TEX-010" if frac > NOT_A_NORMAL_MAP_FRACTION else "SB-TEX-011"
-        v.add(code, f"{100 * frac:.1f}% of {what} texels are not unit vectors "
-              f"(|n| = {float(length[y, x]):.3f} at the first; tolerance {UNIT_TOLERANCE}); "
-              "tangent-space normal maps store n * 0.5 + 0.5",
-              file=path, location=at_pixel(x, y), count=int(off.sum()))
-        if code == "SB-TEX-010":
-            return
-    inward = (n[..., 2] < 0) & region
-    if inward.sum() / total > TOLERATED_FRACTION:
-        x, y, _ = _first_pixel(inward)
-        v.add("SB-TEX-012", f"{100 * inward.sum() / total:.1f}% of {what} texels point into the surface (z < 0)",
-              file=path, location=at_pixel(x, y), count=int(inward.sum()))
+    """Unit length, outward z, green convention and (detail maps) tiling of a tangent-space normal map.
+
+    A map whose z the bake rebuilds from x, y (two channels, or an empty blue channel:
+    :func:`skinbake.normals.codec.rebuilds_z`) has unit, outward normals by construction: only its
+    green convention and tiling are checked.
+    """
+    from skinbake.normals.codec import rebuilds_z, unpack_normals
+
+    if rebuilds_z(pixels):
+        unit = unpack_normals(pixels, green="opengl", reconstruct_z=True)  # as stored (green read as up)
+    else:
+        n = pixels[..., :3] * 2.0 - 1.0
+        length = np.linalg.norm(n, axis=2)
+        off = (np.abs(length - 1.0) > UNIT_TOLERANCE) & region
+        total = max(int(region.sum()), 1)
+        frac = off.sum() / total
+        if frac > TOLERATED_FRACTION:
+            x, y, _ = _first_pixel(off)
+            code = "SB-TEX-010" if frac > NOT_A_NORMAL_MAP_FRACTION else "SB-TEX-011"
+            v.add(code, f"{100 * frac:.1f}% of {what} texels are not unit vectors "
+                  f"(|n| = {float(length[y, x]):.3f} at the first; tolerance {UNIT_TOLERANCE}); "
+                  "tangent-space normal maps store n * 0.5 + 0.5",
+                  file=path, location=at_pixel(x, y), count=int(off.sum()))
+            if code == "SB-TEX-010":
+                return
+        inward = (n[..., 2] < 0) & region
+        if inward.sum() / total > TOLERATED_FRACTION:
+            x, y, _ = _first_pixel(inward)
+            v.add("SB-TEX-012", f"{100 * inward.sum() / total:.1f}% of {what} texels point into the surface "
+                  "(z < 0)", file=path, location=at_pixel(x, y), count=int(inward.sum()))
+        unit = n / np.maximum(length, 1e-6)[..., None]
     declared = v.config.texture_config(tex_key).green
-    e_gl, e_dx, signal = green_curl_energies(n / np.maximum(length, 1e-6)[..., None], region)
+    e_gl, e_dx, signal = green_curl_energies(unit, region)
     if signal > 1e-8:
         if declared == "opengl" and e_gl > GREEN_DECISION_RATIO * e_dx:
             looks, other = "DirectX (green down)", "directx"
@@ -239,7 +320,7 @@ def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, regi
                   f"{looks} (curl energy {min(e_gl, e_dx):.3g} vs {max(e_gl, e_dx):.3g}); "
                   f"set green = \"{other}\" or flip the green channel",
                   file=path)
-    if tiling:
+    if tiling and min(pixels.shape[:2]) >= 2:  # (a 1-texel side has no neighbours to compare)
         img = pixels[..., :3]
         inner_x = np.abs(np.diff(img, axis=1)).mean()
         inner_y = np.abs(np.diff(img, axis=0)).mean()

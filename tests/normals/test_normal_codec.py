@@ -10,6 +10,7 @@ from skinbake.normals.codec import (
     diagnose_normal_map,
     pack_normals,
     quantize_packed,
+    rebuilds_z,
     require_normal_map,
     unpack_normals,
 )
@@ -73,6 +74,23 @@ def test_empty_blue_channel_is_treated_as_two_channel():
     assert diagnose_normal_map(rgb).two_channel
     # asked explicitly to use the stored blue, it is -1
     assert np.allclose(unpack_normals(rgb, reconstruct_z=False)[..., 2] < 0, True)
+
+
+def test_rebuilds_z_is_the_auto_rule_of_unpack_and_diagnose():
+    """Two channels, or a blue channel of at most one 8-bit step everywhere (uint8, uint16 or
+    float); one texel of blue above it keeps the stored z. The validator uses the same rule."""
+    rgb = np.full((4, 4, 3), 128, np.uint8)
+    assert rebuilds_z(rgb[..., :2])
+    for blue, rebuilt in [(0, True), (1, True), (2, False)]:
+        rgb[..., 2] = blue
+        assert rebuilds_z(rgb) is rebuilt
+        assert rebuilds_z(rgb.astype(np.float32) / 255) is rebuilt
+        assert diagnose_normal_map(rgb).two_channel is rebuilt
+        assert bool((unpack_normals(rgb)[..., 2] > 0).all()) is rebuilt  # rebuilt z >= 0; stored ~-1
+    rgb[..., 2] = 0
+    rgb[3, 3, 2] = 255
+    assert not rebuilds_z(rgb)
+    assert rebuilds_z(np.full((2, 2, 3), 257, np.uint16))  # 257 / 65535 = 1 / 255
 
 
 def test_all_zero_texels_become_flat():

@@ -397,6 +397,11 @@ def _clipped(d: Path) -> None:
     write_image(d / "displacement.png", np.clip(0.5 + 2.0 * h[..., None], 0, 1).astype(np.float32), fmt="png16")
 
 
+# 16 x 16 albedo to a 64 x 64 output: enlarged 4x (the 32 x 32 normal map, 2x, is not reported)
+defect("tex_enlarged", "SB-TEX-019", resolution="64")(
+    lambda d: write_image(d / "albedo.png", albedo_linear(16), fmt="png8", encoding="srgb"))
+
+
 # mesh
 defect("msh_unparseable", "SB-MSH-001")(lambda d: (d / "mesh.obj").write_text("this is not\nan OBJ file\n"))
 defect("msh_no_uv", "SB-MSH-002")(lambda d: _mesh_edit(d, lambda p, f, uv: obj_text(p, f, None)))

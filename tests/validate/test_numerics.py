@@ -63,3 +63,12 @@ def test_separable_relief_is_undecidable():
     e_gl, e_dx, _ = green_curl_energies(_normals(k * np.cos(k * x), k * np.cos(k * y), "opengl"),
                                         np.ones((64, 64), bool))
     assert abs(e_gl - e_dx) <= 0.2 * max(e_gl, e_dx, 1e-12)
+
+
+def test_a_map_too_small_for_an_interior_texel_has_no_curl_energy():
+    """Under 3 texels a side no texel has its 3x3 neighbourhood inside (np.gradient would raise
+    below 2): no verdict, and no error."""
+    for h, w in [(1, 1), (1, 2), (2, 1), (2, 2), (2, 8), (8, 2)]:
+        flat = np.zeros((h, w, 3))
+        flat[..., 2] = 1.0
+        assert green_curl_energies(flat, np.ones((h, w), bool)) == (0.0, 0.0, 0.0)
