@@ -13,9 +13,12 @@ blurred by the i-th Gaussian of the ``profile`` output's fit, per channel
 ``output.padding_px`` texels beyond the charts.
 
 Outputs ``diffuse_blur_1`` .. ``diffuse_blur_6`` (one per Gaussian of the fit),
-linear, in ``output.color_format``. Manifest ``data`` and image metadata of
-each map: its Gaussian's variance and sigma per channel and the shader weights
-per channel: the profile JSON's fit weights divided by their sum per channel
+linear, in ``output.color_format``; their ``units`` are ``"reflectance"`` when
+blurred from the albedo and ``"irradiance (linear, as the input)"`` when blurred
+from ``textures.irradiance`` (which may be HDR, so it is not range-checked).
+Manifest ``data`` and image metadata of each map: its Gaussian's variance and
+sigma per channel and the shader weights per channel: the profile JSON's fit
+weights divided by their sum per channel
 (:func:`skinbake.shading.texture_space.normalized_weights`; the blurred map is
 the albedo, a reflectance already, so a uniform map must stay uniform), the
 same numbers as the generated shader constants; the shader computes
@@ -69,6 +72,12 @@ def _settings(ctx) -> DiffuseBlurSettings:
 #: channels, are ignored). Validate's SB-TEX-002 takes the accepted counts from here.
 GREY_CHANNELS: tuple[int, ...] = (1, 2)
 
+#: ``units`` of the blurred maps, by the texture they blur (:func:`blur_source`).
+UNITS_BY_SOURCE: dict[str, str] = {
+    "albedo": "reflectance",
+    "irradiance": "irradiance (linear, as the input)",
+}
+
 
 def blur_source(config) -> str:
     """The texture key the pass blurs: ``irradiance`` when declared, else ``albedo``."""
@@ -78,16 +87,17 @@ def blur_source(config) -> str:
 def _outputs(config) -> tuple[Output, ...]:
     fmt = config.output.color_format
     s = config.section("diffuse_blur") or DiffuseBlurSettings()
+    units = UNITS_BY_SOURCE[blur_source(config)]
     if s.pack == "rgba":
         from skinbake.diffusion.packing import PACKED_NAMES, channel_names
 
         return tuple(
-            Output(name, f"diffusion/{name}", "image", encoding="linear", units="reflectance",
+            Output(name, f"diffusion/{name}", "image", encoding="linear", units=units,
                    description="packed blurred maps " + ", ".join(channel_names(k)) + " (linear)", format=fmt)
             for k, name in enumerate(PACKED_NAMES)
         )
     return tuple(
-        Output(f"diffuse_blur_{i}", f"diffusion/diffuse_blur_{i}", "image", encoding="linear", units="reflectance",
+        Output(f"diffuse_blur_{i}", f"diffusion/diffuse_blur_{i}", "image", encoding="linear", units=units,
                description=f"input blurred by Gaussian {i} of the profile fit (linear)", format=fmt)
         for i in range(1, MAP_COUNT + 1)
     )
@@ -252,9 +262,11 @@ def _check(config) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
-    version=5,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    version=6,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);
-    # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all)
+    # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all);
+    # 6: maps blurred from textures.irradiance have units "irradiance (linear, as the input)", not
+    # "reflectance" (the manifest and image metadata of a cached bake would keep the old label)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,

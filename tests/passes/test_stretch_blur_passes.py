@@ -144,6 +144,24 @@ def test_resampled_input_irradiance_and_png16(tmp_path, quiet):
     assert np.allclose(img[32, 32], 1.0)  # PNG stores [0, 1]: 2.5 clamps
 
 
+@pytest.mark.parametrize("pack, names", [("none", [f"diffuse_blur_{i}" for i in range(1, 7)]),
+                                         ("rgba", [f"diffuse_blur_packed_{i}" for i in range(1, 6)])])
+def test_maps_blurred_from_irradiance_are_labelled_irradiance(tmp_path, quiet, pack, names):
+    """The units in the manifest and in each file say what was blurred: an albedo's maps are a
+    reflectance, an irradiance map's are light in the input's (linear, maybe HDR) units."""
+    section = f'[diffuse_blur]\npack = "{pack}"'
+    for source, irradiance, units in [("albedo", None, "reflectance"),
+                                      ("irradiance", np.full((64, 64, 3), 2.5, np.float32),
+                                       "irradiance (linear, as the input)")]:
+        char = _character(tmp_path / source, irradiance=irradiance, section=section)
+        res = bake(char, tmp_path / source / "out", echo=quiet)
+        e = _entries(res)
+        for name in names:
+            assert e[name]["data"]["source"] == f"textures.{source}"
+            assert e[name]["units"] == units
+            assert read_metadata(tmp_path / source / "out" / e[name]["path"])["units"] == units
+
+
 @pytest.mark.parametrize("size, warned", [(32, False), (16, True)])
 def test_enlarging_the_source_more_than_twofold_warns(tmp_path, quiet, size, warned):
     """The 64^2 output from a 32^2 albedo (2x) bakes quietly; from 16^2 (4x) with a warning naming
