@@ -3,7 +3,9 @@
 Effect ``texture_space_diffusion`` (d'Eon and Luebke 2007, GPU Gems 3 ch. 14,
 section 14.4). Input: ``textures.irradiance`` when declared, else the albedo
 (decoded from sRGB to linear by the runner before any filtering), resampled to
-``output.resolution`` when its size differs. Each map ``i`` is that image
+``output.resolution`` when its size differs; a grey input (1 channel, or 2 with
+alpha) is repeated to RGB, and of 3 or more channels the first three are RGB
+(:data:`GREY_CHANNELS`). Each map ``i`` is that image
 blurred by the i-th Gaussian of the ``profile`` output's fit, per channel
 (``variances_mm2[i]`` = [r, g, b] in mm^2), converted to texels by the
 ``stretch`` map and restricted to the ``chart_mask`` charts
@@ -11,9 +13,12 @@ blurred by the i-th Gaussian of the ``profile`` output's fit, per channel
 ``output.padding_px`` texels beyond the charts.
 
 Outputs ``diffuse_blur_1`` .. ``diffuse_blur_6`` (one per Gaussian of the fit),
-linear, in ``output.color_format``. Manifest ``data`` and image metadata of
-each map: its Gaussian's variance and sigma per channel and the shader weights
-per channel: the profile JSON's fit weights divided by their sum per channel
+linear, in ``output.color_format``; their ``units`` are ``"reflectance"`` when
+blurred from the albedo and ``"irradiance (linear, as the input)"`` when blurred
+from ``textures.irradiance`` (which may be HDR, so it is not range-checked).
+Manifest ``data`` and image metadata of each map: its Gaussian's variance and
+sigma per channel and the shader weights per channel: the profile JSON's fit
+weights divided by their sum per channel
 (:func:`skinbake.shading.texture_space.normalized_weights`; the blurred map is
 the albedo, a reflectance already, so a uniform map must stay uniform), the
 same numbers as the generated shader constants; the shader computes
@@ -62,19 +67,37 @@ def _settings(ctx) -> DiffuseBlurSettings:
     return s if isinstance(s, DiffuseBlurSettings) else DiffuseBlurSettings()
 
 
+#: Channel counts of the blurred input read as grey (the first channel repeated to RGB): 1 (grey) and
+#: 2 (grey + alpha). From 3 channels on, the first three are RGB (an alpha, or an EXR's further
+#: channels, are ignored). Validate's SB-TEX-002 takes the accepted counts from here.
+GREY_CHANNELS: tuple[int, ...] = (1, 2)
+
+#: ``units`` of the blurred maps, by the texture they blur (:func:`blur_source`).
+UNITS_BY_SOURCE: dict[str, str] = {
+    "albedo": "reflectance",
+    "irradiance": "irradiance (linear, as the input)",
+}
+
+
+def blur_source(config) -> str:
+    """The texture key the pass blurs: ``irradiance`` when declared, else ``albedo``."""
+    return "irradiance" if config.texture_config("irradiance") is not None else "albedo"
+
+
 def _outputs(config) -> tuple[Output, ...]:
     fmt = config.output.color_format
     s = config.section("diffuse_blur") or DiffuseBlurSettings()
+    units = UNITS_BY_SOURCE[blur_source(config)]
     if s.pack == "rgba":
         from skinbake.diffusion.packing import PACKED_NAMES, channel_names
 
         return tuple(
-            Output(name, f"diffusion/{name}", "image", encoding="linear", units="reflectance",
+            Output(name, f"diffusion/{name}", "image", encoding="linear", units=units,
                    description="packed blurred maps " + ", ".join(channel_names(k)) + " (linear)", format=fmt)
             for k, name in enumerate(PACKED_NAMES)
         )
     return tuple(
-        Output(f"diffuse_blur_{i}", f"diffusion/diffuse_blur_{i}", "image", encoding="linear", units="reflectance",
+        Output(f"diffuse_blur_{i}", f"diffusion/diffuse_blur_{i}", "image", encoding="linear", units=units,
                description=f"input blurred by Gaussian {i} of the profile fit (linear)", format=fmt)
         for i in range(1, MAP_COUNT + 1)
     )
@@ -110,11 +133,11 @@ def resample(image: np.ndarray, width: int, height: int) -> np.ndarray:
 
 
 def _input_rgb(ctx) -> tuple[np.ndarray, str]:
-    key = "irradiance" if ctx.has_texture("irradiance") else "albedo"
+    key = blur_source(ctx.config)
     img = np.asarray(ctx.texture(key), dtype=np.float32)
     if img.ndim == 2:
         img = img[..., None]
-    if img.shape[2] == 1 or img.shape[2] == 2:
+    if img.shape[2] in GREY_CHANNELS:
         img = np.repeat(img[..., :1], 3, axis=2)
     img = img[..., :3]
     # (finite: the runner's texture loader rejects a non-finite texel, naming the file and the texel)
@@ -239,9 +262,11 @@ def _check(config) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
-    version=5,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    version=6,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);
-    # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all)
+    # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all);
+    # 6: maps blurred from textures.irradiance have units "irradiance (linear, as the input)", not
+    # "reflectance" (the manifest and image metadata of a cached bake would keep the old label)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,
