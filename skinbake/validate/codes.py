@@ -45,7 +45,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-TEX-002", E, "texture has the wrong number of channels for its role"),
     ("SB-TEX-003", E, "texture resolution outside the limits (1..16384 per side)"),
     ("SB-TEX-004", W, "texture is very small (under 16 texels a side)"),
-    ("SB-TEX-005", E, "texture resolution is not a power of two but output.power_of_two requires it"),
+    ("SB-TEX-005", W, "input texture is not a power of two under output.power_of_two (the bake resamples it)"),
     ("SB-TEX-006", E, "texture has NaN or Inf pixels"),
     ("SB-TEX-007", E, "texture values outside the valid range for its role"),
     ("SB-TEX-008", W, "colour texture declared sRGB looks linear"),

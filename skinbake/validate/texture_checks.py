@@ -164,7 +164,9 @@ def check_texture(v: Validation, key: str) -> None:
     if min(w, h) < MIN_USEFUL_SIDE:
         v.add("SB-TEX-004", f"{what} is only {w}x{h} texels", file=path)
     if cfg.output.power_of_two and not (is_power_of_two(w) and is_power_of_two(h)):
-        v.add("SB-TEX-005", f"{what} is {w}x{h}, not a power of two (output.power_of_two = true)", file=path)
+        # (a warning: output.power_of_two constrains the outputs, and the bake resamples any input size)
+        v.add("SB-TEX-005", f"{what} is {w}x{h}, not a power of two (output.power_of_two = true; the bake "
+              f"resamples it to {cfg.output.size[0]}x{cfg.output.size[1]})", file=path)
     if key in resampled_keys(cfg):
         note = enlargement_warning(key, (w, h), cfg.output.size)  # the bake's own warning
         if note:

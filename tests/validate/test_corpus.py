@@ -122,3 +122,12 @@ def test_corpus_matches_its_generator(tmp_path):
         assert sorted(f.name for f in p.iterdir()) == sorted(f.name for f in committed.iterdir()), p.name
         for f in p.iterdir():
             assert f.read_bytes() == (committed / f.name).read_bytes(), f"{p.name}/{f.name}: rerun make_corpus.py"
+
+
+def test_an_input_texture_off_power_of_two_is_a_warning_the_bake_takes():
+    """output.power_of_two constrains the outputs; the bake resamples an input of any size, so
+    SB-TEX-005 was an error for an input the bake accepts. It is a warning naming the output size."""
+    report = validate_character(CORPUS / "tex_not_pow2", registry=Registry())
+    found = report.by_code("SB-TEX-005")
+    assert found and all(f.severity == Severity.WARNING for f in found)
+    assert "the bake resamples it to" in found[0].message
