@@ -115,6 +115,27 @@ _DIGIT_BYTES = np.zeros(256, dtype=bool)
 _DIGIT_BYTES[np.frombuffer(b"0123456789", dtype=np.uint8)] = True
 
 
+#: An element line's trailing comment (``f 1 2 3 # last face``): trimesh does not take it.
+_OBJ_ELEMENT_COMMENT = re.compile(r"(?m)^([ ]*(?:v|vt|vn|vp|f|l|p)[ ][^#\n]*)#[^\n]*")
+
+
+def clean_obj_text(text: str) -> str:
+    """An OBJ's text in the form trimesh reads, with the same lines: no UTF-8 byte-order mark (it hid
+    the first ``v`` line), LF line ends (CR-only files read as no triangles), spaces for tabs
+    (``f\t1/1\t...`` read as a point cloud) and no trailing comments on element lines (a face line
+    ending in ``# ...`` failed trimesh, and pymeshlab then crashed on it). Each step runs only when
+    the text has the character it removes."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    if "\t" in text:
+        text = text.replace("\t", " ")
+    if "#" in text:
+        text = _OBJ_ELEMENT_COMMENT.sub(r"\1", text)
+    return text
+
+
 def _obj_faces_need_scan(raw: bytes) -> bool:
     """Whether an OBJ's face lines hold anything but positive indices, so that the full
     :func:`obj_absolute_indices` scan must read them: a minus sign (a relative index), an index 0,
@@ -239,7 +260,7 @@ def unwrap_xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray 
                   source: str = "the mesh"):
     """UV-unwrap with xatlas; returns (positions, faces, uv, normals, vmapping).
 
-    xatlas runs in a child process (:mod:`skinbake.io.xatlas_worker`): it crashes
+    xatlas runs in a child process (:mod:`skinbake.io.mesh_worker`): it crashes
     with a segmentation fault on some meshes, which would otherwise end the
     bake with no message. A crash or a failure there is an :class:`InputError`
     naming ``source``. The child adds about 0.18 s (its start and the numpy and
@@ -250,12 +271,11 @@ def unwrap_xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray 
         src, dst = Path(tmp) / "in.npz", Path(tmp) / "out.npz"
         np.savez(src, positions=np.ascontiguousarray(positions, dtype=np.float32),
                  faces=np.ascontiguousarray(faces, dtype=np.uint32))
-        run = subprocess.run([sys.executable, "-m", "skinbake.io.xatlas_worker", str(src), str(dst)],
-                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        run = _run_worker("xatlas", str(src), str(dst))
         if run.returncode != 0 or not dst.is_file():
             raise InputError(f"{source}: the automatic UV unwrap (xatlas) failed on this mesh "
-                             f"({len(faces)} faces): {_child_failure(run)}; give the mesh its own UVs "
-                             "(unwrap it in a modelling tool) and bake again")
+                             f"({len(faces)} faces): {_child_failure(run, 'xatlas')}; give the mesh its own "
+                             "UVs (unwrap it in a modelling tool) and bake again")
         with np.load(dst) as data:
             vmapping = data["vmapping"].astype(np.int64)
             new_faces = data["faces"].astype(np.int64)
@@ -269,16 +289,27 @@ def unwrap_xatlas(positions: np.ndarray, faces: np.ndarray, normals: np.ndarray 
     )
 
 
-def _child_failure(run: subprocess.CompletedProcess) -> str:
-    """What ended the unwrap's child process, in words: its signal, or its last line of stderr."""
+def _run_worker(*args: str) -> subprocess.CompletedProcess:
+    """:mod:`skinbake.io.mesh_worker` with ``args``, in a child process."""
+    return subprocess.run([sys.executable, "-m", "skinbake.io.mesh_worker", *args],
+                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def _child_failure(run: subprocess.CompletedProcess, library: str) -> str:
+    """What ended a worker child process, in words: its signal, or its last line of stderr."""
     if run.returncode < 0:
         try:
             name = signal.Signals(-run.returncode).name
         except ValueError:
             name = f"signal {-run.returncode}"
-        return f"xatlas crashed ({name})"
+        return f"{library} crashed ({name})"
     lines = [ln for ln in run.stderr.decode("utf-8", "replace").splitlines() if ln.strip()]
     return f"exit status {run.returncode}" + (f", {lines[-1].strip()}" if lines else "")
+
+
+def _one_line(message: str) -> str:
+    """A library's message on one line (an error is one line on stderr)."""
+    return " ".join(message.split())
 
 
 def split_wedges(positions: np.ndarray, faces: np.ndarray, wedge_uv: np.ndarray):
@@ -296,32 +327,28 @@ def split_wedges(positions: np.ndarray, faces: np.ndarray, wedge_uv: np.ndarray)
 
 
 def _load_with_pymeshlab(path: Path, obj_text: str | None = None):
-    """Fallback reader for files trimesh cannot parse.
+    """Fallback reader for files trimesh cannot parse, run in a child process
+    (:mod:`skinbake.io.mesh_worker`: pymeshlab can crash on a file it cannot read).
 
-    obj_text : the OBJ's text with relative indices made absolute
-    (:func:`obj_absolute_indices`), read instead of the file when given.
+    obj_text : the OBJ's text as trimesh was given it (cleaned, relative indices made absolute:
+    :func:`clean_obj_text`, :func:`obj_absolute_indices`), read instead of the file when given.
+    Raises RuntimeError with pymeshlab's message, on one line.
     """
-    import tempfile
-
-    import pymeshlab
-
-    ms = pymeshlab.MeshSet()
-    if obj_text is None:
-        ms.load_new_mesh(str(path))
-    else:
-        with tempfile.TemporaryDirectory() as tmp:
-            copy = Path(tmp) / path.name
-            copy.write_bytes(obj_text.encode("utf-8", "surrogateescape"))
-            ms.load_new_mesh(str(copy))
-    m = ms.current_mesh()
-    positions = np.asarray(m.vertex_matrix(), dtype=np.float64)
-    faces = np.asarray(m.face_matrix(), dtype=np.int64)
-    uv = None
-    if m.has_wedge_tex_coord():
-        wedge = np.asarray(m.wedge_tex_coord_matrix(), dtype=np.float64).reshape(-1, 3, 2)
+    with tempfile.TemporaryDirectory(prefix="skinbake-pymeshlab-") as tmp:
+        source = path
+        if obj_text is not None:
+            source = Path(tmp) / path.name
+            source.write_bytes(obj_text.encode("utf-8", "surrogateescape"))
+        dst = Path(tmp) / "out.npz"
+        run = _run_worker("pymeshlab", str(source), str(dst))
+        if run.returncode != 0 or not dst.is_file():
+            raise RuntimeError(_child_failure(run, "pymeshlab"))
+        with np.load(dst) as data:
+            positions, faces = data["positions"], data["faces"]
+            wedge = data["wedge_uv"] if "wedge_uv" in data else None
+            uv = data["vertex_uv"] if "vertex_uv" in data else None
+    if wedge is not None:
         positions, faces, uv = split_wedges(positions, faces, wedge)
-    elif m.has_vertex_tex_coord():
-        uv = np.asarray(m.vertex_tex_coord_matrix(), dtype=np.float64)
     return positions, faces, uv
 
 
@@ -399,9 +426,12 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     scanned = False
     if path.suffix.lower() == ".obj":
         raw = path.read_bytes()
-        text = raw.decode("utf-8", "surrogateescape")
+        original = raw.decode("utf-8", "surrogateescape")
+        text = clean_obj_text(original)
         if _obj_faces_need_scan(raw):
             obj_text, scanned = obj_absolute_indices(text, str(path)), True
+        if obj_text is None and text != original:
+            obj_text = text
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -424,15 +454,15 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
         raise
     except Exception as exc:  # trimesh raises many types for corrupt files
         if path.suffix.lower() not in {".obj", ".ply"}:
-            raise InputError(f"{path}: cannot parse mesh: {type(exc).__name__}: {exc}") from None
+            raise InputError(f"{path}: cannot parse mesh: {_one_line(f'{type(exc).__name__}: {exc}')}") from None
         if text is not None and not scanned:
             obj_absolute_indices(text, str(path))  # an index out of range: name its line
         try:
             positions, faces, uv = _load_with_pymeshlab(path, obj_text)
             normals = None
         except Exception as exc2:
-            raise InputError(f"{path}: cannot parse mesh: {type(exc).__name__}: {exc}; "
-                             f"pymeshlab: {exc2}") from None
+            raise InputError(f"{path}: cannot parse mesh: {_one_line(f'{type(exc).__name__}: {exc}')}; "
+                             f"pymeshlab: {_one_line(str(exc2))}") from None
     if len(faces) == 0 or len(positions) == 0:
         raise InputError(f"{path}: mesh has no triangles")
     if not np.isfinite(positions).all():

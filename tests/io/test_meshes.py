@@ -126,7 +126,7 @@ def test_a_crash_of_the_unwrap_is_an_input_error_naming_the_mesh(tmp_path, monke
     real_run = subprocess.run
 
     def crashing_run(argv, **kw):
-        assert argv[1:3] == ["-m", "skinbake.io.xatlas_worker"]
+        assert argv[1:4] == ["-m", "skinbake.io.mesh_worker", "xatlas"]
         return real_run([sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"], **kw)
 
     monkeypatch.setattr(meshes.subprocess, "run", crashing_run)
@@ -289,3 +289,57 @@ def test_obj_without_any_uvs_is_still_unwrapped(tmp_path):
     p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nf 1 2 3\nf 2 4 3\n")  # a stray vt, unused
     m = load_mesh(p, 1.0)
     assert m.uv_generated and m.uv.shape == (len(m.positions_mm), 2)
+
+
+TETRA_OBJ = ("v 0 0 0\nv 20 0 0\nv 0 20 0\nv 0 0 20\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n"
+             "f 1/1 3/3 2/2\nf 1/1 2/2 4/4\nf 1/1 4/4 3/3\nf 2/2 3/3 4/4\n")
+
+
+@pytest.mark.parametrize("variant", [
+    "face_comment",   # the last face line ends in "# ...": trimesh failed, then pymeshlab crashed (SIGSEGV)
+    "bom",            # a UTF-8 byte-order mark hid the first v line ("face refers to v 4, the file defines 3")
+    "cr_only",        # old Mac line ends: "mesh has no triangles"
+    "tabs",           # f\t1/1\t...: "not a triangle mesh (got PointCloud)"
+])
+def test_obj_text_variants_load_as_the_plain_file(tmp_path, variant):
+    text = {
+        "face_comment": TETRA_OBJ.replace("f 2/2 3/3 4/4\n", "f 2/2 3/3 4/4 # last face\n"),
+        "bom": "\ufeff" + TETRA_OBJ,
+        "cr_only": TETRA_OBJ.replace("\n", "\r"),
+        "tabs": TETRA_OBJ.replace("v 0 0 0", "v\t0 0 0").replace("f 1/1 3/3 2/2", "f\t1/1\t3/3\t2/2"),
+    }[variant]
+    (tmp_path / "plain.obj").write_text(TETRA_OBJ)
+    (tmp_path / "odd.obj").write_bytes(text.encode("utf-8"))
+    want, got = load_mesh(tmp_path / "plain.obj", 1.0), load_mesh(tmp_path / "odd.obj", 1.0)
+    assert not got.uv_generated
+    np.testing.assert_array_equal(got.positions_mm, want.positions_mm)
+    np.testing.assert_array_equal(got.faces, want.faces)
+    np.testing.assert_array_equal(got.uv, want.uv)
+
+
+def test_a_crash_of_the_fallback_reader_is_an_input_error(tmp_path, monkeypatch):
+    """pymeshlab (the reader of files trimesh cannot parse) runs in a child process: its crash is
+    a one-line error naming the mesh, not the end of the bake."""
+    import subprocess
+    import sys
+
+    import skinbake.io.meshes as meshes
+
+    def crashing(*args):
+        assert args[0] == "pymeshlab"
+        return subprocess.run([sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    monkeypatch.setattr(meshes, "_run_worker", crashing)
+    (tmp_path / "m.ply").write_text("ply\nformat ascii 1.0\nelement vertex 1\nnot a property\nend_header\n")
+    with pytest.raises(InputError, match=r"m.ply: cannot parse mesh: .*; pymeshlab: pymeshlab crashed \(SIGSEGV\)"):
+        load_mesh(tmp_path / "m.ply", 1.0)
+
+
+def test_an_unreadable_file_is_a_one_line_error(tmp_path):
+    """OBJ text named .ply: pymeshlab's five-line message is one line."""
+    (tmp_path / "m.ply").write_text(TETRA_OBJ)
+    with pytest.raises(InputError) as info:
+        load_mesh(tmp_path / "m.ply", 1.0)
+    msg = str(info.value)
+    assert "\n" not in msg and "m.ply: cannot parse mesh:" in msg and "Header not found" in msg
