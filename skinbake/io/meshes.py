@@ -35,8 +35,12 @@ class _Part(NamedTuple):
     normals: np.ndarray | None  # (V, 3) float64, unit length
 
 
-def _scene_parts(loaded, path: Path) -> list[_Part]:
+def _scene_parts(loaded, path: Path, warnings_out: list[str] | None = None) -> list[_Part]:
     """Every triangle mesh of a loaded file, in world space.
+
+    An instance whose node transform is singular (scale 0 along some axis: a common way to hide a
+    part) is left out with a warning in ``warnings_out``: it is a flat copy whose UVs would overlap
+    the real ones' (and whose normals have no inverse transform).
 
     A node transform with a negative determinant (a mirror) reverses the
     winding of what it places (glTF 2.0 specification, "Meshes",
@@ -64,8 +68,13 @@ def _scene_parts(loaded, path: Path) -> list[_Part]:
     if not items:
         raise InputError(f"{path}: contains no triangle mesh")
     parts = []
+    hidden = []
     for transform, g, name in items:
         linear = transform[:3, :3]
+        scale = float(np.abs(linear).max())
+        if scale == 0.0 or abs(np.linalg.det(linear)) <= 1e-12 * scale**3:
+            hidden.append(name or "the mesh")
+            continue
         pos = np.asarray(g.vertices, dtype=np.float64)
         pos = pos @ linear.T + transform[:3, 3]
         faces = np.asarray(g.faces, dtype=np.int64)
@@ -80,6 +89,11 @@ def _scene_parts(loaded, path: Path) -> list[_Part]:
         else:
             nrm = None
         parts.append(_Part(name, pos, faces, uv, nrm))
+    if hidden and not parts:
+        raise InputError(f"{path}: every instance of a mesh has a zero scale ({', '.join(hidden)})")
+    if hidden and warnings_out is not None:
+        warnings_out.append(f"{path}: {len(hidden)} instance(s) with a zero scale are left out: "
+                            + ", ".join(hidden))
     return parts
 
 
@@ -370,6 +384,113 @@ def _gltf_document(path: Path) -> dict | None:
     return doc if isinstance(doc, dict) else None
 
 
+#: glTF extensions a file may require without changing what the bake reads (materials, lights).
+GLTF_IGNORABLE_EXTENSION_PREFIXES = ("KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "EXT_lights_")
+
+#: glTF primitive modes (glTF 2.0, "mesh.primitive.mode"): 4 TRIANGLES and 5 TRIANGLE_STRIP are read.
+GLTF_MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
+                   5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
+
+#: accessor.componentType 5126: FLOAT.
+_GLTF_FLOAT = 5126
+
+
+def gltf_preflight(path: Path, doc: dict) -> list[str]:
+    """What of a glTF document the mesh reader (trimesh) would misread, checked on the JSON first.
+
+    Raises :class:`InputError` naming the file for what would bake wrong geometry or UVs without a
+    word: a required extension that is not only about materials (Draco and meshopt compression,
+    KHR_texture_transform, ...), a sparse or a quantized (integer, ``normalized``) POSITION or
+    TEXCOORD_0 accessor (KHR_mesh_quantization; trimesh does not dequantize: UVs read 0..65535),
+    a TRIANGLE_FAN primitive (trimesh skips it) and morph targets with non-zero default weights
+    (not applied). Returns warnings for what it leaves out on purpose: point and line primitives.
+    """
+    def refuse(what: str) -> InputError:
+        return InputError(f"{path}: {what}; export the mesh without it (plain float triangles)")
+
+    required = [e for e in doc.get("extensionsRequired", []) or []
+                if isinstance(e, str) and not e.startswith(GLTF_IGNORABLE_EXTENSION_PREFIXES)]
+    if required:
+        raise refuse(f"requires the glTF extension(s) {', '.join(required)}, which skinbake does not read")
+    accessors = doc.get("accessors", []) or []
+
+    def accessor(i):
+        return accessors[i] if isinstance(i, int) and 0 <= i < len(accessors) and isinstance(accessors[i], dict) \
+            else {}
+
+    warnings_: list[str] = []
+    skipped: dict[str, int] = {}
+    for mi, mesh in enumerate(doc.get("meshes", []) or []):
+        if not isinstance(mesh, dict):
+            continue
+        weights = mesh.get("weights") or []
+        if any(isinstance(w, (int, float)) and w != 0 for w in weights):
+            raise refuse(f"mesh {mi} has morph targets with non-zero default weights {weights}, which skinbake "
+                         "does not apply (it would bake the unmorphed shape)")
+        for pi, prim in enumerate(mesh.get("primitives", []) or []):
+            if not isinstance(prim, dict):
+                continue
+            mode = prim.get("mode", 4)
+            where = f"mesh {mi} primitive {pi}"
+            if mode == 6:
+                raise refuse(f"{where} is a TRIANGLE_FAN, which the mesh reader skips")
+            if mode not in (4, 5):
+                kind = GLTF_MODE_NAMES.get(mode, f"mode {mode}")
+                skipped[kind] = skipped.get(kind, 0) + 1
+                continue
+            attrs = prim.get("attributes", {}) or {}
+            for name in ("POSITION", "TEXCOORD_0", "NORMAL"):
+                acc = accessor(attrs.get(name))
+                if not acc:
+                    continue
+                if "sparse" in acc:
+                    raise refuse(f"{where}: {name} is a sparse accessor, which the mesh reader does not apply")
+                if acc.get("componentType", _GLTF_FLOAT) != _GLTF_FLOAT:
+                    raise refuse(f"{where}: {name} is stored as {'normalized ' if acc.get('normalized') else ''}"
+                                 f"integers (componentType {acc.get('componentType')}; KHR_mesh_quantization), "
+                                 "which the mesh reader does not dequantize")
+            if "sparse" in accessor(prim.get("indices")):
+                raise refuse(f"{where}: its indices are a sparse accessor, which the mesh reader does not apply")
+    for name, n in skipped.items():
+        warnings_.append(f"{path}: {n} {name} primitive(s) are not surfaces and are not read")
+    return warnings_
+
+
+def _gltf_with_materials(path: Path, doc: dict):
+    """A file object of ``path`` in which every triangle primitive has a material, or None when all do.
+
+    trimesh reads a primitive's TEXCOORD_0 only when the primitive names a material, so a valid
+    glTF without materials lost its UVs (and was unwrapped by xatlas, its textures no longer fitting).
+    The document gets one plain material for such primitives; a GLB's binary chunk is kept as is.
+    """
+    import copy
+    import json
+    import struct
+
+    prims = [p for m in doc.get("meshes", []) or [] if isinstance(m, dict)
+             for p in m.get("primitives", []) or [] if isinstance(p, dict)]
+    lacking = [p for p in prims if "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {})]
+    if not lacking:
+        return None
+    doc = copy.deepcopy(doc)
+    materials = doc.setdefault("materials", [])
+    materials.append({"name": "skinbake-default"})
+    index = len(materials) - 1
+    for m in doc.get("meshes", []) or []:
+        for p in m.get("primitives", []) or []:
+            if isinstance(p, dict) and "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {}):
+                p["material"] = index
+    body = json.dumps(doc).encode("utf-8")
+    raw = Path(path).read_bytes()
+    if raw[:4] != b"glTF":
+        return io.BytesIO(body)
+    body += b" " * (-len(body) % 4)
+    jlen = struct.unpack_from("<I", raw, 12)[0]
+    rest = raw[20 + jlen:]  # the BIN chunk (and any others), unchanged
+    total = 12 + 8 + len(body) + len(rest)
+    return io.BytesIO(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(body), b"JSON") + body + rest)
+
+
 def gltf_declares_tangents(path: Path) -> bool:
     """Whether any primitive of a glTF/GLB file carries a ``TANGENT`` attribute.
 
@@ -424,6 +545,7 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     # runs where a cheap search or the reader's result says it can matter.
     obj_text = text = None
     scanned = False
+    load_warnings: list[str] = []
     if path.suffix.lower() == ".obj":
         raw = path.read_bytes()
         original = raw.decode("utf-8", "surrogateescape")
@@ -438,13 +560,23 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
             # maintain_order=False: trimesh then splits vertices per distinct (v, vt, vn)
             # index combination, which keeps every corner's UV when an OBJ indexes
             # positions and UVs separately (maintain_order=True loses seam UVs).
-            if obj_text is None:
+            gltf_file = None
+            if path.suffix.lower() in {".glb", ".gltf"}:
+                doc = _gltf_document(path)
+                if doc is not None:
+                    load_warnings += gltf_preflight(path, doc)
+                    gltf_file = _gltf_with_materials(path, doc)
+            if gltf_file is not None:
+                loaded = trimesh.load(gltf_file, file_type=path.suffix.lower()[1:],
+                                      resolver=trimesh.resolvers.FilePathResolver(str(path)),
+                                      process=False, maintain_order=False)
+            elif obj_text is None:
                 loaded = trimesh.load(str(path), process=False, maintain_order=False)
             else:
                 loaded = trimesh.load(io.BytesIO(obj_text.encode("utf-8", "surrogateescape")), file_type="obj",
                                       resolver=trimesh.resolvers.FilePathResolver(str(path)),
                                       process=False, maintain_order=False)
-        parts = _scene_parts(loaded, path)
+        parts = _scene_parts(loaded, path, load_warnings)
         if text is not None and any(p.uv is None for p in parts) and _OBJ_FACE_WITH_UV.search(text):
             if not scanned:
                 obj_absolute_indices(text, str(path))  # names the face line that lost the UVs
@@ -486,7 +618,7 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     if uv is None and unwrap:
         positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals, source=str(path))
         uv_generated = True
-    extras = {}
+    extras: dict = {"load_warnings": load_warnings} if load_warnings else {}
     if path.suffix.lower() in {".glb", ".gltf"} and gltf_declares_tangents(path):
         extras["had_tangents"] = True
     return SkinMesh(

@@ -319,6 +319,8 @@ class _Session:
             self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing)
             if self._mesh.uv_generated:
                 self.warn("mesh", f"{cfg.path} has no UVs: generated a UV unwrap with xatlas (recorded in the manifest)")
+            for note in self._mesh.extras.get("load_warnings", []):  # (parts of the file not read)
+                self.warn("mesh", note)
             from skinbake.geometry.scale import scale_problem
 
             self._mesh = self._outward(self._mesh)

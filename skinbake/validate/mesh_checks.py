@@ -55,6 +55,8 @@ def check_load(v: Validation) -> None:
     except SkinbakeError as exc:
         v.add("SB-MSH-001", str(exc).split(": ", 1)[-1], file=path)
         return
+    for note in v.mesh.extras.get("load_warnings", []):  # (the bake warns the same)
+        v.add("SB-MSH-020", note.split(": ", 1)[-1], file=path)
     if v.mesh.uv is None:
         if cfg.mesh.unwrap_if_missing:
             v.add("SB-MSH-002", "no texture coordinates: skinbake will unwrap it with xatlas "

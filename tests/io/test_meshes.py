@@ -343,3 +343,96 @@ def test_an_unreadable_file_is_a_one_line_error(tmp_path):
         load_mesh(tmp_path / "m.ply", 1.0)
     msg = str(info.value)
     assert "\n" not in msg and "m.ply: cannot parse mesh:" in msg and "Header not found" in msg
+
+
+def _glb(path, *, material=True, uv_type="float", mode=None, sparse=False, weights=None, required=None,
+         nodes=None, extra_lines=False):
+    """A GLB of a closed tetrahedron (one triangle primitive), with the variation asked for."""
+    import json
+    import struct
+
+    pos = np.array([[0, 0, 0], [20, 0, 0], [0, 20, 0], [0, 0, 20]], np.float32)
+    uv = np.array([[0.1, 0.1], [0.9, 0.1], [0.1, 0.9], [0.9, 0.9]], np.float32)
+    idx = np.array([0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3], np.uint32)
+    uv_bytes = (uv * 65535).round().astype(np.uint16).tobytes() if uv_type == "uint16" else uv.tobytes()
+    blobs = [pos.tobytes(), uv_bytes, idx.tobytes()]
+    views, offset = [], 0
+    for b in blobs:
+        views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(b)})
+        offset += len(b) + (-len(b) % 4)
+    binary = b"".join(b + b"\0" * (-len(b) % 4) for b in blobs)
+    accessors = [
+        {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+         "min": pos.min(0).tolist(), "max": pos.max(0).tolist()},
+        {"bufferView": 1, "componentType": 5123 if uv_type == "uint16" else 5126, "count": 4, "type": "VEC2",
+         **({"normalized": True} if uv_type == "uint16" else {})},
+        {"bufferView": 2, "componentType": 5125, "count": 12, "type": "SCALAR"},
+    ]
+    if sparse:
+        accessors[0]["sparse"] = {"count": 1, "indices": {"bufferView": 2, "componentType": 5125},
+                                  "values": {"bufferView": 0}}
+    prim = {"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2}
+    if material:
+        prim["material"] = 0
+    if mode is not None:
+        prim["mode"] = mode
+    mesh = {"primitives": [prim]}
+    if extra_lines:
+        mesh["primitives"].append({"attributes": {"POSITION": 0}, "indices": 2, "mode": 1})
+    if weights is not None:
+        prim["targets"] = [{"POSITION": 0}]
+        mesh["weights"] = weights
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": list(range(len(nodes or [{}])))}],
+           "nodes": [dict(n, mesh=0) for n in (nodes or [{}])], "meshes": [mesh],
+           "materials": [{"name": "skin"}] if material else [],
+           "accessors": accessors, "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    if required:
+        doc["extensionsRequired"] = doc["extensionsUsed"] = required
+    body = json.dumps(doc).encode()
+    body += b" " * (-len(body) % 4)
+    out = struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(body) + 8 + len(binary))
+    out += struct.pack("<I4s", len(body), b"JSON") + body + struct.pack("<I4s", len(binary), b"BIN\0") + binary
+    path.write_bytes(out)
+    return path
+
+
+def test_a_gltf_primitive_without_a_material_keeps_its_uvs(tmp_path):
+    """trimesh reads TEXCOORD_0 only with a material: such a valid file was unwrapped by xatlas
+    ("has no UVs"), its textures no longer fitting."""
+    with_mat = load_mesh(_glb(tmp_path / "a.glb"), 1.0)
+    without = load_mesh(_glb(tmp_path / "b.glb", material=False), 1.0)
+    assert not without.uv_generated
+    np.testing.assert_allclose(without.uv, with_mat.uv)
+    np.testing.assert_allclose(without.positions_mm, with_mat.positions_mm)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"uv_type": "uint16"}, r"TEXCOORD_0 is stored as normalized integers \(componentType 5123"),  # read 0..65535
+    ({"sparse": True}, "POSITION is a sparse accessor"),                  # silently ignored
+    ({"required": ["KHR_draco_mesh_compression"]}, "requires the glTF extension"),  # "zero extent"
+    ({"required": ["KHR_foo"]}, r"requires the glTF extension\(s\) KHR_foo"),       # baked, no word
+    ({"mode": 6}, "mesh 0 primitive 0 is a TRIANGLE_FAN"),               # dropped silently
+    ({"weights": [1.0]}, "morph targets with non-zero default weights"),  # the unmorphed shape
+])
+def test_gltf_features_the_reader_would_misread_are_errors(tmp_path, kwargs, message):
+    with pytest.raises(InputError, match=message) as info:
+        load_mesh(_glb(tmp_path / "m.glb", **kwargs), 1.0)
+    assert "m.glb" in str(info.value)
+
+
+def test_gltf_material_extensions_and_zero_morph_weights_are_fine(tmp_path):
+    m = load_mesh(_glb(tmp_path / "m.glb", required=["KHR_materials_clearcoat"], weights=[0.0]), 1.0)
+    assert len(m.faces) == 4 and not m.uv_generated
+
+
+def test_gltf_line_primitives_and_zero_scale_instances_are_left_out_with_a_warning(tmp_path):
+    """A zero-scale instance (a hidden copy) overlapped the real UVs (stretch 0 everywhere), or,
+    with normals, failed as LinAlgError; line primitives were dropped without a word."""
+    m = load_mesh(_glb(tmp_path / "m.glb", extra_lines=True,
+                       nodes=[{}, {"scale": [0.0, 0.0, 0.0], "translation": [50, 0, 0]}]), 1.0)
+    assert len(m.faces) == 4
+    notes = m.extras["load_warnings"]
+    assert any("1 LINES primitive(s) are not surfaces" in n for n in notes)
+    assert any("1 instance(s) with a zero scale are left out" in n for n in notes)
+    with pytest.raises(InputError, match="every instance of a mesh has a zero scale"):
+        load_mesh(_glb(tmp_path / "z.glb", nodes=[{"scale": [1.0, 0.0, 1.0]}]), 1.0)

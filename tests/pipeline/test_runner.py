@@ -468,3 +468,15 @@ def test_a_structurally_damaged_manifest_is_rebaked_and_named_by_validate(tmp_pa
     again = bake(root, out, registry=registry(), echo=lambda s: None)
     assert sorted(again.baked) == sorted(first.baked)  # nothing trusted from the damaged manifest
     assert not validate_character(root, out, registry=registry()).by_code("SB-OUT-002")
+
+
+def test_parts_of_the_mesh_file_not_read_are_warned_about(tmp_path):
+    from tests.io.test_meshes import _glb
+
+    root = make_character(tmp_path / "c", scene=ALL)
+    _glb(root / "m.glb", extra_lines=True)
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('path = "mesh.obj"', 'path = "m.glb"'))
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    assert any(w["pass"] == "mesh" and "1 LINES primitive(s) are not surfaces" in w["message"]
+               for w in res.manifest["warnings"])
