@@ -134,8 +134,9 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="curvature",
-    version=3,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
-    # 3: the maps moved to the curvature_map pass
+    version=4,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    # 3: the maps moved to the curvature_map pass; 4: faces with a repeated corner after the weld
+    # are left out of the estimate (new values where a mesh has them)
     description="per-vertex curvature (1/mm) of the welded mesh",
     run=_run,
     outputs=OUTPUTS,

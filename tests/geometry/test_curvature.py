@@ -186,3 +186,25 @@ def test_bad_parameters_raise_parameter_error():
         vertex_curvature(pos[:, :2], faces)
     with pytest.raises(ParameterError, match="faces"):
         vertex_curvature(pos, faces + 1000)
+
+
+@pytest.mark.parametrize("estimator", ["faceworks", "rusinkiewicz2004"])
+def test_faces_with_a_repeated_corner_do_not_change_the_curvature(estimator):
+    """A triangle strip's degenerate joins (f k k k+1) have no area; their fake edges moved the
+    FaceWorks estimate of the vertices they touch by 5-9 % on a strip-encoded glTF. An isolated
+    vertex (only in such faces) reads 0, finite. Exact sphere: 1/20 mm^-1."""
+    import trimesh
+
+    from skinbake.geometry.curvature import mesh_curvature
+    from skinbake.geometry.skinmesh import SkinMesh
+
+    s = trimesh.creation.icosphere(3, radius=20.0)
+    pos, faces = np.asarray(s.vertices), np.asarray(s.faces)
+    ref = mesh_curvature(SkinMesh(positions_mm=pos, faces=faces, uv=np.zeros((len(pos), 2))), estimator=estimator)
+    k = np.arange(0, 200, 3)
+    pos2 = np.vstack([pos, [[100.0, 100.0, 100.0]]])
+    faces2 = np.vstack([faces, np.stack([k, k, k + 1], 1), [[len(pos), len(pos), 0]]])
+    got = mesh_curvature(SkinMesh(positions_mm=pos2, faces=faces2, uv=np.zeros((len(pos2), 2))), estimator=estimator)
+    np.testing.assert_array_equal(got[:len(pos)], ref)
+    assert got[-1] == 0.0
+    assert abs(np.median(ref) - 1 / 20) < 1e-3

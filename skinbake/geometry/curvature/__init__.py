@@ -144,12 +144,17 @@ def mesh_curvature(
 
     Welds by position (``SkinMesh.weld(weld_tol_mm)``) so seams and stray
     duplicates are interior, estimates there with :func:`vertex_curvature`,
-    and gathers back through ``vertex_to_position``.
+    and gathers back through ``vertex_to_position``. Faces with a repeated corner after the weld
+    (a triangle strip's degenerate joins, slivers the weld collapses) are left out: they have no
+    area, but their fake edges changed the estimate of the vertices they touch (by 5-9 % on a
+    strip-encoded glTF ellipsoid).
     """
     welded = mesh.weld(weld_tol_mm)
+    f = welded.faces
+    proper = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     per_position = vertex_curvature(
         welded.positions_mm,
-        welded.faces,
+        f if proper.all() else f[proper],
         estimator=estimator,
         smoothing_mm=smoothing_mm,
         smoothing_passes=smoothing_passes,
