@@ -325,12 +325,18 @@ def _schema(registry) -> type[BaseModel]:
 schema_model = _schema
 
 
+def leaves_folder(root: Path, rel: str) -> bool:
+    """Whether the relative path ``rel`` names something outside ``root``, lexically (``..``): a
+    symlink inside the folder is the user's deliberate choice (a studio's shared texture library),
+    so it is not resolved. The bake and validate both use this rule."""
+    target = os.path.normpath(os.path.join(str(root), rel))
+    return not (target == str(root) or target.startswith(str(root).rstrip(os.sep) + os.sep))
+
+
 def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
     if Path(rel).is_absolute():
         raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")
-    # Lexical check (symlinks inside the folder are the user's deliberate choice).
-    target = os.path.normpath(os.path.join(str(root), rel))
-    if not (target == str(root) or target.startswith(str(root).rstrip(os.sep) + os.sep)):
+    if leaves_folder(root, rel):
         raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None
 
 

@@ -89,6 +89,8 @@ def check_schema(v: Validation) -> bool:
 
 def check_paths(v: Validation) -> bool:
     """Paths stay inside the folder and name existing files; True when all do."""
+    from skinbake.pipeline.config import leaves_folder
+
     ok = True
     for key, rel in referenced_paths(v.raw or {}):
         if Path(rel).is_absolute():
@@ -96,13 +98,11 @@ def check_paths(v: Validation) -> bool:
                   file=CONFIG_NAME, location=at_key(key))
             ok = False
             continue
-        target = (v.root / rel).resolve()
-        try:
-            target.relative_to(v.root)
-        except ValueError:
+        if leaves_folder(v.root, rel):  # (lexically, as the bake: a symlink inside is allowed)
             v.add("SB-CFG-006", f"path {rel!r} leaves the character folder", file=CONFIG_NAME, location=at_key(key))
             ok = False
             continue
+        target = v.root / rel
         if not target.is_file():
             what = "is a folder, not a file" if target.is_dir() else "file not found"
             v.add("SB-CFG-007", f"{what}: {rel}", file=CONFIG_NAME, location=at_key(key))
