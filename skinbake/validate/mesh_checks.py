@@ -205,6 +205,11 @@ def uv_charts(mesh, welded_v2p: np.ndarray) -> np.ndarray:
     fu = uvvert[faces]
     edges = np.sort(_edges(fu), axis=1)
     face_of = np.tile(np.arange(len(faces)), 3)
+    # a face with a repeated corner (a triangle strip's degenerate join) joins no charts: through
+    # it, charts on either side became one, and the flip check then counted one of them as flipped
+    proper = np.tile((fu[:, 0] != fu[:, 1]) & (fu[:, 1] != fu[:, 2]) & (fu[:, 2] != fu[:, 0]), 3)
+    if not proper.all():
+        edges, face_of = edges[proper], face_of[proper]
     _, einv = unique_rows(edges, return_inverse=True)
     einv = einv.reshape(-1)
     order = np.argsort(einv, kind="stable")

@@ -17,3 +17,21 @@ def test_parts_of_a_gltf_the_bake_leaves_out_are_a_warning(tmp_path):
     assert len(found) == 2 and all(f.severity == Severity.WARNING for f in found)
     assert {f.message.split(" ")[1] for f in found} == {"LINES", "instance(s)"}
     assert all(f.file == "m.glb" for f in found)
+
+
+def test_a_degenerate_join_does_not_merge_uv_charts():
+    """Two charts (a quad each, the second mirrored in U) joined only by a strip's degenerate faces:
+    they were one chart, and the mirrored half counted as flipped (false SB-MSH-005)."""
+    import numpy as np
+
+    from skinbake.geometry.skinmesh import SkinMesh
+    from skinbake.validate.mesh_checks import uv_charts
+
+    pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+                    [5, 0, 0], [6, 0, 0], [6, 1, 0], [5, 1, 0]], float)
+    uv = np.array([[0, 0], [0.4, 0], [0.4, 0.4], [0, 0.4],
+                   [1, 0], [0.6, 0], [0.6, 0.4], [1, 0.4]], float)
+    joins = [[1, 2, 2], [2, 2, 4], [2, 4, 4], [4, 4, 5]]  # as a strip's restart encodes them
+    faces = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7], *joins])
+    label = uv_charts(SkinMesh(positions_mm=pos, faces=faces, uv=uv), np.arange(8))
+    assert label[0] == label[1] and label[2] == label[3] and label[0] != label[2]
