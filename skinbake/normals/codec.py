@@ -198,9 +198,9 @@ def diagnose_normal_map(
     if p.ndim != 3 or p.shape[2] not in PACKED_CHANNELS:
         raise ParameterError(f"packed normal map must have shape (H, W, {'|'.join(map(str, PACKED_CHANNELS))}); "
                              f"got {p.shape}")
+    two_channel = rebuilds_z(p)  # on every texel, as unpack_normals decides (not on the subsample)
     step = max(1, int(np.ceil(np.sqrt(p.shape[0] * p.shape[1] / max_texels))))
     p = np.clip(p[::step, ::step], 0.0, 1.0)
-    two_channel = rebuilds_z(p)
     problems: list[str] = []
     if two_channel:
         n = unpack_normals(p, green=green, reconstruct_z=True).reshape(-1, 3)

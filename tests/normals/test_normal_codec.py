@@ -194,3 +194,14 @@ def test_real_scan_maps(lee_perry_smith):
     photo = read_image(lee_perry_smith / "Map-COL.jpg", encoding="srgb")
     with pytest.raises(InputError, match="not look like"):
         require_normal_map(photo, what="textures.normal (Map-COL.jpg)")
+
+
+def test_the_diagnosis_decides_two_channel_on_every_texel_as_unpack_does():
+    """Above max_texels the diagnosis reads a subsample; it decided "two-channel" there, while
+    unpack_normals (every texel) kept the stored z of a map whose only blue texels the subsample
+    skipped."""
+    rgb = np.full((600, 600, 3), 128, np.uint8)
+    rgb[..., 2] = 0
+    rgb[1, 1, 2] = 255  # not on the every-other-texel subsample of a 600^2 map
+    assert not rebuilds_z(rgb)
+    assert diagnose_normal_map(rgb, max_texels=90_000).two_channel is False
