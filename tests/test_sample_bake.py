@@ -73,6 +73,7 @@ name = "lee_perry_smith"
 [mesh]
 path = "LeePerrySmith.glb"
 mm_per_unit = 50.35
+flip_v = true  # the scan's textures are painted for the other V origin (tests/io/test_meshes.py)
 [textures.albedo]
 path = "Map-COL.jpg"
 encoding = "srgb"

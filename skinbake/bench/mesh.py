@@ -225,7 +225,7 @@ def run(args: argparse.Namespace) -> int:
         if not mesh_path.is_file():
             raise InputError(f"{mesh_path}: real head absent (use --quick for the generated sphere)")
         t = time.perf_counter()
-        mesh = load_mesh(mesh_path, HEAD_MM_PER_UNIT)
+        mesh = load_mesh(mesh_path, HEAD_MM_PER_UNIT, flip_v=True)  # the scan's maps use the other V origin
         height = read_image(Path(args.head) / HEAD_DISPLACEMENT, encoding="linear", what="displacement")[..., 0]
         load_s = time.perf_counter() - t
         positions, faces, uv = mesh.positions_mm, mesh.faces, mesh.uv

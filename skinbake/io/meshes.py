@@ -522,8 +522,12 @@ def mesh_companions(path: Path) -> list[Path]:
     return out
 
 
-def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMesh:
+def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bool = False) -> SkinMesh:
     """Load a triangle mesh and scale it to millimetres.
+
+    ``flip_v`` (``[mesh] flip_v``) reads the file's own UVs as ``v -> 1 - v``, for a file that
+    breaks its format's convention (glTF: origin at the image's top left, which trimesh turns into
+    OpenGL's bottom left; OBJ: bottom left). Generated UVs are not flipped.
 
     Raises :class:`InputError` naming the file when it is missing, cannot be
     parsed, has no faces, has non-finite coordinates, or has UVs on some parts
@@ -614,6 +618,9 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True) -> SkinMes
     if uv is not None and not np.isfinite(uv).all():
         bad = int(np.argwhere(~np.isfinite(uv).all(axis=1))[0, 0])
         raise InputError(f"{path}: UV of vertex {bad} is not finite")
+    if flip_v and uv is not None:
+        uv = uv.copy()
+        uv[:, 1] = 1.0 - uv[:, 1]
     uv_generated = False
     if uv is None and unwrap:
         positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals, source=str(path))

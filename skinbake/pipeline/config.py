@@ -37,6 +37,9 @@ class MeshConfig(Strict):
     path: str = Field(description="mesh file (OBJ, glTF/GLB, PLY)")
     mm_per_unit: float = Field(gt=0, description="millimetres per mesh unit (required)")
     unwrap_if_missing: bool = Field(True, description="xatlas-unwrap a mesh without UVs (with a warning)")
+    flip_v: bool = Field(False, description="read the mesh's UVs as v -> 1 - v: for a file whose UVs follow "
+                                            "the other origin convention than its format's (a glTF converted "
+                                            "from OBJ without flipping V: its textures land upside down)")
 
 
 class TextureConfig(Strict):

@@ -316,7 +316,8 @@ class _Session:
             from skinbake.io.meshes import load_mesh
 
             cfg = self.config.mesh
-            self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing)
+            self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing,
+                                   flip_v=cfg.flip_v)
             if self._mesh.uv_generated:
                 self.warn("mesh", f"{cfg.path} has no UVs: generated a UV unwrap with xatlas (recorded in the manifest)")
             for note in self._mesh.extras.get("load_warnings", []):  # (parts of the file not read)

@@ -222,7 +222,7 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
     mesh_cfg = raw.get("mesh") or {}
     if "path" not in mesh_cfg or "mm_per_unit" not in mesh_cfg:
         raise ConfigError(f"{root / 'skinbake.toml'}: key 'mesh': needs path and mm_per_unit")
-    mesh = load_mesh(root / mesh_cfg["path"], float(mesh_cfg["mm_per_unit"]))
+    mesh = load_mesh(root / mesh_cfg["path"], float(mesh_cfg["mm_per_unit"]), flip_v=bool(mesh_cfg.get("flip_v")))
     assets = PreviewAssets(mesh=mesh)
     textures = raw.get("textures") or {}
     if "albedo" in textures:

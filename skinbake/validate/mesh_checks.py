@@ -51,7 +51,7 @@ def check_load(v: Validation) -> None:
     cfg = v.config
     path = cfg.path(cfg.mesh.path)
     try:
-        v.mesh = load_mesh(path, cfg.mesh.mm_per_unit, unwrap=False)
+        v.mesh = load_mesh(path, cfg.mesh.mm_per_unit, unwrap=False, flip_v=cfg.mesh.flip_v)
     except SkinbakeError as exc:
         v.add("SB-MSH-001", str(exc).split(": ", 1)[-1], file=path)
         return

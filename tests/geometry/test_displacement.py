@@ -106,7 +106,7 @@ def test_constant_map_moves_a_sphere_radially():
 def test_head_real_map_crack_free(lee_perry_smith):
     from skinbake.io.images import read_image
 
-    m = load_mesh(lee_perry_smith / "LeePerrySmith.glb", 50.35)
+    m = load_mesh(lee_perry_smith / "LeePerrySmith.glb", 50.35, flip_v=True)  # (its textures' V origin)
     height = read_image(lee_perry_smith / "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg", what="displacement")
     w = weld_skinmesh(m)
     s = subdivide(w.positions_mm, w.faces, scheme="loop", iterations=1, corner_uv=w.corner_uv)

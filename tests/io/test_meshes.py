@@ -436,3 +436,49 @@ def test_gltf_line_primitives_and_zero_scale_instances_are_left_out_with_a_warni
     assert any("1 instance(s) with a zero scale are left out" in n for n in notes)
     with pytest.raises(InputError, match="every instance of a mesh has a zero scale"):
         load_mesh(_glb(tmp_path / "z.glb", nodes=[{"scale": [1.0, 0.0, 1.0]}]), 1.0)
+
+
+def test_flip_v_reads_the_files_uvs_upside_down(tmp_path):
+    """[mesh] flip_v, for a file whose UVs break its format's origin convention."""
+    plain = load_mesh(_glb(tmp_path / "m.glb"), 1.0)
+    flipped = load_mesh(tmp_path / "m.glb", 1.0, flip_v=True)
+    np.testing.assert_allclose(flipped.uv[:, 0], plain.uv[:, 0])
+    np.testing.assert_allclose(flipped.uv[:, 1], 1.0 - plain.uv[:, 1])
+    trimesh.creation.icosphere(1).export(tmp_path / "s.ply")  # generated UVs are not flipped
+    assert load_mesh(tmp_path / "s.ply", 1.0, flip_v=True).uv_generated
+
+
+def test_flip_v_registers_the_scanned_heads_textures(tmp_path):
+    """The Lee Perry-Smith GLB's textures fit its UVs only read upside down (they were painted for
+    OpenGL's origin; glTF's is the top left). Seam copies of a vertex sample the displacement map
+    at their two UVs: a registered map agrees across seams (independent of skinbake's passes)."""
+    from pathlib import Path
+
+    from skinbake.io.images import read_image
+
+    head = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "lee_perry_smith"
+    if not (head / "LeePerrySmith.glb").is_file():
+        pytest.skip(f"real head asset absent: {head}")
+    disp = read_image(head / "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg")[..., 0]
+    h, w = disp.shape
+
+    def seam_disagreement(flip_v: bool) -> float:
+        m = load_mesh(head / "LeePerrySmith.glb", 50.35, flip_v=flip_v)
+        key = np.round(m.positions_mm, 4)
+        _, inv = np.unique(key, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        order = np.argsort(inv, kind="stable")
+        same = inv[order][1:] == inv[order][:-1]
+        a, b = order[:-1][same], order[1:][same]
+        split = np.abs(m.uv[a] - m.uv[b]).max(axis=1) > 1e-4
+        a, b = a[split], b[split]
+
+        def sample(uv):  # nearest texel, v = 0 at the bottom row
+            x = np.clip((uv[:, 0] * w).astype(int), 0, w - 1)
+            y = np.clip(((1.0 - uv[:, 1]) * h).astype(int), 0, h - 1)
+            return disp[y, x]
+
+        return float(np.abs(sample(m.uv[a]) - sample(m.uv[b])).mean())
+
+    as_stored, flipped = seam_disagreement(False), seam_disagreement(True)
+    assert flipped < 0.5 * as_stored, (as_stored, flipped)

@@ -208,7 +208,7 @@ def test_real_head_two_loop_iterations(tmp_path, lee_perry_smith):
     for name in ("LeePerrySmith.glb", "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg"):
         shutil.copy(lee_perry_smith / name, root / name)  # into the test's temporary folder only
     (root / "skinbake.toml").write_text(
-        '[mesh]\npath = "LeePerrySmith.glb"\nmm_per_unit = 50.35\n'
+        '[mesh]\npath = "LeePerrySmith.glb"\nmm_per_unit = 50.35\nflip_v = true\n'
         '[textures.displacement]\npath = "Infinite-Level_02_Disp_NoSmoothUV-4096.jpg"\nscale_mm = 2.0\n'
         '[scene]\neffects = ["displacement"]\n')
     out = tmp_path / "out"

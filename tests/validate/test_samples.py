@@ -29,6 +29,7 @@ LPS_TOML = """\
 [mesh]
 path = "LeePerrySmith.glb"
 mm_per_unit = {mm_per_unit}
+flip_v = true
 [textures.albedo]
 path = "Map-COL.jpg"
 [textures.normal]
