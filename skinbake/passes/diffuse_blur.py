@@ -149,6 +149,15 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
                      f"{int(out.any(axis=2).sum())} texel(s) outside [0, 1] (first: {float(img[y, x, c]):.4g} at "
                      f"texel (x={x}, y={y}) channel {c}): an albedo reflects at most the light it receives; "
                      "blurred as given (validate: SB-TEX-007)")
+    fmt = ctx.config.output.color_format
+    top = float(img.max()) if img.size else 0.0
+    if fmt.startswith("png") and top > 1.0 + ALBEDO_TOL:
+        # a PNG stores [0, 1]: the blurred maps of an HDR input would be clipped, silently darker
+        from skinbake.errors import InputError
+
+        raise InputError(f"{ctx.config.texture_path(key)}: textures.{key} has values up to {top:.4g}, but "
+                         f"output.color_format = {fmt!r} stores [0, 1] (the blurred maps would be clipped): "
+                         "use exr-half or exr-float")
     return img, key
 
 
@@ -273,6 +282,7 @@ PASS = BakePass(
     effects=frozenset({fx.TEXTURE_SPACE_DIFFUSION}),
     reads=("albedo",),
     optional_reads=("irradiance",),
+    reads_for=lambda config: (blur_source(config),),  # (an albedo beside an irradiance map is not read)
     needs=("stretch", "profile"),
     params=_params,
     settings=DiffuseBlurSettings,

@@ -86,10 +86,21 @@ class BakePass:
     #: enter its cache key, so that a new resolution does not rebake the LUTs or the mesh. None: the
     #: whole section. A pass that reads a key it does not list fails (:func:`config_for_pass`).
     output_keys: frozenset[str] | None = None
+    #: The input keys a run of it actually reads, for a given config (its cache key and depfile
+    #: hold those only); None: ``reads`` and the ``optional_reads`` the config declares. For a pass
+    #: that picks one of several inputs (``diffuse_blur``: the irradiance map if declared, else the
+    #: albedo), so a change to the input it does not use rebakes nothing.
+    reads_for: Callable[["CharacterConfig"], tuple[str, ...]] | None = None
 
     @property
     def section_name(self) -> str:
         return self.section or self.name
+
+    def input_keys(self, config: "CharacterConfig") -> tuple[str, ...]:
+        """The input keys (``mesh``, texture keys) a run with ``config`` reads (:attr:`reads_for`)."""
+        if self.reads_for is not None:
+            return tuple(self.reads_for(config))
+        return tuple(self.reads) + tuple(self.optional_reads)
 
     def outputs_for(self, config: "CharacterConfig") -> tuple[Output, ...]:
         outs = self.outputs(config) if callable(self.outputs) else self.outputs

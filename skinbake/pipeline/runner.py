@@ -441,7 +441,7 @@ def pass_keys(config: CharacterConfig, plan: Plan, hash_of: Callable[[Path], str
 
 def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
     paths = config.input_paths()
-    keys = list(p.reads) + [k for k in p.optional_reads]
+    keys = list(p.input_keys(config))
     out: dict[str, Path] = {}
     for k in keys:
         for cand, path in paths.items():
@@ -452,7 +452,7 @@ def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
 
 def _texture_configs(config: CharacterConfig, p: BakePass) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for k in list(p.reads) + list(p.optional_reads):
+    for k in p.input_keys(config):
         if k == "mesh":
             out["mesh"] = config.mesh.model_dump(mode="json")
         else:

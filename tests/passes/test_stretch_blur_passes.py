@@ -131,7 +131,8 @@ def test_constant_albedo_stays_constant_and_is_padded(tmp_path, quiet):
 
 
 def test_resampled_input_irradiance_and_png16(tmp_path, quiet):
-    irr = np.full((32, 48, 3), 2.5, np.float32)  # HDR lighting map, another size than the output
+    irr = np.full((32, 48, 3), 0.8, np.float32)  # a lighting map of another size than the output (LDR: an
+    # HDR one is refused for png16, test_an_hdr_input_with_png_color_format_is_refused)
     char = _character(tmp_path / "c", irradiance=irr, output='color_format = "png16"',
                       section='[diffuse_blur]\nquality = "high"\nincremental = true')
     res = bake(char, tmp_path / "out", echo=quiet)
@@ -141,7 +142,7 @@ def test_resampled_input_irradiance_and_png16(tmp_path, quiet):
     assert d["data"]["quality"] == "high" and d["data"]["incremental"] is True
     img = read_image(tmp_path / "out" / d["path"])
     assert img.shape == (64, 64, 3)
-    assert np.allclose(img[32, 32], 1.0)  # PNG stores [0, 1]: 2.5 clamps
+    assert np.allclose(img[32, 32], 0.8, atol=1e-4)
 
 
 @pytest.mark.parametrize("pack, names", [("none", [f"diffuse_blur_{i}" for i in range(1, 7)]),
@@ -344,3 +345,36 @@ def test_a_profile_wider_than_the_fit_reaches_warns_or_stops_the_blur(tmp_path, 
     char = _character(tmp_path / "f", section=wide.format(v=1e6) + 'fit_variances = "free"\n')
     res = bake(char, tmp_path / "f_out", echo=quiet)
     assert not [w for w in res.manifest["warnings"] if w["pass"] == "profile"]
+
+
+def test_an_hdr_input_with_png_color_format_is_refused(tmp_path, quiet):
+    """A PNG stores [0, 1]: an irradiance map up to 2.5 baked to png16 came out clipped at 1.0, its
+    red 14 % darker on the real head, with no word. EXR keeps it."""
+    from skinbake.errors import InputError
+    from skinbake.io.images import read_image
+
+    irr = np.full((64, 64, 3), 0.5, np.float32)
+    irr[:, 32:] = 2.5
+    char = _character(tmp_path / "h", irradiance=irr, output='color_format = "png16"')
+    with pytest.raises(InputError, match=r"irr.exr: textures.irradiance has values up to 2.5, but "
+                                         r"output.color_format = 'png16' stores \[0, 1\]"):
+        bake(char, tmp_path / "out", echo=quiet)
+    assert not list((tmp_path / "out").rglob("diffuse_blur*"))  # (the stretch pass before it baked)
+    ok = _character(tmp_path / "e", irradiance=irr)  # exr-half
+    res = bake(ok, tmp_path / "out_e", echo=quiet)
+    blurred = read_image(tmp_path / "out_e" / _entries(res)["diffuse_blur_1"]["path"])
+    assert blurred.max() > 2.0
+
+
+def test_an_albedo_beside_an_irradiance_map_is_not_an_input_of_the_blur(tmp_path, quiet):
+    """The blur reads the irradiance map when one is declared: editing the albedo rebaked it (same
+    bytes out), and the depfile listed the albedo."""
+    from skinbake.io.images import write_image
+
+    char = _character(tmp_path / "c", irradiance=np.full((64, 64, 3), 0.4, np.float32))
+    first = bake(char, tmp_path / "out", echo=quiet)
+    assert "diffuse_blur" in first.baked
+    assert (char / "albedo.png").resolve() not in {p.resolve() for p in first.inputs_read}  # (no pass reads it)
+    write_image(char / "albedo.png", np.full((64, 64, 3), 0.9, np.float32), fmt="png16", encoding="srgb")
+    again = bake(char, tmp_path / "out", echo=quiet)
+    assert "diffuse_blur" not in again.baked
