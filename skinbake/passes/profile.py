@@ -78,8 +78,9 @@ def checked_profile(ctx, pass_name: str):
 
 
 #: A channel whose sum-of-Gaussians fit keeps less of the profile's energy than this is warned about
-#: (the default Burley profile keeps 92-98 %, the dipole presets 91-100 %).
-MIN_FIT_ENERGY = 0.5
+#: (the default Burley profile keeps 92-98 %, the dipole presets 91-100 %); validate's SB-BLR-001
+#: uses the same bound (1 - WEIGHT_SUM_TOL).
+MIN_FIT_ENERGY = 0.8
 
 #: Below this, the fit does not represent the profile at all (a 1e6 mm^2 Gaussian keeps 2e-5 with the
 #: fixed variances): the blur pass refuses it, since the shader's per-channel normalisation would

@@ -30,6 +30,7 @@ import numpy as np
 
 from skinbake.errors import SkinbakeError
 from skinbake.geometry.unique_rows import unique_rows
+from skinbake.passes.profile import MIN_FIT_ENERGY
 from skinbake.pipeline.manifest import MANIFEST_NAME, structure_problem
 from skinbake.validate.context import Validation
 from skinbake.validate.findings import Severity, at_key, at_output, at_pixel, at_vertex
@@ -44,7 +45,7 @@ WEIGHT_RTOL = 1e-3
 #: built-in presets with the six published variances (normalized_diffusion:skin2 red 0.899, measured
 #: Dec 17 2026), or a little more than 1 (NNLS: +0.3 %; +1.3 % with free variances). Beyond this
 #: tolerance the weights are not a fit of that profile.
-WEIGHT_SUM_TOL = 0.2
+WEIGHT_SUM_TOL = 1.0 - MIN_FIT_ENERGY  # (0.2: the profile pass warns below the same bound)
 #: Positions closer than this (mm) but not identical are a crack.
 CRACK_WELD_MM = 1e-3
 #: LUT outputs checked for range and monotonicity along x, and the data key holding their y-axis range.

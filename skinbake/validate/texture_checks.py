@@ -201,6 +201,12 @@ def check_texture(v: Validation, key: str) -> None:
         _check_color(v, path, what, pixels[..., :ncolor], values[:, :ncolor], region, declared, is_float,
                      file_encoding, info.colorspace, hdr=role.kind == "light")
     elif role.kind == "normal":
+        if declared == "srgb":  # the bake decodes it as declared, then judges the vectors (SB-TEX-014 says why not)
+            try:
+                pixels = read_image(path, encoding="srgb", what=what)
+            except SkinbakeError as exc:
+                v.add("SB-TEX-001", _reason(exc, path), file=path)
+                return
         _check_normal(v, path, what, pixels, region, tex_key, role.tiling)
     elif role.kind == "scalar":
         _check_range(v, path, what, pixels[..., :1], region, 0.0, 1.0)

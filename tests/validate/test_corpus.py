@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from skinbake.pipeline.pass_api import Registry
@@ -131,3 +132,35 @@ def test_an_input_texture_off_power_of_two_is_a_warning_the_bake_takes():
     found = report.by_code("SB-TEX-005")
     assert found and all(f.severity == Severity.WARNING for f in found)
     assert "the bake resamples it to" in found[0].message
+
+
+def test_a_normal_map_declared_srgb_is_judged_as_the_bake_decodes_it():
+    """The bake decodes it as sRGB and refuses the result (69 % not unit vectors); validate read the
+    stored values and passed it with a warning only."""
+    report = validate_character(CORPUS / "tex_normal_declared_srgb", registry=Registry())
+    assert report.by_code("SB-TEX-014") and report.by_code("SB-TEX-010")
+    assert report.exit_code() == 1
+
+
+def test_what_the_bake_survives_is_a_warning():
+    """A degenerate face (the bake drops it; every output matches the clean bake's) and a bake's own
+    recorded warnings are warnings, as the bake gives them: SB-MSH-010 was an error, SB-OUT-014 info."""
+    assert CODES["SB-MSH-010"].severity == Severity.WARNING
+    assert CODES["SB-OUT-014"].severity == Severity.WARNING
+    report = validate_character(CORPUS / "msh_degenerate_face", registry=Registry())
+    assert report.by_code("SB-MSH-010") and not report.errors, [f.describe() for f in report.errors]
+
+
+def test_the_blur_weight_bound_is_the_profile_passs():
+    """SB-BLR-001 and the profile pass's warning use one bound (the bake was silent at 62 % kept,
+    where validate failed the bake)."""
+    from skinbake.passes.profile import MIN_FIT_ENERGY, fit_energy_warning, profile_record
+    from skinbake.validate.output_checks import WEIGHT_SUM_TOL
+
+    assert WEIGHT_SUM_TOL == pytest.approx(1.0 - MIN_FIT_ENERGY)
+    assert CODES["SB-BLR-001"].severity == Severity.WARNING
+    wide = profile_record({"model": "normalized_diffusion", "albedo_rgb": [0.8] * 3, "length_mm_rgb": [25.0] * 3})
+    kept = np.asarray(wide["weights_rgb"]).sum(axis=0)
+    assert (np.abs(kept - 1.0) > WEIGHT_SUM_TOL).all()  # what SB-BLR-001 flags ...
+    assert "keeps only r 62.5 %" in fit_energy_warning(wide)  # ... the bake now warns about
+    assert fit_energy_warning(profile_record({"model": "normalized_diffusion"})) is None  # defaults keep 92 %+
