@@ -38,19 +38,21 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
 
     t0 = time.perf_counter()
     result: dict[str, Any] = {"character": str(character), "output_dir": str(out_dir)}
+    report_notes: list[str] = []
     try:
         def finish(res) -> None:  # (with the output folder still locked)
             if report:
                 from skinbake.report import build_report_if_stale
 
-                build_report_if_stale(res.out_dir)
+                build_report_if_stale(res.out_dir, on_note=report_notes.append)
             if depfile:
                 write_depfile(Path(depfile), res.out_dir / "manifest.json", res.inputs_read)
 
         res = bake(Path(character), Path(out_dir), force=force, echo=lambda line: None, progress=False, after=finish)
         summary = res.summary()
         result.update(status="ok", name=summary["character"], baked=summary["baked"], cached=summary["cached"],
-                      outputs=[o["path"] for o in summary["outputs"]], warnings=summary["warnings"])
+                      outputs=[o["path"] for o in summary["outputs"]],
+                      warnings=summary["warnings"] + [{"pass": "report", "message": n} for n in report_notes])
     except SkinbakeError as exc:
         result.update(status="failed", error=str(exc))
     except Exception as exc:  # noqa: BLE001 - a bug in one character must not stop the batch

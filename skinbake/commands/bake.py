@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
 
     def finish(result) -> None:  # (with the output folder still locked)
         if not args.no_report:
-            build_report_if_stale(result.out_dir)
+            build_report_if_stale(result.out_dir, on_note=lambda n: echo(f"skinbake: warning: report: {n}"))
         if args.depfile:
             target = args.depfile_target or (result.out_dir / "manifest.json")
             try:

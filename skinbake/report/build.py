@@ -523,11 +523,14 @@ def _section_preview(rep: _Report, render_preview: bool) -> None:
         rep.add("<p class='note'>Run <code>skinbake preview OUT -o OUT/preview.png</code> for a render.</p>")
 
 
-def build_report(out_dir: Path | str, *, render_preview: bool = True) -> Path:
+def build_report(out_dir: Path | str, *, render_preview: bool = True,
+                 on_note: Callable[[str], None] | None = None) -> Path:
     """Write ``<out_dir>/report.html`` (and ``report_files/``, ``shaders/``); returns the report's path.
 
     Raises :class:`~skinbake.errors.InputError` when the folder has no valid
-    manifest; everything else that goes wrong becomes a note in the report.
+    manifest; everything else that goes wrong becomes a note in the report, and each note is also
+    passed to ``on_note`` (the bake command prints it as a warning: a preview that failed on a
+    broken specular map was visible only inside report.html).
     """
     folder = BakeFolder.open(out_dir)
     built_from = file_hash(folder.root / MANIFEST_NAME)
@@ -551,6 +554,8 @@ def build_report(out_dir: Path | str, *, render_preview: bool = True) -> Path:
         ("profile", "profile"), ("curvature", "curvature"), ("normals", "normals"), ("seams", "seam fix"),
         ("accuracy", "accuracy/time"), ("shaders", "shaders"), ("preview", "preview")))
     notes = "".join(f"<div class='warn'>report: {_e(n)}</div>" for n in rep.notes)
+    for n in rep.notes if on_note is not None else ():
+        on_note(n)
     head = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='{MANIFEST_META}' content='{built_from}'>"
             f"<title>skinbake report: {_e(m.get('character'))}"
             f"</title><style>{CSS}</style></head><body>"

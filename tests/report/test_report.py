@@ -154,3 +154,20 @@ def test_a_bake_rebuilds_a_report_not_built_from_its_manifest(tmp_path):
     assert rebuilt[-1] is True and report_is_current(out)
     (out / "manifest.json").write_text((out / "manifest.json").read_text() + " ")
     assert not report_is_current(out)
+
+
+def test_a_failed_report_section_is_a_warning_of_the_bake(tmp_path, capsys):
+    """A broken specular map (only the report's preview reads it) failed the preview inside
+    report.html while the bake said nothing; the bake command now prints the report's notes."""
+    import shutil
+
+    from skinbake.cli import main
+
+    corpus = Path(__file__).resolve().parents[1] / "validate" / "corpus" / "tex_empty"
+    char = tmp_path / "c"
+    shutil.copytree(corpus, char)
+    text = (char / "skinbake.toml").read_text()
+    (char / "skinbake.toml").write_text(text + '\n[output]\nresolution = 32\n' if "[output]" not in text else text)
+    assert main(["bake", str(char), "-o", str(tmp_path / "out"), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "skinbake: warning: report: preview render failed" in err and "specular.png" in err
