@@ -3,8 +3,8 @@
 - ``xatlas`` (:func:`skinbake.io.meshes.unwrap_xatlas`): xatlas dereferences a null pointer on
   some meshes (icospheres of 82 k faces and more, xatlas 0.0.11, 2026-12; closed, manifold,
   well-shaped meshes) and takes the process down with SIGSEGV.
-- ``pymeshlab`` (the reader of OBJ and PLY files trimesh cannot parse): pymeshlab 2023.12
-  segfaulted reading an OBJ whose last face line ends in a comment.
+- ``pymeshlab`` (the reader of OBJ and PLY files trimesh cannot parse): pymeshlab 2025.7.post1
+  segfaults reading a 4-face OBJ whose last face line ends in a comment (checked Dec 17 2026).
 
 Run here, such a crash ends this process only, and the bake reports it as an input error naming
 the mesh.

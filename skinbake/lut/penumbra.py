@@ -51,8 +51,9 @@ DEFAULT_WIDTH_RANGE_MM = (8.0, 100.0)
 DEFAULT_SHARPENING = 10.0
 
 #: Largest sharpening taken. The ramp's moment form below loses about eps (sharpening / 2)^3 to
-#: cancellation (the moments about 0 are ~ (w / L)^3 times the ramp's integral): 1e-7 at 1000, but
-#: 0.27 at 3e5, where the LUT came out 1.0 for a shadowed texel. Against the adaptive reference
+#: cancellation (the moments about 0 are ~ (w / L)^3 times the ramp's integral; an estimate: ~3e-8
+#: at 1000). Measured against the step-edge limit at 64 x 16 (a tester's comparison, Dec 2026): max
+#: error 5.8e-5 at 2e4, 0.27 at 3e5, 1.0 at 1e6 (a shadowed texel read fully lit). Against the adaptive reference
 #: (:func:`skinbake.lut.reference.penumbra_reference`, 32 x 32, Dec 2026) the default level's
 #: error at 1000 is that at 10 (3.0e-5 / 3.6e-5 for the d'Eon sum of Gaussians). A true penumbra
 #: 1000 times narrower than the filter's is a hard shadow edge for any skin profile.

@@ -145,7 +145,7 @@ class OutputView:
 
             raise PipelineError(f"pass {self._pass_name!r} reads output.{key} but its output_keys do not list "
                                 f"it (so its cache key would not hold it): add it to output_keys")
-        if key not in OUTPUT_KEYS and name != "size":
+        if key not in OUTPUT_KEYS:
             raise AttributeError(f"output view of pass {self._pass_name!r} has no {name!r}")
         return getattr(self._section, name)
 

@@ -147,7 +147,7 @@ def mesh_curvature(
     and gathers back through ``vertex_to_position``. Faces with a repeated corner after the weld
     (a triangle strip's degenerate joins, slivers the weld collapses) are left out: they have no
     area, but their fake edges changed the estimate of the vertices they touch (by 5-9 % on a
-    strip-encoded glTF ellipsoid).
+    strip-encoded glTF ellipsoid, in a tester's comparison with the same surface as triangles).
     """
     welded = mesh.weld(weld_tol_mm)
     f = welded.faces
