@@ -369,17 +369,24 @@ def _load_with_pymeshlab(path: Path, obj_text: str | None = None):
 def _gltf_document(path: Path) -> dict | None:
     """The JSON document of a glTF or GLB file; None where it cannot be read (the loader then names
     the problem)."""
+    try:
+        return _gltf_json(Path(path).read_bytes())
+    except OSError:
+        return None
+
+
+def _gltf_json(raw: bytes) -> dict | None:
+    """The JSON document in a glTF or GLB file's bytes, or None."""
     import json
     import struct
 
     try:
-        raw = Path(path).read_bytes()
         if raw[:4] == b"glTF":
             jlen = struct.unpack_from("<I", raw, 12)[0]
             doc = json.loads(raw[20:20 + jlen])
         else:
             doc = json.loads(raw)
-    except (OSError, ValueError, struct.error):
+    except (ValueError, struct.error):
         return None
     return doc if isinstance(doc, dict) else None
 
@@ -456,8 +463,9 @@ def gltf_preflight(path: Path, doc: dict) -> list[str]:
     return warnings_
 
 
-def _gltf_with_materials(path: Path, doc: dict):
-    """A file object of ``path`` in which every triangle primitive has a material, or None when all do.
+def _gltf_with_materials(raw: bytes, doc: dict):
+    """A file object of the glTF/GLB bytes ``raw`` (``doc``: its JSON) in which every triangle
+    primitive with a TEXCOORD_0 has a material, or None when all do.
 
     trimesh reads a primitive's TEXCOORD_0 only when the primitive names a material, so a valid
     glTF without materials lost its UVs (and was unwrapped by xatlas, its textures no longer fitting).
@@ -467,21 +475,17 @@ def _gltf_with_materials(path: Path, doc: dict):
     import json
     import struct
 
-    prims = [p for m in doc.get("meshes", []) or [] if isinstance(m, dict)
-             for p in m.get("primitives", []) or [] if isinstance(p, dict)]
-    lacking = [p for p in prims if "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {})]
+    doc = copy.deepcopy(doc)
+    lacking = [p for m in doc.get("meshes", []) or [] if isinstance(m, dict)
+               for p in m.get("primitives", []) or []
+               if isinstance(p, dict) and "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {})]
     if not lacking:
         return None
-    doc = copy.deepcopy(doc)
     materials = doc.setdefault("materials", [])
     materials.append({"name": "skinbake-default"})
-    index = len(materials) - 1
-    for m in doc.get("meshes", []) or []:
-        for p in m.get("primitives", []) or []:
-            if isinstance(p, dict) and "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {}):
-                p["material"] = index
+    for p in lacking:
+        p["material"] = len(materials) - 1
     body = json.dumps(doc).encode("utf-8")
-    raw = Path(path).read_bytes()
     if raw[:4] != b"glTF":
         return io.BytesIO(body)
     body += b" " * (-len(body) % 4)
@@ -491,13 +495,14 @@ def _gltf_with_materials(path: Path, doc: dict):
     return io.BytesIO(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(body), b"JSON") + body + rest)
 
 
-def gltf_declares_tangents(path: Path) -> bool:
-    """Whether any primitive of a glTF/GLB file carries a ``TANGENT`` attribute.
+def gltf_declares_tangents(path: Path, doc: dict | None = None) -> bool:
+    """Whether any primitive of a glTF/GLB file (``doc``: its JSON, when already read) carries a
+    ``TANGENT`` attribute.
 
     trimesh does not load tangents; the mesh exporter regenerates them for the
     subdivided, displaced surface (input tangents would not match it anyway).
     """
-    doc = _gltf_document(path) or {}
+    doc = (doc if doc is not None else _gltf_document(path)) or {}
     return any("TANGENT" in prim.get("attributes", {})
                for mesh in doc.get("meshes", []) for prim in mesh.get("primitives", []))
 
@@ -550,6 +555,10 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
     obj_text = text = None
     scanned = False
     load_warnings: list[str] = []
+    gltf_raw = gltf_doc = None  # a glTF's bytes and JSON, read once for the checks, trimesh and tangents
+    if path.suffix.lower() in {".glb", ".gltf"}:
+        gltf_raw = path.read_bytes()
+        gltf_doc = _gltf_json(gltf_raw)
     if path.suffix.lower() == ".obj":
         raw = path.read_bytes()
         original = raw.decode("utf-8", "surrogateescape")
@@ -565,11 +574,9 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
             # index combination, which keeps every corner's UV when an OBJ indexes
             # positions and UVs separately (maintain_order=True loses seam UVs).
             gltf_file = None
-            if path.suffix.lower() in {".glb", ".gltf"}:
-                doc = _gltf_document(path)
-                if doc is not None:
-                    load_warnings += gltf_preflight(path, doc)
-                    gltf_file = _gltf_with_materials(path, doc)
+            if gltf_doc is not None:
+                load_warnings += gltf_preflight(path, gltf_doc)
+                gltf_file = _gltf_with_materials(gltf_raw, gltf_doc)
             if gltf_file is not None:
                 loaded = trimesh.load(gltf_file, file_type=path.suffix.lower()[1:],
                                       resolver=trimesh.resolvers.FilePathResolver(str(path)),
@@ -626,7 +633,7 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
         positions, faces, uv, normals, _ = unwrap_xatlas(positions, faces, normals, source=str(path))
         uv_generated = True
     extras: dict = {"load_warnings": load_warnings} if load_warnings else {}
-    if path.suffix.lower() in {".glb", ".gltf"} and gltf_declares_tangents(path):
+    if gltf_doc is not None and gltf_declares_tangents(path, gltf_doc):
         extras["had_tangents"] = True
     return SkinMesh(
         extras=extras,
