@@ -111,6 +111,19 @@ def describe(s: CurvatureSettings) -> dict[str, Any]:
     }
 
 
+def load_vertex_curvature(ctx, mesh) -> np.ndarray:
+    """The ``curvature_vertex`` output as (V,) float64 for a pass that ``needs`` this one, checked
+    against ``mesh`` (one value per source vertex); InputError when they disagree."""
+    from skinbake.errors import InputError
+
+    k = np.asarray(ctx.load("curvature_vertex"), dtype=np.float64).reshape(-1)
+    if len(k) != len(mesh.positions_mm):
+        raise InputError(f"curvature_vertex has {len(k)} values, the mesh has {len(mesh.positions_mm)} "
+                         "vertices (one value per source vertex expected): bake the curvature pass again "
+                         "(--force)")
+    return k
+
+
 def _run(ctx) -> None:
     from skinbake.geometry.curvature import mesh_curvature
 

@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from skinbake.passes.curvature import CurvatureSettings, describe, lut_range_of, map_to_lut_axis, settings_of
+from skinbake.passes.curvature import (CurvatureSettings, describe, load_vertex_curvature, lut_range_of,
+                                       map_to_lut_axis, settings_of)
 from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
 
@@ -53,10 +54,7 @@ def _run(ctx) -> None:
     mesh = ctx.mesh()
     if mesh.uv is None:
         raise InputError(f"{mesh.source}: the curvature map needs UVs")
-    k_vertex = np.asarray(ctx.load("curvature_vertex"), dtype=np.float64).reshape(-1)
-    if len(k_vertex) != len(mesh.positions_mm):
-        raise InputError(f"curvature_vertex has {len(k_vertex)} values, the mesh has {len(mesh.positions_mm)} "
-                         "vertices: bake the curvature pass again (--force)")
+    k_vertex = load_vertex_curvature(ctx, mesh)
     w, h = ctx.resolution()
     raster = rasterize_uv(mesh.corner_uv, w, h)
     mask = raster.mask

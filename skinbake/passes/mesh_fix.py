@@ -68,6 +68,7 @@ def _run(ctx) -> None:
     from skinbake.geometry.mesh_export import build_export_mesh, write_glb, write_obj
     from skinbake.geometry.seams import drop_zero_area_faces, weld_skinmesh
     from skinbake.geometry.subdivision import SCHEMES, subdivide
+    from skinbake.passes.curvature import load_vertex_curvature
 
     s: MeshFixSettings = ctx.settings or MeshFixSettings()
     iterations = s.resolved_iterations
@@ -86,10 +87,7 @@ def _run(ctx) -> None:
     if len(welded.faces) == 0:
         raise InputError(f"{mesh.source}: every face has zero area at the weld tolerance "
                          f"{s.weld_tolerance_mm:g} mm; nothing to subdivide")
-    curv_v = np.asarray(ctx.load("curvature_vertex"), dtype=np.float64).reshape(-1)
-    if len(curv_v) != len(mesh.positions_mm):
-        raise InputError(f"curvature_vertex has {len(curv_v)} values, the mesh has {len(mesh.positions_mm)} "
-                         "vertices (one value per source vertex expected)")
+    curv_v = load_vertex_curvature(ctx, mesh)
     curv_p = _curvature_per_position(curv_v, welded.vertex_to_position, len(welded.positions_mm))
     try:
         sub = subdivide(welded.positions_mm, welded.faces, scheme=s.scheme, iterations=iterations,
