@@ -89,6 +89,23 @@ def _jobs(root: Path, out_root: Path) -> tuple[list[tuple[str, str]], list[dict[
     return jobs, clashes
 
 
+class _Results:
+    """The results of a batch as they arrive, each passed to ``on_result`` (streamed progress)."""
+
+    def __init__(self, on_result: Callable[[dict[str, Any]], None] | None, first: list[dict[str, Any]]):
+        self.on_result, self.items = on_result, []
+        for r in first:
+            self.add(r)
+
+    def add(self, r: dict[str, Any]) -> None:
+        self.items.append(r)
+        if self.on_result:
+            self.on_result(r)
+
+    def sorted(self) -> list[dict[str, Any]]:
+        return sorted(self.items, key=lambda r: r["character"])
+
+
 def _failed(character: str, out_dir: str, exc: BaseException, where: str) -> dict[str, Any]:
     return {"character": character, "output_dir": out_dir, "status": "failed", "seconds": None,
             "error": f"{where}: {type(exc).__name__}: {exc}"}
@@ -101,18 +118,13 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
     from skinbake.runtime import memory_mode
 
     memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
-    jobs, results = _jobs(root, out_root)
-    for r in results:
-        if on_result:
-            on_result(r)
+    jobs, clashes = _jobs(root, out_root)
+    results = _Results(on_result, clashes)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
     if workers == 1:
         for c, o in jobs:
-            r = bake_character(c, o, force)
-            results.append(r)
-            if on_result:
-                on_result(r)
-        return sorted(results, key=lambda r: r["character"])
+            results.add(bake_character(c, o, force))
+        return results.sorted()
     # "spawn", not fork: forking a process whose numba/OpenMP worker threads hold
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
@@ -127,10 +139,8 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
                 r = fut.result()
             except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool) fails its tasks only
                 r = _failed(*futures[fut], exc, "worker process failed")
-            results.append(r)
-            if on_result:
-                on_result(r)
-    return sorted(results, key=lambda r: r["character"])
+            results.add(r)
+    return results.sorted()
 
 
 def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
@@ -143,11 +153,9 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     from distributed import Client, LocalCluster, as_completed as dask_completed
 
     jobs, clashes = _jobs(root, out_root)
+    results = _Results(on_result, clashes)
     if not jobs:
-        for r in clashes:
-            if on_result:
-                on_result(r)
-        return sorted(clashes, key=lambda r: r["character"])
+        return results.sorted()
     cluster = None
     try:
         if scheduler == "local":
@@ -160,10 +168,6 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
                 client = Client(scheduler, timeout=30)
             except (OSError, TimeoutError) as exc:
                 raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
-        results: list[dict[str, Any]] = list(clashes)
-        for r in clashes:
-            if on_result:
-                on_result(r)
         with client:
             futures = {client.submit(bake_character, c, o, force, key=f"skinbake-{i}-{Path(c).name}", pure=False):
                        (c, o) for i, (c, o) in enumerate(jobs)}
@@ -173,10 +177,8 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
                     r = fut.result()
                 except Exception as exc:  # noqa: BLE001 - e.g. a worker died
                     r = _failed(c, o, exc, "task failed on the cluster")
-                results.append(r)
-                if on_result:
-                    on_result(r)
-        return sorted(results, key=lambda r: r["character"])
+                results.add(r)
+        return results.sorted()
     finally:
         if cluster is not None:
             cluster.close()
