@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from skinbake.errors import InputError, ParameterError
+from skinbake.geometry.unique_rows import unique_rows
 
 #: Default weld radius in millimetres: far below any real edge of a skin mesh
 #: (the scanned head's shortest edge is ~0.05 mm), far above float32 noise of
@@ -125,7 +126,7 @@ def group_coincident(positions_mm: np.ndarray, tol_mm: float) -> np.ndarray:
 def _distinct_per_group(groups: np.ndarray, values: np.ndarray) -> np.ndarray:
     """(G,) number of distinct rows of ``values`` (bit-exact) within each group."""
     key = np.concatenate([groups[:, None].astype(np.float64), values.astype(np.float64)], axis=1)
-    uniq = np.unique(key, axis=0)
+    uniq = unique_rows(key)
     return np.bincount(uniq[:, 0].astype(np.int64), minlength=int(groups.max()) + 1)
 
 

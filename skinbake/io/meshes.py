@@ -21,6 +21,7 @@ import numpy as np
 
 from skinbake.errors import InputError
 from skinbake.geometry.skinmesh import SkinMesh
+from skinbake.geometry.unique_rows import unique_rows
 
 MESH_SUFFIXES = {".obj", ".gltf", ".glb", ".ply"}
 
@@ -334,8 +335,7 @@ def split_wedges(positions: np.ndarray, faces: np.ndarray, wedge_uv: np.ndarray)
     corner_v = faces.reshape(-1)
     corner_uv = wedge_uv.reshape(-1, 2)
     key = np.concatenate([corner_v[:, None].astype(np.float64), corner_uv], axis=1)
-    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    uniq, inverse = unique_rows(key, return_inverse=True)
     new_pos = positions[uniq[:, 0].astype(np.int64)]
     return new_pos, inverse.reshape(-1, 3).astype(np.int64), uniq[:, 1:].copy()
 
