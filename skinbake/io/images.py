@@ -216,6 +216,36 @@ def _library_stderr() -> Iterator[None]:
             os.close(saved)
 
 
+#: Values stored by each format (the rest are clamped by :func:`write_image`); EXR float stores all.
+FORMAT_RANGE: dict[str, tuple[float, float]] = {
+    "png8": (0.0, 1.0), "png16": (0.0, 1.0), "exr-half": (-65504.0, 65504.0),
+}
+
+#: Clamping by less than this (a rounding excess, such as 1 + 1e-7) is not reported by :func:`clamped`.
+CLAMP_TOLERANCE = 1e-4
+
+
+def clamped(data: np.ndarray, fmt: str) -> str | None:
+    """What :func:`write_image` would clamp of ``data`` (linear values) in format ``fmt``, or None.
+
+    A description naming the count of texels beyond the format's range by more than
+    :data:`CLAMP_TOLERANCE` and the first one, for the caller's warning (a PNG of a map with
+    values above 1 is silently wrong otherwise). Non-finite values are not counted (refused).
+    """
+    lo, hi = FORMAT_RANGE.get(fmt, (-np.inf, np.inf))
+    arr = np.asarray(data)
+    if arr.ndim == 2:
+        arr = arr[..., None]
+    with np.errstate(invalid="ignore"):
+        out = (arr < lo - CLAMP_TOLERANCE) | (arr > hi + CLAMP_TOLERANCE)
+    if arr.ndim != 3 or not out.any():
+        return None
+    y, x, c = np.argwhere(out)[0]
+    n = int(out.any(axis=2).sum())
+    return (f"{n} texel(s) outside [{lo:g}, {hi:g}], which format {fmt} stores clamped "
+            f"(first: pixel (x={x}, y={y}) channel {c} = {float(arr[y, x, c]):.6g})")
+
+
 def _encode_for(fmt: str, data: np.ndarray) -> np.ndarray:
     if fmt.startswith("png"):
         return np.clip(data, 0.0, 1.0)

@@ -171,7 +171,7 @@ class BakeContext:
         return tmp
 
     def write_image(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
-        from skinbake.io.images import image_format_extension, write_image
+        from skinbake.io.images import clamped, image_format_extension, write_image
 
         out = self._declared(name)
         fmt = out.format or (self.config.output.data_format if out.encoding != "srgb" else self.config.output.color_format)
@@ -190,6 +190,11 @@ class BakeContext:
             meta["data"] = to_jsonable(data)
         enc = "srgb" if out.encoding == "srgb" else "linear"
         write_image(tmp, array, fmt=fmt, encoding=enc, metadata=meta)
+        lost = clamped(array, fmt)
+        if lost is not None:  # written, but not as computed: say so (a wider format stores it)
+            key = None if out.format else ("output.color_format" if out.encoding == "srgb" else "output.data_format")
+            hint = f"; {key} = \"exr-float\" keeps them" if key else ""
+            self.warn(f"{final.relative_to(self.out_dir).as_posix()}: {lost}{hint}")
 
     def write_array(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
         import numpy as np

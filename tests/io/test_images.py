@@ -178,3 +178,15 @@ def test_failed_write_keeps_previous_file(tmp_path):
         write_image(p, np.full((2, 2, 1), np.inf), fmt="exr-float")
     assert p.read_bytes() == good
     assert [x.name for x in tmp_path.iterdir()] == ["keep.exr"]
+
+
+def test_clamped_names_what_each_format_cannot_store():
+    from skinbake.io.images import clamped
+
+    img = np.zeros((3, 4, 2), np.float32)
+    assert clamped(img, "png8") is None and clamped(img + 1.00001, "png16") is None
+    img[2, 1, 1] = 7e4
+    assert clamped(img, "exr-float") is None and clamped(img, "png8") is not None
+    assert clamped(img, "exr-half") == ("1 texel(s) outside [-65504, 65504], which format exr-half stores clamped "
+                                        "(first: pixel (x=1, y=2) channel 1 = 70000)")
+    assert clamped(img[..., 0] - 0.5, "png16").startswith("12 texel(s) outside [0, 1]")

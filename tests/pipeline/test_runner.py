@@ -480,3 +480,33 @@ def test_parts_of_the_mesh_file_not_read_are_warned_about(tmp_path):
     res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     assert any(w["pass"] == "mesh" and "1 LINES primitive(s) are not surfaces" in w["message"]
                for w in res.manifest["warnings"])
+
+
+def _bright(ctx) -> None:
+    img = np.full((4, 4, 1), 0.5, np.float32)
+    img[1, 2, 0] = 1.5
+    img[3, 0, 0] = -0.25
+    img[0, 0, 0] = 1.0 + 1e-6  # a rounding excess: not reported
+    ctx.write_image("bright", img)
+
+
+def test_an_image_a_format_clamps_is_a_bake_warning_naming_file_count_and_first_pixel(tmp_path):
+    """A PNG stores [0, 1]: values beyond it were clamped silently, in every pass but diffuse_blur
+    (which checks its own HDR case). The runner now warns, naming the file, the count, the first
+    texel and the key that keeps them; an EXR output of the same values warns nothing."""
+    from skinbake.pipeline import effects as fx
+    from skinbake.pipeline.pass_api import BakePass, Output
+
+    bright = BakePass("bright", 1, "values outside [0, 1]", _bright, (Output("bright", "bright"),),
+                      effects=frozenset({fx.TRANSLUCENCY}))
+    root = make_character(tmp_path / "c", scene="effects = ['translucency']\n")
+    res = bake(root, tmp_path / "exr", registry=registry(bright), echo=lambda s: None)
+    assert res.manifest["warnings"] == []
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("[output]\n", '[output]\ndata_format = "png16"\n'))
+    lines: list[str] = []
+    res = bake(root, tmp_path / "png", registry=registry(bright), echo=lines.append)
+    want = ("bright.png: 2 texel(s) outside [0, 1], which format png16 stores clamped "
+            "(first: pixel (x=2, y=1) channel 0 = 1.5); output.data_format = \"exr-float\" keeps them")
+    assert res.manifest["warnings"] == [{"pass": "bright", "message": want}]
+    assert lines.count(f"skinbake: warning: bright: {want}") == 1
