@@ -131,19 +131,28 @@ def build_export_mesh(
     positions_mm : (P, 3); faces : (F, 3) into positions; corner_uv : (F, 3, 2)
     curvature_per_mm : (P,) per position or None
     Normals are :func:`skinbake.geometry.displacement.position_normals` of the
-    given surface (one per position).
+    given surface (one per position). Positions no face uses (a dropped
+    zero-area face's, or the input's own unreferenced vertices) are left out,
+    with the faces renumbered: the file holds the surface only.
     """
     pos = np.asarray(positions_mm, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    if not np.isfinite(pos).all():
-        raise OutputError("mesh to export has a non-finite position")
     if curvature_per_mm is not None:
         curvature_per_mm = np.asarray(curvature_per_mm, dtype=np.float64).reshape(-1)
         if len(curvature_per_mm) != len(pos):
             raise ParameterError(f"curvature_per_mm must have one value per position ({len(pos)}); "
                                  f"got {len(curvature_per_mm)}")
-        if not np.isfinite(curvature_per_mm).all():
-            raise OutputError("curvature attribute has a non-finite value")
+    used = np.zeros(len(pos), dtype=bool)
+    used[f.reshape(-1)] = True
+    if not used.all():
+        f = (np.cumsum(used) - 1)[f]
+        pos = pos[used]
+        if curvature_per_mm is not None:
+            curvature_per_mm = curvature_per_mm[used]
+    if not np.isfinite(pos).all():
+        raise OutputError("mesh to export has a non-finite position")
+    if curvature_per_mm is not None and not np.isfinite(curvature_per_mm).all():
+        raise OutputError("curvature attribute has a non-finite value")
     nrm = position_normals(pos, f)
     w_pos, w_uv, corner_wedge = wedges(f, corner_uv)
     tangents = None

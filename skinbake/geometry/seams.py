@@ -231,7 +231,7 @@ def drop_zero_area_faces(welded: WeldedMesh) -> WeldedMesh:
     edge a-b) survives it. Subdividing such a face puts a new vertex exactly on
     an existing one (the midpoint of a-b is m), which an exact weld of the
     output then merges: a false crack. Dropping the face first keeps the crack
-    check exact. Positions only such faces used stay (unreferenced).
+    check exact. Positions only such faces used stay here; the export leaves them out.
     """
     flat = zero_area_faces(welded.positions_mm, welded.faces, welded.tolerance_mm)
     if not flat.any():

@@ -140,3 +140,26 @@ def test_file_check_finds_the_naive_crack_and_passes_the_fix(exported, tmp_path)
     # the displacement's seam tear (~0.005 mm) is found; the poles, which Loop's boundary rule
     # tears by millimetres on a split mesh, are too far apart for a near-coincidence test
     assert 0.0 < r["max_crack_gap"] <= 0.01 <= naive["crack_gap_mm"]
+
+
+def test_positions_no_face_uses_are_left_out_of_the_export(tmp_path):
+    """A zero-area face that mesh_fix drops left its lone position as a 'v' line no face uses
+    (an unreferenced vertex: SB-MSH-017 on the bake's own output). The export leaves such
+    positions out and renumbers the faces; the surface, its UVs and curvature are unchanged."""
+    pos, faces, uv = uv_sphere(6, 12, 10.0)
+    w = weld_seams(pos, faces, uv=uv)
+    curv = np.linspace(0.0, 1.0, len(w.positions_mm))
+    plain = build_export_mesh(w.positions_mm, w.faces, w.corner_uv, curvature_per_mm=curv)
+    extra_pos = np.vstack([w.positions_mm[:5], [[99.0, 99.0, 99.0]], w.positions_mm[5:]])
+    extra_faces = np.where(w.faces >= 5, w.faces + 1, w.faces)
+    extra_curv = np.concatenate([curv[:5], [7.0], curv[5:]])
+    got = build_export_mesh(extra_pos, extra_faces, w.corner_uv, curvature_per_mm=extra_curv)
+    np.testing.assert_array_equal(got.positions_mm, plain.positions_mm)
+    np.testing.assert_array_equal(got.faces, plain.faces)
+    np.testing.assert_array_equal(got.curvature_per_mm, plain.curvature_per_mm)
+    np.testing.assert_array_equal(got.wedge_position, plain.wedge_position)
+    write_obj(tmp_path / "m.obj", got)
+    text = (tmp_path / "m.obj").read_text()
+    assert text.count("\nv ") == len(w.positions_mm) and "\nv 99 99 99\n" not in text
+    with pytest.raises(ParameterError, match="one value per position"):
+        build_export_mesh(extra_pos, extra_faces, w.corner_uv, curvature_per_mm=curv)
