@@ -138,7 +138,7 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="mesh_fix",
-    version=2,
+    version=3,  # 3: positions no face uses left out of the export
     description="crack-free subdivided, displaced mesh (OBJ + GLB) with a curvature attribute",
     run=_run,
     outputs=(
