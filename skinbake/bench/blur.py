@@ -149,6 +149,30 @@ def _sample_points(n: int, margin: int, count: int, seed: int = 1) -> np.ndarray
     return rng.integers(lo, hi, size=(count, 2))
 
 
+def _edge_points(n: int, count: int, seed: int) -> np.ndarray:
+    """``count`` texels on the image's four edges (row or column 0 or n - 1): a chart border where
+    the normalised convolution has only half its window."""
+    rng = np.random.default_rng(seed)
+    along = rng.integers(0, n, size=count)
+    side = rng.integers(0, 4, size=count)
+    edge = np.where(side % 2 == 0, 0, n - 1)
+    return np.where((side < 2)[:, None], np.stack([edge, along], 1), np.stack([along, edge], 1))
+
+
+def _edge_rms(maps, img, sigmas_mm, stretch, mask, pts_by_map) -> float:
+    """RMS error over maps 2..6 at the texels ``pts_by_map`` (:func:`_edge_points`) against the brute force."""
+    from skinbake.diffusion.brute_force import brute_force_at
+
+    errs = []
+    for i, (m, s) in enumerate(zip(maps, sigmas_mm)):
+        if i == 0:
+            continue
+        pts = pts_by_map[i]
+        ref = brute_force_at(img, s, stretch, mask, pts, labels=np.ones(mask.shape, np.int32))
+        errs.append((np.asarray(m, dtype=np.float64)[pts[:, 0], pts[:, 1]] - ref).reshape(-1))
+    return float(np.sqrt(np.mean(np.concatenate(errs) ** 2)))
+
+
 def _errors(maps, img, sigmas_mm, stretch, mask, pts_by_map) -> tuple[float, float, float, float]:
     """(rms, max) over maps 2..6 and (rms, max) of map 1 against the brute force."""
     from skinbake.diffusion.brute_force import brute_force_at
@@ -247,7 +271,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"(numba compile / cache load on 32x32 and 512x512 first: {warm:.2f} s, not counted)")
     print(f"({memory_summary(memory_state())}; skinbake bench memory times a fresh process)")
     print("errors vs brute-force 2D convolution at sample texels >= 4 sigma from borders, signal range 1;")
-    print("  maps 2-6: sampled Gaussian; map 1 (sub-texel): discrete Gaussian (Lindeberg 1990), skinbake's treatment")
+    print("  maps 2-6: sampled Gaussian; map 1 (sub-texel): discrete Gaussian (Lindeberg 1990), skinbake's treatment;")
+    print("  rms edge: maps 2-6 at texels on the image's edges (a chart border: the normalised convolution's half window)")
     print()
     results: dict[int, dict[str, float]] = {}
     summary_rows = []
@@ -263,10 +288,12 @@ def run(args: argparse.Namespace) -> int:
         margin = int(np.ceil(4 * sigmas_mm * tpm).max()) + 1
         pts = [_sample_points(n, min(int(np.ceil(4 * s * tpm)) + 1, n // 2 - 1), samples, seed=i)
                for i, s in enumerate(sigmas_mm)]
+        edge_pts = [_edge_points(n, samples, seed=20 + i) for i in range(len(sigmas_mm))]
         res: dict[str, float] = {}
         rows = []
         print(f"== {n} x {n} ({n * n / 1e6:.1f} Mtexel), border margin up to {margin} texels")
-        print(f"{'method':<34}{'seconds':>9}{'rms 2-6':>10}{'max 2-6':>10}{'rms 1':>10}{'max 1':>10}")
+        print(f"{'method':<34}{'seconds':>9}{'rms 2-6':>10}{'max 2-6':>10}{'rms 1':>10}{'max 1':>10}"
+              f"{'rms edge':>10}")
         for m in methods:
             label = f"{m} ({level_of[m]})" if m in level_of else m
             if METHODS[m].cost_grows_with_sigma and n > args.fir_max_size:
@@ -279,10 +306,13 @@ def run(args: argparse.Namespace) -> int:
             if m == QUALITY_LEVELS["default"]:
                 res["peak_rss_gib"] = _peak_rss_gib()
             e = _errors(maps, img, sigmas_mm, st, full, pts)
+            edge = _edge_rms(maps, img, sigmas_mm, st, full, edge_pts)
             del maps
             res[m] = sec
+            res[f"{m}_edge_rms"] = edge
             rows.append((label, sec, *e))
-            print(f"{label:<34}{sec:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}", flush=True)
+            print(f"{label:<34}{sec:>9.3f}{e[0]:>10.1e}{e[1]:>10.1e}{e[2]:>10.1e}{e[3]:>10.1e}{edge:>10.1e}",
+                  flush=True)
         default = QUALITY_LEVELS["default"]
         sec_inc, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=default,
                                                  incremental=True), rep)

@@ -290,11 +290,12 @@ def _put(res: np.ndarray, chans: np.ndarray | None, active: np.ndarray | None, o
 
 
 def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
-    """A method running one pass along U (rows) then one along V (columns)."""
+    """A method running one pass along U (rows) then one along V (columns); always the normalised
+    convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised)."""
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
-            clamp: bool = False, out_chans: np.ndarray | None = None) -> np.ndarray:
+            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False) -> np.ndarray:
         from skinbake.diffusion import discrete_gaussian as dg
         from skinbake.diffusion import iir_young_van_vliet as iir
         from skinbake.diffusion import separable as sep
@@ -329,12 +330,13 @@ _FIR_MAX_RADIUS = 64  # fir_fused.MAX_RADIUS, likewise (a test checks that they 
 
 def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
     """The fused two-pass FIR (:mod:`.fir_fused`); the recursive filter where a local sigma is wider
-    than its tap radius (zero stretch, a chart much wider than its narrowest part)."""
+    than its tap radius (zero stretch, a chart much wider than its narrowest part). ``plain``: the
+    plain convolution (:func:`skinbake.diffusion.fir_fused.fir_fused`), for the pyramid's coarse blur."""
     fallback = _separable(MODE_IIR_, order=5)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
-            clamp: bool = False, out_chans: np.ndarray | None = None) -> np.ndarray:
+            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False) -> np.ndarray:
         from skinbake.diffusion import fir_fused as ff
 
         extremes, full = spacing.extremes(mask)
@@ -345,7 +347,7 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
             return fallback(img, sigma_mm, spacing, mask, chans)
         return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
                             extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
-                            chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans)
+                            chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain)
 
     run.max_sigma_texels = (_FIR_MAX_RADIUS - 1) / truncate  # what the kernel represents (fir_fused)
     return run
@@ -421,12 +423,12 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
     if cext is not None:
         sub._extents = (cmask, cext)
     if need is None:
-        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp)
+        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp, plain=True)
     else:
         res = spacing.buffer("coarse_res", coarse.shape[:2] + (len(chans) + 1,), np.float32)
         res.fill(0.0)  # (upsampling reads the needed texels outside the chart too: weight 0)
         full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp,
-                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1))
+                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1), plain=True)
     pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
                  np.asarray(chans, dtype=np.int64), img, out)
 
@@ -510,7 +512,7 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
             box = boxes[k]
             need = None
             if force[k + 1] < 0:  # per texel: the coarse texels each level's texels read
-                h2, w2 = (box[0].stop - box[0].start + 2) // 2, (box[1].stop - box[1].start + 2) // 2
+                h2, w2 = pyr.coarse_size(box[0].stop - box[0].start), pyr.coarse_size(box[1].stop - box[1].start)
                 need = pyr.coarse_needs(code, k + 1, box[0].start, box[0].stop, box[1].start, box[1].stop, h2, w2,
                                         spacing.buffer("needs", (pyr.LEVELS * h2 * w2,), np.bool_))
             for lev in levels:
@@ -523,7 +525,8 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
     return out
 
 
-def _fft(img, sigma_mm, spacing: Spacing, mask, chans=None, *, active=None, out=None, clamp=False, out_chans=None):
+def _fft(img, sigma_mm, spacing: Spacing, mask, chans=None, *, active=None, out=None, clamp=False, out_chans=None,
+         plain=False):
     from skinbake.diffusion.fft_gaussian import fft_blur
 
     res = fft_blur(_pick(img, chans), sigma_mm, spacing.u, spacing.v, mask)

@@ -696,8 +696,10 @@ def _gen_sym3(dst, d0, dstep, src, b0, sstep, pp, pm, st, r: int, m, thr) -> Non
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
-def _asym(dst, d0, src, b0, pp, pm, wt, lo, hi, r: int, m, acc) -> None:
-    """Extent-limited normalised taps: ``-k`` only where ``k <= lo[j]``, ``+k`` only where ``k <= hi[j]``.
+def _asym(dst, d0, src, b0, pp, pm, wt, lo, hi, r: int, m, acc, plain: int) -> None:
+    """Extent-limited taps: ``-k`` only where ``k <= lo[j]``, ``+k`` only where ``k <= hi[j]``, divided
+    by the weights used (normalised convolution) or, when ``plain``, by the full window's
+    ``wt[DEN + j]`` (the taps beyond the run count as zeros: a plain convolution).
 
     ``lo[j] < 0`` (outside the mask) leaves ``dst = src`` (the centre weight alone)."""
     for j in range(m):
@@ -714,17 +716,24 @@ def _asym(dst, d0, src, b0, pp, pm, wt, lo, hi, r: int, m, acc) -> None:
             wr = wk if k <= hi[j] else np.float32(0.0)
             dst[d0 + j] += wl * src[m1 + j] + wr * src[p1 + j]
             acc[j] += wl + wr
+    dn = uint64(DEN)
     for j in range(m):
-        dst[d0 + j] = dst[d0 + j] / acc[j]
+        if plain and lo[j] >= 0:
+            dst[d0 + j] = dst[d0 + j] / wt[dn + j]
+        else:
+            dst[d0 + j] = dst[d0 + j] / acc[j]
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _broadcast(w, r: int, m: int, wt) -> None:
-    """A uniform half kernel ``w`` into the per-texel layout of :func:`_weights`."""
+    """A uniform half kernel ``w`` (normalised: its full window sums to 1) into the per-texel layout of
+    :func:`_weights`."""
     for k in range(r + 1):
         wk = w[k]
         for j in range(m):
             wt[k * CHUNK + j] = wk
+    for j in range(m):
+        wt[DEN + j] = np.float32(1.0)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -808,7 +817,8 @@ def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, achunk: int) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, achunk: int,
+          plain: int) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -932,7 +942,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                         elif lazy[g]:  # the extent-limited loop reads weight rows
                             _sampled(st[g * ssz:], um, r, truncate, wt[g * wsz:])
                             lazy[g] = False
-                        _asym(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], lo[x0:], hi[x0:], r, um, wrk)
+                        _asym(ring, d0, flat_src, b0, pp, pm, wt[g * wsz:], lo[x0:], hi[x0:], r, um, wrk, plain)
                     c += nc
         # --- pass along V from the ring, the group's rows chunk by chunk (the chunk's ring
         # window stays in L1 across the rows) ------------------------------------------------
@@ -1012,7 +1022,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                         elif lazy[g]:  # the extent-limited loop reads weight rows
                             _sampled(st[g * ssz:], um, r, truncate, wt[g * wsz:])
                             lazy[g] = False
-                        _asym(acc, a0, ring, b0, pp, pm, wt[g * wsz:], vlo, vhi, r, um, wrk)
+                        _asym(acc, a0, ring, b0, pp, pm, wt[g * wsz:], vlo, vhi, r, um, wrk, plain)
                     c += nc
                 # interleave into the output row; texels outside the mask keep the input
                 ob = (y * ww + x0) * cc
@@ -1037,19 +1047,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw) -> None:
+                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain) -> None:
     hh = out.shape[0]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw) -> None:
+                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain) -> None:
     _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
-          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw)
+          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain)
 
 
 #: Images smaller than this run on one thread.
@@ -1151,7 +1161,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
               full: bool | None = None, extremes: tuple | None = None,
               chans: np.ndarray | None = None, active: np.ndarray | None = None,
               out: np.ndarray | None = None, clamp: bool = False,
-              out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK) -> np.ndarray:
+              out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK, plain: bool = False) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
     img : (H, W, K) float32 C-contiguous, finite
@@ -1168,12 +1178,15 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
     extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
+    plain : a plain convolution, the texels beyond a texel's run of ``mask`` taken as zeros, instead
+        of the normalised one (the pyramid's coarse blur of ``f m`` and ``m``, whose ratio is then
+        the normalised convolution with the pyramid's own kernel: :mod:`.pyramid`)
     Returns (H, W, C) float32.
     """
     h, w, k = img.shape
     chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
     if active is not None and h * w == 1:  # one texel: the plain kernel, then the copy
-        res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True)
+        res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True, plain=plain)
         if active[0, 0]:
             out[0, 0, chans if out_chans is None else out_chans] = res[0, 0]
         return out
@@ -1244,7 +1257,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
             kernels[0], radii[0],
             kernels[1], radii[1], rvmax, float(truncate), tab_r, act, need, rc,
-            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64), int(achunk))
+            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64), int(achunk), int(plain))
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
     else:

@@ -8,15 +8,24 @@ then the coarse Gaussian of variance ``s^2 / D^2`` plus the pyramid's own
 filtering). One level here:
 
 - low-pass: the binomial kernel ``[1 3 3 1] / 8`` along each axis, centred
-  between two texels, so coarse texel ``i`` of level ``L`` sits at fine
-  position ``u = i D + (D - 1) / 2`` (the box-filter alignment); the kernel
-  has variance 3/4 (in the level's texels^2) and a triple zero at the
-  level's Nyquist frequency, so what aliases into the pass band of the
-  coarse Gaussian is attenuated by ``(pi f)^3``;
-- decimation by 2.
+  between two texels: coarse texel ``j`` takes texels ``2j - 2 .. 2j + 1`` of
+  the level below, so that the first texel of the box is in two coarse
+  texels, ``0`` and ``1``, as every other texel is (each texel's four taps,
+  in two coarse texels, weigh 1/2 in all), and coarse texel ``i`` of level
+  ``L`` sits at fine position ``i D - (D - 1) / 2`` of the box
+  (:func:`origin`). (With taps ``2j - 1 .. 2j + 2`` the box's first row and
+  column lost the 1/8 of their weight that coarse texel -1 would hold, at
+  every level: the chart's first texels weighed up to a quarter too little in
+  every blur within two sigmas of them, so the default level's RMS error at
+  a chart border was 2e-3 to 4e-3 of the range on white noise against 1e-5
+  to 8e-5 inside, Dec 17 2026.) The kernel has variance 3/4 (in the level's
+  texels^2) and a triple zero at the level's Nyquist frequency, so what
+  aliases into the pass band of the coarse Gaussian is attenuated by
+  ``(pi f)^3``;
+- decimation by 2 (:func:`coarse_size` texels from ``n``).
 
 Upsampling is bilinear from level ``L`` straight to the fine texel
-(``u = (x - (D - 1)/2) / D``), which adds a variance ``D^2 phi (1 - phi)``
+(``u = (x + (D - 1)/2) / D``), which adds a variance ``D^2 phi (1 - phi)``
 for a texel at fractional coarse position ``phi``: ``(2 D^2 + 1) / 12`` on
 average over the ``D`` phases.
 
@@ -84,9 +93,27 @@ def level_for(sigma_texels_min: float, coarse_min: float = COARSE_MIN_SIGMA) -> 
     return factor
 
 
+@numba.njit(cache=True, nogil=True)
 def coarse_size(n: int) -> int:
-    """Coarse samples covering ``n`` fine ones (every fine texel has its two bilinear neighbours)."""
-    return (n + 2) // 2
+    """Coarse samples of a level of ``n`` texels: every texel of the level below has all its
+    decimation taps and its two bilinear neighbours in it (the first sample's taps start two
+    texels before the first texel, the last's end at or after the last)."""
+    return (n + 3) // 2
+
+
+@numba.njit(cache=True, nogil=True)
+def origin(factor: int) -> float:
+    """Fine position minus ``D`` times the coarse position: coarse texel ``i`` of level ``D = 2^L``
+    sits at fine position ``i D - (D - 1) / 2`` of its box (module docstring); upsampling reads
+    ``u = (x - origin) / D``."""
+    return -0.5 * (factor - 1)
+
+
+@numba.njit(cache=True, nogil=True)
+def interval_start(i: int, factor: int) -> int:
+    """The first fine texel (box coordinates) whose bilinear pair is coarse ``i``, ``i + 1``
+    (power-of-2 ``factor`` >= 2)."""
+    return i * factor - factor // 2 + 1
 
 
 # --- numba kernels -----------------------------------------------------------------------------
@@ -173,8 +200,9 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
     Reads texels ``x = 0 .. w-1`` at flat offsets ``ib + x cc`` (image), ``lb + x``
     (labels), ``sb + x`` (spacings ``uf``, ``vf``). Plane ``k`` (``f m`` for the C
     channels, ``m``, then when ``vary`` ``m / spacing^2``, :func:`_inv_sq`) has its even part ``E`` at
-    ``2 k pe`` and its odd part ``O`` at ``(2 k + 1) pe``: texel ``2 q`` goes to ``O[q]``,
-    ``2 q + 1`` to ``E[q + 1]`` (``E[0]``, texel -1, and the tails stay zero).
+    ``2 k pe`` and its odd part ``O`` at ``(2 k + 1) pe``, for the row with one zero texel in
+    front (texel ``x`` at ``x + 1``): texel ``2 q`` goes to ``E[q + 1]``, ``2 q + 1`` to
+    ``O[q + 1]`` (``E[0]``, ``O[0]``, texels -2 and -1, and the tails stay zero).
     ``tm``: ``cc`` is the constant 1 or 3 and the channels are written texel by texel;
     otherwise plane by plane.
     """
@@ -199,19 +227,19 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
             ja = ib + xb * ucc
             a0 = np.float32(imf[ia])
             b0 = np.float32(imf[ja])
-            pad[un + q] = a0 if ea else zero
-            pad[q + _U1] = b0 if eb else zero
+            pad[q + _U1] = a0 if ea else zero
+            pad[un + q + _U1] = b0 if eb else zero
             if cc == 3:
                 a1 = np.float32(imf[ia + _U1])
                 a2 = np.float32(imf[ia + _U2])
                 b1 = np.float32(imf[ja + _U1])
                 b2 = np.float32(imf[ja + _U2])
-                pad[p1 + un + q] = a1 if ea else zero
-                pad[p1 + q + _U1] = b1 if eb else zero
-                pad[p2 + un + q] = a2 if ea else zero
-                pad[p2 + q + _U1] = b2 if eb else zero
-            pad[km + un + q] = one if ea else zero
-            pad[km + q + _U1] = one if eb else zero
+                pad[p1 + q + _U1] = a1 if ea else zero
+                pad[p1 + un + q + _U1] = b1 if eb else zero
+                pad[p2 + q + _U1] = a2 if ea else zero
+                pad[p2 + un + q + _U1] = b2 if eb else zero
+            pad[km + q + _U1] = one if ea else zero
+            pad[km + un + q + _U1] = one if eb else zero
     else:
         for c in range(ucc):
             for q in range(half):
@@ -219,13 +247,13 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
                 xb = xa + _U1
                 va = np.float32(imf[ib + xa * ucc + c])
                 vb = np.float32(imf[ib + xb * ucc + c])
-                pad[c * pp + un + q] = va if lf[lb + xa] == lab else zero
-                pad[c * pp + q + _U1] = vb if lf[lb + xb] == lab else zero
+                pad[c * pp + q + _U1] = va if lf[lb + xa] == lab else zero
+                pad[c * pp + un + q + _U1] = vb if lf[lb + xb] == lab else zero
         for q in range(half):
             xa = q + q
             xb = xa + _U1
-            pad[km + un + q] = one if lf[lb + xa] == lab else zero
-            pad[km + q + _U1] = one if lf[lb + xb] == lab else zero
+            pad[km + q + _U1] = one if lf[lb + xa] == lab else zero
+            pad[km + un + q + _U1] = one if lf[lb + xb] == lab else zero
     if vary:
         for q in range(half):
             xa = q + q
@@ -236,19 +264,20 @@ def _first_row(imf, ib, lf, lb, lab, uf, vf, sb, w: int, cc: int, vary: int, pad
             ub = _inv_sq(np.float32(uf[sb + xb]))
             va = _inv_sq(np.float32(vf[sb + xa]))
             vb = _inv_sq(np.float32(vf[sb + xb]))
-            pad[ku + un + q] = ua if ea else zero
-            pad[ku + q + _U1] = ub if eb else zero
-            pad[kv + un + q] = va if ea else zero
-            pad[kv + q + _U1] = vb if eb else zero
-    if w & 1:  # the last texel, x = w - 1 = 2 half, goes to O[half]
+            pad[ku + q + _U1] = ua if ea else zero
+            pad[ku + un + q + _U1] = ub if eb else zero
+            pad[kv + q + _U1] = va if ea else zero
+            pad[kv + un + q + _U1] = vb if eb else zero
+    if w & 1:  # the last texel, x = w - 1 = 2 half, goes to E[half + 1]
         xa = half + half
         ea = lf[lb + xa] == lab
+        h1 = half + _U1
         for c in range(ucc):
-            pad[c * pp + un + half] = np.float32(imf[ib + xa * ucc + c]) if ea else zero
-        pad[km + un + half] = one if ea else zero
+            pad[c * pp + h1] = np.float32(imf[ib + xa * ucc + c]) if ea else zero
+        pad[km + h1] = one if ea else zero
         if vary:
-            pad[ku + un + half] = _inv_sq(np.float32(uf[sb + xa])) if ea else zero
-            pad[kv + un + half] = _inv_sq(np.float32(vf[sb + xa])) if ea else zero
+            pad[ku + h1] = _inv_sq(np.float32(uf[sb + xa])) if ea else zero
+            pad[kv + h1] = _inv_sq(np.float32(vf[sb + xa])) if ea else zero
 
 
 @numba.njit(**_INLINE)
@@ -264,25 +293,25 @@ def _next_row(sf, sb, w: int, kk: int, pad, pe: int, tm: bool) -> None:
             xa = q + q
             xb = xa + _U1
             for k in range(ukk):
-                pad[k * pp + un + q] = sf[sb + xa * ukk + k]
-                pad[k * pp + q + _U1] = sf[sb + xb * ukk + k]
+                pad[k * pp + q + _U1] = sf[sb + xa * ukk + k]
+                pad[k * pp + un + q + _U1] = sf[sb + xb * ukk + k]
     else:
         for k in range(ukk):
             for q in range(half):
                 xa = q + q
                 xb = xa + _U1
-                pad[k * pp + un + q] = sf[sb + xa * ukk + k]
-                pad[k * pp + q + _U1] = sf[sb + xb * ukk + k]
+                pad[k * pp + q + _U1] = sf[sb + xa * ukk + k]
+                pad[k * pp + un + q + _U1] = sf[sb + xb * ukk + k]
     if w & 1:
         xa = half + half
         for k in range(ukk):
-            pad[k * pp + un + half] = sf[sb + xa * ukk + k]
+            pad[k * pp + half + _U1] = sf[sb + xa * ukk + k]
 
 
 @numba.njit(**_INLINE)
 def _row_pass(pad, pe: int, kk: int, w2: int, ring, o: int, pr: int) -> None:
-    """Low-pass and decimate along x: ``ring[o + k pr + i]``, taps at texels 2i-1 .. 2i+2
-    (``E[i], O[i], E[i+1], O[i+1]`` of plane ``k``)."""
+    """Low-pass and decimate along x: ``ring[o + k pr + i]``, taps at texels 2i-2 .. 2i+1
+    (``E[i], O[i], E[i+1], O[i+1]`` of plane ``k``, :func:`_first_row`'s layout)."""
     uw2 = uint64(w2)
     for k in range(kk):
         e = uint64(2 * k * pe)
@@ -337,9 +366,10 @@ def _col_pass_any(ring, j: int, kk: int, w2: int, pr: int, tmp, of) -> None:
 @numba.njit(**_JIT)
 def _first_band(imf, iw: int, lf, lw: int, labv, uf, vf, sw: int, y0: int, h: int, x0: int, w: int, cc: int,
                 vary: int, ja: int, jb: int, of) -> None:
-    """Rows ``ja .. jb-1`` of level 1 (flat ``of``), from fine rows ``2 ja - 1 .. 2 jb`` of the box."""
+    """Rows ``ja .. jb-1`` of level 1 (flat ``of``), from fine rows ``2 ja - 2 .. 2 jb - 1`` of the box
+    (the loop's ``y`` is the fine row + 1: one zero row in front, as the columns)."""
     kk = cc + 1 + 2 * vary
-    w2 = (w + 2) // 2
+    w2 = coarse_size(w)
     pe = _plane(w2 + 1)
     pr = _plane(w2)
     pad = np.zeros(2 * kk * pe, dtype=np.float32)
@@ -347,10 +377,10 @@ def _first_band(imf, iw: int, lf, lw: int, labv, uf, vf, sw: int, y0: int, h: in
     tmp = np.empty(kk * pr, dtype=np.float32)
     for y in range(2 * ja - 1, 2 * jb + 1):
         o = ((y + 1) & 3) * kk * pr
-        if y < 0 or y >= h:
+        if y < 1 or y > h:
             ring[o:o + kk * pr] = 0.0
         else:
-            yy = y0 + y
+            yy = y0 + y - 1
             ib = uint64((yy * iw + x0) * cc)
             lb = uint64(yy * lw + x0)
             sb = uint64(yy * sw + x0)
@@ -380,8 +410,8 @@ def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, su, sv
     w = x1 - x0
     cc = img.shape[2]
     kk = cc + 1 + 2 * vary
-    h2 = (h + 2) // 2
-    w2 = (w + 2) // 2
+    h2 = coarse_size(h)
+    w2 = coarse_size(w)
     out = np.empty((h2, w2, kk), dtype=np.float32)
     labv, representable = _label_as(labels, lab)
     if not representable:  # no texel carries this label
@@ -409,8 +439,9 @@ def down_first(img, labels, lab: int, y0: int, y1: int, x0: int, x1: int, su, sv
 
 @numba.njit(**_JIT)
 def _next_band(sf, h: int, w: int, kk: int, ja: int, jb: int, of) -> None:
-    """Rows ``ja .. jb-1`` of the next level (flat ``of``), from rows ``2 ja - 1 .. 2 jb`` of ``sf``."""
-    w2 = (w + 2) // 2
+    """Rows ``ja .. jb-1`` of the next level (flat ``of``), from rows ``2 ja - 2 .. 2 jb - 1`` of ``sf``
+    (as :func:`_first_band`)."""
+    w2 = coarse_size(w)
     pe = _plane(w2 + 1)
     pr = _plane(w2)
     pad = np.zeros(2 * kk * pe, dtype=np.float32)
@@ -418,10 +449,10 @@ def _next_band(sf, h: int, w: int, kk: int, ja: int, jb: int, of) -> None:
     tmp = np.empty(kk * pr, dtype=np.float32)
     for y in range(2 * ja - 1, 2 * jb + 1):
         o = ((y + 1) & 3) * kk * pr
-        if y < 0 or y >= h:
+        if y < 1 or y > h:
             ring[o:o + kk * pr] = 0.0
         else:
-            sb = uint64(y * w * kk)
+            sb = uint64((y - 1) * w * kk)
             if kk == 4:
                 _next_row(sf, sb, w, 4, pad, pe, True)
             elif kk == 2:
@@ -439,8 +470,8 @@ def _next_band(sf, h: int, w: int, kk: int, ja: int, jb: int, of) -> None:
 def down_next(src):
     """The next level of a pyramid level (h, w, K): (h2, w2, K) float32 (zero beyond the edges)."""
     h, w, kk = src.shape
-    h2 = (h + 2) // 2
-    w2 = (w + 2) // 2
+    h2 = coarse_size(h)
+    w2 = coarse_size(w)
     out = np.empty((h2, w2, kk), dtype=np.float32)
     sf = np.ascontiguousarray(src).reshape(-1)
     of = out.reshape(-1)
@@ -470,26 +501,27 @@ def _coarse_planes(cf, cb, wc: int, kk: int, crow, pc: int, tm: bool) -> None:
 
 
 @numba.njit(**_INLINE)
-def _expand(crow, s, d, xs, ni: int, dd: int, aw, bw) -> None:
-    """``xs[d + dd/2 + i dd + r] = aw[r] crow[s + i] + bw[r] crow[s + i + 1]`` for the
-    interior coarse intervals ``i < ni`` (``dd`` a constant power of 2)."""
+def _expand(crow, s, d, xs, i0: int, ni: int, dd: int, aw, bw) -> None:
+    """``xs[d + x_0 + i dd + r] = aw[r] crow[s + i0 + i] + bw[r] crow[s + i0 + i + 1]`` for the
+    interior coarse intervals ``i0 .. i0 + ni - 1`` (``dd`` a constant power of 2; ``x_0 =
+    i0 dd - dd/2 + 1``, the first fine texel of interval ``i0``: :func:`interval_start`)."""
     udd = uint64(dd)
-    base = d + uint64(dd // 2)
+    base = d + uint64(i0 * dd - dd // 2 + 1)
     for i in range(uint64(ni)):
-        ca = crow[s + i]
-        cb = crow[s + i + _U1]
+        ca = crow[s + uint64(i0) + i]
+        cb = crow[s + uint64(i0) + i + _U1]
         for r in range(udd):
             xs[base + i * udd + r] = aw[r] * ca + bw[r] * cb
 
 
 @numba.njit(**_INLINE)
 def _coarse_row_x(cf, cb, wc: int, kk: int, crow, pc: int, ia, wa, wb, w: int, xs, o: int, px: int,
-                  factor: int, ni: int, aw, bw) -> None:
+                  factor: int, i0: int, ni: int, aw, bw) -> None:
     """A coarse row interpolated along x to the box's fine columns: plane ``k`` at ``xs[o + k px]``.
 
     The border columns use the tables (``ia``, ``wa``, ``wb``); for a power-of-2 factor the
-    ``ni`` interior coarse intervals use their ``factor`` phase weights (``aw``, ``bw``: the
-    tables' numbers).
+    ``ni`` interior coarse intervals from ``i0`` on use their ``factor`` phase weights (``aw``,
+    ``bw``: the tables' numbers).
     """
     if kk == 4:
         _coarse_planes(cf, cb, wc, 4, crow, pc, True)
@@ -498,8 +530,8 @@ def _coarse_row_x(cf, cb, wc: int, kk: int, crow, pc: int, ia, wa, wb, w: int, x
     else:
         _coarse_planes(cf, cb, wc, kk, crow, pc, False)
     if factor == 2 or factor == 4 or factor == 8 or factor == 16:
-        xr0 = min(factor // 2, w)
-        xr1 = max(xr0, factor // 2 + ni * factor)
+        xr0 = min(interval_start(i0, factor), w)
+        xr1 = max(xr0, interval_start(i0, factor) + ni * factor)
     else:
         xr0 = 0
         xr1 = 0
@@ -513,13 +545,13 @@ def _coarse_row_x(cf, cb, wc: int, kk: int, crow, pc: int, ia, wa, wb, w: int, x
             i = s + ia[x]
             xs[d + x] = wa[x] * crow[i] + wb[x] * crow[i + _U1]
         if factor == 2:
-            _expand(crow, s, d, xs, ni, 2, aw, bw)
+            _expand(crow, s, d, xs, i0, ni, 2, aw, bw)
         elif factor == 4:
-            _expand(crow, s, d, xs, ni, 4, aw, bw)
+            _expand(crow, s, d, xs, i0, ni, 4, aw, bw)
         elif factor == 8:
-            _expand(crow, s, d, xs, ni, 8, aw, bw)
+            _expand(crow, s, d, xs, i0, ni, 8, aw, bw)
         elif factor == 16:
-            _expand(crow, s, d, xs, ni, 16, aw, bw)
+            _expand(crow, s, d, xs, i0, ni, 16, aw, bw)
 
 
 @numba.njit(**_INLINE)
@@ -558,11 +590,11 @@ def _fine_run_any(xs, oa, ob, ya, yb, inv, px: int, xa: int, xb: int, of, obase,
 
 @numba.njit(**_JIT)
 def _up_band(cf, hc: int, wc: int, kk: int, factor: int, lf, lw: int, labv, y0: int, x0: int, w: int,
-             ya0: int, ya1: int, ia, wa, wb, ni: int, aw, bw, ch, whole: bool, srf, sw: int, scc: int, of, ow: int,
-             cout: int) -> None:
+             ya0: int, ya1: int, ia, wa, wb, i0: int, ni: int, aw, bw, ch, whole: bool, srf, sw: int, scc: int, of,
+             ow: int, cout: int) -> None:
     """Fine rows ``ya0 .. ya1-1`` of the box (see :func:`upsample`)."""
     gg = kk - 1
-    off = 0.5 * (factor - 1)
+    off = origin(factor)
     inv = 1.0 / factor
     pc = _plane(wc + 1)
     px = _plane(w)
@@ -590,7 +622,7 @@ def _up_band(cf, hc: int, wc: int, kk: int, factor: int, lf, lw: int, labv, y0: 
         for r in (ra, rb):
             if have[r & 1] != r:
                 _coarse_row_x(cf, uint64(r * wc * kk), wc, kk, crow, pc, ia, wa, wb, w, xs, (r & 1) * kk * px, px,
-                              factor, ni, aw, bw)
+                              factor, i0, ni, aw, bw)
                 have[r & 1] = r
         oa = uint64((ra & 1) * kk * px)
         ob = uint64((rb & 1) * kk * px)
@@ -651,7 +683,7 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
     labv, representable = _label_as(labels, lab)
     if not representable or h <= 0 or w <= 0:
         return
-    off = 0.5 * (factor - 1)
+    off = origin(factor)
     inv = 1.0 / factor
     # along x: the two coarse columns and weights of every fine column (0 beyond the edges)
     ia = np.empty(w, dtype=np.uint64)
@@ -673,15 +705,18 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
                 ix = wc - 1
                 wa[x] = 0.0
         ia[x] = ix
-    # power-of-2 factor: the interior coarse intervals i < ni, whose fine texels
-    # D/2 + i D + r (r < D) are all in the box, with both neighbours in the level
-    ni = max(0, min(wc - 1, (w - factor // 2) // factor)) if factor >= 2 else 0
+    # power-of-2 factor: the interior coarse intervals i0 .. i0 + ni - 1, whose fine texels
+    # interval_start(i) + r (r < D) are all in the box, with both neighbours in the level
+    i0 = 0 if factor <= 2 else 1
+    ni = 0
+    if factor >= 2:
+        ni = max(0, min(wc - 1 - i0, (w - 1 - factor // 2) // factor - i0 + 1))
     aw = np.empty(max(factor, 1), dtype=np.float32)
     bw = np.empty(max(factor, 1), dtype=np.float32)
     if ni > 0:
         for r in range(factor):
-            aw[r] = wa[factor // 2 + r]
-            bw[r] = wb[factor // 2 + r]
+            aw[r] = wa[interval_start(i0, factor) + r]
+            bw[r] = wb[interval_start(i0, factor) + r]
     ch = np.empty(gg, dtype=np.uint64)
     whole = gg == cout
     for g in range(gg):
@@ -700,7 +735,7 @@ def upsample(coarse, factor: int, labels, lab: int, y0: int, y1: int, x0: int, x
     nb = _n_bands(h)
     for band in numba.prange(nb):
         _up_band(cf, hc, wc, kk, factor, lf, lw, labv, y0, x0, w, band * h // nb, (band + 1) * h // nb,
-                 ia, wa, wb, ni, aw, bw, ch, whole, srf, sw, scc, of, ow, cout)
+                 ia, wa, wb, i0, ni, aw, bw, ch, whole, srf, sw, scc, of, ow, cout)
     if not out.flags.c_contiguous:
         out[:, :, :] = oc
 
@@ -971,8 +1006,8 @@ def _needs_rows(code, base: int, y0: int, ya: int, yb: int, x0: int, x1: int, hc
             lev = c - base
             if lev >= 1 and lev < LEVELS:
                 d = 1 << lev
-                # floor((y - y0 - (D - 1) / 2) / D) in integers: an arithmetic shift floors
-                iy = (2 * (y - y0) - d + 1) >> (lev + 1)
+                # floor((y - y0 + (D - 1) / 2) / D) in integers (:func:`origin`)
+                iy = (2 * (y - y0) + d - 1) >> (lev + 1)
                 ia = max(ixs[lev, x - x0], 0)
                 ib = min(ixs[lev, e - 1 - x0] + 2, wc)
                 for ry in range(max(iy, 0), min(iy + 2, hc)):
@@ -988,7 +1023,7 @@ def coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, wc
     at least that many bools to fill (a stack reuses one).
 
     Fine texel ``x`` of the box (code ``lab * 8 + l``) interpolates coarse columns ``floor(u)``
-    and ``floor(u) + 1`` at ``u = (x - (D - 1) / 2) / D`` (:func:`upsample`), likewise rows.
+    and ``floor(u) + 1`` at ``u = (x + (D - 1) / 2) / D`` (:func:`upsample`), likewise rows.
     Row bands of at least 2 MAX_FACTOR rows, the even ones and then the odd ones in parallel:
     two bands that run at once never touch the same coarse row.
     """
@@ -1006,7 +1041,7 @@ def _coarse_needs(code, lab: int, y0: int, y1: int, x0: int, x1: int, hc: int, w
     for lev in range(LEVELS):
         d = 1 << lev
         for x in range(x1 - x0):
-            ixs[lev, x] = (2 * x - d + 1) >> (lev + 1)
+            ixs[lev, x] = (2 * x + d - 1) >> (lev + 1)
     h = y1 - y0
     nb = max(1, min(h // (2 * MAX_FACTOR), 64))
     for parity in range(2):

@@ -72,7 +72,8 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
-    version=2,  # 2: the blur quality levels are the fused FIR (new values)
+    version=3,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
+    # borders keep their full weight (new values near borders)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",
     run=_run,
     outputs=tuple(

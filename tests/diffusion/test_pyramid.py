@@ -100,11 +100,13 @@ _TAPS = np.array([pyr._W0, pyr._W1, pyr._W1, pyr._W0])
 
 
 def _ref_decimate(v: np.ndarray) -> np.ndarray:
-    """[1 3 3 1] / 8 centred between texels, decimated by 2, zero beyond the edges: (h, w, K) -> (h2, w2, K)."""
+    """[1 3 3 1] / 8 centred between texels, decimated by 2, zero beyond the edges: (h, w, K) -> (h2, w2, K),
+    coarse texel i from texels 2i-2 .. 2i+1, so that texel 0 is in coarse texels 0 and 1 as every texel is
+    in two."""
     h, w, _ = v.shape
-    h2, w2 = (h + 2) // 2, (w + 2) // 2
-    p = np.zeros((h + 4, w + 4, v.shape[2]))
-    p[1:h + 1, 1:w + 1] = v  # texel x at x + 1: taps 2i-1 .. 2i+2 at 2i .. 2i+3
+    h2, w2 = (h + 3) // 2, (w + 3) // 2
+    p = np.zeros((h + 6, w + 6, v.shape[2]))
+    p[2:h + 2, 2:w + 2] = v  # texel x at x + 2: taps 2i-2 .. 2i+1 at 2i .. 2i+3
     p = sum(t * p[:, s:s + 2 * w2:2] for s, t in enumerate(_TAPS))
     return sum(t * p[s:s + 2 * h2:2] for s, t in enumerate(_TAPS))
 
@@ -122,7 +124,7 @@ def _ref_down_first(img, labels, lab, box, su=None, sv=None):
 def _ref_upsample(coarse, d, labels, lab, box, chans, src, out):
     hc, wc, kk = coarse.shape
     out = out.astype(np.float64)
-    off = 0.5 * (d - 1)
+    off = -0.5 * (d - 1)  # coarse texel i at fine i d - (d - 1) / 2 of the box
     for y in range(box[0].start, box[0].stop):
         for x in range(box[1].start, box[1].stop):
             if labels[y, x] != lab:
@@ -309,7 +311,7 @@ def test_texel_codes_with_uniform_or_infinite_spacing_labels_outside_the_mask_an
 @pytest.mark.parametrize("box", [(0, 150, 0, 97), (7, 133, 11, 90)])
 def test_coarse_needs_are_the_texels_upsampling_reads(box, runs):
     # Independently, per fine texel of level l >= 1 in the box: the coarse rows and columns
-    # floor(u), floor(u) + 1 at u = (x - x0 - (D - 1) / 2) / D that exist in the level.
+    # floor(u), floor(u) + 1 at u = (x - x0 + (D - 1) / 2) / D that exist in the level.
     # ``runs``: codes per texel, or ten runs of one code per row (as a chart's texels come).
     rng = np.random.default_rng(5)
     code = np.where(rng.random((150, 97)) > 0.2, 3 * 8 + rng.integers(0, 5, (150, 97)), 2 * 8 + 1).astype(np.int32)
@@ -318,7 +320,7 @@ def test_coarse_needs_are_the_texels_upsampling_reads(box, runs):
         cols = np.searchsorted(starts, np.arange(97), side="right")  # 10 runs per row
         code = np.take_along_axis(code, np.minimum(cols, 96)[None, :].repeat(150, 0), axis=1)
     y0, y1, x0, x1 = box
-    hc, wc = (y1 - y0 + 2) // 2, (x1 - x0 + 2) // 2
+    hc, wc = (y1 - y0 + 3) // 2, (x1 - x0 + 3) // 2
     need = pyr.coarse_needs(code, 3, y0, y1, x0, x1, hc, wc)
     ref = np.zeros((5, hc, wc), bool)
     for y in range(y0, y1):
@@ -326,8 +328,8 @@ def test_coarse_needs_are_the_texels_upsampling_reads(box, runs):
             lev = code[y, x] - 24
             if 1 <= lev < 5:
                 d = 2**lev
-                iy = int(np.floor((y - y0 - (d - 1) / 2) / d))
-                ix = int(np.floor((x - x0 - (d - 1) / 2) / d))
+                iy = int(np.floor((y - y0 + (d - 1) / 2) / d))
+                ix = int(np.floor((x - x0 + (d - 1) / 2) / d))
                 for ry in (iy, iy + 1):
                     for rx in (ix, ix + 1):
                         if 0 <= ry < hc and 0 <= rx < wc:
@@ -337,3 +339,32 @@ def test_coarse_needs_are_the_texels_upsampling_reads(box, runs):
     # into a reused buffer (larger, holding an earlier call's values): the same
     dirty = np.ones(ref.size + 13, bool)
     assert np.array_equal(pyr.coarse_needs(code, 3, y0, y1, x0, x1, hc, wc, dirty), ref)
+
+
+@pytest.mark.parametrize("sigma_mm", [0.43, 1.41])  # 4.3 and 14 texels: D = 2 and 4
+def test_wide_blurs_at_a_chart_border_are_as_accurate_as_inside(sigma_mm):
+    """At a chart's first row and column (an image edge, or a chart border inside the image) the
+    pyramid matches the brute-force normalised convolution as well as inside the chart. It used to
+    be 20 to 40 times worse there (RMS 2e-3 to 4e-3 on white noise in [0, 1]): the decimation's taps
+    started one texel late, so a box's first texels lost a quarter of their weight, and the coarse
+    blur normalised its own windows at the border (pyramid module docstring)."""
+    n = 224
+    rng = np.random.default_rng(11)
+    img = rng.random((n, n, 1)).astype(np.float32)
+    st = np.full((n, n, 2), 0.1, np.float32)
+    mask = np.zeros((n, n), bool)
+    mask[:, 90:] = True  # a chart from the image's top edge, whose left border is inside the image
+    assert pyr.level_for(sigma_mm / 0.1, coarse_min=2.0) > 1
+    out = blur_mm(img, sigma_mm, st, mask)
+    rows = rng.integers(60, n - 60, size=40)
+    cols = rng.integers(150, n - 60, size=40)
+    margin = int(4 * sigma_mm / 0.1) + 1
+    inside = np.stack([rng.integers(margin, n - margin, 40), rng.integers(90 + margin, n - margin, 40)], 1)
+    errs = {}
+    for name, pts in (("left border", np.stack([rows, np.full(40, 90)], 1)),
+                      ("top edge", np.stack([np.zeros(40, int), cols], 1)), ("inside", inside)):
+        ref = brute_force_at(img, sigma_mm, st, mask, pts)
+        errs[name] = float(np.sqrt(np.mean((out[pts[:, 0], pts[:, 1]] - ref) ** 2)))
+    assert errs["inside"] < 1e-4
+    assert errs["left border"] < max(3 * errs["inside"], 3e-5), errs
+    assert errs["top edge"] < max(3 * errs["inside"], 3e-5), errs
