@@ -75,37 +75,46 @@ def _json_failure(args: argparse.Namespace | None, message: str, code: int) -> N
                           "exit_status": code}, indent=2))
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (a CI job cancelled, ``kill``), raised in the main thread: the bake unwinds as for
-    Ctrl-C (its staged files are discarded) and the process exits 143."""
+def _cancelled() -> int | None:
+    """Exit status of a cancellation received during the command (:mod:`skinbake.signals`), after
+    saying so; None without one."""
+    import signal
 
+    from skinbake import signals
 
-def _on_sigterm(signum, frame) -> None:
-    raise Terminated
+    sig = signals.received()
+    if sig is None:
+        return None
+    if sig == signal.SIGTERM:
+        print("skinbake: terminated", file=sys.stderr)
+        return 143
+    print("skinbake: interrupted", file=sys.stderr)
+    return 130
 
 
 def main(argv: list[str] | None = None) -> int:
+    from skinbake import signals
+
     argv = sys.argv[1:] if argv is None else argv
     args = None
-    previous_handler = None
+    previous_handlers = signals.install()
     try:
-        import signal
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            previous_handler = signal.signal(signal.SIGTERM, _on_sigterm)
         parser = build_parser()
         args = parser.parse_args(argv)
         from skinbake.runtime import tune_memory
 
         tune_memory()  # before the first large array (skinbake.runtime)
         rc = args._run(args)
-        return int(rc or 0)
+        cancelled = _cancelled()  # a library swallowed the signal's exception: still a cancellation
+        return cancelled if cancelled is not None else int(rc or 0)
     except SkinbakeError as exc:
+        cancelled = _cancelled()  # (an error the signal caused, e.g. a half-imported module)
+        if cancelled is not None:
+            return cancelled
         print(f"skinbake: error: {exc}", file=sys.stderr)
         _json_failure(args, str(exc), exc.exit_code)
         return exc.exit_code
-    except Terminated:
+    except signals.Terminated:
         print("skinbake: terminated", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
@@ -119,6 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return 1
     except Exception as exc:  # noqa: BLE001 - last line of defence: no traceback unless asked
+        cancelled = _cancelled()
+        if cancelled is not None:
+            return cancelled
         if os.environ.get("SKINBAKE_DEBUG"):
             raise
         cause = exc.__cause__ or exc
@@ -127,10 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         _json_failure(args, f"internal error: {type(cause).__name__}: {cause}", 3)
         return 3
     finally:
-        if previous_handler is not None:
-            import signal
-
-            signal.signal(signal.SIGTERM, previous_handler)
+        signals.restore(previous_handlers)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -174,3 +174,29 @@ def test_sigterm_discards_the_staged_files_and_exits_143(tmp_path):
     assert proc.returncode == 143, err
     assert "skinbake: terminated" in err and "Traceback" not in err
     assert not [p for p in out.rglob("*") if p.name.startswith(".skinbake-tmp-")]
+
+
+def test_a_command_that_finishes_after_a_swallowed_sigterm_exits_143(monkeypatch, capsys):
+    """A command that returns normally although SIGTERM arrived (a library swallowed its exception)
+    is reported as terminated, exit 143: a cancelled CI job never reads as a success."""
+    import os
+    import signal
+    import time
+
+    from skinbake import cli
+    from skinbake.commands import plan
+    from tests.conftest import REPO
+
+    def swallowing_run(args):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(0.5)
+        except BaseException:  # noqa: BLE001
+            pass
+        return 0
+
+    monkeypatch.setattr(plan, "run", swallowing_run)
+    before = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
+    assert cli.main(["plan", str(REPO / "sample_assets" / "sample_head")]) == 143
+    assert "skinbake: terminated" in capsys.readouterr().err
+    assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before

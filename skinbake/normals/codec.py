@@ -70,7 +70,13 @@ def rebuilds_z(packed: np.ndarray) -> bool:
 def normalize(vectors: np.ndarray, *, fallback: tuple[float, float, float] = (0.0, 0.0, 1.0)) -> np.ndarray:
     """Unit vectors ``(..., 3)`` float32; vectors shorter than :data:`ZERO_LENGTH` become ``fallback``."""
     v = np.asarray(vectors, dtype=np.float32)
-    length = np.sqrt(np.einsum("...i,...i->...", v, v, dtype=np.float32))
+    with np.errstate(over="ignore"):
+        length = np.sqrt(np.einsum("...i,...i->...", v, v, dtype=np.float32))
+    huge = np.isinf(length) & np.isfinite(v).all(axis=-1)
+    if huge.any():  # |v|^2 beyond float32: scale by the largest component first
+        v = v.copy()
+        v[huge] /= np.abs(v[huge]).max(axis=-1, keepdims=True)
+        length = np.sqrt(np.einsum("...i,...i->...", v, v, dtype=np.float32))
     ok = length > ZERO_LENGTH
     out = v / np.where(ok, length, np.float32(1.0))[..., None]
     if not ok.all():

@@ -98,10 +98,11 @@ def angular_error_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def error_stats_deg(err_rad: np.ndarray, valid: np.ndarray | None = None) -> dict[str, float]:
-    """Mean, 99th percentile and max of an angular error map, in degrees, over ``valid`` texels."""
+    """Mean, 99th percentile and max of an angular error map, in degrees, over ``valid`` texels;
+    ``None`` for each when no texel is valid (nothing was measured: not a perfect score)."""
     e = np.degrees(err_rad if valid is None else err_rad[valid])
     if e.size == 0:
-        return {"mean_deg": 0.0, "p99_deg": 0.0, "max_deg": 0.0, "texels": 0}
+        return {"mean_deg": None, "p99_deg": None, "max_deg": None, "texels": 0}
     return {
         "mean_deg": float(e.mean()),
         "p99_deg": float(np.percentile(e, 99.0)),
@@ -258,7 +259,12 @@ class Comparison:
             cells = []
             for truth in ("height", "rotation"):
                 s = m.errors.get(truth)
-                cells.append("-" if s is None else f"{s['mean_deg']:.3g} / {s['p99_deg']:.3g} / {s['max_deg']:.3g}")
+                if s is None:
+                    cells.append("-")
+                elif not s["texels"]:
+                    cells.append("n/a (no valid texel)")
+                else:
+                    cells.append(f"{s['mean_deg']:.3g} / {s['p99_deg']:.3g} / {s['max_deg']:.3g}")
             shift = f"{m.flat_detail_shift['mean_deg']:.3g} / {m.flat_detail_shift['max_deg']:.3g}"
             lines.append(f"{m.name:<19} {cells[0]:>32} {cells[1]:>32} {shift:>27} {m.ms_per_megapixel:>8.1f}")
         lines.extend(self.notes)
@@ -389,7 +395,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
 
     truth_names = [t for t in ("height", "rotation") if t in cmp.truths]
     vmax = {
-        t: max([10.0 * SHEET_MIN_DEG] + [m.errors[t]["p99_deg"] for m in cmp.methods if t in m.errors])
+        t: max([10.0 * SHEET_MIN_DEG] + [m.errors[t]["p99_deg"] for m in cmp.methods
+                                         if t in m.errors and m.errors[t]["texels"]])
         for t in truth_names
     }
     n_rows = 1 + len(cmp.methods)
@@ -424,7 +431,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
                                   interpolation="nearest")
             ax.set_axis_off()
             s = m.errors[t]
-            ax.set_title(f"vs {t}: mean {s['mean_deg']:.2g} p99 {s['p99_deg']:.2g} deg", fontsize=7)
+            ax.set_title(f"vs {t}: mean {s['mean_deg']:.2g} p99 {s['p99_deg']:.2g} deg" if s["texels"]
+                         else f"vs {t}: no valid texel", fontsize=7)
     for c, t in enumerate(truth_names, start=1):
         if t in images:
             fig.colorbar(images[t], ax=axes[-1, c], location="bottom", shrink=0.9, label=f"error vs {t} truth (deg)")

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from skinbake import __version__
+from skinbake import __version__, signals
 from skinbake.errors import InputError, OutputError, PipelineError, SkinbakeError
 from skinbake.io.atomic import file_hash, folder_lock, make_folder, remove_stale_temps, temp_path_for
 from skinbake.pipeline import manifest as mf
@@ -607,7 +607,9 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             ctx = BakeContext(session, p, params)
             t0 = time.perf_counter()
             try:
+                signals.check()  # a cancellation a library swallowed stops the bake here
                 p.run(ctx)
+                signals.check()  # ... or here, before this pass's outputs are committed
                 missing = [o.name for o in outputs if o.name not in ctx.staged]
                 if missing:
                     raise PipelineError(f"pass {p.name!r} did not write declared output(s): {', '.join(missing)}")
@@ -615,6 +617,7 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
                 ctx.discard()
                 if written or pass_entries:
                     mf.write_manifest(out_dir, _merge_kept(previous, current_manifest()))
+                signals.check()  # the error followed a cancellation (e.g. a half-imported module)
                 raise
             except MemoryError:
                 ctx.discard()
@@ -623,6 +626,7 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
                 ctx.discard()
                 if isinstance(exc, (KeyboardInterrupt, SystemExit)):
                     raise
+                signals.check()
                 raise PipelineError(f"pass {p.name!r} failed: {type(exc).__name__}: {exc}") from exc
             seconds = time.perf_counter() - t0
             # commit: hash then rename every staged file into place

@@ -207,3 +207,31 @@ def test_any_leading_shape():
     assert np.array_equal(blend_normals(base.reshape(2, 3, 4, 3), detail.reshape(2, 3, 4, 3), "rnm"),
                           flat.reshape(2, 3, 4, 3))
     assert blend_normals(base[:0], detail[:0], "rnm").shape == (0, 3)
+
+
+@pytest.mark.parametrize("strength", [1e20, 1e40, 1e155, 1e300])
+def test_a_huge_strength_gives_horizontal_detail_not_flat_zero_or_nan(strength):
+    """Strength scales the detail's slope: as it grows, normalize(s x, s y, z) tends to the
+    horizontal (x, y, 0) / |(x, y)|, the analytic limit. (s x)^2 overflowed: the blend kernels
+    (float64) gave flat detail from s ~ 1e151 on, detail_at_strength (float32) the zero vector from
+    1e20 and NaN from 1e39."""
+    from skinbake.normals.blend import BLEND_METHODS, detail_at_strength
+
+    rng = np.random.default_rng(4)
+    detail = rng.normal(size=(64, 3)).astype(np.float32)
+    detail[:, 2] = np.abs(detail[:, 2]) + 0.1
+    detail /= np.linalg.norm(detail, axis=1, keepdims=True)
+    limit = detail.copy()
+    limit[:, 2] = 0.0
+    limit /= np.linalg.norm(limit, axis=1, keepdims=True)
+    got = detail_at_strength(detail, strength)
+    np.testing.assert_allclose(got, limit, atol=1e-6)
+    base = rng.normal(size=(64, 3)).astype(np.float32)
+    base[:, 2] = np.abs(base[:, 2]) + 0.5
+    base /= np.linalg.norm(base, axis=1, keepdims=True)
+    for method in BLEND_METHODS:
+        out = blend_normals(base, detail, method, strength=strength)
+        assert np.isfinite(out).all(), method
+        np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-5, err_msg=method)
+        # the kernel's own strength agrees with blending the limit detail at strength 1
+        np.testing.assert_allclose(out, blend_normals(base, limit, method), atol=1e-4, err_msg=method)

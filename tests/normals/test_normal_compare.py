@@ -120,7 +120,25 @@ def test_error_stats():
     s = error_stats_deg(e)
     assert s["mean_deg"] == pytest.approx(50.5) and s["max_deg"] == pytest.approx(100.0)
     assert s["p99_deg"] == pytest.approx(99.01)
-    assert error_stats_deg(e, np.zeros(100, bool))["texels"] == 0
+    assert error_stats_deg(e, np.zeros(100, bool)) == {"mean_deg": None, "p99_deg": None, "max_deg": None,
+                                                         "texels": 0}
+
+
+def test_a_truth_with_no_valid_texel_reads_not_measured_not_a_perfect_score(tmp_path):
+    """Where every texel is left out of a truth (base normals at or below the horizon), the table
+    said 0 / 0 / 0 and the JSON mean 0.0: a perfect score for what was not measured at all."""
+    from skinbake.normals.compare import compare_methods, render_comparison_sheet
+
+    base = np.zeros((16, 16, 3), np.float32)
+    base[..., 2] = -1.0  # straight into the surface: no valid texel for either truth
+    detail = np.zeros((16, 16, 3), np.float32)
+    detail[..., 1], detail[..., 2] = 0.3, 0.95
+    cmp = compare_methods(base, detail, source="test")
+    for m in cmp.methods:
+        assert all(e["texels"] == 0 and e["mean_deg"] is None for e in m.errors.values())
+    table = cmp.table()
+    assert "n/a (no valid texel)" in table and "0 / 0 / 0" not in table
+    assert render_comparison_sheet(cmp, crop_px=8).ndim == 3
 
 
 def test_8_bit_inputs_stay_close_to_the_truth(pair):

@@ -510,3 +510,39 @@ def test_an_image_a_format_clamps_is_a_bake_warning_naming_file_count_and_first_
             "(first: pixel (x=2, y=1) channel 0 = 1.5); output.data_format = \"exr-float\" keeps them")
     assert res.manifest["warnings"] == [{"pass": "bright", "message": want}]
     assert lines.count(f"skinbake: warning: bright: {want}") == 1
+
+
+def _swallows_sigterm(ctx) -> None:
+    """What trimesh's optional imports do: ``except BaseException`` around code a signal lands in."""
+    import signal
+    import time
+
+    try:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.5)
+    except BaseException:  # noqa: BLE001 - the library's, not ours
+        pass
+    ctx.write_image("swallow", np.zeros((4, 4, 1), np.float32))
+
+
+def test_a_cancellation_a_library_swallowed_still_stops_the_bake(tmp_path):
+    """SIGTERM landing in a library's ``except BaseException`` (trimesh's imports) let a cancelled
+    bake run on to exit 0, or fail later with an unrelated error (exit 1). The signal is recorded
+    (skinbake.signals): the bake stops before committing the pass, nothing of it is written."""
+    from skinbake import signals
+    from skinbake.pipeline import effects as fx
+    from skinbake.pipeline.pass_api import BakePass, Output
+
+    swallow = BakePass("swallow", 1, "swallows SIGTERM", _swallows_sigterm, (Output("swallow", "swallow"),),
+                       effects=frozenset({fx.TRANSLUCENCY}))
+    root = make_character(tmp_path / "c", scene="effects = ['translucency']\n")
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated):
+            bake(root, tmp_path / "out", registry=registry(swallow), echo=lambda s: None)
+        assert signals.received() is not None
+    finally:
+        signals.restore(previous)
+    assert not (tmp_path / "out" / "swallow.exr").exists()
+    assert not [p for p in (tmp_path / "out").rglob("*") if ".skinbake-tmp" in p.name]
+    assert signals.received() is None  # restore forgets it: the next bake of this process runs

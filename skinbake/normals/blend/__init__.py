@@ -118,7 +118,10 @@ def detail_at_strength(detail: np.ndarray, strength: float) -> np.ndarray:
         raise ParameterError(f"detail strength must be a finite number >= 0; got {strength!r}")
     d = normalize(np.asarray(detail, dtype=np.float32))
     d[..., 2] = np.maximum(d[..., 2], 0.0)
-    d[..., :2] *= np.float32(strength)
+    if strength > 1.0:  # the same direction as (s x, s y, z), without float32 overflow
+        d[..., 2] = (d[..., 2].astype(np.float64) / strength).astype(np.float32)
+    else:
+        d[..., :2] *= np.float32(strength)
     return normalize(d)
 
 

@@ -43,12 +43,16 @@ def detail_with_strength(x: float, y: float, z: float, s: float):
     ``s`` times that, whose normal is ``normalize(s x, s y, z)``. So strength 0 is flat,
     1 is as authored, and every result lies on the unit sphere (never a raw scale of
     the packed value). Consistent with the height-field ground truth: scaling the
-    detail heights by ``s`` is exactly this.
+    detail heights by ``s`` is exactly this. Above 1 the same direction is taken as
+    ``normalize(x, y, z / s)``, which cannot overflow (``(s x)^2`` did from s ~ 1e151 on,
+    and the detail came out flat).
     """
     x, y, z = normalize3(x, y, z, 0.0, 0.0, 1.0)
     if z < 0.0:
         z = 0.0
-    if s != 1.0:
+    if s > 1.0:
+        z /= s
+    elif s != 1.0:
         x *= s
         y *= s
     return normalize3(x, y, z, 0.0, 0.0, 1.0)
