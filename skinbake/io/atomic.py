@@ -99,13 +99,28 @@ def fsync_file(path: Path) -> None:
 
 @contextlib.contextmanager
 def atomic_path(dest: Path) -> Iterator[Path]:
-    """Yield a temporary path; on success rename it onto ``dest``, on error delete it."""
+    """Yield a temporary path; on success rename it onto ``dest``, on error delete it.
+
+    A ``dest`` that is a folder, in a folder that does not exist, or that cannot be written is an
+    :class:`~skinbake.errors.OutputError` naming it (not an OSError: exit 1, not 3)."""
+    from skinbake.errors import OutputError
+
     dest = Path(dest)
-    tmp = temp_path_for(dest)
+    if dest.is_dir():
+        raise OutputError(f"{dest}: is a folder; expected the path of a file to write")
+    if not dest.parent.is_dir():
+        raise OutputError(f"{dest}: cannot write: its folder {dest.parent} does not exist")
+    try:
+        tmp = temp_path_for(dest)
+    except OSError as exc:
+        raise OutputError(f"{dest}: cannot write in {dest.parent}: {exc.strerror or exc}") from None
     try:
         yield tmp
-        fsync_file(tmp)
-        os.replace(tmp, dest)
+        try:
+            fsync_file(tmp)
+            os.replace(tmp, dest)
+        except OSError as exc:
+            raise OutputError(f"{dest}: cannot write: {exc.strerror or exc}") from None
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()

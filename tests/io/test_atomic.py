@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
+
+import pytest
 
 from skinbake.io.atomic import LOCK_NAME, folder_lock, remove_stale_temps, temp_path_for
 
@@ -31,3 +34,28 @@ def test_stale_temps_through_a_symlinked_folder_are_left(tmp_path):
     out.mkdir()  # (a symlinked folder is not followed: its temps may be another folder's)
     os.symlink(elsewhere, out / "link")
     assert remove_stale_temps(out) == [] and theirs.exists()
+
+
+def test_an_unwritable_destination_is_an_output_error_naming_it(tmp_path):
+    """``skinbake lut -o FOLDER`` or ``-o /proc/sys/x.exr`` ended in 'internal error: IsADirectoryError'
+    or 'FileNotFoundError' (exit 3); every atomic write now names the path (OutputError, exit 1) and
+    leaves nothing behind."""
+    from skinbake.errors import OutputError
+    from skinbake.io.atomic import write_text_atomic
+
+    (tmp_path / "folder.txt").mkdir()
+    with pytest.raises(OutputError, match="folder.txt: is a folder"):
+        write_text_atomic(tmp_path / "folder.txt", "x")
+    with pytest.raises(OutputError, match="its folder .*missing does not exist"):
+        write_text_atomic(tmp_path / "missing" / "a.txt", "x")
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK):  # root ignores the mode: /proc/sys refuses new files to anyone
+            ro = Path("/proc/sys")
+        with pytest.raises(OutputError, match="cannot write"):
+            write_text_atomic(ro / "a.txt", "x")
+    finally:
+        (tmp_path / "ro").chmod(0o700)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.txt", "ro"]
