@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
 
 from tests.pipeline.fake_passes import make_character
 
@@ -200,3 +205,63 @@ def test_a_command_that_finishes_after_a_swallowed_sigterm_exits_143(monkeypatch
     assert cli.main(["plan", str(REPO / "sample_assets" / "sample_head")]) == 143
     assert "skinbake: terminated" in capsys.readouterr().err
     assert (signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)) == before
+
+
+def _with_specular(root: Path) -> Path:
+    from skinbake.io.images import write_image
+
+    write_image(root / "spec.png", np.full((8, 8, 1), 0.5, np.float32), fmt="png8")
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("[output]", '[textures.specular]\npath = "spec.png"\n[output]'))
+    return root / "spec.png"
+
+
+def test_a_file_only_the_report_reads_is_in_the_manifest_and_the_depfile(tmp_path):
+    """The specular mask is read by the report's preview (and validate), by no pass: it was missing
+    from the depfile (make never re-ran validate for it) and a change to it left report.html stale.
+    It is now hashed in the manifest's other_inputs (a change rewrites the manifest, so the report is
+    rebuilt; no pass rebakes) and listed in the depfile."""
+    import json
+
+    from skinbake.io.images import write_image
+
+    root = make_character(tmp_path / "c", scene="effects = ['preintegrated_skin']\n")
+    spec = _with_specular(root)
+    out, dep = tmp_path / "out", tmp_path / "c.d"
+    r = run_cli("bake", root, "-o", out, "--depfile", dep, "-q")
+    assert r.returncode == 0, r.stderr
+    assert f"  {spec} \\" in dep.read_text() or f"  {spec}\n" in dep.read_text()
+    man = json.loads((out / "manifest.json").read_text())
+    assert "specular" in man["other_inputs"] and "mesh" not in man["other_inputs"]
+    report = (out / "report.html").read_text()
+    write_image(spec, np.full((8, 8, 1), 0.9, np.float32), fmt="png8")
+    r = run_cli("bake", root, "-o", out, "--depfile", dep, "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["baked"] == []
+    again = json.loads((out / "manifest.json").read_text())
+    assert again["other_inputs"]["specular"]["hash"] != man["other_inputs"]["specular"]["hash"]
+    assert (out / "report.html").read_text() != report  # rebuilt from the new manifest
+
+
+def test_a_touched_input_brings_the_default_depfile_target_up_to_date_for_make(tmp_path):
+    """An input touched but not changed: the bake rewrites nothing, so OUT/manifest.json stayed older
+    than the input and make (or ninja) ran the bake again at every build. The default target's
+    modification time is brought up to the newest input's; its content is unchanged."""
+    import shutil
+    import subprocess
+
+    if shutil.which("make") is None:
+        pytest.fail("GNU make is required (installed by .ci/run)")
+    root = make_character(tmp_path / "c", scene="effects = ['preintegrated_skin']\n")
+    out, dep = tmp_path / "out", tmp_path / "c.d"
+    assert run_cli("bake", root, "-o", out, "--depfile", dep, "-q", "--no-report").returncode == 0
+    manifest = out / "manifest.json"
+    before = manifest.read_bytes()
+    future = manifest.stat().st_mtime + 100
+    os.utime(root / "mesh.obj", (future, future))
+    (tmp_path / "Makefile").write_text(f"{manifest}:\n\tfalse\ninclude {dep}\n")
+    assert subprocess.run(["make", "-q", str(manifest)], cwd=tmp_path).returncode == 1  # out of date
+    assert run_cli("bake", root, "-o", out, "--depfile", dep, "-q", "--no-report").returncode == 0
+    assert manifest.read_bytes() == before
+    assert manifest.stat().st_mtime >= future
+    assert subprocess.run(["make", "-q", str(manifest)], cwd=tmp_path).returncode == 0  # up to date

@@ -17,7 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
     p.add_argument("--depfile", type=Path, help="write a make/ninja depfile listing every file the bake read")
     p.add_argument("--depfile-target", type=Path,
-                   help="target named in the depfile (default: OUT/manifest.json; a Makefile may use a stamp file)")
+                   help="target named in the depfile (default: OUT/manifest.json, whose modification time a bake "
+                        "that rewrites nothing still brings up to its newest input's, so that make and ninja "
+                        "see it up to date; a Makefile may use a stamp file it touches itself)")
     p.add_argument("--force", action="store_true", help="rebake every pass, ignoring the cache")
     p.add_argument("--only", nargs="+", metavar="PASS", help="bake only these passes (and what they need)")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
@@ -45,6 +47,8 @@ def run(args: argparse.Namespace) -> int:
             target = args.depfile_target or (result.out_dir / "manifest.json")
             try:
                 write_depfile(args.depfile, target, result.inputs_read)
+                if args.depfile_target is None:
+                    _not_older_than_inputs(target, result.inputs_read)
             except OSError as exc:
                 raise OutputError(f"{args.depfile}: cannot write the depfile: {exc.strerror or exc}") from None
 
@@ -61,6 +65,17 @@ def run(args: argparse.Namespace) -> int:
         print(f"skinbake: {result.config.name}: {state}; manifest {result.out_dir / 'manifest.json'}",
               file=sys.stderr)
     return 0
+
+
+def _not_older_than_inputs(target: Path, inputs) -> None:
+    """Bring ``target``'s modification time up to the newest input's when it is older (contents
+    untouched). A bake whose inputs were touched but not changed rewrites nothing; make and ninja
+    would then find the manifest older than an input and run the bake again at every build."""
+    import os
+
+    newest = max((Path(p).stat().st_mtime_ns for p in inputs if Path(p).exists()), default=0)
+    if target.stat().st_mtime_ns < newest:
+        os.utime(target, ns=(newest, newest))
 
 
 def _depfile_folder(path: Path) -> None:

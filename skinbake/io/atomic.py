@@ -101,15 +101,13 @@ def fsync_file(path: Path) -> None:
 def atomic_path(dest: Path) -> Iterator[Path]:
     """Yield a temporary path; on success rename it onto ``dest``, on error delete it.
 
-    A ``dest`` that is a folder, in a folder that does not exist, or that cannot be written is an
-    :class:`~skinbake.errors.OutputError` naming it (not an OSError: exit 1, not 3)."""
+    Its folder is created (:func:`temp_path_for`). A ``dest`` that is a folder or that cannot be
+    written is an :class:`~skinbake.errors.OutputError` naming it (not an OSError: exit 1, not 3)."""
     from skinbake.errors import OutputError
 
     dest = Path(dest)
     if dest.is_dir():
         raise OutputError(f"{dest}: is a folder; expected the path of a file to write")
-    if not dest.parent.is_dir():
-        raise OutputError(f"{dest}: cannot write: its folder {dest.parent} does not exist")
     try:
         tmp = temp_path_for(dest)
     except OSError as exc:

@@ -543,6 +543,14 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             return session.warnings
         return session.warnings + [w for w in carried_mesh if w not in session.warnings]
 
+    # The character's files no planned pass reads (a specular mask only the report's preview
+    # reads; validate checks every file): hashed into the manifest, so that a change to one
+    # rebuilds the report (keyed on the manifest's hash), and listed in the depfile.
+    read_by_passes = {k for pp in plan.passes for k in _pass_inputs(config, pp.bake_pass)}
+    other_inputs = {k: {"path": os.path.relpath(v, config.root), "hash": session.input_hash(v)}
+                    for k, v in sorted(config.input_paths().items()) if k not in read_by_passes and v.is_file()}
+    inputs_read.update(config.root / v["path"] for v in other_inputs.values())
+
     def current_manifest() -> dict[str, Any]:
         ordered = [session.entries[o.name] for pp in plan.passes if pp.name in pass_entries
                    for o in pp.bake_pass.outputs_for(config) if o.name in session.entries]
@@ -553,6 +561,7 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             "character": config.name,
             "config": str(config.file.resolve()),  # (absolute: preview and report read it from anywhere)
             "config_hash": session.input_hash(config.file),
+            "other_inputs": other_inputs,
             "mesh": session.mesh_info,
             "plan": [{"pass": pp.name, "reason": pp.reason} for pp in plan.passes],
             "skipped": [{"effect": e, "reason": r} for e, r in plan.skipped],

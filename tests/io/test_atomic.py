@@ -46,8 +46,8 @@ def test_an_unwritable_destination_is_an_output_error_naming_it(tmp_path):
     (tmp_path / "folder.txt").mkdir()
     with pytest.raises(OutputError, match="folder.txt: is a folder"):
         write_text_atomic(tmp_path / "folder.txt", "x")
-    with pytest.raises(OutputError, match="its folder .*missing does not exist"):
-        write_text_atomic(tmp_path / "missing" / "a.txt", "x")
+    write_text_atomic(tmp_path / "new" / "a.txt", "x")  # (a missing folder is created)
+    assert (tmp_path / "new" / "a.txt").read_text() == "x"
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o500)
@@ -58,4 +58,5 @@ def test_an_unwritable_destination_is_an_output_error_naming_it(tmp_path):
             write_text_atomic(ro / "a.txt", "x")
     finally:
         (tmp_path / "ro").chmod(0o700)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.txt", "ro"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.txt", "new", "ro"]
+    assert [p.name for p in (tmp_path / "new").iterdir()] == ["a.txt"]
