@@ -57,6 +57,7 @@ class WeldedMesh:
     tolerance_mm : the weld radius used
     zero_area_faces : faces dropped afterwards by :func:`drop_zero_area_faces`
         (distinct corners on one line within ``tolerance_mm``)
+    opened_edges : boundary edges that dropping them added (0 when every T-junction closed)
     """
 
     positions_mm: np.ndarray
@@ -72,6 +73,7 @@ class WeldedMesh:
     collapsed_faces: int
     tolerance_mm: float
     zero_area_faces: int = 0
+    opened_edges: int = 0
 
     @property
     def split_vertices(self) -> int:
@@ -89,6 +91,7 @@ class WeldedMesh:
             "stray_duplicates": self.stray_duplicates,
             "collapsed_faces": self.collapsed_faces,
             "zero_area_faces": self.zero_area_faces,
+            "opened_edges": self.opened_edges,
             "faces": int(len(self.faces)),
             "tolerance_mm": float(self.tolerance_mm),
         }
@@ -223,28 +226,149 @@ def zero_area_faces(positions_mm: np.ndarray, faces: np.ndarray, tol_mm: float) 
     return twice_area <= tol_mm * longest
 
 
+def _boundary_edge_count(faces: np.ndarray) -> int:
+    """Undirected edges used by exactly one face."""
+    if len(faces) == 0:
+        return 0
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    n = np.int64(max(int(faces.max()) + 1, 1))
+    _, counts = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
+    return int((counts == 1).sum())
+
+
 def drop_zero_area_faces(welded: WeldedMesh) -> WeldedMesh:
-    """``welded`` without its :func:`zero_area_faces` (at its weld tolerance), counted.
+    """``welded`` without its :func:`zero_area_faces` (at its weld tolerance), counted, with the
+    T-junctions they leave closed.
 
     Welding only drops a face two of whose corners merge; a face with three
     distinct corners on one line (e.g. a flap (a, b, m) with m the midpoint of
-    edge a-b) survives it. Subdividing such a face puts a new vertex exactly on
-    an existing one (the midpoint of a-b is m), which an exact weld of the
-    output then merges: a false crack. Dropping the face first keeps the crack
-    check exact. Positions only such faces used stay here; the export leaves them out.
+    edge a-b, a scan's filler triangle) survives it. Subdividing such a face puts
+    a new vertex exactly on an existing one (the midpoint of a-b is m), which an
+    exact weld of the output then merges: a false crack. So the face is dropped;
+    but its neighbour across the long edge a-b still has the edge a-b, while the
+    neighbours across a-m and m-b have those: a slit. The neighbour across a-b
+    is therefore split at m, ``(a, b, c) -> (a, m, c), (m, b, c)``, its corner
+    attributes at m interpolated along a-b (the classic T-junction repair, e.g.
+    Botsch et al. 2010, "Polygon Mesh Processing", sec. 3.4; a flap on the open
+    boundary, with no neighbour across a-b, only reroutes the boundary through
+    m). ``opened_edges`` counts the boundary edges dropping still added (a
+    neighbour itself flat, or a non-manifold long edge): the caller refuses
+    them. Positions only such faces used stay here; the export leaves them out.
     """
     flat = zero_area_faces(welded.positions_mm, welded.faces, welded.tolerance_mm)
     if not flat.any():
         return welded
-    keep = ~flat
+    pos = welded.positions_mm
+    faces = [tuple(int(v) for v in f) for f in welded.faces]
+    attrs = {name: arr for name, arr in (("corner_uv", welded.corner_uv), ("corner_normals", welded.corner_normals),
+                                         ("corner_tangents", welded.corner_tangents)) if arr is not None}
+    corner = {name: [a[i] for i in range(len(a))] for name, a in attrs.items()}
+    source = [int(k) for k in welded.kept_faces]
+    alive = [not f for f in flat]
+    by_edge: dict[tuple[int, int], list[int]] = {}
+    for i, f in enumerate(faces):
+        for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
+            by_edge.setdefault((min(a, b), max(a, b)), []).append(i)
+    before = _boundary_edge_count(welded.faces)
+    rerouted = 0
+    for i in np.flatnonzero(flat):
+        f = faces[i]
+        lengths = [np.linalg.norm(pos[f[(k + 1) % 3]] - pos[f[k]]) for k in range(3)]
+        k = int(np.argmax(lengths))
+        p, q, r = f[k], f[(k + 1) % 3], f[(k + 2) % 3]
+        others = [g for g in by_edge.get((min(p, q), max(p, q)), []) if g != i and alive[g]]
+        if not others and len([g for g in by_edge.get((min(p, q), max(p, q)), []) if g != i]) == 0:
+            rerouted += 1  # a flap on the open boundary: the boundary now runs p - r - q
+            continue
+        if len(others) != 1:
+            continue  # non-manifold long edge, or its neighbour is flat too: counted in opened_edges
+        g = others[0]
+        fg = faces[g]
+        ja = fg.index(p)
+        jb = fg.index(q)
+        if (ja + 1) % 3 != jb:  # g runs q -> p
+            ja, jb = jb, ja
+        u_a, u_b = fg[ja], fg[jb]
+        jc = 3 - ja - jb
+        c = fg[jc]
+        d = pos[u_b] - pos[u_a]
+        t = float(np.clip(np.dot(pos[r] - pos[u_a], d) / max(float(np.dot(d, d)), 1e-300), 0.0, 1.0))
+        alive[g] = False
+        for tri, at in (((u_a, r, c), (ja, None, jc)), ((r, u_b, c), (None, jb, jc))):
+            faces.append(tri)
+            alive.append(True)
+            source.append(source[g])
+            for name, vals in corner.items():
+                old = vals[g]
+                mid = (1.0 - t) * old[ja] + t * old[jb]
+                if name != "corner_uv":
+                    length = np.linalg.norm(mid[:3])
+                    if length > 0:
+                        mid = mid.copy()
+                        mid[:3] = mid[:3] / length
+                vals.append(np.stack([old[j] if j is not None else mid for j in at]))
+            n = len(faces) - 1
+            for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+                by_edge.setdefault((min(a, b), max(a, b)), []).append(n)
+    keep = np.flatnonzero(alive)
+    new_faces = np.asarray([faces[j] for j in keep], dtype=np.int64).reshape(-1, 3)
+    opened = max(0, _boundary_edge_count(new_faces) - before - rerouted)
 
-    def _keep(arr):
-        return None if arr is None else arr[keep]
+    def _kept(name):
+        if name not in corner:
+            return None
+        return np.asarray([corner[name][j] for j in keep], dtype=attrs[name].dtype).reshape(
+            (len(keep),) + attrs[name].shape[1:])
 
-    return replace(welded, faces=welded.faces[keep], corner_uv=_keep(welded.corner_uv),
-                   corner_normals=_keep(welded.corner_normals), corner_tangents=_keep(welded.corner_tangents),
-                   kept_faces=welded.kept_faces[keep],
-                   zero_area_faces=welded.zero_area_faces + int(np.count_nonzero(flat)))
+    return replace(welded, faces=new_faces, corner_uv=_kept("corner_uv"),
+                   corner_normals=_kept("corner_normals"), corner_tangents=_kept("corner_tangents"),
+                   kept_faces=np.asarray([source[j] for j in keep], dtype=np.int64),
+                   zero_area_faces=welded.zero_area_faces + int(np.count_nonzero(flat)),
+                   opened_edges=welded.opened_edges + opened)
+
+
+#: A weld may make this share of the faces degenerate, and at least :data:`WELD_DAMAGE_MIN` faces,
+#: before its tolerance is taken as wrong: a scan's slivers are a handful of faces, a tolerance near
+#: the edge length takes whole parts (a 5 mm eyeball of 0.4 mm edges welded at 0.45 mm: every face).
+WELD_DAMAGE_SHARE = 0.01
+WELD_DAMAGE_MIN = 10
+
+#: Faces this flat in the file itself (mm) are degenerate there, not made so by the weld.
+FILE_DEGENERATE_MM = 1e-6
+
+
+def weld_damage(positions_mm: np.ndarray, faces: np.ndarray, vertex_to_position: np.ndarray,
+                welded_positions_mm: np.ndarray, tol_mm: float, *, flat_too: bool = False) -> np.ndarray:
+    """(F,) bool: source faces the weld made degenerate (two corners merged; with ``flat_too`` also
+    flat within ``tol_mm``, :func:`zero_area_faces`) that are not degenerate in the file
+    (:data:`FILE_DEGENERATE_MM`)."""
+    f = np.asarray(faces, dtype=np.int64)
+    if len(f) == 0:
+        return np.zeros(0, dtype=bool)
+    wf = np.asarray(vertex_to_position, dtype=np.int64)[f]
+    made = (wf[:, 0] == wf[:, 1]) | (wf[:, 1] == wf[:, 2]) | (wf[:, 2] == wf[:, 0])
+    if flat_too:
+        made |= zero_area_faces(welded_positions_mm, wf, tol_mm)
+    return made & ~zero_area_faces(positions_mm, f, FILE_DEGENERATE_MM)
+
+
+def check_weld_damage(positions_mm: np.ndarray, faces: np.ndarray, vertex_to_position: np.ndarray,
+                      welded_positions_mm: np.ndarray, tol_mm: float, where: str, *, flat_too: bool = False) -> int:
+    """Raise :class:`~skinbake.errors.InputError` (``where``: the file and key) when the weld at
+    ``tol_mm`` makes more faces degenerate than a sliver or two (:data:`WELD_DAMAGE_SHARE`): its
+    radius test is transitive, so a tolerance near the edge length chains a whole part into one
+    point, and curvature read 0 and thickness its maximum there, silently. Returns the count."""
+    bad = weld_damage(positions_mm, faces, vertex_to_position, welded_positions_mm, tol_mm, flat_too=flat_too)
+    n = int(bad.sum())
+    if n > max(WELD_DAMAGE_MIN, WELD_DAMAGE_SHARE * len(faces)):
+        pos = np.asarray(positions_mm, dtype=np.float64)
+        f = np.asarray(faces, dtype=np.int64)[bad]
+        edges = np.linalg.norm(pos[f] - pos[np.roll(f, 1, axis=1)], axis=2).reshape(-1)
+        raise InputError(f"{where}: welding at {tol_mm:g} mm makes {n} of {len(faces)} faces "
+                         f"({100.0 * n / len(faces):.1f} %) degenerate that are not in the file (their edges: "
+                         f"median {np.median(edges):.3g} mm, shortest {edges.min():.3g} mm); the tolerance only has "
+                         "to merge the copies of a UV seam: use one well below the shortest edge")
+    return n
 
 
 def weld_skinmesh(mesh, tol_mm: float = DEFAULT_WELD_TOLERANCE_MM) -> WeldedMesh:

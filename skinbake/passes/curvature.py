@@ -126,9 +126,13 @@ def load_vertex_curvature(ctx, mesh) -> np.ndarray:
 
 def _run(ctx) -> None:
     from skinbake.geometry.curvature import mesh_curvature
+    from skinbake.geometry.seams import check_weld_damage
 
     s = settings_of(ctx.config)
     mesh = ctx.mesh()
+    w = mesh.weld(s.weld_tolerance_mm)
+    check_weld_damage(mesh.positions_mm, mesh.faces, w.vertex_to_position, w.positions_mm, s.weld_tolerance_mm,
+                      f"{ctx.config.file}: key 'curvature.weld_tolerance_mm'")
     k_vertex = mesh_curvature(mesh, estimator=s.estimator, smoothing_mm=s.smoothing_mm,
                               smoothing_passes=s.smoothing_passes, weld_tol_mm=s.weld_tolerance_mm)
     magnitude = np.abs(k_vertex)
@@ -147,9 +151,10 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="curvature",
-    version=4,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    version=5,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
     # 3: the maps moved to the curvature_map pass; 4: faces with a repeated corner after the weld
-    # are left out of the estimate (new values where a mesh has them)
+    # are left out of the estimate (new values where a mesh has them); 5: a weld tolerance that makes
+    # real faces degenerate is an error (geometry.seams.check_weld_damage)
     description="per-vertex curvature (1/mm) of the welded mesh",
     run=_run,
     outputs=OUTPUTS,

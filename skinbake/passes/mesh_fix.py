@@ -66,7 +66,7 @@ def _run(ctx) -> None:
     from skinbake.geometry.crack_check import require_crack_free, verify_crack_free
     from skinbake.geometry.displacement import displace
     from skinbake.geometry.mesh_export import build_export_mesh, write_glb, write_obj
-    from skinbake.geometry.seams import drop_zero_area_faces, weld_skinmesh
+    from skinbake.geometry.seams import check_weld_damage, drop_zero_area_faces, weld_skinmesh
     from skinbake.geometry.subdivision import SCHEMES, subdivide
     from skinbake.passes.curvature import load_vertex_curvature
 
@@ -77,7 +77,15 @@ def _run(ctx) -> None:
         raise InputError(f"{mesh.source}: mesh_fix needs UVs to sample the displacement map")
     # Zero-area faces go before subdivision: their new edge vertices would land exactly on
     # existing vertices and the exact-weld crack check would count false cracks.
-    welded = drop_zero_area_faces(weld_skinmesh(mesh, s.weld_tolerance_mm))
+    raw_weld = weld_skinmesh(mesh, s.weld_tolerance_mm)
+    check_weld_damage(mesh.positions_mm, mesh.faces, raw_weld.vertex_to_position, raw_weld.positions_mm,
+                      s.weld_tolerance_mm, f"{ctx.config.file}: key 'mesh_fix.weld_tolerance_mm'", flat_too=True)
+    welded = drop_zero_area_faces(raw_weld)
+    if welded.opened_edges:
+        raise InputError(f"{mesh.source}: dropping {welded.zero_area_faces} zero-area face(s) (flat within "
+                         f"{s.weld_tolerance_mm:g} mm) would open {welded.opened_edges} edge(s): their long edges "
+                         "are shared by more than two faces or by other flat faces; remove the slivers in the "
+                         "mesh, or lower mesh_fix.weld_tolerance_mm")
     if welded.collapsed_faces:
         ctx.warn(f"welding at {s.weld_tolerance_mm:g} mm collapsed {welded.collapsed_faces} zero-area face(s); "
                  "they are dropped")
@@ -138,7 +146,8 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="mesh_fix",
-    version=3,  # 3: positions no face uses left out of the export
+    version=4,  # 3: positions no face uses left out of the export; 4: a dropped zero-area face's
+    # neighbour is split at its corner (no slit), a weld tolerance that flattens real faces is an error
     description="crack-free subdivided, displaced mesh (OBJ + GLB) with a curvature attribute",
     run=_run,
     outputs=(

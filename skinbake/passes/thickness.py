@@ -87,6 +87,7 @@ OUTPUTS = (
 def _run(ctx) -> None:
     from skinbake.errors import InputError
     from skinbake.geometry.curvature import vertex_normals
+    from skinbake.geometry.seams import check_weld_damage
     from skinbake.geometry.thickness import RayScene, local_thickness_mm, raster_surface_points
     from skinbake.texture.padding import pad_charts
     from skinbake.texture.raster import rasterize_uv
@@ -98,6 +99,8 @@ def _run(ctx) -> None:
     if mesh.uv is None:
         raise InputError(f"{mesh.source}: the thickness map needs UVs")
     welded = mesh.weld(s.weld_tolerance_mm)
+    check_weld_damage(mesh.positions_mm, mesh.faces, welded.vertex_to_position, welded.positions_mm,
+                      s.weld_tolerance_mm, f"{ctx.config.file}: key 'thickness.weld_tolerance_mm'")
     scene = RayScene(welded.positions_mm, welded.faces)
     normals_p = vertex_normals(welded.positions_mm, welded.faces)
     w, h = ctx.resolution()
@@ -153,7 +156,8 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
-    version=2,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix
+    version=3,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage)
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",
     run=_run,
     outputs=OUTPUTS,

@@ -354,13 +354,26 @@ class _Session:
             self.warn("mesh", f"{name}: {orient.inconsistent} edge(s) are traversed in the same direction by two "
                       "faces: neighbouring faces are wound oppositely, and thickness, displacement and normals "
                       "follow each face's winding (validate: SB-MSH-014)")
-        if orient.volume_mm3 is not None and orient.volume_mm3 < 0:
+        flip = orient.inward_faces
+        if flip is None or not len(flip):
+            return mesh
+        if len(flip) == len(mesh.faces):
             self.warn("mesh", f"{name}: the faces are wound inward (signed volume {orient.volume_mm3:.4g} mm^3 < 0): "
                       "flipped for the bake, so that thickness, displacement and normals point out "
                       "(validate: SB-MSH-018)")
-            mesh = dataclasses.replace(mesh, faces=np.ascontiguousarray(mesh.faces[:, ::-1]),
-                                       normals=None if mesh.normals is None else -mesh.normals)
-        return mesh
+        else:  # a separate part wound inward (an eye, teeth), not the whole mesh
+            self.warn("mesh", f"{name}: {orient.inward_part_count} closed part(s) of the mesh ({len(flip)} of "
+                      f"{len(mesh.faces)} faces) are wound inward (negative signed volume): flipped for the bake, so "
+                      "that thickness, displacement and normals point out (validate: SB-MSH-018)")
+        faces = mesh.faces.copy()
+        faces[flip] = faces[flip][:, ::-1]
+        normals = mesh.normals
+        if normals is not None:  # the vertices of the flipped faces
+            normals = normals.copy()
+            turned = np.zeros(len(mesh.positions_mm), dtype=bool)
+            turned[mesh.faces[flip].reshape(-1)] = True
+            normals[turned] = -normals[turned]
+        return dataclasses.replace(mesh, faces=np.ascontiguousarray(faces), normals=normals)
 
     def texture(self, key: str):
         if key not in self._textures:

@@ -23,7 +23,7 @@ from skinbake.errors import SkinbakeError
 from skinbake.geometry.orientation import WELD_TOL_MM as ORIENTATION_WELD_MM
 from skinbake.geometry.orientation import directed_edges as _edges
 from skinbake.geometry.unique_rows import unique_rows
-from skinbake.geometry.orientation import orientation
+from skinbake.geometry.orientation import inward_parts, orientation
 from skinbake.texture.raster import off_tile
 from skinbake.validate.config_checks import CONFIG_NAME
 from skinbake.validate.context import Validation
@@ -179,9 +179,16 @@ def check_topology(v: Validation) -> None:
             v.add("SB-MSH-013", f"{len(openings)} open boundaries longer than {HOLE_PERIMETER_MM:g} mm; "
                   f"a head has at most {MAX_NATURAL_OPENINGS} natural openings", file=path,
                   count=len(openings))
-    elif orient.volume_mm3 is not None and orient.volume_mm3 < 0:  # closed and consistently wound
-        v.add("SB-MSH-018", f"signed volume {orient.volume_mm3:.4g} mm^3 < 0: faces are wound inward, normals "
-              "point in (the bake flips them)", file=path)
+    parts = inward_parts(pos, good)  # closed, consistently wound parts wound inward (geometry.orientation)
+    if parts:
+        n_in = sum(len(p) for p in parts)
+        if n_in == len(good):
+            v.add("SB-MSH-018", f"signed volume {orient.volume_mm3:.4g} mm^3 < 0: faces are wound inward, normals "
+                  "point in (the bake flips them)", file=path)
+        else:
+            v.add("SB-MSH-018", f"{len(parts)} closed part(s) of the mesh ({n_in} of {len(good)} faces) are wound "
+                  "inward (negative signed volume), their normals point in (the bake flips them)", file=path,
+                  location=at_face(int(np.flatnonzero(~degenerate)[parts[0][0]])), count=len(parts))
     v.report.info["mesh"] = {
         "vertices": int(len(mesh.positions_mm)),
         "faces": int(len(faces)),

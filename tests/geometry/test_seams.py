@@ -134,7 +134,75 @@ def test_drop_zero_area_faces_keeps_wedges_in_step():
     faces = np.array([[0, 1, 2], [1, 0, 3]])  # face 1: a flap onto the midpoint of edge 0-1
     w = drop_zero_area_faces(weld_seams(pos, faces, uv=uv))
     assert w.zero_area_faces == 1 and w.counts()["zero_area_faces"] == 1 and w.collapsed_faces == 0
-    np.testing.assert_array_equal(w.faces, [[0, 1, 2]])
-    np.testing.assert_array_equal(w.kept_faces, [0])
-    np.testing.assert_array_equal(w.corner_uv, uv[[[0, 1, 2]]])
-    assert len(w.positions_mm) == 4  # the flap's own corner stays, unreferenced
+    # face 0 is split at the flap's corner 3 (the T-junction closed): same boundary as the input
+    np.testing.assert_array_equal(w.faces, [[0, 3, 2], [3, 1, 2]])
+    np.testing.assert_array_equal(w.kept_faces, [0, 0])
+    np.testing.assert_allclose(w.corner_uv, uv[[[0, 3, 2], [3, 1, 2]]])
+    assert w.opened_edges == 0 and len(w.positions_mm) == 4
+
+
+def test_a_sliver_in_a_closed_mesh_is_dropped_without_opening_it():
+    """A closed sphere with one edge a-b split by m (0.5 um off its midpoint) and the gap filled by
+    the sliver (a, b, m), a scan's filler triangle: dropping the sliver used to leave a slit (6 open
+    edges) that the crack check, given the mesh after the drop, counted as the input's own opening.
+    The neighbour across a-b is split at m: the mesh stays closed, UVs interpolated along a-b."""
+    import trimesh
+
+    from skinbake.geometry.orientation import orientation
+    from skinbake.geometry.seams import _boundary_edge_count, drop_zero_area_faces
+
+    sph = trimesh.creation.icosphere(subdivisions=2, radius=100.0)
+    pos = np.asarray(sph.vertices, float)
+    faces = np.asarray(sph.faces, np.int64)
+    f0 = faces[0]
+    a, b = int(f0[0]), int(f0[1])
+    m = len(pos)
+    pos = np.vstack([pos, 0.5 * (pos[a] + pos[b]) + 5e-4 * np.array([0.0, 0.0, 1.0])])
+    c = int(f0[2])
+    faces = np.vstack([faces[1:], [[a, m, c], [m, b, c]]])  # face 0 split at m ...
+    # ... and the other neighbour of a-b keeps the long edge; the sliver fills the gap
+    faces = np.vstack([faces, [[a, b, m]]])
+    uv = (pos[:, :2] / 250.0 + 0.5)
+    assert _boundary_edge_count(faces) == 0 and orientation(pos, faces).inconsistent == 0
+    w = drop_zero_area_faces(weld_seams(pos, faces, uv=uv))
+    assert w.zero_area_faces == 1 and w.opened_edges == 0
+    assert _boundary_edge_count(w.faces) == 0
+    assert orientation(w.positions_mm, w.faces).inconsistent == 0  # the split keeps the winding
+    assert len(w.faces) == len(faces)  # one sliver out, its neighbour in two
+    u = w.corner_uv.reshape(-1, 2)
+    assert np.isfinite(u).all() and u.min() >= 0.0 and u.max() <= 1.0
+
+
+def test_a_weld_tolerance_near_the_edge_length_is_refused_naming_the_key():
+    """The weld's radius test is transitive: at a tolerance near the edge length it chains a whole
+    part into one point, and curvature read 0 and thickness its maximum there, with exit 0. A weld
+    that makes more than a sliver or two of real faces degenerate is an error naming the key; a
+    tolerance that merges seam copies only passes, and so does a handful of slivers."""
+    import trimesh
+
+    from skinbake.errors import InputError
+    from skinbake.geometry.seams import check_weld_damage, group_coincident
+
+    sph = trimesh.creation.icosphere(subdivisions=3, radius=20.0)
+    pos, faces = np.asarray(sph.vertices, float), np.asarray(sph.faces, np.int64)
+    edges = np.linalg.norm(pos[faces] - pos[np.roll(faces, 1, axis=1)], axis=2)
+    shortest = float(edges.min())
+
+    def weld(p, f, tol):
+        v2p = group_coincident(p, tol)
+        first = np.full(int(v2p.max()) + 1, len(v2p))
+        np.minimum.at(first, v2p, np.arange(len(v2p)))
+        return v2p, p[first]
+
+    v2p, wpos = weld(pos, faces, 0.5 * shortest)
+    assert check_weld_damage(pos, faces, v2p, wpos, 0.5 * shortest, "where", flat_too=True) == 0
+    tol = 1.05 * shortest
+    v2p, wpos = weld(pos, faces, tol)
+    with pytest.raises(InputError, match=r"^cfg: key 'x.weld_tolerance_mm': welding at .* degenerate that are not "
+                                         r"in the file .*shortest"):
+        check_weld_damage(pos, faces, v2p, wpos, tol, "cfg: key 'x.weld_tolerance_mm'")
+    # seam copies (a duplicated vertex) and one real sliver of the file are not the weld's doing
+    dup = np.vstack([pos, pos[:1]])
+    faces2 = np.vstack([faces, [[len(pos), 1, 2]], [[0, 1, 0]]])
+    v2p, wpos = weld(dup, faces2, 1e-3)
+    assert check_weld_damage(dup, faces2, v2p, wpos, 1e-3, "where", flat_too=True) == 0

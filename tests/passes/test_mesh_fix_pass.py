@@ -178,10 +178,13 @@ def test_zero_area_flap_is_dropped_not_a_false_crack(tmp_path, scheme):
                                         'iterations = 2\n')
     res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     data = manifest_output(tmp_path / "out", "mesh_glb")["data"]
-    assert data["weld"]["zero_area_faces"] == 1 and data["weld"]["faces"] == 32
+    # the flap is dropped and the face across a-b split at m: 33 faces, the file's 17 boundary edges
+    # (the 16 of the grid with a-m, m-b in place of a-b), no edge opened
+    assert data["weld"]["zero_area_faces"] == 1 and data["weld"]["faces"] == 33
+    assert data["weld"]["opened_edges"] == 0
     v = data["verification"]
-    assert v["ok"] and v["boundary_edges_in"] == 16 and v["boundary_edges_out"] == 16 * 4
-    assert v["faces_out"] == 32 * 16
+    assert v["ok"] and v["boundary_edges_in"] == 17 and v["boundary_edges_out"] == 17 * 4
+    assert v["faces_out"] == 33 * 16
     assert any("1 face(s) have zero area" in w["message"] for w in res.warnings)
 
 

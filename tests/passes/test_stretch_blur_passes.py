@@ -374,7 +374,8 @@ def test_an_albedo_beside_an_irradiance_map_is_not_an_input_of_the_blur(tmp_path
     char = _character(tmp_path / "c", irradiance=np.full((64, 64, 3), 0.4, np.float32))
     first = bake(char, tmp_path / "out", echo=quiet)
     assert "diffuse_blur" in first.baked
-    assert (char / "albedo.png").resolve() not in {p.resolve() for p in first.inputs_read}  # (no pass reads it)
+    assert "albedo" not in first.manifest["passes"]["diffuse_blur"]["inputs"]  # (no pass reads it: the
+    assert "albedo" in first.manifest["other_inputs"]  # manifest and the depfile list it for the report, validate)
     write_image(char / "albedo.png", np.full((64, 64, 3), 0.9, np.float32), fmt="png16", encoding="srgb")
     again = bake(char, tmp_path / "out", echo=quiet)
     assert "diffuse_blur" not in again.baked

@@ -546,3 +546,32 @@ def test_a_cancellation_a_library_swallowed_still_stops_the_bake(tmp_path):
     assert not (tmp_path / "out" / "swallow.exr").exists()
     assert not [p for p in (tmp_path / "out").rglob("*") if ".skinbake-tmp" in p.name]
     assert signals.received() is None  # restore forgets it: the next bake of this process runs
+
+
+def test_a_separate_part_wound_inward_is_flipped_alone(tmp_path):
+    """A second closed part wound inward (an eye beside a head): the whole mesh's signed volume
+    stayed positive, so nothing was flipped and that part baked inside out (curvature -1/r,
+    thickness saturated). It alone is flipped now, with a warning naming the part's faces."""
+    from skinbake.geometry.orientation import signed_volume
+    from skinbake.pipeline import effects as fx
+    from skinbake.pipeline.pass_api import BakePass, Output
+
+    def volumes(ctx):
+        m = ctx.mesh()
+        ctx.write_json("volumes", {"mm3": [signed_volume(m.positions_mm, m.faces[:4]),
+                                           signed_volume(m.positions_mm, m.faces[4:])]})
+
+    reg = registry(BakePass("volumes", 1, "signed volumes", volumes, (Output("volumes", "volumes.json", "json"),),
+                            effects=frozenset({fx.PREINTEGRATED_SKIN}), reads=("mesh",)))
+    root = make_character(tmp_path / "c", scene="effects = ['preintegrated_skin']\n")
+    obj = root / "mesh.obj"
+    # a larger tetrahedron outward, and a small one 30 units away wound inward
+    obj.write_text("v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nv 30 0 0\nv 33 0 0\nv 30 3 0\nv 30 0 3\n"
+                   "vt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n"
+                   "f 1/1 3/3 2/2\nf 1/1 2/2 4/4\nf 1/1 4/4 3/3\nf 2/2 3/3 4/4\n"
+                   "f 6/2 7/3 5/1\nf 8/4 6/2 5/1\nf 7/3 8/4 5/1\nf 8/4 7/3 6/2\n")
+    res = bake(root, tmp_path / "out", registry=reg, echo=lambda s: None)
+    vols = json.loads((tmp_path / "out" / "volumes.json").read_text())["mm3"]
+    assert vols[0] > 0 and vols[1] > 0
+    assert [w["pass"] for w in res.warnings] == ["mesh"]
+    assert "1 closed part(s) of the mesh (4 of 8 faces) are wound inward" in res.warnings[0]["message"]
