@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from skinbake.errors import ParameterError
-from skinbake.runtime import memory_mode, memory_state, memory_summary, user_set_malloc
+from skinbake.runtime import memory_mode, memory_summary, user_set_malloc
 
 GLIBC = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
 

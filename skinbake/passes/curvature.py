@@ -21,7 +21,6 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
 
 #: LUT curvature range used when the config has no ``[lut]`` section (radii 100 mm to 1 mm).

@@ -10,7 +10,7 @@ import pytest
 
 from skinbake.errors import ConfigError, InputError
 from skinbake.io.images import read_image, write_image
-from skinbake.normals.blend import blend_normals, detail_at_strength
+from skinbake.normals.blend import blend_normals
 from skinbake.normals.codec import pack_normals, unpack_normals
 from skinbake.normals.compare import angular_error_rad, synthetic_pair
 from skinbake.normals.tiling import tile_detail

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from skinbake.profiles import fit_sum_of_gaussians, make_profile
 from skinbake.profiles.deon2007 import DEON2007_VARIANCES_MM2, DEON2007_WEIGHTS_RGB, SumOfGaussians

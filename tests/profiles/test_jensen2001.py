@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import integrate
 
 from skinbake.errors import ParameterError
 from skinbake.profiles import make_profile

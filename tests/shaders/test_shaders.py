@@ -276,7 +276,7 @@ def test_example_samples_the_storage_the_bake_has(bake_dir, packed_bake_dir, lan
     first = 0 if lang == "glsl" else 1
     assert [int(k) for k in re.findall(tex, args_p)] == list(range(first, first + 5))  # texture k -> argument k
     assert "DiffuseBlur1" not in packed and "uDiffuseBlur[" not in packed
-    assert "DiffuseBlurPacked" not in plain
+    assert "DiffuseBlurPacked" not in plain and "DiffuseBlurPacked" not in args_u
 
 
 def _slots(text: str, lang: str) -> list[tuple[str, int]]:
