@@ -76,9 +76,10 @@ def map_to_lut_axis(curvature_per_mm: np.ndarray, range_per_mm: tuple[float, flo
     ``k' = |k|`` (magnitude) or ``max(k, 0)`` (convex). Matches the LUT row
     convention ``curvature_per_mm = lo + v (hi - lo)`` (contracts, LUT section).
     """
+    from skinbake.shading.lut_mapping import curvature_for_lut
+
     lo, hi = range_per_mm
-    k = np.asarray(curvature_per_mm, dtype=np.float64)
-    k = np.abs(k) if mapping == "magnitude" else np.maximum(k, 0.0)
+    k = curvature_for_lut(curvature_per_mm, mapping)
     return np.clip((k - lo) / (hi - lo), 0.0, 1.0)
 
 

@@ -53,6 +53,7 @@ class PreviewAssets:
     lut_storage: str = "direct"
     mapping: LutMapping | None = None
     curvature_map: np.ndarray | None = None
+    curvature_mapping: str = "magnitude"  # how a signed curvature indexes the LUT (curvature_lut_mapping)
     curvature_vertex: np.ndarray | None = None
     thickness_map: np.ndarray | None = None
     thickness_vertex: np.ndarray | None = None
@@ -83,6 +84,22 @@ def lut_curvature_range(folder: BakeFolder) -> tuple[tuple[float, float], str]:
         if r is not None:
             return r, source
     return DEFAULT_CURVATURE_RANGE_PER_MM, "contract default (not recorded in the manifest)"
+
+
+def curvature_lut_mapping(folder: BakeFolder) -> str:
+    """``magnitude`` or ``convex``: the ``[curvature] lut_mapping`` the bake's curvature maps were made
+    with (:func:`skinbake.shading.lut_mapping.curvature_for_lut`); ``magnitude`` where none is recorded."""
+    from skinbake.shading.lut_mapping import CURVATURE_MAPPINGS
+
+    for name in ("curvature_map", "curvature_lut_map"):
+        mapping = folder.data(name).get("lut_mapping") if folder.has(name) else None
+        if mapping in CURVATURE_MAPPINGS:
+            return str(mapping)
+    for name in ("curvature_map", "curvature"):
+        params = folder.passes.get(name, {}).get("params") or {}
+        if params.get("lut_mapping") in CURVATURE_MAPPINGS:
+            return str(params["lut_mapping"])
+    return "magnitude"
 
 
 def lut_storage(folder: BakeFolder) -> str:
@@ -267,6 +284,7 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
     if cmap is None and cvert is None:
         cmap, cvert = _vertex_or_map(folder, "curvature_vertex")
     assets.curvature_map, assets.curvature_vertex = cmap, cvert
+    assets.curvature_mapping = curvature_lut_mapping(folder)
     if assets.curvature_vertex is not None and len(assets.curvature_vertex) != len(mesh.positions_mm):
         assets.notes.append("curvature_vertex length does not match the mesh: not used")
         assets.curvature_vertex = None

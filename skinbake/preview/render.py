@@ -19,6 +19,7 @@ from skinbake.errors import ParameterError
 from skinbake.preview.assets import NormalMap, PreviewAssets
 from skinbake.preview.camera import Camera, frame_mesh
 from skinbake.preview.raster import GBuffer, rasterize
+from skinbake.shading.lut_mapping import curvature_for_lut
 from skinbake.shading.normals import tangent_to_world, unpack_normal, vertex_tangents
 from skinbake.shading.skin_model import Light, ShadingTerms, SkinModel, SkinSurface, shade_lambert, shade_skin
 from skinbake.shading.texture_space import recombine_blurs
@@ -130,9 +131,10 @@ def build_surface(assets: PreviewAssets, gbuf: GBuffer, normals: np.ndarray, tan
         surface.diffuse_albedo = recombine_blurs([_sample(b, uv)[:, :3] for b in assets.diffuse_blurs],
                                                  assets.diffuse_weights)
     if assets.curvature_map is not None:
-        surface.curvature_per_mm = np.abs(_sample(assets.curvature_map, uv)[:, 0])
+        surface.curvature_per_mm = curvature_for_lut(_sample(assets.curvature_map, uv)[:, 0], assets.curvature_mapping)
     elif assets.curvature_vertex is not None:
-        surface.curvature_per_mm = np.abs(gbuf.interpolate(faces, assets.curvature_vertex[:, None])[:, 0])
+        surface.curvature_per_mm = curvature_for_lut(gbuf.interpolate(faces, assets.curvature_vertex[:, None])[:, 0],
+                                                     assets.curvature_mapping)
     if assets.thickness_map is not None:
         surface.thickness_mm = _sample(assets.thickness_map, uv)[:, 0]
     elif assets.thickness_vertex is not None:

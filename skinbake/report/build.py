@@ -344,7 +344,8 @@ def _section_profile(rep: _Report) -> None:
 
 
 def _section_curvature(rep: _Report) -> None:
-    from skinbake.preview.assets import lut_curvature_range
+    from skinbake.preview.assets import curvature_lut_mapping, lut_curvature_range
+    from skinbake.shading.lut_mapping import curvature_for_lut
 
     folder = rep.folder
     rep.add("<h2 id='curvature'>Curvature against the LUT range</h2>")
@@ -361,16 +362,20 @@ def _section_curvature(rep: _Report) -> None:
         rep.add("<p class='note'>No curvature output in this bake.</p>")
         return
     rng, source = lut_curvature_range(folder)
+    mapping = curvature_lut_mapping(folder)
     fin = values[np.isfinite(values)]
     mag = np.abs(fin)
     n = max(len(mag), 1)
-    below = float((mag < rng[0]).sum()) / n
-    above = float((mag > rng[1]).sum()) / n
+    on_axis = curvature_for_lut(fin, mapping)  # what indexes the LUT: |k| or max(k, 0)
+    below = float((on_axis < rng[0]).sum()) / n
+    above = float((on_axis > rng[1]).sum()) / n
     facts = {"values": f"{len(values)} ({what})", "non-finite": int(len(values) - len(fin)),
              "median |k| (1/mm)": float(np.median(mag)) if len(mag) else None,
              "median radius (mm)": float(1.0 / np.median(mag)) if len(mag) and np.median(mag) > 0 else None,
              "negative (concave) fraction": float((fin < 0).sum()) / n,
              "LUT range (1/mm)": list(rng), "range source": source,
+             "LUT axis": "|k| (lut_mapping magnitude)" if mapping == "magnitude" else
+             "max(k, 0) (lut_mapping convex: concave reads flat)",
              "clamped below (flatter than LUT)": f"{100 * below:.2f} %",
              "clamped above (sharper than LUT)": f"{100 * above:.2f} %"}
     rep.add(_kv_table(facts))

@@ -69,7 +69,8 @@ def _float(x: float) -> str:
 
 def shader_constants(folder: BakeFolder) -> dict[str, Any]:
     """Every constant as Python values (what the headers encode), with its source."""
-    from skinbake.preview.assets import blur_storage, diffuse_weights, lut_curvature_range, lut_storage, profile_data
+    from skinbake.preview.assets import (blur_storage, curvature_lut_mapping, diffuse_weights, lut_curvature_range,
+                                         lut_storage, profile_data)
     from skinbake.preview.render import DEON_VARIANCES_MM2, DEON_WEIGHTS_RGB
     from skinbake.shading.texture_space import normalized_weights
 
@@ -101,6 +102,7 @@ def shader_constants(folder: BakeFolder) -> dict[str, Any]:
                     "SKIN_SPEC_ROUGHNESS": ks.SKIN_ROUGHNESS_M,
                     "SKIN_SPEC_RHO_S": ks.SKIN_RHO_S, "SKIN_SPEC_F0": ks.SKIN_F0, "SKIN_BACK_WRAP": BACK_WRAP},
         "defines": {"SKIN_LUT_STORAGE_DELTA": int(lut_storage(folder) == "faceworks_delta"),
+                    "SKIN_CURVATURE_CONVEX": int(curvature_lut_mapping(folder) == "convex"),
                     "SKIN_PROFILE_TERMS": int(len(var)), **flags},
         "vectors": {"SKIN_DIFFUSE_WEIGHTS": weights, "SKIN_PROFILE_WEIGHTS": pw, "SKIN_PROFILE_VARIANCES_MM2": var},
         "sources": {"curvature range": rng_source, "diffuse weights": w_source, "profile": p_source},

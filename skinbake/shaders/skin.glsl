@@ -33,7 +33,11 @@ vec3 skinUnpackNormal(vec3 packedNormal)
 // (from the per-channel blurred normals, or the same value three times).
 vec3 skinPreintegratedDiffuse(sampler2D curvatureLut, vec3 nDotL, float curvaturePerMm)
 {
-    float k = abs(curvaturePerMm);
+#if SKIN_CURVATURE_CONVEX
+    float k = max(curvaturePerMm, 0.0);  // [curvature] lut_mapping = "convex": a concave surface reads flat
+#else
+    float k = abs(curvaturePerMm);  // lut_mapping = "magnitude"
+#endif
     vec3 stored;
     stored.r = texture(curvatureLut, skinLutCoord(nDotL.r, k)).r;
     stored.g = texture(curvatureLut, skinLutCoord(nDotL.g, k)).g;

@@ -26,7 +26,11 @@ float3 SkinUnpackNormal(float3 packedNormal)
 
 float3 SkinPreintegratedDiffuse(Texture2D curvatureLut, SamplerState lutSampler, float3 nDotL, float curvaturePerMm)
 {
-    float k = abs(curvaturePerMm);
+#if SKIN_CURVATURE_CONVEX
+    float k = max(curvaturePerMm, 0.0);  // [curvature] lut_mapping = "convex": a concave surface reads flat
+#else
+    float k = abs(curvaturePerMm);  // lut_mapping = "magnitude"
+#endif
     float3 stored;
     stored.r = curvatureLut.SampleLevel(lutSampler, skinLutCoord(nDotL.r, k), 0).r;
     stored.g = curvatureLut.SampleLevel(lutSampler, skinLutCoord(nDotL.g, k), 0).g;

@@ -43,6 +43,20 @@ LUT_V_EXPRESSION = (
 )
 
 
+#: How a signed curvature becomes the LUT's curvature axis (``[curvature] lut_mapping``):
+#: ``magnitude`` takes ``|k|``, ``convex`` takes ``max(k, 0)`` (a concave surface reads flat).
+CURVATURE_MAPPINGS: tuple[str, str] = ("magnitude", "convex")
+
+
+def curvature_for_lut(curvature_per_mm, mapping: str = "magnitude") -> np.ndarray:
+    """The LUT axis input ``k'`` of a signed curvature (1/mm): ``|k|`` or ``max(k, 0)``
+    (:data:`CURVATURE_MAPPINGS`); the shaders' ``SKIN_CURVATURE_CONVEX`` selects the same."""
+    if mapping not in CURVATURE_MAPPINGS:
+        raise ParameterError(f"curvature LUT mapping must be one of {', '.join(CURVATURE_MAPPINGS)}; got {mapping!r}")
+    k = np.asarray(curvature_per_mm, dtype=np.float64)
+    return np.abs(k) if mapping == "magnitude" else np.maximum(k, 0.0)
+
+
 @dataclass(frozen=True)
 class LutMapping:
     """The constants of the mapping, derived from the LUT's declared range.

@@ -364,3 +364,38 @@ def test_a_tampered_packed_recombination_is_detected(packed_bake_dir):
     assert sources[6] == [(2, "a"), (1, "a"), (3, "a")] and sources != _layout_sources()
     maps = [np.random.default_rng(i).random((4, 5, 3)) for i in range(6)]
     assert not np.array_equal(_unpack_with(sources, pack_blurs(maps))[5], maps[5])
+
+
+def test_the_convex_curvature_mapping_reaches_the_shaders_preview_and_report(tmp_path):
+    """[curvature] lut_mapping = "convex" (the LUT reads max(k, 0): a concave surface reads flat) was
+    honoured by curvature_lut_map only: the shaders took abs(k), the preview np.abs, and the report's
+    clamp fractions counted |k|. Concave texels then read up to v = 0.097 in the shader where the
+    bake's own map says 0."""
+    import html
+    import json
+
+    from skinbake.pipeline.runner import bake
+    from skinbake.report import build_report
+    from tests.conftest import REPO
+
+    char = tmp_path / "c"
+    shutil.copytree(REPO / "sample_assets" / "sample_head", char)
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("resolution = 512", "resolution = 64")
+                    + '\n[curvature]\nestimator = "rusinkiewicz2004"\nlut_mapping = "convex"\n')
+    out = tmp_path / "out"
+    bake(char, out, only=["curvature_map", "lut_curvature"], echo=lambda s: None)
+    build_report(out)
+    consts = (out / "shaders" / "shader_constants.glsl").read_text()
+    assert "#define SKIN_CURVATURE_CONVEX 1" in consts
+    for lang in ("glsl", "hlsl"):
+        text = _preprocessed(out / "shaders", lang)
+        assert "max(curvaturePerMm, 0.0)" in text and "abs(curvaturePerMm)" not in text
+    assert load_preview_assets(out).curvature_mapping == "convex"
+    k = np.load(out / "curvature" / "curvature_vertex.npy").astype(np.float64)
+    assert (k < -0.05).any()  # the sample has concave parts
+    lo = json.loads((out / "manifest.json").read_text())
+    lo = next(o for o in lo["outputs"] if o["name"] == "lut_curvature")["data"]["curvature_range_per_mm"][0]
+    page = html.unescape((out / "report.html").read_text())
+    assert f"{100 * (np.maximum(k, 0) < lo).mean():.2f} %" in page
+    assert "max(k, 0) (lut_mapping convex" in page
