@@ -210,6 +210,10 @@ def write_synthetic_bake(root: Path, *, radius_mm: float = 10.0, texture_size: i
         {"level": "default", "seconds": 0.05, "max_error": 8e-5, "rms_error": 2e-5},
         {"level": "high", "seconds": 0.4, "max_error": 4e-6, "rms_error": 1e-6},
     ]
+    from skinbake.io.atomic import file_hash
+
+    for o in outputs:  # the content hashes a real bake records (BakeFolder.load checks them)
+        o["hash"] = file_hash(out / o["path"])
     manifest = {
         "format": "skinbake-manifest", "format_version": 1, "skinbake_version": "synthetic",
         "character": "synthetic_sphere", "config": str((char / "skinbake.toml").resolve()),

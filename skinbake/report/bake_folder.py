@@ -1,7 +1,11 @@
 """Reading a bake output folder through its ``manifest.json`` (format in contracts.md).
 
 Used by the report, the preview renderer and the shader-constant generator.
-Only reads; the runner owns writing. Every error names the folder or file.
+Only reads; the runner owns writing. Every error names the folder or file. A manifest
+without the format's structure, or naming a file outside its folder, is refused when the
+folder is opened; an output whose content no longer matches its manifest hash (replaced or
+damaged since the bake) is refused when it is loaded, as validate's SB-OUT-005 reports it:
+nothing presents a file the bake did not write as its output.
 """
 
 from __future__ import annotations
@@ -39,6 +43,15 @@ class BakeFolder:
         if not isinstance(manifest, dict) or manifest.get("format") != "skinbake-manifest":
             raise InputError(f"{path}: not a skinbake manifest (format {manifest.get('format')!r})"
                              if isinstance(manifest, dict) else f"{path}: not a skinbake manifest")
+        from skinbake.pipeline.manifest import output_path, structure_problem
+
+        problem = structure_problem(manifest)
+        if problem is not None:
+            raise InputError(f"{path}: key {problem[0]!r}: {problem[1]}")
+        for i, o in enumerate(manifest.get("outputs") or []):
+            if output_path(root, o.get("path")) is None:
+                raise InputError(f"{path}: key 'outputs[{i}].path': {o.get('path')!r} is not a file of the output "
+                                 "folder (a relative path inside it)")
         return cls(root=root, manifest=manifest)
 
     @property
@@ -83,18 +96,28 @@ class BakeFolder:
         path = self.path(name)
         if not path.exists():
             raise InputError(f"{path}: output {name!r} listed in the manifest is missing")
+        want = (out or {}).get("hash")
+        if want:
+            from skinbake.io.atomic import file_hash
+
+            if file_hash(path) != want:
+                raise InputError(f"{path}: output {name!r} does not match its manifest hash: replaced or damaged "
+                                 "since the bake (validate: SB-OUT-005); bake again")
         kind = (out or {}).get("kind", "image")
         if kind == "image":
             from skinbake.io.images import read_image
 
             enc = out.get("encoding", "linear")
             return read_image(path, encoding="srgb" if enc == "srgb" else "linear", what=name)
-        if kind == "array":
-            import numpy as np
+        try:
+            if kind == "array":
+                import numpy as np
 
-            return np.load(path, allow_pickle=False)
-        if kind == "json":
-            return json.loads(path.read_text(encoding="utf-8"))
+                return np.load(path, allow_pickle=False)
+            if kind == "json":
+                return json.loads(path.read_text(encoding="utf-8"))
+        except (ValueError, OSError, UnicodeDecodeError) as exc:  # (JSONDecodeError is a ValueError)
+            raise InputError(f"{path}: output {name!r} cannot be read as {kind}: {exc}") from None
         return path
 
     def config_path(self) -> Path | None:

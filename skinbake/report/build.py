@@ -2,7 +2,8 @@
 
 Built only from the output folder (``manifest.json`` and the files it lists),
 so ``skinbake report OUT`` can rebuild it at any time. Sections: pass timings
-and cache hits, warnings, every output (thumbnail, size, encoding, range,
+(when each pass was last baked: the manifest records an output's provenance, not which passes
+the latest run found up to date, which the bake prints and its ``--json`` lists), warnings, every output (thumbnail, size, encoding, range,
 parameters, data), the LUTs with labelled axes, the profile and its fit, the
 curvature distribution against the LUT range, the normal-blend comparison,
 the seam-fix verification, accuracy-versus-time tables found in the outputs'
@@ -259,10 +260,10 @@ def _section_passes(rep: _Report) -> None:
         names.append(name)
         secs.append(float(p.get("seconds") or 0.0))
         cached.append(status == "cached")
-    n_cached = sum(cached)
-    rep.add("<h2 id='timings'>Passes: timings and cache</h2>")
-    rep.add(f"<p>{len(rows)} passes; {n_cached} cache hit(s) (not rerun), {len(rows) - n_cached} baked; "
-            f"total {sum(secs):.3g} s of pass time recorded.</p>")
+    rep.add("<h2 id='timings'>Passes: timings</h2>")
+    rep.add(f"<p>{len(rows)} passes, {sum(secs):.3g} s in all, each as long as it took when it was last baked: "
+            "a pass a later bake found up to date keeps its outputs, and its time, from then (which passes a "
+            "bake reran it prints, and lists in <code>skinbake bake --json</code>).</p>")
     if rows:
         rep.add(_table(rows))
         rep.add(rep.figure("timings.png", lambda p: figures.timings_figure(p, names, secs, cached),

@@ -4,6 +4,7 @@ that broken assets change the image measurably."""
 import numpy as np
 import pytest
 
+from skinbake.errors import InputError
 from skinbake.preview.assets import load_preview_assets
 from skinbake.preview.render import compose_side_by_side, render_preview
 from skinbake.preview.synthetic import write_synthetic_bake
@@ -140,8 +141,16 @@ def test_broken_assets_on_disk_change_the_render_and_are_reported(bake_dir, tmp_
     shutil.copytree(bake_dir, broken)
     lut_path = broken / "lut_curvature.exr"
     write_image(lut_path, read_image(lut_path).transpose(1, 0, 2).copy(), fmt="exr-float")
+    # a file replaced behind the manifest's back is refused (BakeFolder.load checks the hash) ...
+    with pytest.raises(InputError, match="lut_curvature.*does not match its manifest hash"):
+        load_preview_assets(broken)
+    # ... and one the manifest vouches for (a bake that wrote wrong values) is rendered as it is
+    from skinbake.io.atomic import file_hash
+
     manifest = json.loads((broken / "manifest.json").read_text())
     for out in manifest["outputs"]:
+        if out["name"] == "lut_curvature":
+            out["hash"] = file_hash(lut_path)
         out["data"].pop("weight_rgb", None)
         if out["name"] == "profile":
             out["data"].pop("weights_rgb", None)

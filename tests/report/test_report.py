@@ -76,7 +76,7 @@ def test_sections_and_their_content(bake_dir, report):
     for figure in ("lut_curvature.png", "lut_penumbra.png", "profile.png", "curvature_hist.png", "timings.png",
                    "preview.png"):
         assert f"report_files/{figure}" in page.imgs, figure
-    assert "1 cache hit" in text  # lut_curvature is recorded as cached
+    assert "each as long as it took when it was last baked" in text and "cache hit" not in text
     assert "sharper than the LUT range" in text  # the manifest warning
     assert "seam gap 0 mm" in text
     assert "clamped above" in text
@@ -171,3 +171,47 @@ def test_a_failed_report_section_is_a_warning_of_the_bake(tmp_path, capsys):
     assert main(["bake", str(char), "-o", str(tmp_path / "out"), "-q"]) == 0
     err = capsys.readouterr().err
     assert "skinbake: warning: report: preview render failed" in err and "specular.png" in err
+
+
+def test_a_broken_or_escaping_manifest_or_a_replaced_output_is_refused_naming_it(bake_dir, tmp_path):
+    """The report and preview read a folder through BakeFolder: a manifest with "outputs": {"a": 1}
+    gave the report 8 AttributeError notes (exit 0) and the preview exit 3; a path "../../etc/passwd"
+    was opened; a file copied over another output, or damaged, was shown as the bake's own. Each is
+    refused now, naming the manifest key or the file (validate: SB-OUT-002, SB-OUT-005)."""
+    import json
+    import shutil
+
+    from skinbake.errors import InputError
+    from skinbake.report.bake_folder import BakeFolder
+
+    def copy(name):
+        d = tmp_path / name
+        shutil.copytree(bake_dir, d)
+        return d, json.loads((d / "manifest.json").read_text())
+
+    d, m = copy("structure")
+    m["outputs"] = {"a": 1}
+    (d / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(InputError, match=r"manifest.json: key 'outputs': "):
+        BakeFolder.open(d)
+    d, m = copy("escape")
+    m["outputs"][0]["path"] = "../../../../etc/passwd"
+    (d / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(InputError, match=r"key 'outputs\[0\].path': '\.\./\.\./\.\./\.\./etc/passwd' is not a file"):
+        BakeFolder.open(d)
+    d, m = copy("replaced")
+    shutil.copy(d / "lut_penumbra.exr", d / "lut_curvature.exr")
+    folder = BakeFolder.open(d)
+    with pytest.raises(InputError, match="lut_curvature.exr: output 'lut_curvature' does not match its manifest hash"):
+        folder.load("lut_curvature")
+    assert folder.load("lut_penumbra").ndim == 3  # the others still load
+    (d / "profile.json").write_text("{not json")
+    m = json.loads((d / "manifest.json").read_text())
+    from skinbake.io.atomic import file_hash
+
+    for o in m["outputs"]:
+        if o["name"] == "profile":
+            o["hash"] = file_hash(d / "profile.json")
+    (d / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(InputError, match="profile.json: output 'profile' cannot be read as json"):
+        BakeFolder.open(d).load("profile")
