@@ -18,11 +18,19 @@ from skinbake import __version__
 from skinbake.errors import SkinbakeError
 
 
+class _UsageError(SystemExit):
+    """argparse's exit 2, carrying its message (for ``--json``'s failure object)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(2)
+        self.message = message
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, no usage dump on stderr spam
         self.print_usage(sys.stderr)
         print(f"{self.prog}: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+        raise _UsageError(f"{self.prog}: {message}")
 
 
 def _command_modules():
@@ -124,6 +132,9 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(exc.code, str):  # SystemExit("message"): the message, as any other error's, then exit 2
             print(f"skinbake: error: {exc.code}", file=sys.stderr)
             return 2
+        if isinstance(exc, _UsageError) and "--json" in argv:  # a usage error, asked for as JSON too
+            command = next((a for a in argv if not a.startswith("-")), None)
+            _json_failure(argparse.Namespace(json=True, command=command), exc.message, 2)
         return int(exc.code or 0)
     except BrokenPipeError:
         return 1

@@ -265,3 +265,14 @@ def test_a_touched_input_brings_the_default_depfile_target_up_to_date_for_make(t
     assert manifest.read_bytes() == before
     assert manifest.stat().st_mtime >= future
     assert subprocess.run(["make", "-q", str(manifest)], cwd=tmp_path).returncode == 0  # up to date
+
+
+def test_a_usage_error_with_json_is_a_json_failure_on_stdout():
+    """README: with --json a failure prints {"status": "failed", ...} on stdout; a usage error
+    (argparse, exit 2) printed nothing there."""
+    r = run_cli("bake", "x", "--json", "--only")
+    assert r.returncode == 2
+    out = json.loads(r.stdout)
+    assert out == {"status": "failed", "command": "bake", "exit_status": 2,
+                   "error": "skinbake bake: argument --only: expected at least one argument"}
+    assert "expected at least one argument" in r.stderr

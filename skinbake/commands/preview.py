@@ -143,6 +143,9 @@ def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, 
 def run(args: argparse.Namespace) -> int:
     if args.no_back_light and args.back_light is not None:
         raise ParameterError("--no-back-light: cannot be combined with --back-light (which adds a back light)")
+    if args.no_back_light and args.back_intensity is not None:
+        raise ParameterError("--no-back-light: cannot be combined with --back-intensity (there is no back light "
+                             "to set it for)")
     output = args.output or (args.out / "preview.png")
     if output.suffix.lower() != ".png":
         raise ParameterError(f"-o {output}: the preview is written as PNG; use a .png name")

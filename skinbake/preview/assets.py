@@ -285,6 +285,9 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
         cmap, cvert = _vertex_or_map(folder, "curvature_vertex")
     assets.curvature_map, assets.curvature_vertex = cmap, cvert
     assets.curvature_mapping = curvature_lut_mapping(folder)
+    if assets.lut is not None and cmap is None and cvert is None:
+        assets.notes.append("no curvature output in this bake: the curvature LUT is not applied (the skin "
+                            "render's diffuse term is Lambert's); bake the curvature_map pass")
     if assets.curvature_vertex is not None and len(assets.curvature_vertex) != len(mesh.positions_mm):
         assets.notes.append("curvature_vertex length does not match the mesh: not used")
         assets.curvature_vertex = None

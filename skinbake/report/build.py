@@ -67,7 +67,9 @@ def _e(x: Any) -> str:
 
 
 def _fmt(x: Any) -> str:
-    if isinstance(x, bool) or x is None:
+    if x is None:  # (a JSON null: "not applicable" or "not measured", never the word None)
+        return "—"
+    if isinstance(x, bool):
         return str(x)
     if isinstance(x, int):
         return str(x)
@@ -268,6 +270,10 @@ def _section_passes(rep: _Report) -> None:
         rep.add(_table(rows))
         rep.add(rep.figure("timings.png", lambda p: figures.timings_figure(p, names, secs, cached),
                            "seconds per pass"))
+    skipped = [s for s in m.get("skipped") or [] if isinstance(s, dict)]
+    if skipped:  # effects the scene implies that the bake could not make, with the reason (skinbake plan)
+        rep.add(f"<p>{len(skipped)} effect(s) skipped:</p>")
+        rep.add(_table([{"effect": s.get("effect"), "reason": s.get("reason")} for s in skipped]))
 
 
 def _section_warnings(rep: _Report) -> None:

@@ -52,6 +52,8 @@ def test_non_png_output_is_refused(bake_dir, tmp_path, capsys):
     (["--target", "nan", "0", "0"], "--target: expected a finite point X Y Z, got nan 0 0"),
     (["--no-back-light", "--back-light", "0", "0", "-1"],  # was accepted silently
      "--no-back-light: cannot be combined with --back-light (which adds a back light)"),
+    (["--no-back-light", "--back-intensity", "5"],  # was ignored silently (a byte-identical render)
+     "--no-back-light: cannot be combined with --back-intensity (there is no back light to set it for)"),
 ])
 def test_bad_options_are_one_line_errors_before_rendering(bake_dir, tmp_path, capfd, args, message):
     """Checked up front, each naming its option: no numpy warning, no render, no PNG."""

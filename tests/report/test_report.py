@@ -215,3 +215,21 @@ def test_a_broken_or_escaping_manifest_or_a_replaced_output_is_refused_naming_it
     (d / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(InputError, match="profile.json: output 'profile' cannot be read as json"):
         BakeFolder.open(d).load("profile")
+
+
+def test_skipped_effects_are_listed_and_a_null_reads_as_a_dash(bake_dir, tmp_path):
+    """The manifest records the effects a bake skipped and why; the report never showed them (a
+    missing detail map only read 'No normal_comparison output'). JSON nulls (the comparison's
+    exact_for of methods exact for no truth) were printed as the word None."""
+    import json
+    import shutil
+
+    d = tmp_path / "b"
+    shutil.copytree(bake_dir, d)
+    m = json.loads((d / "manifest.json").read_text())
+    m["skipped"] = [{"effect": "detail_normals", "reason": "needs textures.detail_normal (not declared)"}]
+    m["passes"]["lut_curvature"]["version"] = None
+    (d / "manifest.json").write_text(json.dumps(m))
+    text = " ".join(_parse(build_report(d, render_preview=False)).text)
+    assert "1 effect(s) skipped" in text and "needs textures.detail_normal (not declared)" in text
+    assert "None" not in text and "—" in text
