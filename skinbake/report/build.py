@@ -370,6 +370,12 @@ def _section_curvature(rep: _Report) -> None:
         return
     rng, source = lut_curvature_range(folder)
     mapping = curvature_lut_mapping(folder)
+    made_for = folder.data("curvature_lut_map").get("curvature_range_per_mm") if folder.has("curvature_lut_map") \
+        else None
+    if made_for is not None and folder.has("lut_curvature") and not np.allclose(made_for, rng, rtol=1e-9, atol=0):
+        rep.add(f"<div class='warn'>curvature_lut_map was made for the LUT range {made_for[0]:g}..{made_for[1]:g} "
+                f"1/mm, but lut_curvature covers {rng[0]:g}..{rng[1]:g} 1/mm (a partial rebake?): its rows point "
+                "at the wrong curvatures; bake the curvature_map pass again (validate: SB-OUT-006).</div>")
     fin = values[np.isfinite(values)]
     mag = np.abs(fin)
     n = max(len(mag), 1)

@@ -233,3 +233,23 @@ def test_skipped_effects_are_listed_and_a_null_reads_as_a_dash(bake_dir, tmp_pat
     text = " ".join(_parse(build_report(d, render_preview=False)).text)
     assert "1 effect(s) skipped" in text and "needs textures.detail_normal (not declared)" in text
     assert "None" not in text and "—" in text
+
+
+def test_a_curvature_lut_map_made_for_another_lut_range_is_flagged(bake_dir, tmp_path):
+    """After `--only lut_curvature` with a new [lut] range, curvature_lut_map kept the old range:
+    its rows point at the wrong curvatures, and the report said nothing (validate: SB-OUT-006)."""
+    import json
+    import shutil
+
+    same = tmp_path / "same"
+    shutil.copytree(bake_dir, same)
+    assert "curvature_lut_map was made for" not in " ".join(_parse(build_report(same, render_preview=False)).text)
+    d = tmp_path / "b"
+    shutil.copytree(bake_dir, d)
+    m = json.loads((d / "manifest.json").read_text())
+    cmap = next(o for o in m["outputs"] if o["name"] == "curvature_lut_map")
+    lut = next(o for o in m["outputs"] if o["name"] == "lut_curvature")
+    cmap["data"]["curvature_range_per_mm"] = [0.5 * x for x in lut["data"]["curvature_range_per_mm"]]
+    (d / "manifest.json").write_text(json.dumps(m))
+    text = " ".join(_parse(build_report(d, render_preview=False)).text)
+    assert "curvature_lut_map was made for the LUT range" in text
