@@ -76,6 +76,21 @@ uses Lindeberg's discrete Gaussian wherever the local sigma is below
 :data:`~skinbake.diffusion.discrete_gaussian.SIGMA_SWITCH_TEXELS` (exact
 variance for sub-texel sigmas such as the first skin Gaussian).
 
+Known limitation (measured, not fixed): normalising each 1D pass over its own
+run is the 2D normalised convolution over the chart (Knutsson and Westin 1993;
+:mod:`~skinbake.diffusion.brute_force`) only where the chart is a rectangle
+within the kernel's window. At the border of a non-rectangular chart a short
+row run weighs as much in the column pass as a full one, and chart texels
+reached only diagonally are left out: on the scanned head's chart mask at
+256^2 (white noise, sigmas of 1.7 to 5.6 texels, Dec 17 2026) the
+full-resolution FIR's RMS error within 2 texels of a border is 1.1e-2 to
+1.3e-2 (max 0.18), at every level, against 1e-5 inside. Carrying the mask as
+a channel and dividing (the ratio of run-limited plain convolutions) only
+brings that to 0.8e-2 to 1.1e-2: it is the left-out texels. The pyramid's
+levels, a plain convolution of ``f m`` and ``m`` per chart, are the 2D
+normalised convolution (1.0e-3 there). The fix is that per-chart form at full
+resolution for the texels within a kernel radius of a chart's border.
+
 Texels outside ``mask`` are returned unchanged (the bake pass pads them).
 Local sigmas are capped at twice the image size (a wider blur of a finite
 chart is its mean); a stretch of +inf gives no blur there, 0 the widest blur,
