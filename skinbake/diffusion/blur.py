@@ -76,20 +76,22 @@ uses Lindeberg's discrete Gaussian wherever the local sigma is below
 :data:`~skinbake.diffusion.discrete_gaussian.SIGMA_SWITCH_TEXELS` (exact
 variance for sub-texel sigmas such as the first skin Gaussian).
 
-Known limitation (measured, not fixed): normalising each 1D pass over its own
-run is the 2D normalised convolution over the chart (Knutsson and Westin 1993;
+Chart borders: normalising each 1D pass over its own run is the 2D normalised
+convolution over the chart (Knutsson and Westin 1993;
 :mod:`~skinbake.diffusion.brute_force`) only where the chart is a rectangle
-within the kernel's window. At the border of a non-rectangular chart a short
-row run weighs as much in the column pass as a full one, and chart texels
-reached only diagonally are left out: on the scanned head's chart mask at
-256^2 (white noise, sigmas of 1.7 to 5.6 texels, Dec 17 2026) the
-full-resolution FIR's RMS error within 2 texels of a border is 1.1e-2 to
-1.3e-2 (max 0.18), at every level, against 1e-5 inside. Carrying the mask as
-a channel and dividing (the ratio of run-limited plain convolutions) only
-brings that to 0.8e-2 to 1.1e-2: it is the left-out texels. The pyramid's
-levels, a plain convolution of ``f m`` and ``m`` per chart, are the 2D
-normalised convolution (1.0e-3 there). The fix is that per-chart form at full
-resolution for the texels within a kernel radius of a chart's border.
+within the kernel's window. The full-resolution FIR's texels near a chart's
+border are therefore computed again, per chart, as the ratio of two plain
+convolutions (:mod:`~skinbake.diffusion.chart_borders`; the pyramid's levels
+do the same on their grids), except at the draft level, which keeps the
+per-run normalisation for speed. On the scanned head's chart mask at 256^2
+(white noise, sigmas of 1.7 to 5.6 texels, Dec 17 2026) the RMS error within 2
+texels of a border went from 1.1e-2 to 1.3e-2 (max 0.18) to 6e-8 to 1.4e-7 at
+the default, high and reference levels (1.0e-3 where the default level takes
+the pyramid); it costs time on masked images: the head's charts at 4096^2,
+uniform stretch, 1.12 -> 1.96 s per stack, its own stretch map 3.10 ->
+4.85 s. Carrying the mask as a channel through the run-limited passes instead
+(the ratio form without the per-chart boxes) only brought the error to 0.8e-2
+to 1.1e-2: most of it is the chart texels a run leaves out.
 
 Texels outside ``mask`` are returned unchanged (the bake pass pads them).
 Local sigmas are capped at twice the image size (a wider blur of a finite
@@ -124,6 +126,9 @@ class Spacing:
     _level_parts: dict = field(default_factory=dict)
     _buffers: dict = field(default_factory=dict)
     _extremes: tuple | None = None
+    _distance: tuple | None = None
+    _border_charts: tuple | None = None
+    _chart_inputs: dict = field(default_factory=dict)
     mask_full: bool = False
     #: (sigma_mm, texels per pyramid level (LEVELS,), promoted, capped) per blur group of the varying
     #: pyramid (:func:`skinbake.diffusion.pyramid.texel_levels`), for reports
@@ -177,6 +182,62 @@ class Spacing:
         if hit is None or hit[0] is not mask:
             hit = (mask, mask & np.isin(labels, keep))
             self._submasks = {key: hit}
+        return hit[1]
+
+    def _parent(self, mask: np.ndarray) -> np.ndarray | None:
+        """The mask of :meth:`charts` when ``mask`` is it or one of its :meth:`submask` s, else None."""
+        if self._charts is None:
+            return None
+        parent = self._charts[0]
+        if mask is parent or any(h[0] is parent and h[1] is mask for h in self._submasks.values()):
+            return parent
+        return None
+
+    def distance(self, mask: np.ndarray) -> np.ndarray:
+        """:func:`~skinbake.diffusion.chart_borders.chessboard_distance` of ``mask``, once per mask; a
+        submask's is its parent's (other charts lie beyond a texel outside the mask already)."""
+        parent = self._parent(mask)
+        key = mask if parent is None else parent
+        if self._distance is None or self._distance[0] is not key:
+            from skinbake.diffusion.chart_borders import chessboard_distance
+
+            self._distance = (key, chessboard_distance(key))
+        return self._distance[1]
+
+    def border_charts(self, mask: np.ndarray) -> tuple:
+        """(labels, boxes) of ``mask``'s 4-connected charts for :mod:`.chart_borders`, once per mask:
+        :meth:`charts`' own where ``mask`` is its mask or a submask of it (the charts kept, their
+        numbers and boxes unchanged)."""
+        if self._border_charts is None or self._border_charts[0] is not mask:
+            parent = self._parent(mask)
+            if parent is not None:
+                labels, boxes = self._charts[1], self._charts[2]
+                if mask is not parent:
+                    labels = np.where(mask, labels, 0).astype(np.int32, copy=False)
+            else:
+                from scipy import ndimage
+
+                labels, _ = ndimage.label(mask)
+                labels = labels.astype(np.int32, copy=False)
+                boxes = ndimage.find_objects(labels)
+            self._border_charts = (mask, labels, boxes)
+        return self._border_charts[1], self._border_charts[2]
+
+    def chart_input(self, img: np.ndarray, mask: np.ndarray, lab: int) -> tuple:
+        """:func:`~skinbake.diffusion.chart_borders.chart_input` of chart ``lab`` of ``mask``
+        (:meth:`border_charts`) and its box, once per image: every map of a stack reads the same."""
+        labels, boxes = self.border_charts(mask)
+        parent = self._parent(mask)
+        key = (id(img), id(mask if parent is None else parent), lab)  # (a submask's charts are its parent's)
+        hit = self._chart_inputs.get(key)
+        if hit is None or hit[0] is not img:
+            from skinbake.diffusion.chart_borders import chart_input
+
+            if any(v[0] is not img for v in self._chart_inputs.values()):
+                self._chart_inputs = {}
+            box = boxes[lab - 1]
+            hit = (img, (box, *chart_input(img, labels, lab, box, self.u, self.v)))  # (box, sub, planar, su, sv)
+            self._chart_inputs[key] = hit
         return hit[1]
 
     def buffer(self, name: str, shape: tuple, dtype) -> np.ndarray:
@@ -304,9 +365,12 @@ def _put(res: np.ndarray, chans: np.ndarray | None, active: np.ndarray | None, o
     return out
 
 
-def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[..., np.ndarray]:
+def _separable(mode: int, order: int = 5, truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., np.ndarray]:
     """A method running one pass along U (rows) then one along V (columns); always the normalised
-    convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised)."""
+    convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised).
+    The FIR's texels near a chart's border are computed again as the 2D normalised convolution
+    (:mod:`.chart_borders`, where their sigma fits its tap radius) unless ``exact_borders`` is False;
+    the recursive filter's are not (normalised per run)."""
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
@@ -334,6 +398,14 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0) -> Callable[...
                 if np.all(sig_t < SIGMA_SWITCH_TEXELS):
                     pass_mode = sep.MODE_FIR
             driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
+        if exact_borders and mode == sep.MODE_FIR and not spacing.extremes(mask)[1]:  # near chart borders
+            from skinbake.diffusion import chart_borders as cb
+            from skinbake.diffusion import fir_fused as ff
+
+            todo = cb.targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(sigma_mm.max()), truncate,
+                              ff.max_sigma_texels(truncate), active)
+            if todo.any():
+                cb.exact_at(img, sigma_mm, spacing, mask, None, todo, out, np.arange(img.shape[2]), truncate)
         return _put(out, chans if out_chans is None else out_chans, active, dst_all)
 
     return run
@@ -343,10 +415,12 @@ MODE_IIR_ = 0  # separable.MODE_IIR (kept here so that importing blur loads no n
 _FIR_MAX_RADIUS = 64  # fir_fused.MAX_RADIUS, likewise (a test checks that they agree)
 
 
-def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
+def _fused(truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., np.ndarray]:
     """The fused two-pass FIR (:mod:`.fir_fused`); the recursive filter where a local sigma is wider
     than its tap radius (zero stretch, a chart much wider than its narrowest part). ``plain``: the
-    plain convolution (:func:`skinbake.diffusion.fir_fused.fir_fused`), for the pyramid's coarse blur."""
+    plain convolution (:func:`skinbake.diffusion.fir_fused.fir_fused`), for the pyramid's coarse blur.
+    ``exact_borders``: the texels near a chart's border again as the 2D normalised convolution
+    (:mod:`.chart_borders`); without it, each pass normalised over its run (the draft level)."""
     fallback = _separable(MODE_IIR_, order=5)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
@@ -360,9 +434,23 @@ def _fused(truncate: float = 4.0) -> Callable[..., np.ndarray]:
             widest = float(sigma_mm.max()) / lo if lo > 0 else np.inf
         if not (clamp or active is not None) and not ff.fits(widest, truncate):
             return fallback(img, sigma_mm, spacing, mask, chans)
-        return ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
-                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
-                            chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain)
+        res = ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
+                           extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
+                           chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain)
+        if exact_borders and not (full or plain):  # near a chart's border, the 2D normalised convolution
+            from skinbake.diffusion import chart_borders as cb
+
+            todo = cb.targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(sigma_mm.max()), truncate,
+                              ff.max_sigma_texels(truncate), active)
+            if todo.any():
+                if out_chans is not None:
+                    dest_chans = np.asarray(out_chans, dtype=np.int64)
+                elif active is not None and chans is not None:
+                    dest_chans = np.asarray(chans, dtype=np.int64)
+                else:  # (the returned array: the picked channels in order)
+                    dest_chans = np.arange(len(sigma_mm))
+                cb.exact_at(img, sigma_mm, spacing, mask, chans, todo, res, dest_chans, truncate)
+        return res
 
     run.max_sigma_texels = (_FIR_MAX_RADIUS - 1) / truncate  # what the kernel represents (fir_fused)
     return run
@@ -562,8 +650,8 @@ def _register() -> None:
         "iir_vyv5_pyramid", "recursive Gaussian, order 5; wide blurs at reduced resolution (binomial pyramid)",
         _pyramid(_separable(MODE_IIR, order=5)))
     METHODS["fir_pyramid_draft"] = Method(
-        "fir_pyramid_draft", "fused separable FIR, 3 sigma; wide blurs on a coarse pyramid (coarse sigma >= 1.6)",
-        _pyramid(_fused(3.0), coarse_min_sigma=1.6))
+        "fir_pyramid_draft", "fused separable FIR, 3 sigma, normalised per run at chart borders; wide blurs on a "
+        "coarse pyramid (coarse sigma >= 1.6)", _pyramid(_fused(3.0, exact_borders=False), coarse_min_sigma=1.6))
     METHODS["fir_pyramid"] = Method(
         "fir_pyramid", "fused separable FIR, 4 sigma; wide blurs on the pyramid (coarse sigma >= 2)",
         _pyramid(_fused(4.0), coarse_min_sigma=2.0))

@@ -72,8 +72,9 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
-    version=3,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
-    # borders keep their full weight (new values near borders)
+    version=4,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
+    # borders keep their full weight (new values near borders); 4: full-resolution texels near a
+    # chart's border are the 2D normalised convolution (diffusion.chart_borders)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",
     run=_run,
     outputs=tuple(

@@ -271,12 +271,13 @@ def _check(config) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
-    version=7,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    version=8,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);
     # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all);
     # 6: maps blurred from textures.irradiance have units "irradiance (linear, as the input)", not
     # "reflectance" (the manifest and image metadata of a cached bake would keep the old label);
-    # 7: the pyramid's first texels of a chart keep their full weight (new values near chart borders)
+    # 7: the pyramid's first texels of a chart keep their full weight (new values near chart borders);
+    # 8: full-resolution texels near a chart's border are the 2D normalised convolution (chart_borders)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,

@@ -83,9 +83,13 @@ def test_matches_the_reference_fir_method_per_run():
     img = rng.random((h, w, 3), dtype=np.float32)
     st = (0.1 * (1 + 0.5 * rng.random((h, w, 2)))).astype(np.float32)
     mask = rng.random((h, w)) > 0.15
+    from skinbake.diffusion.blur import Method, _blur_checked, _separable, _spacings
+    from skinbake.diffusion.separable import MODE_FIR
+
+    per_run = Method("fir per run", "", _separable(MODE_FIR, truncate=4.0, exact_borders=False))
     for s in (0.08, 0.22, 0.45):
         got = _run(img, s, np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1]), mask)
-        ref = blur_mm(img, s, st, mask, quality="fir")
+        ref = _blur_checked(img, np.full(3, s), _spacings(st, mask), mask, per_run)
         # fir interpolates Lindeberg's kernel linearly in t between table rows (a mixture of two
         # kernels, ~5e-5 off T(t) itself at small t); the fused kernel computes T(t) per texel
         assert np.abs(got - ref).max() < 1e-4

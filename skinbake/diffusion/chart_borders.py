@@ -1,0 +1,137 @@
+"""The 2D normalised convolution at texels near a chart's border, at full resolution.
+
+The fused FIR (:mod:`skinbake.diffusion.fir_fused`) normalises each 1D pass
+over the texel's own run of chart texels. That is the 2D normalised
+convolution over the chart (Knutsson and Westin 1993, "Normalized and
+differential convolution", CVPR; :mod:`skinbake.diffusion.brute_force`) only
+where the chart within the kernel's window is a rectangle. Near the border of
+a real UV chart it is not: a short row run weighs as much in the column pass
+as a full one, and chart texels reached only diagonally are left out. On the
+scanned head's chart mask at 256^2 (white noise, sigmas of 1.7 to 5.6 texels)
+that gave an RMS error of 1.1e-2 to 1.3e-2 within 2 texels of a border (max
+0.18), against 1e-5 inside.
+
+Here the texels whose window reaches outside the mask (:func:`targets`: their
+chessboard distance to a texel outside the mask at most the kernel radius of
+their widest local sigma) are computed again, chart by chart, as the ratio of
+two plain convolutions over the chart's bounding box: ``N = G * (f m)`` and
+``D = G * m``, ``m`` the chart's indicator (zero on every other texel, so no
+other chart contributes), ``N / D`` the normalised convolution with the same
+separable kernel (:func:`exact_at`); the pyramid's levels do the same on their
+coarse grids. Outside the chart, inside its box, the stretch is taken as the
+chart's median (it only sets the row-pass kernels of rows that hold chart
+texels beside outside ones).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+def chessboard_distance(mask: np.ndarray) -> np.ndarray:
+    """(H, W) int32: chessboard distance of each mask texel to the nearest texel outside the mask
+    (the image's edge does not count: a window clipped by it is clipped for every texel alike); 0
+    outside the mask."""
+    from scipy import ndimage
+
+    if mask.all():
+        return np.full(mask.shape, np.iinfo(np.int32).max, dtype=np.int32)
+    return ndimage.distance_transform_cdt(mask, metric="chessboard").astype(np.int32)
+
+
+def targets(distance: np.ndarray, mask: np.ndarray, su: np.ndarray, sv: np.ndarray, sigma_max_mm: float,
+            truncate: float, max_sigma_texels: float, active: np.ndarray | None = None) -> np.ndarray:
+    """Mask texels (within ``active``) whose kernel window, radius ``ceil(truncate sigma)`` at their
+    widest local sigma (``sigma_max_mm`` over the smaller spacing), reaches a texel outside the mask;
+    only those whose sigma is at most ``max_sigma_texels`` (what :func:`exact_at`'s FIR takes)."""
+    out = np.empty(mask.shape, dtype=np.bool_)
+    uniform = su.shape == (1, 1) and sv.shape == (1, 1)
+    act = np.zeros((1, 1), dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_)
+    _targets(np.ascontiguousarray(distance), np.ascontiguousarray(mask, dtype=np.bool_),
+             np.ascontiguousarray(su, dtype=np.float32), np.ascontiguousarray(sv, dtype=np.float32), uniform,
+             float(sigma_max_mm), float(truncate), float(max_sigma_texels), act, active is not None, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _targets(distance, mask, su, sv, uniform: bool, sigma: float, truncate: float, smax: float, act,
+             use_act: bool, out) -> None:
+    """:func:`targets`, texel by texel (numpy's full-image temporaries cost 0.7 s per map at 4096^2)."""
+    hh, ww = mask.shape
+    for y in numba.prange(hh):
+        for x in range(ww):
+            ok = mask[y, x] and (act[y, x] if use_act else True)
+            if ok:
+                a = su[0, 0] if uniform else su[y, x]
+                b = sv[0, 0] if uniform else sv[y, x]
+                narrow = a if a < b else b
+                if not narrow > 0.0:
+                    ok = False
+                else:
+                    s = sigma / narrow
+                    ok = s <= smax and distance[y, x] <= math.ceil(truncate * s)
+            out[y, x] = ok
+
+
+def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):
+    """(box image (h, w, K + 1) float32: ``f m`` of the K channels and ``m``; its
+    :func:`~skinbake.diffusion.fir_fused.planar` copy; the box's U and V spacings, the chart's median
+    outside it (or (1, 1) uniform ones))."""
+    from skinbake.diffusion.fir_fused import planar
+
+    inside = labels[box] == lab
+    kk = img.shape[2]
+    sub = np.empty(inside.shape + (kk + 1,), dtype=np.float32)
+    np.multiply(img[box], inside[..., None], out=sub[..., :kk])
+    sub[..., kk] = inside
+    spacings = []
+    for sp in (su, sv):
+        if sp.shape == (1, 1):
+            spacings.append(sp)
+        else:
+            part = sp[box]
+            spacings.append(np.ascontiguousarray(np.where(inside, part, np.float32(np.median(part[inside]))),
+                                                 dtype=np.float32))
+    return sub, planar(sub), spacings[0], spacings[1]
+
+
+def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
+             todo: np.ndarray, dest: np.ndarray, dest_chans: np.ndarray, truncate: float) -> None:
+    """Write the 2D normalised convolution of ``img[..., chans]`` (local sigma ``sigma_mm`` per channel)
+    at the texels ``todo`` into ``dest[..., dest_chans]``, chart by chart (module docstring).
+
+    spacing : the stack's :class:`skinbake.diffusion.blur.Spacing` (its :meth:`border_charts` of
+    ``mask`` and the cached :meth:`chart_input` of each chart).
+    """
+    from skinbake.diffusion import fir_fused as ff
+
+    chans = np.arange(img.shape[2], dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
+    labels, _ = spacing.border_charts(mask)
+    groups: dict[float, list[int]] = {}
+    for i, s in enumerate(sigma_mm):
+        groups.setdefault(float(s), []).append(i)
+    kk = img.shape[2]
+    for lab in np.unique(labels[todo]):
+        if lab == 0:
+            continue
+        box, sub, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
+        here = todo[box] & (labels[box] == lab)
+        ys, xs = np.nonzero(here)
+        if not len(ys):
+            continue
+        full = np.ones(here.shape, dtype=bool)
+        for s, idx in groups.items():
+            picked = np.concatenate([chans[idx], [kk]]).astype(np.int64)
+            every = len(picked) == kk + 1 and np.array_equal(picked, np.arange(kk + 1))
+            buf = spacing.buffer("border_out", here.shape + (len(picked),), np.float32)
+            ff.fir_fused(sub, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=picked,
+                         src=sub_planar if every else None, active=here, out=buf,
+                         out_chans=np.arange(len(picked)), plain=True)
+            got = buf[ys, xs]
+            ok = got[:, -1] > 1e-30
+            cols = np.asarray(dest_chans, dtype=np.int64)[idx]
+            dest[(ys[ok] + box[0].start)[:, None], (xs[ok] + box[1].start)[:, None], cols[None, :]] = (
+                got[ok, :-1] / got[ok, -1:])
