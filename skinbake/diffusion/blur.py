@@ -236,7 +236,7 @@ class Spacing:
             if any(v[0] is not img for v in self._chart_inputs.values()):
                 self._chart_inputs = {}
             box = boxes[lab - 1]
-            hit = (img, (box, *chart_input(img, labels, lab, box, self.u, self.v)))  # (box, sub, planar, su, sv)
+            hit = (img, (box, *chart_input(img, labels, lab, box, self.u, self.v)))  # (box, planar, su, sv)
             self._chart_inputs[key] = hit
         return hit[1]
 

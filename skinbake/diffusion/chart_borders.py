@@ -77,9 +77,9 @@ def _targets(distance, mask, su, sv, uniform: bool, sigma: float, truncate: floa
 
 
 def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):
-    """(box image (h, w, K + 1) float32: ``f m`` of the K channels and ``m``; its
-    :func:`~skinbake.diffusion.fir_fused.planar` copy; the box's U and V spacings, the chart's median
-    outside it (or (1, 1) uniform ones))."""
+    """(the :func:`~skinbake.diffusion.fir_fused.planar` copy of the box image ``f m`` of the K
+    channels and ``m``, K + 1 planes; the box's U and V spacings, the chart's median outside it (or
+    (1, 1) uniform ones))."""
     from skinbake.diffusion.fir_fused import planar
 
     inside = labels[box] == lab
@@ -95,7 +95,7 @@ def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: n
             part = sp[box]
             spacings.append(np.ascontiguousarray(np.where(inside, part, np.float32(np.median(part[inside]))),
                                                  dtype=np.float32))
-    return sub, planar(sub), spacings[0], spacings[1]
+    return planar(sub), spacings[0], spacings[1]
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
@@ -117,19 +117,22 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
     for lab in np.unique(labels[todo]):
         if lab == 0:
             continue
-        box, sub, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
+        box, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
         here = todo[box] & (labels[box] == lab)
         ys, xs = np.nonzero(here)
-        if not len(ys):
+        if not len(ys) or here.size == 1:  # (a one-texel chart is a rectangle: the run result is exact)
             continue
         full = np.ones(here.shape, dtype=bool)
         for s, idx in groups.items():
             picked = np.concatenate([chans[idx], [kk]]).astype(np.int64)
             every = len(picked) == kk + 1 and np.array_equal(picked, np.arange(kk + 1))
+            src = sub_planar if every else np.ascontiguousarray(sub_planar[picked])
             buf = spacing.buffer("border_out", here.shape + (len(picked),), np.float32)
-            ff.fir_fused(sub, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=picked,
-                         src=sub_planar if every else None, active=here, out=buf,
-                         out_chans=np.arange(len(picked)), plain=True)
+            own = np.arange(len(picked), dtype=np.int64)
+            # (the FIR reads its input from src; with every texel "inside" it never reads img, which
+            # only gives the shape: the output buffer serves)
+            ff.fir_fused(buf, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=own, src=src,
+                         active=here, out=buf, out_chans=own, plain=True)
             got = buf[ys, xs]
             ok = got[:, -1] > 1e-30
             cols = np.asarray(dest_chans, dtype=np.int64)[idx]
