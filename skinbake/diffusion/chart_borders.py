@@ -18,9 +18,10 @@ two plain convolutions over the chart's bounding box: ``N = G * (f m)`` and
 ``D = G * m``, ``m`` the chart's indicator (zero on every other texel, so no
 other chart contributes), ``N / D`` the normalised convolution with the same
 separable kernel (:func:`exact_at`); the pyramid's levels do the same on their
-coarse grids. Outside the chart, inside its box, the stretch is taken as the
-chart's median (it only sets the row-pass kernels of rows that hold chart
-texels beside outside ones).
+coarse grids. Outside the chart, inside its box, the U stretch is the nearest
+chart texel's of the same row (it sets the row-pass kernels at outside texels
+beside chart ones; the chart's median made the border error 1e-2 where the
+stretch varies); the V stretch is only read at chart texels.
 """
 
 from __future__ import annotations
@@ -48,25 +49,26 @@ def targets(distance: np.ndarray, mask: np.ndarray, su: np.ndarray, sv: np.ndarr
     widest local sigma (``sigma_max_mm`` over the smaller spacing), reaches a texel outside the mask;
     only those whose sigma is at most ``max_sigma_texels`` (what :func:`exact_at`'s FIR takes)."""
     out = np.empty(mask.shape, dtype=np.bool_)
-    uniform = su.shape == (1, 1) and sv.shape == (1, 1)
     act = np.zeros((1, 1), dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_)
+    # (each axis is (1, 1) or (H, W) on its own: _sanitize_spacing makes a uniform axis (1, 1))
     _targets(np.ascontiguousarray(distance), np.ascontiguousarray(mask, dtype=np.bool_),
-             np.ascontiguousarray(su, dtype=np.float32), np.ascontiguousarray(sv, dtype=np.float32), uniform,
-             float(sigma_max_mm), float(truncate), float(max_sigma_texels), act, active is not None, out)
+             np.ascontiguousarray(su, dtype=np.float32), np.ascontiguousarray(sv, dtype=np.float32),
+             su.shape == (1, 1), sv.shape == (1, 1), float(sigma_max_mm), float(truncate), float(max_sigma_texels),
+             act, active is not None, out)
     return out
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _targets(distance, mask, su, sv, uniform: bool, sigma: float, truncate: float, smax: float, act,
-             use_act: bool, out) -> None:
+def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: float, truncate: float,
+             smax: float, act, use_act: bool, out) -> None:
     """:func:`targets`, texel by texel (numpy's full-image temporaries cost 0.7 s per map at 4096^2)."""
     hh, ww = mask.shape
     for y in numba.prange(hh):
         for x in range(ww):
             ok = mask[y, x] and (act[y, x] if use_act else True)
             if ok:
-                a = su[0, 0] if uniform else su[y, x]
-                b = sv[0, 0] if uniform else sv[y, x]
+                a = su[0, 0] if u_uniform else su[y, x]
+                b = sv[0, 0] if v_uniform else sv[y, x]
                 narrow = a if a < b else b
                 if not narrow > 0.0:
                     ok = False
@@ -88,14 +90,31 @@ def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: n
     np.multiply(img[box], inside[..., None], out=sub[..., :kk])
     sub[..., kk] = inside
     spacings = []
-    for sp in (su, sv):
+    for axis, sp in enumerate((su, sv)):
         if sp.shape == (1, 1):
             spacings.append(sp)
-        else:
-            part = sp[box]
-            spacings.append(np.ascontiguousarray(np.where(inside, part, np.float32(np.median(part[inside]))),
-                                                 dtype=np.float32))
+        elif axis == 0:  # U: the row pass runs at outside texels beside the chart's (module docstring)
+            spacings.append(_row_nearest(sp[box], inside))
+        else:  # V: the column pass runs at the chart's texels only
+            spacings.append(np.ascontiguousarray(sp[box], dtype=np.float32))
     return planar(sub), spacings[0], spacings[1]
+
+
+def _row_nearest(part: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """``part`` with each texel outside the chart given the value of the nearest chart texel of its row
+    (the chart's median in a row without one): the row pass's kernel beside the chart is the chart's."""
+    h, w = inside.shape
+    col = np.arange(w)
+    left = np.maximum.accumulate(np.where(inside, col, -1), axis=1)
+    right = np.minimum.accumulate(np.where(inside, col, w)[:, ::-1], axis=1)[:, ::-1]
+    use_left = (left >= 0) & ((right >= w) | (col - left <= right - col))
+    src = np.where(use_left, left, right)
+    none = src >= w
+    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
+    out = part[rows, np.where(none, 0, src)]
+    if none.any():
+        out = np.where(none, np.float32(np.median(part[inside])), out)
+    return np.ascontiguousarray(np.where(inside, part, out), dtype=np.float32)
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,

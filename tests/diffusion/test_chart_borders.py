@@ -53,3 +53,45 @@ def test_the_border_of_a_disc_and_a_triangle_matches_the_brute_force(quality, to
         assert np.array_equal(out[~mask], img[~mask])
     if quality == "draft":
         assert err.max() > 1e-3  # (the per-run normalisation it keeps)
+
+
+@pytest.mark.parametrize("varying", ["u", "v"])
+def test_the_targets_with_one_axis_of_uniform_stretch_are_the_stated_ones(varying):
+    """Each axis's spacing is (1, 1) or (H, W) on its own; the kernel took both as uniform only when
+    both were, and otherwise read the (1, 1) one at (y, x): memory past the array, so a varying run
+    of calls got different targets (749-845 of 2785 texels wrong)."""
+    from skinbake.diffusion.chart_borders import chessboard_distance, targets
+
+    n = 96
+    yy, xx = np.mgrid[0:n, 0:n]
+    mask = (yy - 48) ** 2 + (xx - 48) ** 2 < 40**2
+    vary = np.where(yy < 48, 0.1, 0.05).astype(np.float32)
+    one = np.full((1, 1), 0.1, np.float32)
+    su, sv = (vary, one) if varying == "u" else (one, vary)
+    dist = chessboard_distance(mask)
+    got = targets(dist, mask, su, sv, 0.3, 6.0, 63.0 / 6.0)
+    narrow = np.minimum(np.broadcast_to(su, mask.shape), np.broadcast_to(sv, mask.shape))
+    want = mask & (dist <= np.ceil(6.0 * 0.3 / narrow))
+    assert np.array_equal(got, want)
+    for _ in range(5):
+        assert np.array_equal(targets(dist, mask, su, sv, 0.3, 6.0, 63.0 / 6.0), want)
+
+
+def test_a_varying_stretch_keeps_the_border_close_to_the_brute_force():
+    """U spacing that depends on x only, V on y only: the FIR's per-pass kernels are then the brute
+    force's own, so it is an exact reference. Outside the chart the row pass takes the nearest chart
+    texel's U spacing of its row; the chart's median there left an RMS of 4e-3 at the border (1.8e-2
+    normalised per run)."""
+    n = 112
+    yy, xx = np.mgrid[0:n, 0:n]
+    mask = (yy - 56) ** 2 + (xx - 56) ** 2 < 46**2
+    st = np.stack([0.05 + 0.1 * xx / n, 0.06 + 0.08 * yy / n], axis=-1).astype(np.float32)
+    img = np.random.default_rng(4).random((n, n, 1)).astype(np.float32)
+    from scipy import ndimage
+
+    border = mask & ~ndimage.binary_erosion(mask, iterations=3)
+    pts = np.argwhere(border)[::3]
+    out = blur_mm(img, 0.3, st, mask, quality="high")
+    ref = brute_force_at(img, 0.3, st, mask, pts, truncate=5.0)
+    err = out[pts[:, 0], pts[:, 1]] - ref
+    assert np.sqrt(np.mean(err**2)) < 1e-3 and np.isfinite(out).all()
