@@ -536,6 +536,21 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
                  np.asarray(chans, dtype=np.int64), img, out)
 
 
+def _full_res_charts(full_res, img, sigma_mm, spacing: Spacing, mask, labels, sp_lo, keep) -> np.ndarray:
+    """``full_res`` on the charts ``keep`` (1-based labels) of ``mask``; the charts with zero stretch
+    somewhere (the widest blur: the FIR falls back to the recursive filter for a whole call) in a
+    call of their own, so that the others keep the FIR and its exact chart borders."""
+    zero = keep[sp_lo[keep - 1] <= 0]
+    whole = len(keep) == len(sp_lo)
+    if not len(zero) or len(zero) == len(keep):
+        return full_res(img, sigma_mm, spacing, mask if whole else spacing.submask(mask, labels, keep))
+    rest = np.setdiff1d(keep, zero)
+    out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, rest))
+    bad = mask & np.isin(labels, zero)
+    out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]
+    return out
+
+
 def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, mask) -> np.ndarray:
     """The uniform-stretch pyramid: one level per chart and group (see :func:`_pyramid`)."""
     from skinbake.diffusion import pyramid as pyr
@@ -546,9 +561,9 @@ def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, ma
         sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
     factors = np.array([pyr.level_for(s, coarse_min=cmin) for s in sig_min], dtype=np.int64)
     if not np.any(factors > 1):
-        return full_res(img, sigma_mm, spacing, mask)
+        return _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo, np.arange(1, len(boxes) + 1))
     if np.any(factors == 1):
-        out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, np.flatnonzero(factors == 1) + 1))
+        out = _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo, np.flatnonzero(factors == 1) + 1)
     elif spacing.mask_full:
         out = np.empty_like(img)  # every texel is written below
     else:  # every texel in the mask is written below (its chart's upsampling)

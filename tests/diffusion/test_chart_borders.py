@@ -95,3 +95,25 @@ def test_a_varying_stretch_keeps_the_border_close_to_the_brute_force():
     ref = brute_force_at(img, 0.3, st, mask, pts, truncate=5.0)
     err = out[pts[:, 0], pts[:, 1]] - ref
     assert np.sqrt(np.mean(err**2)) < 1e-3 and np.isfinite(out).all()
+
+
+def test_a_zero_stretch_texel_in_one_chart_leaves_the_others_exact():
+    """Zero stretch (the widest blur) sends a call to the recursive filter, which normalises per run:
+    one such texel in chart A used to take every chart there (chart B's border RMS 1.3e-2 at
+    default). The charts with zero stretch now take a call of their own."""
+    n = 96
+    yy, xx = np.mgrid[0:n, 0:n]
+    a = (yy - 30) ** 2 + (xx - 25) ** 2 < 18**2
+    b = (yy - 60) ** 2 + (xx - 70) ** 2 < 20**2
+    mask = a | b
+    st = np.full((n, n, 2), 0.1, np.float32)
+    st[30, 25] = 0.0
+    img = np.random.default_rng(6).random((n, n, 1)).astype(np.float32)
+    from scipy import ndimage
+
+    border_b = b & ~ndimage.binary_erosion(b, iterations=3)
+    pts = np.argwhere(border_b)[::2]
+    out = blur_mm(img, 0.3, st, mask, quality="default")
+    ref = brute_force_at(img, 0.3, st, mask, pts, truncate=4.0)
+    assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 1e-5
+    assert np.isfinite(out).all() and np.array_equal(out[~mask], img[~mask])
