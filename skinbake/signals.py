@@ -11,6 +11,12 @@ module left half-imported by it fails later with an unrelated error (a
 the signal: the runner checks it between passes (:func:`check`) and the
 command line turns any outcome after it into the cancellation it was
 (:func:`received`).
+
+A signal that arrives while a module is being imported is only recorded, not
+raised there: an exception inside a native extension's initialisation can
+abort the process (OpenImageIO's nanobind bindings called abort() from
+``enum_create`` when SIGTERM landed in its import: exit -6, not 143). The
+next :func:`check` raises it.
 """
 
 from __future__ import annotations
@@ -32,8 +38,19 @@ def _raise_for(signum: int) -> None:
     raise KeyboardInterrupt
 
 
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (importlib's frames are on the stack)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _on_signal(signum, frame) -> None:
     _received.append(int(signum))
+    if _importing(frame):
+        return  # recorded only: check() raises it once the import is done (module docstring)
     _raise_for(signum)
 
 

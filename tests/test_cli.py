@@ -276,3 +276,28 @@ def test_a_usage_error_with_json_is_a_json_failure_on_stdout():
     assert out == {"status": "failed", "command": "bake", "exit_status": 2,
                    "error": "skinbake bake: argument --only: expected at least one argument"}
     assert "expected at least one argument" in r.stderr
+
+
+def test_a_signal_during_an_import_is_deferred_to_the_next_check(tmp_path, monkeypatch):
+    """SIGTERM that lands in a module's import is recorded, not raised there (an exception inside a
+    native extension's initialisation aborted the process: OpenImageIO's nanobind enum_create, exit
+    -6 instead of 143 in a CI run); the import completes and the next check raises Terminated."""
+    import importlib
+    import signal
+
+    from skinbake import signals
+
+    (tmp_path / "slow_native_like.py").write_text(
+        "import os, signal, time\n"
+        "os.kill(os.getpid(), signal.SIGTERM)\n"
+        "time.sleep(0.3)\n"
+        "FINISHED = True\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    previous = signals.install()
+    try:
+        mod = importlib.import_module("slow_native_like")
+        assert mod.FINISHED and signals.received() == signal.SIGTERM
+        with pytest.raises(signals.Terminated):
+            signals.check()
+    finally:
+        signals.restore(previous)
