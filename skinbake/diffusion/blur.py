@@ -88,8 +88,8 @@ per-run normalisation for speed. On the scanned head's chart mask at 256^2
 texels of a border went from 1.1e-2 to 1.3e-2 (max 0.18) to 6e-8 to 1.4e-7 at
 the default, high and reference levels (1.0e-3 where the default level takes
 the pyramid); it costs time on masked images: the head's charts at 4096^2,
-uniform stretch, 1.12 -> 1.96 s per stack, its own stretch map 3.10 ->
-4.85 s. Carrying the mask as a channel through the run-limited passes instead
+uniform stretch, 1.12 -> 2.00 s per stack, its own stretch map 3.10 ->
+5.26 s (best of 3 in one process, Dec 18 2026). Carrying the mask as a channel through the run-limited passes instead
 (the ratio form without the per-chart boxes) only brought the error to 0.8e-2
 to 1.1e-2: most of it is the chart texels a run leaves out.
 

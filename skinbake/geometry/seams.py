@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from skinbake.errors import InputError, ParameterError
+from skinbake.geometry.crack_check import boundary_edges
 from skinbake.geometry.unique_rows import unique_rows
 
 #: Default weld radius in millimetres: far below any real edge of a skin mesh
@@ -226,16 +227,6 @@ def zero_area_faces(positions_mm: np.ndarray, faces: np.ndarray, tol_mm: float) 
     return twice_area <= tol_mm * longest
 
 
-def _boundary_edge_count(faces: np.ndarray) -> int:
-    """Undirected edges used by exactly one face."""
-    if len(faces) == 0:
-        return 0
-    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    n = np.int64(max(int(faces.max()) + 1, 1))
-    _, counts = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
-    return int((counts == 1).sum())
-
-
 def drop_zero_area_faces(welded: WeldedMesh) -> WeldedMesh:
     """``welded`` without its :func:`zero_area_faces` (at its weld tolerance), counted, with the
     T-junctions they leave closed.
@@ -269,7 +260,7 @@ def drop_zero_area_faces(welded: WeldedMesh) -> WeldedMesh:
     for i, f in enumerate(faces):
         for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
             by_edge.setdefault((min(a, b), max(a, b)), []).append(i)
-    before = _boundary_edge_count(welded.faces)
+    before = len(boundary_edges(welded.faces))
     rerouted = 0
     for i in np.flatnonzero(flat):
         f = faces[i]
@@ -312,7 +303,7 @@ def drop_zero_area_faces(welded: WeldedMesh) -> WeldedMesh:
                 by_edge.setdefault((min(a, b), max(a, b)), []).append(n)
     keep = np.flatnonzero(alive)
     new_faces = np.asarray([faces[j] for j in keep], dtype=np.int64).reshape(-1, 3)
-    opened = max(0, _boundary_edge_count(new_faces) - before - rerouted)
+    opened = max(0, len(boundary_edges(new_faces)) - before - rerouted)
 
     def _kept(name):
         if name not in corner:

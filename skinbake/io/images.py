@@ -247,12 +247,10 @@ def clamped(data: np.ndarray, fmt: str) -> str | None:
 
 
 def _encode_for(fmt: str, data: np.ndarray) -> np.ndarray:
-    if fmt.startswith("png"):
-        return np.clip(data, 0.0, 1.0)
-    if fmt == "exr-half":
-        # Values beyond half range would become Inf: clamp to the largest finite half.
-        return np.clip(data, -65504.0, 65504.0)
-    return data
+    """``data`` clamped to what ``fmt`` stores (:data:`FORMAT_RANGE`; beyond half range an EXR half
+    would hold Inf: the largest finite half instead)."""
+    rng = FORMAT_RANGE.get(fmt)
+    return data if rng is None else np.clip(data, *rng)
 
 
 def write_image(

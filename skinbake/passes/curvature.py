@@ -134,7 +134,7 @@ def _run(ctx) -> None:
     check_weld_damage(mesh.positions_mm, mesh.faces, w.vertex_to_position, w.positions_mm, s.weld_tolerance_mm,
                       f"{ctx.config.file}: key 'curvature.weld_tolerance_mm'")
     k_vertex = mesh_curvature(mesh, estimator=s.estimator, smoothing_mm=s.smoothing_mm,
-                              smoothing_passes=s.smoothing_passes, weld_tol_mm=s.weld_tolerance_mm)
+                              smoothing_passes=s.smoothing_passes, weld_tol_mm=s.weld_tolerance_mm, welded=w)
     magnitude = np.abs(k_vertex)
     median_k = float(np.median(magnitude[magnitude > 0])) if (magnitude > 0).any() else 0.0
     median_radius_mm = (1.0 / median_k) if median_k > 0 else None

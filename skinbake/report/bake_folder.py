@@ -11,7 +11,7 @@ nothing presents a file the bake did not write as its output.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,9 @@ class BakeFolder:
 
     root: Path
     manifest: dict[str, Any]
+    #: outputs whose hash :meth:`load` checked, by (name, mtime_ns, size): the report's sections, the
+    #: preview and the shader generator load the same outputs again
+    _verified: set = field(default_factory=set, compare=False, repr=False)
 
     @classmethod
     def open(cls, out_dir: Path | str) -> "BakeFolder":
@@ -97,12 +100,15 @@ class BakeFolder:
         if not path.exists():
             raise InputError(f"{path}: output {name!r} listed in the manifest is missing")
         want = (out or {}).get("hash")
-        if want:
+        st = path.stat()
+        stamp = (name, st.st_mtime_ns, st.st_size)
+        if want and stamp not in self._verified:
             from skinbake.io.atomic import file_hash
 
             if file_hash(path) != want:
                 raise InputError(f"{path}: output {name!r} does not match its manifest hash: replaced or damaged "
                                  "since the bake (validate: SB-OUT-005); bake again")
+            self._verified.add(stamp)
         kind = (out or {}).get("kind", "image")
         if kind == "image":
             from skinbake.io.images import read_image

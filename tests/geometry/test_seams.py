@@ -149,7 +149,8 @@ def test_a_sliver_in_a_closed_mesh_is_dropped_without_opening_it():
     import trimesh
 
     from skinbake.geometry.orientation import orientation
-    from skinbake.geometry.seams import _boundary_edge_count, drop_zero_area_faces
+    from skinbake.geometry.crack_check import boundary_edges
+    from skinbake.geometry.seams import drop_zero_area_faces
 
     sph = trimesh.creation.icosphere(subdivisions=2, radius=100.0)
     pos = np.asarray(sph.vertices, float)
@@ -163,10 +164,10 @@ def test_a_sliver_in_a_closed_mesh_is_dropped_without_opening_it():
     # ... and the other neighbour of a-b keeps the long edge; the sliver fills the gap
     faces = np.vstack([faces, [[a, b, m]]])
     uv = (pos[:, :2] / 250.0 + 0.5)
-    assert _boundary_edge_count(faces) == 0 and orientation(pos, faces).inconsistent == 0
+    assert len(boundary_edges(faces)) == 0 and orientation(pos, faces).inconsistent == 0
     w = drop_zero_area_faces(weld_seams(pos, faces, uv=uv))
     assert w.zero_area_faces == 1 and w.opened_edges == 0
-    assert _boundary_edge_count(w.faces) == 0
+    assert len(boundary_edges(w.faces)) == 0
     assert orientation(w.positions_mm, w.faces).inconsistent == 0  # the split keeps the winding
     assert len(w.faces) == len(faces)  # one sliver out, its neighbour in two
     u = w.corner_uv.reshape(-1, 2)

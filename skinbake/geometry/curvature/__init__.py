@@ -139,8 +139,11 @@ def mesh_curvature(
     smoothing_mm: float = 0.0,
     smoothing_passes: int = 2,
     weld_tol_mm: float = 1e-6,
+    welded=None,
 ) -> np.ndarray:
     """(V,) float64 curvature in 1/mm for every source vertex of ``mesh``.
+
+    ``welded``: ``mesh.weld(weld_tol_mm)`` when the caller already has it (the pass checks it first).
 
     Welds by position (``SkinMesh.weld(weld_tol_mm)``) so seams and stray
     duplicates are interior, estimates there with :func:`vertex_curvature`,
@@ -149,7 +152,8 @@ def mesh_curvature(
     area, but their fake edges changed the estimate of the vertices they touch (by 5-9 % on a
     strip-encoded glTF ellipsoid, in a tester's comparison with the same surface as triangles).
     """
-    welded = mesh.weld(weld_tol_mm)
+    if welded is None:
+        welded = mesh.weld(weld_tol_mm)
     f = welded.faces
     proper = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     per_position = vertex_curvature(
