@@ -81,41 +81,86 @@ def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: fl
 
 def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):
     """(the :func:`~skinbake.diffusion.fir_fused.planar` copy of the box image ``f m`` of the K
-    channels and ``m``, K + 1 planes; the box's U and V spacings, the chart's median outside it (or
-    (1, 1) uniform ones))."""
-    from skinbake.diffusion.fir_fused import planar
+    channels and ``m``, K + 1 planes; the box's U and V spacings: U outside the chart the nearest
+    chart texel's of its row (:func:`row_nearest`), or (1, 1) uniform ones)."""
+    from skinbake.diffusion.fir_fused import PAD
 
-    inside = labels[box] == lab
-    kk = img.shape[2]
-    sub = np.empty(inside.shape + (kk + 1,), dtype=np.float32)
-    np.multiply(img[box], inside[..., None], out=sub[..., :kk])
-    sub[..., kk] = inside
+    y0, x0 = box[0].start, box[1].start
+    h, w = box[0].stop - y0, box[1].stop - x0
+    sub = np.empty((img.shape[2] + 1, h, w + 2 * PAD), dtype=np.float32)
+    _chart_planar(np.ascontiguousarray(img, dtype=np.float32), np.ascontiguousarray(labels), int(lab),
+                  y0, x0, PAD, sub)
     spacings = []
     for axis, sp in enumerate((su, sv)):
         if sp.shape == (1, 1):
             spacings.append(sp)
         elif axis == 0:  # U: the row pass runs at outside texels beside the chart's (module docstring)
-            spacings.append(_row_nearest(sp[box], inside))
+            spacings.append(row_nearest(sp, labels, lab, box))
         else:  # V: the column pass runs at the chart's texels only
             spacings.append(np.ascontiguousarray(sp[box], dtype=np.float32))
-    return planar(sub), spacings[0], spacings[1]
+    return sub, spacings[0], spacings[1]
 
 
-def _row_nearest(part: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """``part`` with each texel outside the chart given the value of the nearest chart texel of its row
-    (the chart's median in a row without one): the row pass's kernel beside the chart is the chart's."""
-    h, w = inside.shape
-    col = np.arange(w)
-    left = np.maximum.accumulate(np.where(inside, col, -1), axis=1)
-    right = np.minimum.accumulate(np.where(inside, col, w)[:, ::-1], axis=1)[:, ::-1]
-    use_left = (left >= 0) & ((right >= w) | (col - left <= right - col))
-    src = np.where(use_left, left, right)
-    none = src >= w
-    rows = np.broadcast_to(np.arange(h)[:, None], (h, w))
-    out = part[rows, np.where(none, 0, src)]
-    if none.any():
-        out = np.where(none, np.float32(np.median(part[inside])), out)
-    return np.ascontiguousarray(np.where(inside, part, out), dtype=np.float32)
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _chart_planar(img, labels, lab: int, y0: int, x0: int, pad: int, out) -> None:
+    """``out`` (K + 1, h, w + 2 pad): the planes ``f m`` (K channels) and ``m`` of the box at (y0, x0),
+    zero in each row's pads (the layout of :func:`~skinbake.diffusion.fir_fused.planar`)."""
+    kk = img.shape[2]
+    h = out.shape[1]
+    w = out.shape[2] - 2 * pad
+    for y in numba.prange(h):
+        for c in range(kk + 1):
+            for x in range(pad):
+                out[c, y, x] = 0.0
+                out[c, y, pad + w + x] = 0.0
+        for x in range(w):
+            if labels[y0 + y, x0 + x] == lab:
+                for c in range(kk):
+                    out[c, y, pad + x] = img[y0 + y, x0 + x, c]
+                out[kk, y, pad + x] = 1.0
+            else:
+                for c in range(kk + 1):
+                    out[c, y, pad + x] = 0.0
+
+
+def row_nearest(sp: np.ndarray, labels: np.ndarray, lab: int, box: tuple) -> np.ndarray:
+    """``sp[box]`` (float32) with each texel outside chart ``lab`` given the value of the nearest
+    texel of the chart in its row (the left one at a tie; the chart's median in a row without
+    one): the row pass's kernel beside the chart is the chart's."""
+    part = sp[box]
+    inside = labels[box] == lab
+    median = np.float32(np.median(part[inside])) if inside.any() else np.float32(1.0)
+    out = np.empty(part.shape, dtype=np.float32)
+    _row_nearest(np.ascontiguousarray(sp, dtype=np.float32), np.ascontiguousarray(labels), int(lab),
+                 box[0].start, box[1].start, median, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _row_nearest(sp, labels, lab: int, y0: int, x0: int, median, out) -> None:
+    """:func:`row_nearest`, one row at a time: each run of outside texels takes its left end's
+    neighbour for its first half (ties included) and its right end's for the rest."""
+    h, w = out.shape
+    for y in numba.prange(h):
+        yy = y0 + y
+        x = 0
+        while x < w:
+            if labels[yy, x0 + x] == lab:
+                out[y, x] = sp[yy, x0 + x]
+                x += 1
+                continue
+            a = x
+            while x < w and labels[yy, x0 + x] != lab:
+                x += 1
+            has_left = a > 0
+            has_right = x < w
+            for i in range(a, x):
+                if has_left and (not has_right or i - (a - 1) <= x - i):
+                    out[y, i] = sp[yy, x0 + a - 1]
+                elif has_right:
+                    out[y, i] = sp[yy, x0 + x]
+                else:
+                    out[y, i] = median
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
@@ -139,8 +184,7 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
             continue
         box, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
         here = todo[box] & (labels[box] == lab)
-        ys, xs = np.nonzero(here)
-        if not len(ys) or here.size == 1:  # (a one-texel chart is a rectangle: the run result is exact)
+        if here.size == 1 or not here.any():  # (a one-texel chart is a rectangle: the run result is exact)
             continue
         full = np.ones(here.shape, dtype=bool)
         for s, idx in groups.items():
@@ -153,8 +197,20 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
             # only gives the shape: the output buffer serves)
             ff.fir_fused(buf, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=own, src=src,
                          active=here, out=buf, out_chans=own, plain=True)
-            got = buf[ys, xs]
-            ok = got[:, -1] > 1e-30
             cols = np.asarray(dest_chans, dtype=np.int64)[idx]
-            dest[(ys[ok] + box[0].start)[:, None], (xs[ok] + box[1].start)[:, None], cols[None, :]] = (
-                got[ok, :-1] / got[ok, -1:])
+            _write_ratio(buf, here, box[0].start, box[1].start, cols, dest)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _write_ratio(buf, here, y0: int, x0: int, cols, dest) -> None:
+    """``dest[y0 + y, x0 + x, cols] = buf[y, x, :-1] / buf[y, x, -1]`` at the texels ``here`` whose
+    ``buf[..., -1]`` (the convolved indicator) is above 1e-30."""
+    h, w = here.shape
+    nc = cols.shape[0]
+    for y in numba.prange(h):
+        for x in range(w):
+            if here[y, x]:
+                den = buf[y, x, nc]
+                if den > 1e-30:
+                    for c in range(nc):
+                        dest[y0 + y, x0 + x, cols[c]] = buf[y, x, c] / den

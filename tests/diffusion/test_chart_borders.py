@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from skinbake.diffusion import chart_borders as cb
 from skinbake.diffusion.blur import blur_mm
 from skinbake.diffusion.brute_force import brute_force_at, kernel_1d
 
@@ -117,3 +118,52 @@ def test_a_zero_stretch_texel_in_one_chart_leaves_the_others_exact():
     ref = brute_force_at(img, 0.3, st, mask, pts, truncate=4.0)
     assert np.abs(out[pts[:, 0], pts[:, 1]] - ref).max() < 1e-5
     assert np.isfinite(out).all() and np.array_equal(out[~mask], img[~mask])
+
+
+def _row_nearest_brute(sp, labels, lab, box):
+    """Texel by texel: the nearest chart texel of the row (the left one at a tie), else the chart's median."""
+    part = sp[box]
+    inside = labels[box] == lab
+    out = part.astype(np.float32).copy()
+    med = np.float32(np.median(part[inside]))
+    for y in range(part.shape[0]):
+        cols = np.flatnonzero(inside[y])
+        for x in range(part.shape[1]):
+            if inside[y, x]:
+                continue
+            if not len(cols):
+                out[y, x] = med
+                continue
+            d = np.abs(cols - x)
+            best = cols[d == d.min()].min()  # (a tie: the left one)
+            out[y, x] = part[y, best]
+    return out
+
+
+def test_row_nearest_matches_a_texel_by_texel_search():
+    rng = np.random.default_rng(5)
+    labels = rng.integers(0, 3, (23, 31)).astype(np.int32)
+    labels[7] = 0  # a row without chart 1
+    labels[9, ::2] = 1  # ties between two chart texels
+    sp = rng.random((40, 50)).astype(np.float32)
+    full = np.zeros((40, 50), np.int32)
+    full[5:28, 11:42] = labels
+    box = (slice(5, 28), slice(11, 42))
+    got = cb.row_nearest(sp, full, 1, box)
+    np.testing.assert_array_equal(got, _row_nearest_brute(sp, full, 1, box))
+
+
+def test_chart_input_is_the_masked_planar_image_and_its_indicator():
+    from skinbake.diffusion.fir_fused import PAD, planar
+
+    rng = np.random.default_rng(6)
+    img = rng.random((20, 30, 3)).astype(np.float32)
+    labels = rng.integers(0, 3, (20, 30)).astype(np.int32)
+    box = (slice(3, 17), slice(4, 25))
+    sub, su, sv = cb.chart_input(img, labels, 2, box, np.ones((1, 1), np.float32), img[..., 0])
+    inside = (labels[box] == 2)
+    want = np.concatenate([img[box] * inside[..., None], inside[..., None]], axis=2).astype(np.float32)
+    np.testing.assert_array_equal(sub, planar(want))
+    assert sub.shape == (4, 14, 21 + 2 * PAD)
+    assert su.shape == (1, 1)
+    np.testing.assert_array_equal(sv, img[box][..., 0])
