@@ -36,12 +36,57 @@ import numpy as np
 def chessboard_distance(mask: np.ndarray) -> np.ndarray:
     """(H, W) int32: chessboard distance of each mask texel to the nearest texel outside the mask
     (the image's edge does not count: a window clipped by it is clipped for every texel alike); 0
-    outside the mask."""
-    from scipy import ndimage
+    outside the mask; int32 max everywhere when no texel is outside.
 
-    if mask.all():
-        return np.full(mask.shape, np.iinfo(np.int32).max, dtype=np.int32)
-    return ndimage.distance_transform_cdt(mask, metric="chessboard").astype(np.int32)
+    The two-pass chamfer transform with unit weights on all eight neighbours (Rosenfeld and Pfaltz
+    1966, "Sequential operations in digital picture processing", JACM 13(4)), which is exact for
+    the chessboard metric (scipy's ``distance_transform_cdt`` computes the same, 0.14 s at 4096^2
+    against 0.03 s here).
+    """
+    big = np.iinfo(np.int32).max
+    m = np.ascontiguousarray(mask, dtype=np.bool_)
+    if m.all():
+        return np.full(m.shape, big, dtype=np.int32)
+    out = np.empty(m.shape, dtype=np.int32)
+    _chamfer(m, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _chamfer(mask, d) -> None:
+    """:func:`chessboard_distance`: a forward raster pass over the four causal neighbours, then a
+    backward one over the other four (values start at h + w, above any distance in the image)."""
+    h, w = mask.shape
+    far = np.int32(h + w)
+    for y in range(h):
+        for x in range(w):
+            if not mask[y, x]:
+                d[y, x] = 0
+                continue
+            v = far
+            if y > 0:
+                v = min(v, d[y - 1, x] + 1)
+                if x > 0:
+                    v = min(v, d[y - 1, x - 1] + 1)
+                if x + 1 < w:
+                    v = min(v, d[y - 1, x + 1] + 1)
+            if x > 0:
+                v = min(v, d[y, x - 1] + 1)
+            d[y, x] = v
+    for y in range(h - 1, -1, -1):
+        for x in range(w - 1, -1, -1):
+            v = d[y, x]
+            if v == 0:
+                continue
+            if y + 1 < h:
+                v = min(v, d[y + 1, x] + 1)
+                if x > 0:
+                    v = min(v, d[y + 1, x - 1] + 1)
+                if x + 1 < w:
+                    v = min(v, d[y + 1, x + 1] + 1)
+            if x + 1 < w:
+                v = min(v, d[y, x + 1] + 1)
+            d[y, x] = v
 
 
 def targets(distance: np.ndarray, mask: np.ndarray, su: np.ndarray, sv: np.ndarray, sigma_max_mm: float,
@@ -127,19 +172,22 @@ def row_nearest(sp: np.ndarray, labels: np.ndarray, lab: int, box: tuple) -> np.
     """``sp[box]`` (float32) with each texel outside chart ``lab`` given the value of the nearest
     texel of the chart in its row (the left one at a tie; the chart's median in a row without
     one): the row pass's kernel beside the chart is the chart's."""
-    part = sp[box]
-    inside = labels[box] == lab
-    median = np.float32(np.median(part[inside])) if inside.any() else np.float32(1.0)
-    out = np.empty(part.shape, dtype=np.float32)
+    h, w = box[0].stop - box[0].start, box[1].stop - box[1].start
+    out = np.empty((h, w), dtype=np.float32)
+    empty = np.zeros(h, dtype=np.bool_)
     _row_nearest(np.ascontiguousarray(sp, dtype=np.float32), np.ascontiguousarray(labels), int(lab),
-                 box[0].start, box[1].start, median, out)
+                 box[0].start, box[1].start, out, empty)
+    if empty.any():
+        inside = labels[box] == lab
+        out[empty] = np.float32(np.median(sp[box][inside])) if inside.any() else np.float32(1.0)
     return out
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _row_nearest(sp, labels, lab: int, y0: int, x0: int, median, out) -> None:
+def _row_nearest(sp, labels, lab: int, y0: int, x0: int, out, empty) -> None:
     """:func:`row_nearest`, one row at a time: each run of outside texels takes its left end's
-    neighbour for its first half (ties included) and its right end's for the rest."""
+    neighbour for its first half (ties included) and its right end's for the rest; ``empty[y]``
+    set for a row without a chart texel (left for the caller)."""
     h, w = out.shape
     for y in numba.prange(h):
         yy = y0 + y
@@ -160,7 +208,7 @@ def _row_nearest(sp, labels, lab: int, y0: int, x0: int, median, out) -> None:
                 elif has_right:
                     out[y, i] = sp[yy, x0 + x]
                 else:
-                    out[y, i] = median
+                    empty[y] = True
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
@@ -174,19 +222,20 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
     from skinbake.diffusion import fir_fused as ff
 
     chans = np.arange(img.shape[2], dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
-    labels, _ = spacing.border_charts(mask)
+    labels, boxes = spacing.border_charts(mask)
     groups: dict[float, list[int]] = {}
     for i, s in enumerate(sigma_mm):
         groups.setdefault(float(s), []).append(i)
     kk = img.shape[2]
-    for lab in np.unique(labels[todo]):
-        if lab == 0:
-            continue
+    counts = _label_counts(labels, np.ascontiguousarray(todo, dtype=np.bool_), len(boxes) + 1)
+    for lab in np.flatnonzero(counts[1:]) + 1:
         box, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
-        here = todo[box] & (labels[box] == lab)
-        if here.size == 1 or not here.any():  # (a one-texel chart is a rectangle: the run result is exact)
-            continue
-        full = np.ones(here.shape, dtype=bool)
+        if (box[0].stop - box[0].start) * (box[1].stop - box[1].start) == 1:
+            continue  # (a one-texel chart is a rectangle: the run result is exact)
+        here = spacing.buffer("border_here", (box[0].stop - box[0].start, box[1].stop - box[1].start), np.bool_)
+        _chart_part(todo, labels, int(lab), box[0].start, box[1].start, here)
+        full = spacing.buffer("border_full", here.shape, np.bool_)
+        full.fill(True)
         for s, idx in groups.items():
             picked = np.concatenate([chans[idx], [kk]]).astype(np.int64)
             every = len(picked) == kk + 1 and np.array_equal(picked, np.arange(kk + 1))
@@ -214,3 +263,24 @@ def _write_ratio(buf, here, y0: int, x0: int, cols, dest) -> None:
                 if den > 1e-30:
                     for c in range(nc):
                         dest[y0 + y, x0 + x, cols[c]] = buf[y, x, c] / den
+
+
+@numba.njit(cache=True, nogil=True)
+def _label_counts(labels, todo, n: int):
+    """(n,) int64: the texels of ``todo`` per label of ``labels`` (labels 0 .. n - 1)."""
+    counts = np.zeros(n, dtype=np.int64)
+    h, w = labels.shape
+    for y in range(h):
+        for x in range(w):
+            if todo[y, x]:
+                counts[labels[y, x]] += 1
+    return counts
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _chart_part(todo, labels, lab: int, y0: int, x0: int, here) -> None:
+    """``here`` (h, w) = the texels of ``todo`` in chart ``lab``, in the box at (y0, x0)."""
+    h, w = here.shape
+    for y in numba.prange(h):
+        for x in range(w):
+            here[y, x] = todo[y0 + y, x0 + x] and labels[y0 + y, x0 + x] == lab

@@ -167,3 +167,17 @@ def test_chart_input_is_the_masked_planar_image_and_its_indicator():
     assert sub.shape == (4, 14, 21 + 2 * PAD)
     assert su.shape == (1, 1)
     np.testing.assert_array_equal(sv, img[box][..., 0])
+
+
+def test_chessboard_distance_matches_a_brute_force_search():
+    rng = np.random.default_rng(7)
+    mask = rng.random((19, 27)) > 0.15
+    mask[3:15, 4:22] = True  # a block whose centre is several texels from the nearest outside texel
+    got = cb.chessboard_distance(mask)
+    oy, ox = np.nonzero(~mask)
+    want = np.zeros(mask.shape, np.int32)
+    for y, x in zip(*np.nonzero(mask)):
+        want[y, x] = np.min(np.maximum(np.abs(oy - y), np.abs(ox - x)))
+    np.testing.assert_array_equal(got, want)
+    assert got.max() >= 5
+    assert (cb.chessboard_distance(np.ones((4, 5), bool)) == np.iinfo(np.int32).max).all()
