@@ -14,7 +14,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from skinbake.errors import ParameterError, SkinbakeError
+from skinbake.errors import ParameterError, SkinbakeError, UsageError, located
 from skinbake.pipeline.config import CONFIG_NAME
 
 
@@ -54,7 +54,7 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
                       outputs=[o["path"] for o in summary["outputs"]],
                       warnings=summary["warnings"] + [{"pass": "report", "message": n} for n in report_notes])
     except SkinbakeError as exc:
-        result.update(status="failed", error=str(exc))
+        result.update(status="failed", error=str(exc), **located(exc))
     except Exception as exc:  # noqa: BLE001 - a bug in one character must not stop the batch
         result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}")
     result["seconds"] = round(time.perf_counter() - t0, 3)
@@ -195,7 +195,7 @@ def _check_address(scheduler: str) -> None:
         if scheme in ("tcp", "tls"):
             parse_host_port(location)
     except (ValueError, TypeError) as exc:  # 'notaurl', 'tcp://'
-        raise ParameterError(f"--scheduler {scheduler!r}: not a dask scheduler address "
+        raise UsageError(f"--scheduler {scheduler!r}: not a dask scheduler address "
                              f"(expected 'local' or e.g. tcp://host:8786): {exc}") from None
 
 

@@ -15,7 +15,7 @@ import pkgutil
 import sys
 
 from skinbake import __version__
-from skinbake.errors import SkinbakeError
+from skinbake.errors import SkinbakeError, located
 
 
 class _UsageError(SystemExit):
@@ -73,14 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _json_failure(args: argparse.Namespace | None, message: str, code: int) -> None:
+def _json_failure(args: argparse.Namespace | None, message: str, code: int, exc: Exception | None = None) -> None:
     """With ``--json``, a failure is JSON on stdout too (``{"status": "failed", ...}``): a CI step that
-    parses stdout gets an object, not nothing."""
+    parses stdout gets an object, not nothing; with the ``file`` and config ``key`` the error is
+    about, where it names one (:class:`~skinbake.errors.SkinbakeError`)."""
     if args is not None and getattr(args, "json", False):
         import json
 
         print(json.dumps({"status": "failed", "command": getattr(args, "command", None), "error": message,
-                          "exit_status": code}, indent=2))
+                          "exit_status": code, **located(exc)}, indent=2))
 
 
 def _cancelled() -> int | None:
@@ -120,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         if cancelled is not None:
             return cancelled
         print(f"skinbake: error: {exc}", file=sys.stderr)
-        _json_failure(args, str(exc), exc.exit_code)
+        _json_failure(args, str(exc), exc.exit_code, exc)
         return exc.exit_code
     except signals.Terminated:
         print("skinbake: terminated", file=sys.stderr)

@@ -10,9 +10,25 @@ import math
 
 
 class SkinbakeError(Exception):
-    """Base class for every error skinbake reports to a user."""
+    """Base class for every error skinbake reports to a user.
+
+    ``file`` and ``key``: the file and the config key the error is about, where it is about one (the
+    message names them too); ``--json`` failure objects carry them for a CI step to point at.
+    """
 
     exit_code: int = 1
+
+    def __init__(self, message: str = "", *, file: object = None, key: str | None = None) -> None:
+        super().__init__(message)
+        self.file = None if file is None else str(file)
+        self.key = key
+
+
+def located(exc: BaseException | None) -> dict:
+    """``{"file": ..., "key": ...}`` of a :class:`SkinbakeError` (only the ones it has), for a JSON
+    failure object; {} for anything else."""
+    return {k: v for k in ("file", "key") if (v := getattr(exc, k, None)) is not None} \
+        if isinstance(exc, SkinbakeError) else {}
 
 
 class ConfigError(SkinbakeError):
@@ -27,6 +43,13 @@ class ParameterError(SkinbakeError, ValueError):
     """A numeric parameter is outside its valid range or of the wrong kind."""
 
 
+class UsageError(ParameterError):
+    """A command-line option's value is out of its range or of the wrong kind: bad usage (exit 2, as
+    argparse's own errors), not bad input."""
+
+    exit_code: int = 2
+
+
 class PipelineError(SkinbakeError):
     """A pass failed, or the bake graph cannot be built."""
 
@@ -38,11 +61,13 @@ class OutputError(SkinbakeError):
 def check_choice(name: str, value: str, valid: "list[str] | tuple[str, ...] | set[str]") -> str:
     """Return ``value`` if it is one of ``valid``, else raise :class:`ParameterError`.
 
-    The message lists the valid choices, as an unknown method name should.
+    The message lists the valid choices, as an unknown method name should; for an option (a
+    ``name`` starting with ``-``) the error is a :class:`UsageError`.
     """
     if value not in valid:
         choices = ", ".join(sorted(valid))
-        raise ParameterError(f"unknown {name} {value!r}; valid: {choices}")
+        error = UsageError if name.startswith("-") else ParameterError  # an option (bad usage), or a key
+        raise error(f"unknown {name} {value!r}; valid: {choices}")
     return value
 
 
@@ -53,7 +78,8 @@ def check_number(name: str, value: float, *, minimum: float | None = None, maxim
 
     ``minimum`` / ``maximum`` are inclusive bounds, ``above`` / ``below`` exclusive ones;
     ``integer`` asks for an int (bools are not). The message names ``name`` (an option such
-    as ``--repeat``, or a key) and says what was expected::
+    as ``--repeat``, or a key) and says what was expected; for an option (a name starting with
+    ``-``) the error is a :class:`UsageError`::
 
         --repeat: expected an integer >= 1, got 0
         --fov: expected a finite number in (0, 180) degrees, got 0.0
@@ -76,5 +102,6 @@ def check_number(name: str, value: float, *, minimum: float | None = None, maxim
     ok = ok and (minimum is None or value >= minimum) and (maximum is None or value <= maximum)
     ok = ok and (above is None or value > above) and (below is None or value < below)
     if not ok:
-        raise ParameterError(f"{name}: expected {expected}, got {value!r}")
+        error = UsageError if name.startswith("-") else ParameterError  # an option, or a key / argument
+        raise error(f"{name}: expected {expected}, got {value!r}")
     return value

@@ -34,6 +34,8 @@ def test_local_batch_continues_past_a_failure(characters, tmp_path):
     by = {r["character"].split("/")[-1]: r for r in results}
     assert by["a"]["status"] == "ok" and by["b"]["status"] == "ok"
     assert by["broken"]["status"] == "failed" and "mesh.mm_per_unit" in by["broken"]["error"]
+    assert by["broken"]["key"] == "mesh.mm_per_unit"  # machine-readable, for a CI step to point at
+    assert by["broken"]["file"] == str(characters / "broken" / "skinbake.toml")
     assert (tmp_path / "out" / "a" / "manifest.json").is_file()
     assert {r["memory"] for r in results} == {"tuned"}  # the pool's workers ran runtime.tune_memory
 
@@ -60,17 +62,17 @@ def test_dask_local_cluster_batch(characters, tmp_path):
     assert all(x["outputs"] for x in ok)
 
 
-@pytest.mark.parametrize("args, message", [
-    (("-j", "0"), "-j/--jobs must be >= 1; got 0"),
-    (("--summary", "{clash}/s.json"), "{clash} is a file, not a folder"),
+@pytest.mark.parametrize("args, message, code", [
+    (("-j", "0"), "-j/--jobs must be >= 1; got 0", 2),  # bad usage, as argparse's "-j abc"
+    (("--summary", "{clash}/s.json"), "{clash} is a file, not a folder", 1),
 ])
-def test_batch_cli_rejects_bad_jobs_and_summary_paths_before_baking(characters, tmp_path, args, message):
+def test_batch_cli_rejects_bad_jobs_and_summary_paths_before_baking(characters, tmp_path, args, message, code):
     clash = tmp_path / "afile"
     clash.write_text("x")
     args = [a.format(clash=clash) for a in args]
     r = subprocess.run([sys.executable, "-m", "skinbake", "batch", str(characters), "-o", str(tmp_path / "out"),
                         *args], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == code and "Traceback" not in r.stderr, r.stderr
     assert message.format(clash=clash) in r.stderr
     assert not (tmp_path / "out").exists()  # nothing baked
 

@@ -42,7 +42,7 @@ def test_usage_error_exit_2():
 
 def test_unknown_benchmark_lists_valid_ones():
     r = run_cli("bench", "nonsense")
-    assert r.returncode == 1 and "valid:" in r.stderr
+    assert r.returncode == 2 and "valid:" in r.stderr
 
 
 def test_corrupt_texture_is_a_clear_error_naming_the_file(tmp_path):
@@ -147,6 +147,8 @@ def test_json_failure_is_json_on_stdout(tmp_path):
         data = json.loads(r.stdout)
         assert r.returncode == 1 and data["status"] == "failed" and data["exit_status"] == 1, (args, r.stdout)
         assert data["command"] == args[0] and data["error"] in r.stderr
+        if args[0] != "batch":  # a config error names its file and key for the CI step
+            assert data["file"] == str(root / "skinbake.toml") and data["key"] == "mesh.mm_per_unit", data
     good = make_character(tmp_path / "g")
     r = run_cli("bake", good, "-o", tmp_path / "out_g", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["status"] == "ok"

@@ -32,3 +32,27 @@ def test_in_range_values_are_returned():
     assert check_number("--x", 1, minimum=1, integer=True) == 1
     assert check_number("--x", 0.5, above=0, below=1) == 0.5
     assert check_number("--x", -3.0) == -3.0
+
+
+def test_an_option_out_of_range_is_a_usage_error_and_a_key_a_parameter_error():
+    """Bad usage exits 2 as argparse's own errors do; a config key's value is bad input (exit 1)."""
+    from skinbake.errors import ParameterError, UsageError, check_choice, check_number
+
+    with pytest.raises(UsageError) as opt:
+        check_number("--repeat", 0, minimum=1, integer=True)
+    with pytest.raises(ParameterError) as key:
+        check_number("lut.size", 0, minimum=1, integer=True)
+    assert opt.value.exit_code == 2 and not isinstance(key.value, UsageError) and key.value.exit_code == 1
+    with pytest.raises(UsageError):
+        check_choice("--scheme", "bad", ["loop"])
+    with pytest.raises(ParameterError) as key:
+        check_choice("quality", "bad", ["default"])
+    assert key.value.exit_code == 1
+
+
+def test_located_carries_the_file_and_key_of_an_error():
+    from skinbake.errors import ConfigError, located
+
+    assert located(ConfigError("x: key 'a.b': bad", file="x", key="a.b")) == {"file": "x", "key": "a.b"}
+    assert located(ConfigError("x: not TOML", file="x")) == {"file": "x"}
+    assert located(ValueError("x")) == {} and located(None) == {}

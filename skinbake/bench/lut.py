@@ -101,7 +101,7 @@ def _bench_kind(kind: str, profile, size: tuple[int, int], ref_rows: int, repeat
 
 
 def run(args: argparse.Namespace) -> int:
-    from skinbake.errors import ParameterError, check_number
+    from skinbake.errors import ParameterError, UsageError, check_number
     from skinbake.io.atomic import make_folder
     from skinbake.lut import DEFAULT_QUALITY, QUALITY_LEVELS
     from skinbake.profiles import make_profile, parse_profile_name
@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         profile = make_profile(parse_profile_name(args.profile))
     except ParameterError as exc:
-        raise ParameterError(f"--profile: {exc}") from None
+        raise UsageError(f"--profile: {exc}") from None
     if not args.no_plot:  # a plot path that cannot be written fails now, not after the runs
         make_folder(args.plot.parent, f"the folder of the plot {args.plot.name}")
     size = tuple(args.size) if args.size else ((16, 16) if args.quick else (256, 256))

@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from skinbake import batch
-    from skinbake.errors import OutputError, ParameterError
+    from skinbake.errors import OutputError, UsageError
     from skinbake.io.atomic import make_folder, write_text_atomic
 
     def stream(r: dict) -> None:
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"skinbake batch: {r['character']}: {state}", file=sys.stderr)
 
     if args.jobs is not None and args.jobs < 1:
-        raise ParameterError(f"-j/--jobs must be >= 1; got {args.jobs}")
+        raise UsageError(f"-j/--jobs must be >= 1; got {args.jobs}")
     if args.summary:  # before the batch: a summary that cannot be written should not cost one
         if args.summary.is_dir():
             raise OutputError(f"{args.summary}: cannot write the summary: it is a folder")

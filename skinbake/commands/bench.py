@@ -10,7 +10,7 @@ import argparse
 import importlib
 import pkgutil
 
-from skinbake.errors import ParameterError
+from skinbake.errors import UsageError
 
 NAME = "bench"
 HELP = "run a benchmark: quality levels with measured error and time, against the alternatives"
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     valid = topics()
     if args.topic not in valid:
-        raise ParameterError(f"unknown benchmark {args.topic!r}; valid: {', '.join(valid)}")
+        raise UsageError(f"unknown benchmark {args.topic!r}; valid: {', '.join(valid)}")
     mod = importlib.import_module(f"skinbake.bench.{args.topic}")
     parser = _Parser(prog=f"skinbake bench {args.topic}", description=(mod.__doc__ or "").strip())
     mod.add_arguments(parser)

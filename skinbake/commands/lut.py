@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from skinbake.errors import ParameterError
+from skinbake.errors import ParameterError, UsageError
 
 NAME = "lut"
 HELP = "bake a pre-integrated skin LUT (curvature or shadow penumbra) from a diffusion profile"
@@ -54,10 +54,10 @@ def _format_for(path: Path, fmt: str | None) -> str:
             return "exr-half"
         if ext == ".png":
             return "png16"
-        raise ParameterError(f"-o {path}: unknown extension {ext or '(none)'!r}; valid: .exr, .png")
+        raise UsageError(f"-o {path}: unknown extension {ext or '(none)'!r}; valid: .exr, .png")
     if (ext == ".exr") != fmt.startswith("exr"):
         want = ".exr" if fmt.startswith("exr") else ".png"
-        raise ParameterError(f"-o {path}: format {fmt} needs the extension {want}")
+        raise UsageError(f"-o {path}: format {fmt} needs the extension {want}")
     return fmt
 
 
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             profile_cfg = parse_profile_name(args.profile)
         except ParameterError as exc:
-            raise ParameterError(f"--profile: {exc}") from None
+            raise UsageError(f"--profile: {exc}") from None
     lut_s, pen_s = LutSettings(), PenumbraSettings()
     if args.config is not None:
         from skinbake.pipeline.config import load_config
@@ -88,13 +88,13 @@ def run(args: argparse.Namespace) -> int:
         profile_cfg = parse_profile_name(DEFAULT_MODEL)
     profile = make_profile(profile_cfg)
     if args.delta and args.kind != "curvature":
-        raise ParameterError("--delta: the FaceWorks delta encoding applies to the curvature LUT only")
+        raise UsageError("--delta: the FaceWorks delta encoding applies to the curvature LUT only")
     other = {"curvature": (("--width-range", args.width_range), ("--sharpening", args.sharpening)),
              "penumbra": (("--curvature-range", args.curvature_range),)}[args.kind]
     for option, value in other:  # an option of the other kind would be silently ignored
         if value is not None:
             kind = "penumbra" if args.kind == "curvature" else "curvature"
-            raise ParameterError(f"{option}: applies to --kind {kind} only (this is --kind {args.kind})")
+            raise UsageError(f"{option}: applies to --kind {kind} only (this is --kind {args.kind})")
     size = tuple(args.size) if args.size else None
     if args.kind == "curvature":
         krange = tuple(args.curvature_range) if args.curvature_range else None
@@ -135,4 +135,5 @@ def _settings(model, base, updates: dict):
 
         err = schema_errors(exc, model)[0]
         key = str(err["loc"][0]) if err["loc"] else "?"
-        raise ParameterError(f"{options.get(key, key)}: {error_message(err)}") from None
+        error = UsageError if key in updates else ParameterError  # an option's value, or the config's
+        raise error(f"{options.get(key, key)}: {error_message(err)}") from None

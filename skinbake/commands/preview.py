@@ -7,7 +7,7 @@ import math
 from collections.abc import Sequence
 from pathlib import Path
 
-from skinbake.errors import ParameterError, check_number
+from skinbake.errors import UsageError, check_number
 
 NAME = "preview"
 HELP = "render the bake (skin shading with the baked assets) beside plain Lambert, to a PNG"
@@ -84,14 +84,14 @@ def _check_vector(option: str, value: Sequence[float] | None, *, nonzero: bool =
     v = [float(x) for x in value]
     if not all(math.isfinite(x) for x in v) or (nonzero and not any(v)):
         what = "a finite, non-zero direction" if nonzero else "a finite point"
-        raise ParameterError(f"{option}: expected {what} X Y Z, got {' '.join(f'{x:g}' for x in v)}")
+        raise UsageError(f"{option}: expected {what} X Y Z, got {' '.join(f'{x:g}' for x in v)}")
 
 
 def check_options(*, size: int, light: Sequence[float] | None, back_light: Sequence[float] | None,
                   light_intensity: float | None, back_intensity: float | None, camera: Sequence[float],
                   up: Sequence[float],
                   fov: float, zoom: float, exposure: float, ambient: float, target: Sequence[float] | None) -> None:
-    """Raise :class:`ParameterError` naming the first option out of range, before anything is read or
+    """Raise :class:`UsageError` naming the first option out of range, before anything is read or
     rendered (a NaN exposure used to reach the PNG writer; a zero field of view, numpy's warnings)."""
     check_number("--size", size, minimum=8, maximum=8192, integer=True, unit="pixels")
     for option, vector in (("--light", light), ("--back-light", back_light), ("--camera", camera), ("--up", up)):
@@ -142,13 +142,13 @@ def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, 
 
 def run(args: argparse.Namespace) -> int:
     if args.no_back_light and args.back_light is not None:
-        raise ParameterError("--no-back-light: cannot be combined with --back-light (which adds a back light)")
+        raise UsageError("--no-back-light: cannot be combined with --back-light (which adds a back light)")
     if args.no_back_light and args.back_intensity is not None:
-        raise ParameterError("--no-back-light: cannot be combined with --back-intensity (there is no back light "
+        raise UsageError("--no-back-light: cannot be combined with --back-intensity (there is no back light "
                              "to set it for)")
     output = args.output or (args.out / "preview.png")
     if output.suffix.lower() != ".png":
-        raise ParameterError(f"-o {output}: the preview is written as PNG; use a .png name")
+        raise UsageError(f"-o {output}: the preview is written as PNG; use a .png name")
     notes = render_to_file(args.out, output, size=args.size, light=args.light, back_light=args.back_light,
                            light_intensity=args.light_intensity, back_intensity=args.back_intensity,
                            camera=args.camera, up=args.up, fov=args.fov, zoom=args.zoom,

@@ -265,7 +265,8 @@ def _check(config) -> None:
     if n != MAP_COUNT:
         raise ConfigError(f"{config.file}: key 'profile.n_gaussians': texture-space diffusion bakes "
                           f"{MAP_COUNT} blurred maps, one per Gaussian of the fit; got n_gaussians = {n!r} "
-                          f"(use {MAP_COUNT}, or leave texture_space_diffusion out of the scene)")
+                          f"(use {MAP_COUNT}, or leave texture_space_diffusion out of the scene)",
+                          file=config.file, key="profile.n_gaussians")
 
 
 PASS = BakePass(

@@ -338,9 +338,11 @@ def leaves_folder(root: Path, rel: str) -> bool:
 
 def _check_inside(root: Path, file: Path, key: str, rel: str) -> None:
     if Path(rel).is_absolute():
-        raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder")
+        raise ConfigError(f"{file}: key '{key}': path {rel!r} must be relative to the character folder",
+                          file=file, key=key)
     if leaves_folder(root, rel):
-        raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder") from None
+        raise ConfigError(f"{file}: key '{key}': path {rel!r} leaves the character folder", file=file,
+                          key=key) from None
 
 
 def validate_strict(model: type[BaseModel], raw: dict[str, Any]) -> BaseModel:
@@ -369,13 +371,14 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
     file = p / CONFIG_NAME if p.is_dir() else p
     if not file.is_file():
         where = p if p.exists() else p
-        raise ConfigError(f"{file}: config file not found" + ("" if p.exists() else f" (no folder {where})"))
+        raise ConfigError(f"{file}: config file not found" + ("" if p.exists() else f" (no folder {where})"),
+                          file=file)
     try:
         raw = tomllib.loads(file.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{file}: not valid TOML: {exc}") from None
+        raise ConfigError(f"{file}: not valid TOML: {exc}", file=file) from None
     except UnicodeDecodeError:
-        raise ConfigError(f"{file}: not UTF-8 text") from None
+        raise ConfigError(f"{file}: not UTF-8 text", file=file) from None
     model = _schema(registry)
     try:
         parsed = validate_strict(model, raw)
@@ -384,18 +387,20 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         first = errors[0]
         more = len(errors) - 1
         tail = f" (and {more} more error{'s' if more > 1 else ''})" if more else ""
-        raise ConfigError(f"{file}: {_describe_error(first)}{tail}") from None
+        raise ConfigError(f"{file}: {_describe_error(first)}{tail}", file=file,
+                          key=key_path(tuple(first["loc"]))) from None
     root = file.parent.resolve()
     _check_inside(root, file, "mesh.path", parsed.mesh.path)
     for i, light in enumerate(parsed.scene.lights):
         d = light.direction
         if not all(math.isfinite(c) for c in d) or math.hypot(*d) == 0.0:
             raise ConfigError(f"{file}: key 'scene.lights[{i}].direction': light direction {list(d)} has no "
-                              "direction; give a non-zero vector towards the light")
+                              "direction; give a non-zero vector towards the light",
+                              file=file, key=f"scene.lights[{i}].direction")
     w, h = parsed.output.size
     if parsed.output.power_of_two and not (is_power_of_two(w) and is_power_of_two(h)):
         raise ConfigError(f"{file}: key 'output.resolution': {w}x{h} is not a power of two "
-                          "(output.power_of_two = true)")
+                          "(output.power_of_two = true)", file=file, key="output.resolution")
     for key in TexturesConfig.model_fields:
         tc = getattr(parsed.textures, key)
         if tc is None:
@@ -412,7 +417,7 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         try:
             validate_profile_config(parsed.profile.model_dump())
         except Exception as exc:  # noqa: BLE001 - re-raised as a config error naming the key
-            raise ConfigError(f"{file}: key 'profile': {exc}") from None
+            raise ConfigError(f"{file}: key 'profile': {exc}", file=file, key="profile") from None
     sections = {
         name: getattr(parsed, name)
         for name in type(parsed).model_fields
@@ -437,5 +442,5 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
             what = "is a folder, not a file" if path.is_dir() else "file not found"
             if key.startswith("mesh."):
                 what = f"a buffer the glTF file {cfg.path(cfg.mesh.path).name} refers to: {what}"
-            raise ConfigError(f"{file}: key '{cfg_key}': {what}: {path}")
+            raise ConfigError(f"{file}: key '{cfg_key}': {what}: {path}", file=file, key=cfg_key)
     return cfg

@@ -112,7 +112,8 @@ def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | 
             if not providers:
                 msg = f"no registered pass provides effect {effect!r}"
                 if effect in explicit:
-                    raise PipelineError(f"{config.file}: key 'scene.effects': {msg}")
+                    raise PipelineError(f"{config.file}: key 'scene.effects': {msg}", file=config.file,
+                                        key="scene.effects")
                 skipped.append((effect, msg))
                 continue
             for p in providers:
@@ -120,7 +121,8 @@ def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | 
                 if missing:
                     msg = f"pass {p.name!r} needs textures.{missing[0]}, which the config does not declare"
                     if effect in explicit:
-                        raise ConfigError(f"{config.file}: key 'scene.effects': effect {effect!r} requested but {msg}")
+                        raise ConfigError(f"{config.file}: key 'scene.effects': effect {effect!r} requested but {msg}",
+                                          file=config.file, key="scene.effects")
                     skipped.append((effect, msg))
                     continue
                 chosen.setdefault(p.name, f"{effect}: {why}")
@@ -139,7 +141,8 @@ def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | 
     for name in chosen:
         missing = _missing_reads(registry[name], config)
         if missing:
-            raise ConfigError(f"{config.file}: pass {name!r} ({chosen[name]}) needs textures.{missing[0]}")
+            raise ConfigError(f"{config.file}: pass {name!r} ({chosen[name]}) needs textures.{missing[0]}",
+                              file=config.file, key=f"textures.{missing[0]}")
         if registry[name].check is not None:  # what the config must give the pass: before anything bakes
             registry[name].check(config)
     # topological order, ties by registration order

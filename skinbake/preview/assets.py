@@ -238,7 +238,8 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
     raw, root = _character(folder)
     mesh_cfg = raw.get("mesh") or {}
     if "path" not in mesh_cfg or "mm_per_unit" not in mesh_cfg:
-        raise ConfigError(f"{root / 'skinbake.toml'}: key 'mesh': needs path and mm_per_unit")
+        raise ConfigError(f"{root / 'skinbake.toml'}: key 'mesh': needs path and mm_per_unit",
+                          file=root / "skinbake.toml", key="mesh")
     mesh = load_mesh(root / mesh_cfg["path"], float(mesh_cfg["mm_per_unit"]), flip_v=bool(mesh_cfg.get("flip_v")))
     assets = PreviewAssets(mesh=mesh)
     textures = raw.get("textures") or {}

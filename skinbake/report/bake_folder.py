@@ -50,11 +50,11 @@ class BakeFolder:
 
         problem = structure_problem(manifest)
         if problem is not None:
-            raise InputError(f"{path}: key {problem[0]!r}: {problem[1]}")
+            raise InputError(f"{path}: key {problem[0]!r}: {problem[1]}", file=path, key=problem[0])
         for i, o in enumerate(manifest.get("outputs") or []):
             if output_path(root, o.get("path")) is None:
                 raise InputError(f"{path}: key 'outputs[{i}].path': {o.get('path')!r} is not a file of the output "
-                                 "folder (a relative path inside it)")
+                                 "folder (a relative path inside it)", file=path, key=f"outputs[{i}].path")
         return cls(root=root, manifest=manifest)
 
     @property

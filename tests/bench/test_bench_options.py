@@ -46,7 +46,7 @@ from skinbake.errors import PipelineError
      "--max-distance-mm: expected a finite number in (0, 10000] mm, got 0.0"),
 ])
 def test_bad_numeric_options_are_one_line_errors_before_any_run(capsys, argv, message):
-    assert main(["bench", *argv]) == 1
+    assert main(["bench", *argv]) == 2  # an option out of range is bad usage
     captured = capsys.readouterr()
     assert captured.err.strip() == f"skinbake: error: {message}"
     assert captured.out == ""  # nothing ran

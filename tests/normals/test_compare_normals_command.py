@@ -54,7 +54,7 @@ def test_bad_options_fail_before_any_work(tmp_path, capsys, args, message):
     """Each numeric option is range-checked first (the sheet's crop as [normals] sheet_crop_px): one line,
     exit 1, no table, no output folder."""
     out = tmp_path / "cmp"
-    assert main(["compare-normals", "--size", "16", "--repeats", "1", *args, "-o", str(out)]) == 1
+    assert main(["compare-normals", "--size", "16", "--repeats", "1", *args, "-o", str(out)]) == 2
     captured = capsys.readouterr()
     assert captured.err.strip() == f"skinbake: error: {message}" and captured.out == ""
     assert not out.exists()

@@ -142,12 +142,12 @@ def test_lut_command(tmp_path, capsys):
     assert main(["lut", "--kind", "penumbra", "--size", "8", "8", "-o", str(tmp_path / "s.exr")]) == 0
     assert main(["lut", "--delta", "--size", "8", "8", "--format", "png8", "-o", str(tmp_path / "d.png")]) == 0
     capsys.readouterr()
-    assert main(["lut", "--profile", "multipole", "-o", str(out)]) == 1
+    assert main(["lut", "--profile", "multipole", "-o", str(out)]) == 2
     assert "valid: sum_of_gaussians" in capsys.readouterr().err
-    assert main(["lut", "--size", "0", "8", "-o", str(out)]) == 1
+    assert main(["lut", "--size", "0", "8", "-o", str(out)]) == 2
     assert "--size" in capsys.readouterr().err
-    assert main(["lut", "--curvature-range", "1", "1", "-o", str(out)]) == 1
-    assert main(["lut", "-o", str(tmp_path / "x.tif")]) == 1
+    assert main(["lut", "--curvature-range", "1", "1", "-o", str(out)]) == 2
+    assert main(["lut", "-o", str(tmp_path / "x.tif")]) == 2
     assert main(["lut", "--config", str(_character(tmp_path / "c", '[profile]\nmodel = "dipole"\n') / "skinbake.toml"),
                  "-o", str(tmp_path / "cfg.exr")]) == 0
     assert read_metadata(tmp_path / "cfg.exr")["data"]["profile_model"] == "dipole"
@@ -174,7 +174,7 @@ def test_lut_command_rejects_an_empty_preset(tmp_path, capsys):
     from skinbake.cli import main
 
     out = tmp_path / "lut.exr"
-    assert main(["lut", "--profile", "dipole:", "-o", str(out)]) == 1
+    assert main(["lut", "--profile", "dipole:", "-o", str(out)]) == 2
     assert capsys.readouterr().err.strip() == ("skinbake: error: --profile: empty preset in profile 'dipole:'; "
                                                "valid: dipole, dipole:skin1, dipole:skin2")
     assert not out.exists()
@@ -196,7 +196,7 @@ def test_lut_command_rejects_options_it_would_ignore_or_cannot_use(tmp_path, cap
     from skinbake.cli import main
 
     out = tmp_path / "lut.exr"
-    assert main(["lut", *args, "-o", str(out)]) == 1
+    assert main(["lut", *args, "-o", str(out)]) == 2
     assert capsys.readouterr().err.strip() == f"skinbake: error: {message}"
     assert not out.exists()
 

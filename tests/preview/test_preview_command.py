@@ -32,7 +32,7 @@ def test_missing_manifest_is_a_user_error(tmp_path, capsys):
 
 
 def test_non_png_output_is_refused(bake_dir, tmp_path, capsys):
-    assert main(["preview", str(bake_dir), "-o", str(tmp_path / "x.jpg")]) == 1
+    assert main(["preview", str(bake_dir), "-o", str(tmp_path / "x.jpg")]) == 2
 
 
 @pytest.mark.parametrize("args, message", [
@@ -58,7 +58,7 @@ def test_non_png_output_is_refused(bake_dir, tmp_path, capsys):
 def test_bad_options_are_one_line_errors_before_rendering(bake_dir, tmp_path, capfd, args, message):
     """Checked up front, each naming its option: no numpy warning, no render, no PNG."""
     png = tmp_path / "p.png"
-    assert main(["preview", str(bake_dir), "-o", str(png), "--size", "32", *args]) == 1
+    assert main(["preview", str(bake_dir), "-o", str(png), "--size", "32", *args]) == 2
     captured = capfd.readouterr()
     assert captured.err.strip() == f"skinbake: error: {message}"
     assert captured.out == "" and not png.exists()
