@@ -88,7 +88,8 @@ def _run(ctx) -> None:
     bad = [k for k, good in enumerate(report["chart_area_ok"]) if not good]
     if bad:  # one warning (a layout with many small charts at a low resolution gave one per chart)
         k = bad[0]
-        ctx.warn(f"{len(bad)} chart(s) of {len(report['chart_area_ok'])}: rasterised area differs from the mesh area "
+        ctx.warn(f"{len(bad)} of {len(report['chart_area_ok'])} texel charts (4-connected covered texels, which "
+                 "may be more than the mesh's UV charts that validate counts): rasterised area differs from the mesh area "
                  f"beyond the tolerance (first: chart {k + 1}, {report['chart_area_raster_mm2'][k]:.1f} mm^2 against "
                  f"{report['chart_area_mesh_mm2'][k]:.1f} mm^2, {100 * report['chart_area_relative_error'][k]:.1f} % "
                  f"(tolerance {100 * report['chart_area_tolerance'][k]:.1f} %); charts "

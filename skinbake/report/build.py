@@ -324,8 +324,18 @@ def _section_luts(rep: _Report) -> None:
         rep.add(f"<h3>Shadow-penumbra LUT</h3><p>axes from its manifest data: x = {_e(x_name)} "
                 f"{_fmt(list(x_rng))}, y = {_e(y_name)} {_fmt(list(y_rng))}.</p>")
         rep.add(rep.figure("lut_penumbra.png", lambda p: figures.lut_figure(
-            p, lut, x_label=x_name.replace("_", " "), y_label=y_name.replace("_", " "),
+            p, lut, x_label=PENUMBRA_AXIS_LABELS.get(x_name, x_name.replace("_", " ")),
+            y_label=PENUMBRA_AXIS_LABELS.get(y_name, y_name.replace("_", " ")),
             x_range=tuple(x_rng), y_range=tuple(y_rng), title="penumbra LUT"), "penumbra LUT with axes"))
+
+
+#: Axis labels of the penumbra LUT's figure, by the manifest key of the axis' range
+#: (:func:`skinbake.passes.lut_penumbra.penumbra_data`).
+PENUMBRA_AXIS_LABELS = {
+    "shadow_range": "unscattered shadow value u",
+    "width_range_mm": "penumbra width (mm)",
+    "inverse_width_range_per_mm": "1 / penumbra width (1/mm)",
+}
 
 
 def _section_profile(rep: _Report) -> None:

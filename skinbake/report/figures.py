@@ -29,9 +29,19 @@ def _layout(fig, left: float | None = None) -> None:
     fig.subplots_adjust(left=left or (0.08 if n > 1 else 0.13), right=0.97, bottom=0.16, top=0.9, wspace=0.3)
 
 
+def _nonempty(rng: tuple[float, float]) -> tuple[float, float]:
+    """``rng``, or ``(v - 0.5, v + 0.5)`` when both ends are ``v``."""
+    lo, hi = float(rng[0]), float(rng[1])
+    return (lo, hi) if hi != lo else (lo - 0.5, hi + 0.5)
+
+
 def lut_figure(path: Path, lut: np.ndarray, *, x_label: str, y_label: str, x_range: tuple[float, float],
                y_range: tuple[float, float], title: str) -> None:
-    """The LUT as an image (row 0 = top = high v, as stored) with axes in physical units, plus row slices."""
+    """The LUT as an image (row 0 = top = high v, as stored) with axes in physical units, plus row slices.
+
+    A range of zero width (a single-row or hand-made LUT) is drawn one unit wide around its value:
+    matplotlib warns on identical limits."""
+    x_range, y_range = _nonempty(x_range), _nonempty(y_range)
     plt = _plt()
     img = np.clip(np.asarray(lut, dtype=np.float64)[..., :3], 0.0, 1.0)
     if img.shape[2] == 1:

@@ -379,3 +379,15 @@ def test_an_albedo_beside_an_irradiance_map_is_not_an_input_of_the_blur(tmp_path
     write_image(char / "albedo.png", np.full((64, 64, 3), 0.9, np.float32), fmt="png16", encoding="srgb")
     again = bake(char, tmp_path / "out", echo=quiet)
     assert "diffuse_blur" not in again.baked
+
+
+def test_a_chart_whose_raster_area_is_half_its_mesh_area_warns_naming_texel_charts(tmp_path, quiet):
+    """Two 40 mm squares on one UV square (overlapping UVs): 3200 mm^2 of mesh on 1600 mm^2 of texels."""
+    char = _character(tmp_path / "c")
+    second = "v 0 0 10\nv 40 0 10\nv 40 40 10\nv 0 40 10\nf 5/1 6/2 7/3\nf 5/1 7/3 8/4\n"
+    (char / "quad.obj").write_text(QUAD_OBJ + second)
+    res = bake(char, tmp_path / "out", echo=quiet)
+    got = [w["message"] for w in res.manifest["warnings"] if w["pass"] == "stretch"]
+    assert len(got) == 1 and got[0].startswith("1 of 1 texel charts (4-connected covered texels"), got
+    assert "3200.0 mm^2" in got[0] and "1600.0 mm^2 against" in got[0], got
+    assert _entries(res)["stretch"]["data"]["chart_area_ok"] == [False]

@@ -253,3 +253,36 @@ def test_a_curvature_lut_map_made_for_another_lut_range_is_flagged(bake_dir, tmp
     (d / "manifest.json").write_text(json.dumps(m))
     text = " ".join(_parse(build_report(d, render_preview=False)).text)
     assert "curvature_lut_map was made for the LUT range" in text
+
+
+def test_the_penumbra_figure_names_its_axes_in_words_and_units(bake_dir, tmp_path, monkeypatch):
+    """Its axis labels were the manifest's key names ("inverse width range per mm")."""
+    from skinbake.report import figures
+
+    seen = {}
+    real = figures.lut_figure
+
+    def spy(path, lut, **kw):
+        seen[Path(path).name] = (kw["x_label"], kw["y_label"])
+        return real(path, lut, **kw)
+
+    monkeypatch.setattr(figures, "lut_figure", spy)
+    d = tmp_path / "b"
+    shutil.copytree(bake_dir, d)
+    build_report(d)
+    assert seen["lut_penumbra.png"] == ("unscattered shadow value u", "1 / penumbra width (1/mm)")
+    assert seen["lut_curvature.png"] == ("N.L", "curvature (1/mm)")
+
+
+def test_a_lut_figure_with_a_zero_width_range_draws_without_a_warning(tmp_path):
+    import warnings
+
+    import numpy as np
+
+    from skinbake.report import figures
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's "identical low and high ylims" was printed
+        figures.lut_figure(tmp_path / "f.png", np.full((1, 4, 3), 0.5, np.float32), x_label="x", y_label="y",
+                           x_range=(-1.0, 1.0), y_range=(0.2, 0.2), title="t")
+    assert (tmp_path / "f.png").stat().st_size > 1000
