@@ -39,6 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--width-range", nargs=2, type=float, metavar=("LO", "HI"), default=None,
                    help="penumbra widths in mm (default 8 100)")
     p.add_argument("--sharpening", type=float, default=None, help="penumbra sharpening (default 10)")
+    p.add_argument("--scattered-ends", action="store_true",
+                   help="penumbra: keep the integral's values at the shadow values 0 and 1 (the profile's tail "
+                        "leaks across the penumbra: a lit texel reads < 1) instead of mapping them to exactly 0 and 1")
     p.add_argument("--quality", choices=tuple(QUALITY_LEVELS), default=None, help="quadrature level (default: default)")
     p.add_argument("--format", choices=("exr-half", "exr-float", "png16", "png8"), default=None,
                    help="file format (default from the extension: exr-half or png16)")
@@ -89,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
     profile = make_profile(profile_cfg)
     if args.delta and args.kind != "curvature":
         raise UsageError("--delta: the FaceWorks delta encoding applies to the curvature LUT only")
-    other = {"curvature": (("--width-range", args.width_range), ("--sharpening", args.sharpening)),
+    other = {"curvature": (("--width-range", args.width_range), ("--sharpening", args.sharpening),
+                           ("--scattered-ends", args.scattered_ends or None)),
              "penumbra": (("--curvature-range", args.curvature_range),)}[args.kind]
     for option, value in other:  # an option of the other kind would be silently ignored
         if value is not None:
@@ -111,10 +115,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         wrange = tuple(args.width_range) if args.width_range else None
         upd = {k: v for k, v in {"size": size, "quality": args.quality, "sharpening": args.sharpening,
-                                  "width_range_mm": wrange}.items() if v is not None}
+                                  "width_range_mm": wrange,
+                                  "exact_ends": False if args.scattered_ends else None}.items() if v is not None}
         s = _settings(PenumbraSettings, pen_s, upd)
         lut = penumbra_lut(profile, s.size, s.width_range_mm, v_axis=s.v_axis, sharpening=s.sharpening,
-                           quality=s.quality)
+                           quality=s.quality, exact_ends=s.exact_ends)
         data = penumbra_data(s, profile_cfg, profile.model)
     write_image(args.output, lut, fmt=fmt, encoding="linear",
                 metadata={"output": f"lut_{args.kind}", "data": data})

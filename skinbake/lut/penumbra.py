@@ -190,7 +190,37 @@ def penumbra_lut(
     v_axis: Literal["inverse_width", "width"] = "inverse_width",
     sharpening: float = DEFAULT_SHARPENING,
     quality: str = DEFAULT_QUALITY,
+    exact_ends: bool = True,
 ) -> np.ndarray:
-    """The penumbra LUT image ``(H, W, 3)`` float32, linear, in [0, 1] (axes: :func:`penumbra_lut_axes`)."""
+    """The penumbra LUT image ``(H, W, 3)`` float32, linear, in [0, 1] (axes: :func:`penumbra_lut_axes`).
+
+    ``exact_ends`` (default): each row and channel mapped affinely so that the shadow values 0 and 1
+    give exactly 0 and 1 (:func:`exact_ends_map`); False: the integral :func:`preintegrate_penumbra` as it is.
+    """
     p, width = penumbra_lut_axes(size, width_range_mm, v_axis)
-    return preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality).astype(np.float32)
+    lut = preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality)
+    if exact_ends:
+        ends = preintegrate_penumbra(profile, [0.0, 1.0], width, sharpening=sharpening, quality=quality)
+        lut = exact_ends_map(lut, ends[:, :1], ends[:, 1:])
+    return lut.astype(np.float32)
+
+
+def exact_ends_map(lut: np.ndarray, at_0: np.ndarray, at_1: np.ndarray) -> np.ndarray:
+    """``(lut - at_0) / (at_1 - at_0)`` clipped to [0, 1], per row and channel (``at_0``, ``at_1``
+    (K, 1, 3): the integral at the shadow values 0 and 1); rows whose ends are less than 1e-9
+    apart are left as they are.
+
+    Why (derived here): the shader reads this LUT at every texel, and a texel outside any penumbra
+    has the shadow value 0 or 1, the same as one at the penumbra's end, where the integral leaks
+    the profile's tail across the modelled width: 0.057 / 0.943 in red at 8 mm for Burley's skin1
+    (0.063 / 0.937 for the dipole, 0.006 / 0.994 for d'Eon's six Gaussians, a tester's brute force,
+    Dec 2026), so every lit texel lost up to 6 % of its red. NVIDIA FaceWorks'
+    ``GFSDK_FaceWorks_GenerateShadowLUT`` forces its shadowed end to 0 with a linear fade over the
+    first 4 % of the columns, and leaves its lit end below 1; the affine map fixes both ends,
+    keeps the LUT non-decreasing in the shadow value and is the identity for a zero-width profile.
+    """
+    den = at_1 - at_0
+    ok = den > 1e-9
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mapped = np.clip((lut - at_0) / np.where(ok, den, 1.0), 0.0, 1.0)
+    return np.where(ok, mapped, lut)

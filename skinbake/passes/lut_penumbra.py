@@ -21,6 +21,9 @@ Quality = Literal["draft", "default", "high", "reference"]
 NORMALIZATION = ("shadow(t) = smoothstep(clamp(sharpening (q - 1/2) + 1/2 + sharpening t / w)) with "
                  "q = smoothstep^-1(shadow value), convolved with the profile's line spread; the profile is "
                  "divided by its total reflectance per channel, so a zero-width profile gives the sharpened shadow")
+#: What exact_ends adds to NORMALIZATION (skinbake.lut.penumbra.exact_ends_map).
+EXACT_ENDS = ("; each row and channel then mapped affinely, (D - D(0)) / (D(1) - D(0)), so that the shadow "
+              "values 0 and 1 give exactly 0 and 1")
 
 
 class PenumbraSettings(BaseModel):
@@ -34,6 +37,8 @@ class PenumbraSettings(BaseModel):
                               description="true penumbra = filter penumbra / sharpening (FaceWorks: 10)")
     size: tuple[int, int] = Field((256, 256), description="LUT (width, height) in texels")
     quality: Quality = Field("default", description="quadrature level (see skinbake bench lut)")
+    exact_ends: bool = Field(True, description="map each row so that the shadow values 0 and 1 give exactly 0 and 1 "
+                             "(a lit texel outside any penumbra keeps its light; false: the integral as it is)")
 
     @field_validator("width_range_mm")
     @classmethod
@@ -66,7 +71,8 @@ def penumbra_data(s: PenumbraSettings, profile_cfg: dict[str, Any], model: str) 
         "axes": ("columns x: u = (x + 0.5) / W = unscattered shadow value; rows y: v = 1 - (y + 0.5) / H "
                  f"(v = 0 is the bottom row), {v_text}; clamp addressing"),
         "size": list(s.size),
-        "normalization": NORMALIZATION,
+        "normalization": NORMALIZATION + (EXACT_ENDS if s.exact_ends else ""),
+        "exact_ends": s.exact_ends,
         "quality": s.quality,
         "storage": "direct",
         "encoding": "linear",
@@ -83,7 +89,7 @@ def _run(ctx) -> None:
     s = ctx.settings if isinstance(ctx.settings, PenumbraSettings) else PenumbraSettings()
     cfg, profile = checked_profile(ctx, "lut_penumbra")
     lut = penumbra_lut(profile, s.size, s.width_range_mm, v_axis=s.v_axis, sharpening=s.sharpening,
-                       quality=s.quality)
+                       quality=s.quality, exact_ends=s.exact_ends)
     data = penumbra_data(s, cfg, profile.model)
     ctx.write_image("lut_penumbra", lut, data=data)
     ctx.write_image("lut_penumbra_png16", lut, data=data)
@@ -92,7 +98,7 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="lut_penumbra",
-    version=1,
+    version=2,
     description="pre-integrated shadow-penumbra LUT (Penner and Borshukov 2011, FaceWorks axes)",
     run=_run,
     outputs=(

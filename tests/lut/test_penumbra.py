@@ -20,6 +20,7 @@ PROFILES = {
     "burley": make_profile({"model": "normalized_diffusion"}),
     "dipole_sigma_a0": Dipole([0.0, 0.0, 0.0], [1.0, 1.5, 2.0]),
     "burley_albedo0": NormalizedDiffusion([0.0] * 3, [1.0, 0.5, 0.2]),
+    "dipole": make_profile({"model": "dipole", "preset": "skin1"}),
 }
 
 
@@ -99,3 +100,38 @@ def test_the_largest_sharpening_is_as_accurate_as_the_default(name):
     ref = penumbra_reference(PROFILES[name], p, w[rows], sharpening=MAX_SHARPENING)
     d = preintegrate_penumbra(PROFILES[name], p, w[rows], sharpening=MAX_SHARPENING)
     assert np.abs(d - ref).max() < 1e-4
+
+
+@pytest.mark.parametrize("name", ["sum_of_gaussians", "burley", "dipole"])
+def test_the_lut_gives_exactly_0_and_1_at_the_shadow_values_0_and_1(name):
+    """A texel outside any penumbra reads the shadow value 0 or 1: the LUT must give exactly 0 and 1 there
+    (the integral leaked the profile's tail: 0.057 / 0.943 in red at 8 mm for Burley, a tester's brute force).
+    The map is affine per row and channel, so the LUT stays non-decreasing and between the two ends."""
+    from skinbake.lut.penumbra import exact_ends_map
+
+    p, w = penumbra_lut_axes((16, 8))
+    raw = preintegrate_penumbra(PROFILES[name], [0.0, 1.0], w)
+    leak = np.abs(raw[:, 0] - 0.0).max() + np.abs(raw[:, 1] - 1.0).max()
+    assert leak > (1e-3 if name == "sum_of_gaussians" else 5e-2)  # the case the map is for (red, 8 mm)
+    ends = exact_ends_map(raw, raw[:, :1], raw[:, 1:])
+    np.testing.assert_allclose(ends[:, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(ends[:, 1], 1.0, atol=1e-12)
+    lut = penumbra_lut(PROFILES[name], (16, 8))
+    assert (np.diff(lut, axis=1) >= 0).all() and lut.min() >= 0 and lut.max() <= 1
+    # independent: the map of the brute-force integral at the texel centres
+    ref = penumbra_reference(PROFILES[name], p, w, sharpening=10.0)
+    ref_ends = penumbra_reference(PROFILES[name], [0.0, 1.0], w, sharpening=10.0)
+    want = (ref - ref_ends[:, :1]) / (ref_ends[:, 1:] - ref_ends[:, :1])
+    np.testing.assert_allclose(lut, want, atol=2e-4)  # (the default level: 3e-5 to 8e-5 measured)
+    raw_lut = penumbra_lut(PROFILES[name], (16, 8), exact_ends=False)
+    np.testing.assert_allclose(raw_lut, preintegrate_penumbra(PROFILES[name], p, w).astype(np.float32))
+
+
+def test_exact_ends_is_the_identity_for_a_zero_width_profile():
+    from skinbake.lut.penumbra import sharpened_shadow, smoothstep_inverse
+    from skinbake.profiles import make_profile
+
+    delta = make_profile({"model": "sum_of_gaussians", "variances_mm2": [0.0], "weights_rgb": [[1.0, 1.0, 1.0]]})
+    p, w = penumbra_lut_axes((16, 4))
+    want = sharpened_shadow(10.0 * (smoothstep_inverse(p) - 0.5) + 0.5)
+    np.testing.assert_allclose(penumbra_lut(delta, (16, 4))[..., 0], np.broadcast_to(want, (4, 16)), atol=1e-6)

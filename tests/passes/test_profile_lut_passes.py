@@ -188,6 +188,7 @@ def test_lut_command_rejects_an_empty_preset(tmp_path, capsys):
     (["--size", "0", "8"], "--size: each dimension must be 1..16384, got [0, 8]"),
     (["--curvature-range", "1", "0.1"], "--curvature-range: expected 0 <= lo < hi (1/mm), got [1.0, 0.1]"),
     (["--kind", "penumbra", "--sharpening", "0.5"], "--sharpening: expected a number >= 1, got 0.5"),
+    (["--scattered-ends"], "--scattered-ends: applies to --kind penumbra only (this is --kind curvature)"),
 ])
 def test_lut_command_rejects_options_it_would_ignore_or_cannot_use(tmp_path, capsys, args, message):
     """An option of the other LUT kind is an error, not silently dropped (``--sharpening`` on a curvature
@@ -210,3 +211,22 @@ def test_bench_lut_quick(tmp_path, capsys):
     for word in ("draft", "default", "high", "reference", "numpy midpoint 200", "time ratio", "cheapest level"):
         assert word in text
     assert plot.is_file() and plot.stat().st_size > 1000
+
+
+def test_lut_command_penumbra_ends_are_exact_unless_asked_otherwise(tmp_path):
+    """The default penumbra LUT maps the shadow values 0 and 1 to exactly 0 and 1 (a lit texel keeps its light);
+    ``--scattered-ends`` writes the integral as it is, and each file's metadata says which."""
+    from skinbake.cli import main
+    from skinbake.lut import penumbra_lut, preintegrate_penumbra
+    from skinbake.lut.penumbra import penumbra_lut_axes
+
+    a, b = tmp_path / "a.exr", tmp_path / "b.exr"
+    for path, extra in ((a, []), (b, ["--scattered-ends"])):
+        assert main(["lut", "--kind", "penumbra", "--profile", "normalized_diffusion", "--size", "16", "8",
+                     "--format", "exr-float", *extra, "-o", str(path)]) == 0
+    prof = make_profile({"model": "normalized_diffusion"})
+    np.testing.assert_allclose(read_image(a), penumbra_lut(prof, (16, 8)), atol=1e-7)
+    p, w = penumbra_lut_axes((16, 8))
+    np.testing.assert_allclose(read_image(b), preintegrate_penumbra(prof, p, w), atol=1e-6)
+    assert read_metadata(a)["data"]["exact_ends"] is True and read_metadata(b)["data"]["exact_ends"] is False
+    assert "exactly 0 and 1" in read_metadata(a)["data"]["normalization"]
