@@ -67,10 +67,18 @@ def gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
     return np.polynomial.legendre.leggauss(order)
 
 
-def profile_breakpoints(lo_mm: float, hi_mm: float, panels_per_octave: int) -> np.ndarray:
-    """Geometric breakpoints from ``lo`` to ``hi`` (mm), ``panels_per_octave`` per doubling."""
+def profile_breakpoints(lo_mm: float, hi_mm: float, panels_per_octave: int,
+                        kinks_mm: np.ndarray | None = None) -> np.ndarray:
+    """Geometric breakpoints from ``lo`` to ``hi`` (mm), ``panels_per_octave`` per doubling, and the
+    profile's ``kinks_mm`` between them (:meth:`~skinbake.profiles._base.DiffusionProfile.kinks_mm`:
+    a Gauss-Legendre panel across a square-root kink of a tabulated profile's line spread lost
+    6e-4 at the default level, a tester's brute force, Dec 2026)."""
     n = max(1, int(np.ceil(np.log2(max(hi_mm / lo_mm, 2.0)) * panels_per_octave)))
-    return np.geomspace(lo_mm, hi_mm, n + 1)
+    geo = np.geomspace(lo_mm, hi_mm, n + 1)
+    if kinks_mm is None or not np.size(kinks_mm):
+        return geo
+    k = np.asarray(kinks_mm, dtype=np.float64)
+    return np.union1d(geo, k[(k > lo_mm) & (k < hi_mm)])
 
 
 def cumulative_integrals(

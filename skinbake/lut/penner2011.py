@@ -118,7 +118,7 @@ def preintegrate_ring(
     cos_t, sin_t = nl, np.sqrt(np.maximum(1.0 - nl * nl, 0.0))
     phi = np.arcsin(np.abs(nl))
     lo, hi = prof.scales_mm()
-    s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave)
+    s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave, prof.kinks_mm())
     uniform = np.linspace(0.0, np.pi, level.uniform_panels + 1)[1:-1]
     w = nl.size
     nb = 2 + 2 * w + s_breaks.size + uniform.size

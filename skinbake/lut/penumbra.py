@@ -110,7 +110,7 @@ def preintegrate_penumbra(
     delta = prof.delta_rgb
     q = smoothstep_inverse(p)
     lo, hi = prof.scales_mm()
-    s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave)
+    s_breaks = profile_breakpoints(lo, hi, level.panels_per_octave, prof.kinks_mm())
     big_t = float(s_breaks[-1])
     uniform = np.linspace(0.0, big_t, level.uniform_panels + 1)[1:-1]
     w = p.size

@@ -32,7 +32,7 @@ def ring_reference(profile: DiffusionProfile, nl, curvature_per_mm, *, tol: floa
     theta = np.arccos(nl)
     lam = np.maximum(nl, 0.0)
     lo, hi = prof.scales_mm()
-    s_pts = profile_breakpoints(lo, hi, 2)
+    s_pts = profile_breakpoints(lo, hi, 2, prof.kinks_mm())
     out = np.empty((kappa.size, nl.size, 3))
     for j, k in enumerate(kappa):
         if k == 0:
@@ -83,7 +83,7 @@ def penumbra_reference(profile: DiffusionProfile, shadow, width_mm, *, sharpenin
     delta = prof.delta_rgb
     q = smoothstep_inverse(shadow)
     lo, hi = prof.scales_mm()
-    s_pts = profile_breakpoints(lo, hi, 2)
+    s_pts = profile_breakpoints(lo, hi, 2, prof.kinks_mm())
     out = np.empty((width.size, shadow.size, 3))
     for j, wmm in enumerate(width):
         length = wmm / sharpening

@@ -8,7 +8,8 @@ vectors, which are then renormalised.
 When the tiled detail has more texels than the output (``t w / W > 1``), plain
 bilinear sampling would alias (pores turn into moire); the detail is first
 box-filtered (OpenCV ``INTER_AREA``) to about one texel per output texel, the
-single level of a mip chain that a GPU would pick.
+single level of a mip chain that a GPU would pick; each axis by its own ratio
+(:mod:`skinbake.texture.resize`), as an anisotropic filter would.
 """
 
 from __future__ import annotations
@@ -69,16 +70,18 @@ def _check(normals: np.ndarray, size: tuple[int, int], what: str) -> tuple[int, 
     return width, height
 
 
-def _prefilter(normals: np.ndarray, texels_per_output: float) -> np.ndarray:
-    """Box-filter ``normals`` down by ``texels_per_output`` (> 1) in each direction."""
-    import cv2
+def _prefilter(normals: np.ndarray, per_output_x: float, per_output_y: float) -> np.ndarray:
+    """Box-filter ``normals`` down along each axis by its own input texels per output texel (an axis at
+    most 1 is left alone: one ratio for both axes halved a 1024 x 256 map's rows baked at 256^2, 34 deg
+    off, a tester's probe)."""
+    from skinbake.texture.resize import resize
 
     h, w = normals.shape[:2]
-    new_w = max(1, int(round(w / texels_per_output)))
-    new_h = max(1, int(round(h / texels_per_output)))
+    new_w = max(1, int(round(w / per_output_x))) if per_output_x > 1.0 else w
+    new_h = max(1, int(round(h / per_output_y))) if per_output_y > 1.0 else h
     if new_w >= w and new_h >= h:
         return normals
-    return cv2.resize(normals, (new_w, new_h), interpolation=cv2.INTER_AREA)
+    return resize(normals, min(new_w, w), min(new_h, h))
 
 
 def tile_detail(detail: np.ndarray, tiling: float, size: tuple[int, int]) -> np.ndarray:
@@ -88,9 +91,9 @@ def tile_detail(detail: np.ndarray, tiling: float, size: tuple[int, int]) -> np.
     if not (np.isfinite(tiling) and tiling > 0):
         raise ParameterError(f"detail tiling must be a finite number > 0; got {tiling!r}")
     src = np.ascontiguousarray(detail, dtype=np.float32)
-    ratio = max(tiling * src.shape[1] / width, tiling * src.shape[0] / height)
-    if ratio > 1.0:
-        src = np.ascontiguousarray(_prefilter(src, ratio), dtype=np.float32)
+    rx, ry = tiling * src.shape[1] / width, tiling * src.shape[0] / height
+    if max(rx, ry) > 1.0:
+        src = np.ascontiguousarray(_prefilter(src, rx, ry), dtype=np.float32)
     out = np.empty((height, width, 3), dtype=np.float32)
     _sample_grid(src, width, height, float(tiling), True, out)
     return normalize(out)
@@ -103,9 +106,9 @@ def resample_normals(normals: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     src = np.ascontiguousarray(normals, dtype=np.float32)
     if src.shape[:2] == (height, width):
         return normalize(src)
-    ratio = max(src.shape[1] / width, src.shape[0] / height)
-    if ratio > 1.0:
-        src = np.ascontiguousarray(_prefilter(src, ratio), dtype=np.float32)
+    rx, ry = src.shape[1] / width, src.shape[0] / height
+    if max(rx, ry) > 1.0:
+        src = np.ascontiguousarray(_prefilter(src, rx, ry), dtype=np.float32)
     out = np.empty((height, width, 3), dtype=np.float32)
     _sample_grid(src, width, height, 1.0, False, out)
     return normalize(out)

@@ -72,9 +72,10 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
-    version=4,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
+    version=5,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
     # borders keep their full weight (new values near borders); 4: full-resolution texels near a
-    # chart's border are the 2D normalised convolution (diffusion.chart_borders)
+    # chart's border are the 2D normalised convolution (diffusion.chart_borders); 5: the base map is
+    # prefiltered along each axis by its own ratio (normals.tiling)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",
     run=_run,
     outputs=tuple(

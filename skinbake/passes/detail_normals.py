@@ -110,13 +110,12 @@ def _mask(ctx, size: tuple[int, int]) -> np.ndarray | None:
     tc = ctx.config.textures.detail_normal
     if not tc.mask:
         return None
-    import cv2
+    from skinbake.texture.resize import resize
 
     m = np.asarray(ctx.texture("detail_normal.mask"), dtype=np.float32)[..., 0]
     w, h = size
     if m.shape != (h, w):
-        shrink = m.shape[0] > h or m.shape[1] > w
-        m = cv2.resize(m, (w, h), interpolation=cv2.INTER_AREA if shrink else cv2.INTER_LINEAR)
+        m = resize(m, w, h)
     return np.clip(m, 0.0, 1.0)
 
 
@@ -181,7 +180,8 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution"}),
     name="detail_normals",
-    version=1,
+    version=2,  # 2: base and detail maps prefiltered along each axis by its own ratio; the mask resized
+    # axis by axis (texture.resize)
     description="tiling detail normal map blended onto the base normal map, with a measured method comparison",
     run=_run,
     outputs=_outputs,

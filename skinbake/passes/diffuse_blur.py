@@ -117,19 +117,14 @@ ALBEDO_TOL: float = 1e-3
 
 
 def resample(image: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Resize (H, W, C) float32 to (height, width, C): area averaging when shrinking, bilinear when enlarging.
-
-    Both use texel-centre alignment (OpenCV's convention, the same as
-    :mod:`skinbake.texture.raster`).
-    """
-    import cv2
+    """Resize (H, W, C) float32 to (height, width, C), axis by axis: area averaging along an axis that
+    shrinks, bilinear along one that grows (:func:`skinbake.texture.resize.resize`)."""
+    from skinbake.texture.resize import resize
 
     h, w = image.shape[:2]
     if (w, h) == (width, height):
         return image
-    interp = cv2.INTER_AREA if width <= w and height <= h else cv2.INTER_LINEAR
-    out = cv2.resize(np.ascontiguousarray(image, dtype=np.float32), (width, height), interpolation=interp)
-    return out[..., None] if out.ndim == 2 else out
+    return resize(image, width, height)
 
 
 def _input_rgb(ctx) -> tuple[np.ndarray, str]:
@@ -272,13 +267,14 @@ def _check(config) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
-    version=8,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    version=9,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);
     # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all);
     # 6: maps blurred from textures.irradiance have units "irradiance (linear, as the input)", not
     # "reflectance" (the manifest and image metadata of a cached bake would keep the old label);
     # 7: the pyramid's first texels of a chart keep their full weight (new values near chart borders);
-    # 8: full-resolution texels near a chart's border are the 2D normalised convolution (chart_borders)
+    # 8: full-resolution texels near a chart's border are the 2D normalised convolution (chart_borders);
+    # 9: the input is resized axis by axis (texture.resize: a shrinking axis is area-averaged)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,

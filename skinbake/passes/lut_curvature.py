@@ -115,7 +115,7 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset(),
     name="lut_curvature",
-    version=1,
+    version=2,  # 2: a tabulated profile's quadrature breaks at its radii (profiles.tabulated)
     description="pre-integrated skin curvature LUT (Penner and Borshukov 2011)",
     run=_run,
     outputs=_outputs,

@@ -67,6 +67,11 @@ class DiffusionProfile(ABC):
         """``(lo, hi)``: the radii between which the profile has structure; beyond
         ``hi`` the line-spread mass left is negligible (< 1e-9 of the total)."""
 
+    def kinks_mm(self) -> np.ndarray:
+        """Offsets (mm) where the line spread is not smooth (a tabulated profile's radii), for the
+        LUTs' quadrature to break its panels at; none for an analytic profile."""
+        return np.empty(0)
+
     @abstractmethod
     def parameters(self) -> dict[str, Any]:
         """The JSON-able parameters that define the profile."""

@@ -9,8 +9,13 @@ its centre). Everything else follows exactly from that interpolant:
 - line spread ``P(t) = 2 int_0^inf R(sqrt(t^2 + y^2)) dy``: with
   ``y_j = sqrt(max(r_j^2 - t^2, 0))`` and ``m_j = max(r_j, |t|)``,
   ``int (a + b sqrt(t^2 + y^2)) dy = a y + b/2 (y m + t^2 ln(y + m))``
-  between ``y_0`` and ``y_1``. ``P`` is evaluated exactly on a dense grid once
-  and interpolated linearly (relative error below 1e-4 of its peak).
+  between ``y_0`` and ``y_1``. The steps of ``R`` at the first radius (from 0)
+  and the last (to 0) are discs, whose line spread ``2 J sqrt(c^2 - t^2)`` is
+  added in closed form; the rest of ``P`` is evaluated exactly on a dense grid
+  once (nodes clustered below each radius, where slope changes leave milder
+  kinks) and interpolated linearly: relative error below 1e-4 of its peak
+  (3e-5 to 8e-5 on a tester's tables of 2 to 200 radii, starting at 0 or not,
+  Dec 2026; 2.9e-2 before the steps were split off).
 
 | input | shape | range |
 | --- | --- | --- |
@@ -28,6 +33,11 @@ from skinbake.errors import ParameterError
 from skinbake.profiles._base import DiffusionProfile, check_range, numbers, safe_ratio
 
 KEYS = ("radius_mm", "reflectance_rgb")
+
+#: Interpolation nodes of P(t) per table segment: clustered geometrically towards its outer radius, and
+#: uniform across it (module docstring).
+KINK_NODES = 64
+SEGMENT_NODES = 32
 PRESETS: dict[str, dict[str, Any]] = {}
 
 
@@ -69,8 +79,25 @@ class Tabulated(DiffusionProfile):
         check_range("reflectance_rgb", v, lo=0.0)
         self.radius_mm, self.values = r, v
         ext = r[-1]
-        self._grid = np.unique(np.concatenate([r, np.linspace(0.0, ext, 2049), ext * np.geomspace(1e-6, 1.0, 512)]))
-        self._p = _segment_line_spread(self._grid, r, v)
+        # the steps of R at the first and last radius (from and to 0) give P(t) square-root kinks of
+        # the profile's own size: their part, 2 J sqrt(c^2 - t^2) (a disc of radius c and height J), is
+        # added in closed form; the rest has only the milder kinks of slope changes below each radius,
+        # which nodes clustered geometrically there resolve
+        self._steps = ((float(ext), v[-1].copy()), (float(r[0]), -v[0].copy()))
+        gap = np.diff(r)[:, None]
+        kinks = np.concatenate([
+            (r[1:, None] - gap * np.geomspace(1e-8, 1.0, KINK_NODES)[None, :]).ravel(),  # towards each radius
+            (r[:-1, None] + gap * np.linspace(0.0, 1.0, SEGMENT_NODES, endpoint=False)[None, :]).ravel()])
+        self._grid = np.unique(np.concatenate([r, np.linspace(0.0, ext, 2049), ext * np.geomspace(1e-6, 1.0, 512),
+                                               kinks]))
+        self._p = _segment_line_spread(self._grid, r, v) - self._step_part(self._grid)
+
+    def _step_part(self, t: np.ndarray) -> np.ndarray:
+        """``sum_c 2 J_c sqrt(max(c^2 - t^2, 0))`` over the two steps, ``(M,) -> (M, 3)``."""
+        out = np.zeros(np.shape(t) + (3,))
+        for c, jump in self._steps:
+            out += 2.0 * np.sqrt(np.maximum(c * c - np.square(t), 0.0))[..., None] * jump
+        return out
 
     def reflectance(self, radius_mm):
         rr = np.asarray(radius_mm, dtype=np.float64)
@@ -79,7 +106,8 @@ class Tabulated(DiffusionProfile):
 
     def line_spread(self, offset_mm):
         t = np.abs(np.asarray(offset_mm, dtype=np.float64))
-        return np.stack([np.interp(t, self._grid, self._p[:, c], right=0.0) for c in range(3)], axis=-1)
+        smooth = np.stack([np.interp(t, self._grid, self._p[:, c], right=0.0) for c in range(3)], axis=-1)
+        return np.maximum(smooth + self._step_part(t), 0.0)
 
     def line_spread_exact(self, offset_mm) -> np.ndarray:
         """``P(t)`` from the closed form (no interpolation), ``(M,) -> (M, 3)``."""
@@ -105,6 +133,10 @@ class Tabulated(DiffusionProfile):
         pos = self.radius_mm[self.radius_mm > 0]
         step = float(np.diff(self.radius_mm).min())
         return (min(float(pos.min()), step) / 4.0, float(self.radius_mm[-1]))
+
+    def kinks_mm(self) -> np.ndarray:
+        """The tabulated radii: ``P(t)`` has a square-root kink below each (module docstring)."""
+        return self.radius_mm[self.radius_mm > 0].copy()
 
     def parameters(self) -> dict[str, Any]:
         return {"radius_mm": self.radius_mm.tolist(), "reflectance_rgb": self.values.tolist()}

@@ -68,3 +68,22 @@ def test_bad_arguments():
         tile_detail(d[..., :2], 1.0, (4, 4))
     with pytest.raises(ParameterError, match="size"):
         resample_normals(d, (0, 4))
+
+
+def test_a_base_map_is_prefiltered_along_each_axis_by_its_own_ratio():
+    """A 1024 x 256 map of slopes varying along v only, baked at 256^2: the rows need no filtering, so the
+    result matches the same map made at 256 x 256 (one ratio for both axes box-filtered the rows 4x: the
+    slope amplitude fell from 0.51 to 0.21, 34 deg off, a tester's probe)."""
+    from skinbake.normals.tiling import resample_normals
+
+    def slopes(w, h):
+        v = 1 - (np.arange(h) + 0.5) / h
+        sy = np.broadcast_to(0.6 * np.cos(2 * np.pi * 40 * v)[:, None], (h, w))
+        n = np.stack([np.zeros_like(sy), sy, np.ones_like(sy)], axis=2)
+        return (n / np.linalg.norm(n, axis=2, keepdims=True)).astype(np.float32)
+
+    got = resample_normals(slopes(1024, 256), (256, 256))
+    want = resample_normals(slopes(256, 256), (256, 256))
+    angle = np.degrees(np.arccos(np.clip((got * want).sum(axis=2), -1, 1)))
+    assert angle.max() < 0.5, angle.max()
+    assert np.abs(got[..., 1]).max() > 0.45
