@@ -54,9 +54,9 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
                       outputs=[o["path"] for o in summary["outputs"]],
                       warnings=summary["warnings"] + [{"pass": "report", "message": n} for n in report_notes])
     except SkinbakeError as exc:
-        result.update(status="failed", error=str(exc), **located(exc))
+        result.update(status="failed", error=str(exc), exit_status=exc.exit_code, **located(exc))
     except Exception as exc:  # noqa: BLE001 - a bug in one character must not stop the batch
-        result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}")
+        result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}", exit_status=3)
     result["seconds"] = round(time.perf_counter() - t0, 3)
     result["host"] = os.uname().nodename
     from skinbake.runtime import memory_state
@@ -84,6 +84,7 @@ def _jobs(root: Path, out_root: Path) -> tuple[list[tuple[str, str]], list[dict[
         for c in cs:
             others = ", ".join(str(o) for o in cs if o != c)
             clashes.append({"character": str(c), "output_dir": str(out), "status": "failed", "seconds": None,
+                            "exit_status": 1,
                             "error": f"{c}: its output folder {out} is also that of {others}; rename one of "
                                      "the folders (or bake them separately)"})
     return jobs, clashes
@@ -108,7 +109,7 @@ class _Results:
 
 def _failed(character: str, out_dir: str, exc: BaseException, where: str) -> dict[str, Any]:
     return {"character": character, "output_dir": out_dir, "status": "failed", "seconds": None,
-            "error": f"{where}: {type(exc).__name__}: {exc}"}
+            "error": f"{where}: {type(exc).__name__}: {exc}", "exit_status": 3}
 
 
 def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: bool = False,

@@ -84,6 +84,18 @@ def _json_failure(args: argparse.Namespace | None, message: str, code: int, exc:
                           "exit_status": code, **located(exc)}, indent=2))
 
 
+def _note_first_compile(args: argparse.Namespace) -> None:
+    """One stderr line before a command that runs the kernels when numba's cache does not hold them yet
+    (a first run after an install sat silent for about 3 minutes, :func:`skinbake.runtime.kernels_cached`)."""
+    if getattr(args, "command", None) not in ("bake", "batch", "bench", "compare-normals"):
+        return
+    from skinbake.runtime import kernels_cached
+
+    if kernels_cached() is False:
+        print("skinbake: compiling the numba kernels once for this install (about 3 minutes on 2 cores; "
+              "later runs load them from the cache)", file=sys.stderr)
+
+
 def _cancelled() -> int | None:
     """Exit status of a cancellation received during the command (:mod:`skinbake.signals`), after
     saying so; None without one."""
@@ -113,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         from skinbake.runtime import tune_memory
 
         tune_memory()  # before the first large array (skinbake.runtime)
+        _note_first_compile(args)
         rc = args._run(args)
         cancelled = _cancelled()  # a library swallowed the signal's exception: still a cancellation
         return cancelled if cancelled is not None else int(rc or 0)

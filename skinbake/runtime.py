@@ -207,3 +207,25 @@ def memory_summary(state: Mapping) -> str:
              "freed arrays kept for reuse" if state.get("retain_freed") else "system allocator thresholds",
              "NumPy huge pages " + ("on" if hp else "off" if hp is not None else "n/a")]
     return "; ".join(parts) + "".join(f" ({n})" for n in state.get("notes", []))
+
+
+def kernels_cached(environ: Mapping[str, str] | None = None) -> bool | None:
+    """Whether numba's on-disk cache holds the blur's main kernel for this interpreter (its index file
+    ``fir_fused._bands_parallel-<line>.py<ver>.nbi`` beside the sources, numba's naming); None when
+    the cache is elsewhere (``NUMBA_CACHE_DIR``) or numba cannot be asked. A first bake after an
+    install compiles every kernel once (about 3 minutes on 2 cores): the command line says so."""
+    import sys
+    from pathlib import Path
+
+    env = os.environ if environ is None else environ
+    if env.get("NUMBA_CACHE_DIR") or env.get("NUMBA_DISABLE_JIT"):
+        return None
+    try:
+        from skinbake.diffusion import fir_fused
+
+        fn = fir_fused._bands_parallel.py_func
+    except Exception:  # noqa: BLE001 - a question for a message, never a failure
+        return None
+    line = fn.__code__.co_firstlineno
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    return (Path(fir_fused.__file__).parent / "__pycache__" / f"fir_fused.{fn.__qualname__}-{line}.{tag}.nbi").is_file()

@@ -35,6 +35,7 @@ def test_local_batch_continues_past_a_failure(characters, tmp_path):
     assert by["a"]["status"] == "ok" and by["b"]["status"] == "ok"
     assert by["broken"]["status"] == "failed" and "mesh.mm_per_unit" in by["broken"]["error"]
     assert by["broken"]["key"] == "mesh.mm_per_unit"  # machine-readable, for a CI step to point at
+    assert by["broken"]["exit_status"] == 1 and "exit_status" not in by["a"]  # (as a --json failure says)
     assert by["broken"]["file"] == str(characters / "broken" / "skinbake.toml")
     assert (tmp_path / "out" / "a" / "manifest.json").is_file()
     assert {r["memory"] for r in results} == {"tuned"}  # the pool's workers ran runtime.tune_memory

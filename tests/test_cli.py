@@ -303,3 +303,18 @@ def test_a_signal_during_an_import_is_deferred_to_the_next_check(tmp_path, monke
             signals.check()
     finally:
         signals.restore(previous)
+
+
+def test_an_unknown_pass_in_only_is_bad_usage_and_validate_takes_the_config_file(tmp_path):
+    root = make_character(tmp_path / "c")
+    r = run_cli("bake", root, "-o", tmp_path / "out", "--only", "bogus")
+    assert r.returncode == 2 and "--only: unknown pass 'bogus'; valid:" in r.stderr, r.stderr
+    assert not (tmp_path / "out").exists()
+    folder = run_cli("validate", root, "--format", "json")
+    toml = run_cli("validate", root / "skinbake.toml", "--format", "json")  # as bake and plan take it
+    assert toml.returncode == folder.returncode
+    assert json.loads(toml.stdout)["issues"] == json.loads(folder.stdout)["issues"]
+    other = tmp_path / "notes.txt"
+    other.write_text("x")
+    r = run_cli("validate", other)
+    assert r.returncode == 2 and "is a file, not a character folder" in r.stderr

@@ -112,3 +112,23 @@ def test_cli_rejects_a_bad_memory_mode_with_one_line():
     assert proc.returncode == 1
     assert proc.stderr.strip().splitlines() == [
         "skinbake: error: environment variable SKINBAKE_MEMORY='bogus': expected one of tuned, system"]
+
+
+def test_kernels_cached_reads_numbas_index_file_of_the_blur_kernel(tmp_path, monkeypatch):
+    """True with the index file numba writes for ``fir_fused._bands_parallel`` (at its current line),
+    False without it, None when the cache lives elsewhere."""
+    import sys
+
+    from skinbake import runtime
+    from skinbake.diffusion import fir_fused
+
+    fn = fir_fused._bands_parallel.py_func
+    fake = tmp_path / "fir_fused.py"
+    fake.write_text("")
+    monkeypatch.setattr(fir_fused, "__file__", str(fake))
+    assert runtime.kernels_cached({}) is False
+    (tmp_path / "__pycache__").mkdir()
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    (tmp_path / "__pycache__" / f"fir_fused._bands_parallel-{fn.__code__.co_firstlineno}.{tag}.nbi").write_text("")
+    assert runtime.kernels_cached({}) is True
+    assert runtime.kernels_cached({"NUMBA_CACHE_DIR": "/elsewhere"}) is None

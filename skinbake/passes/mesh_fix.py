@@ -159,6 +159,7 @@ PASS = BakePass(
     effects=frozenset({fx.DISPLACEMENT}),
     reads=("mesh",),
     optional_reads=("displacement",),
+    effect_reads={fx.DISPLACEMENT: ("displacement",)},
     needs=("curvature",),
     params=_params,
     settings=MeshFixSettings,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import re
 import tomllib
 import types
 import typing
@@ -417,7 +418,9 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         try:
             validate_profile_config(parsed.profile.model_dump())
         except Exception as exc:  # noqa: BLE001 - re-raised as a config error naming the key
-            raise ConfigError(f"{file}: key 'profile': {exc}", file=file, key="profile") from None
+            sub = re.match(r"([A-Za-z_][A-Za-z0-9_]*): (.*)", str(exc), re.S)  # "preset: unknown ..."
+            key, what = (f"profile.{sub.group(1)}", sub.group(2)) if sub else ("profile", str(exc))
+            raise ConfigError(f"{file}: key '{key}': {what}", file=file, key=key) from None
     sections = {
         name: getattr(parsed, name)
         for name in type(parsed).model_fields

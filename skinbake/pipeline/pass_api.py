@@ -74,6 +74,10 @@ class BakePass:
     effects: frozenset[str] = frozenset()
     reads: tuple[str, ...] = ()
     optional_reads: tuple[str, ...] = ()
+    #: Per effect, the optional reads that effect needs when the scene requests it explicitly
+    #: (``mesh_fix`` serves ``displacement`` without a map only as a subdivided mesh: an explicit
+    #: ``displacement`` without ``textures.displacement`` is a config error, as any missing input is)
+    effect_reads: dict[str, tuple[str, ...]] = field(default_factory=dict)
     needs: tuple[str, ...] = ()
     params: Callable[["CharacterConfig"], dict[str, Any]] = lambda config: {}
     settings: type["BaseModel"] | None = None

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from skinbake.errors import ConfigError, PipelineError
+from skinbake.errors import ConfigError, PipelineError, UsageError
 from skinbake.pipeline import effects as fx
 from skinbake.pipeline.config import CharacterConfig
 from skinbake.pipeline.pass_api import BakePass, Registry
@@ -92,8 +92,11 @@ def scene_effects(config: CharacterConfig) -> tuple[dict[str, str], set[str]]:
     return out, explicit
 
 
-def _missing_reads(p: BakePass, config: CharacterConfig) -> list[str]:
-    return [r for r in p.reads if r != "mesh" and config.texture_config(r) is None]
+def _missing_reads(p: BakePass, config: CharacterConfig, effect: str | None = None) -> list[str]:
+    """The texture keys ``p`` reads (and, for an explicitly requested ``effect``, its
+    :attr:`~skinbake.pipeline.pass_api.BakePass.effect_reads`) that ``config`` does not declare."""
+    extra = p.effect_reads.get(effect, ()) if effect is not None else ()
+    return [r for r in (*p.reads, *extra) if r != "mesh" and config.texture_config(r) is None]
 
 
 def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | None = None) -> Plan:
@@ -104,7 +107,7 @@ def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | 
     if only:
         for name in only:
             if name not in registry:
-                raise PipelineError(f"unknown pass {name!r}; valid: {', '.join(p.name for p in registry)}")
+                raise UsageError(f"--only: unknown pass {name!r}; valid: {', '.join(p.name for p in registry)}")
             chosen[name] = "requested with --only"
     else:
         for effect, why in effects.items():
@@ -117,7 +120,7 @@ def make_plan(config: CharacterConfig, registry: Registry, *, only: list[str] | 
                 skipped.append((effect, msg))
                 continue
             for p in providers:
-                missing = _missing_reads(p, config)
+                missing = _missing_reads(p, config, effect if effect in explicit else None)
                 if missing:
                     msg = f"pass {p.name!r} needs textures.{missing[0]}, which the config does not declare"
                     if effect in explicit:

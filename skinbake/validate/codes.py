@@ -60,6 +60,8 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-TEX-017", W, "displacement map is 8-bit: visible steps"),
     ("SB-TEX-018", W, "displacement map is clipped (many texels at 0 or 1)"),
     ("SB-TEX-019", W, "texture enlarged more than 2x to the output resolution (the bake warns)"),
+    ("SB-TEX-020", E, "normal map the bake refuses: it does not look like a tangent-space normal map"),
+    ("SB-TEX-021", E, "blurred input with values above 1 while output.color_format is PNG (the bake refuses)"),
     # mesh and UVs
     ("SB-MSH-001", E, "mesh cannot be loaded"),
     ("SB-MSH-002", W, "mesh has no UVs: an automatic (xatlas) unwrap will be used"),

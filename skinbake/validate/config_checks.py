@@ -123,8 +123,9 @@ def check_load(v: Validation) -> None:
         elif key == "output.resolution" and "power of two" in what:
             code = "SB-CFG-009"
         else:
-            code = "SB-CFG-008" if key == "profile" else "SB-CFG-005"
-            key = "profile" if code == "SB-CFG-008" else ""
+            profile = key == "profile" or key.startswith("profile.")
+            code = "SB-CFG-008" if profile else "SB-CFG-005"
+            key = key if profile else ""
         v.add(code, what, file=CONFIG_NAME, location=at_key(key))
 
 

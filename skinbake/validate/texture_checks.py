@@ -227,6 +227,21 @@ def _check_range(v: Validation, path: Path, what: str, pixels: np.ndarray, regio
               file=path, location=at_pixel(x, y, c), count=n)
 
 
+def _check_png_range(v: Validation, path: Path, what: str, pixels: np.ndarray) -> None:
+    """The bake's rule for the blurred input (:func:`skinbake.passes.diffuse_blur._input_rgb`): values
+    above 1 cannot be stored in a PNG colour format, and the bake refuses rather than clip."""
+    from skinbake.passes.diffuse_blur import ALBEDO_TOL
+
+    fmt = v.config.output.color_format
+    plan = getattr(v, "plan", None)
+    if not fmt.startswith("png") or (plan is not None and "diffuse_blur" not in plan.names):
+        return
+    top = float(np.nanmax(pixels)) if pixels.size else 0.0
+    if top > 1.0 + ALBEDO_TOL:
+        v.add("SB-TEX-021", f"{what} has values up to {top:.4g}, but output.color_format = {fmt!r} stores [0, 1]: "
+              "the bake refuses (the blurred maps would be clipped); use an EXR colour format", file=path)
+
+
 def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, values: np.ndarray,
                  region: np.ndarray, declared: str, is_float: bool, file_encoding: str, colorspace: str,
                  *, hdr: bool = False) -> None:
@@ -250,6 +265,8 @@ def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, value
             _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0), region, 0.0, hi)
         return
     _check_range(v, path, what, pixels, region, 0.0, hi)
+    if hdr:
+        _check_png_range(v, path, what, pixels)
     green = min(1, pixels.shape[2] - 1)  # (a grey map's one channel)
     if file_encoding == "srgb":
         v.add("SB-TEX-009", f"{what} is declared linear but the file says it is sRGB-encoded", file=path)
@@ -289,7 +306,7 @@ def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, regi
     :func:`skinbake.normals.codec.rebuilds_z`) has unit, outward normals by construction: only its
     green convention and tiling are checked.
     """
-    from skinbake.normals.codec import rebuilds_z, unpack_normals
+    from skinbake.normals.codec import diagnose_normal_map, rebuilds_z, unpack_normals
 
     if rebuilds_z(pixels):
         unit = unpack_normals(pixels, green="opengl", reconstruct_z=True)  # as stored (green read as up)
@@ -315,6 +332,11 @@ def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, regi
                   "(z < 0)", file=path, location=at_pixel(x, y), count=int(inward.sum()))
         unit = n / np.maximum(length, 1e-6)[..., None]
     declared = v.config.texture_config(tex_key).green
+    diag = diagnose_normal_map(pixels, green=declared)  # the bake's own test (codec.require_normal_map)
+    if diag.verdict == "not_a_normal_map":  # (a map SB-TEX-010 found has returned above)
+        v.add("SB-TEX-020", f"{what}: the bake refuses it: does not look like a tangent-space normal map: "
+              f"{diag.summary()}", file=path)
+        return
     e_gl, e_dx, signal = green_curl_energies(unit, region)
     if signal > 1e-8:
         if declared == "opengl" and e_gl > GREEN_DECISION_RATIO * e_dx:

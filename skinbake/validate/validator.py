@@ -20,8 +20,12 @@ def validate_character(character: Path, output_dir: Path | None = None, *, regis
     cannot run); every defect of the character itself is a finding.
     """
     character = Path(character)
+    if character.is_file() and character.name == "skinbake.toml":  # its config file: as bake and plan take it
+        character = character.parent
     if not character.is_dir():
-        raise InputError(f"{character}: not a character folder (no such directory)")
+        what = "is a file, not a character folder (one holding skinbake.toml)" if character.exists() else \
+            "not a character folder (no such directory)"
+        raise InputError(f"{character}: {what}")
     if registry is None:
         from skinbake.passes import default_registry
 

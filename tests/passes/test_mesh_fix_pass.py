@@ -57,7 +57,9 @@ def make_sphere_character(root: Path, *, displacement: bool = True, section: str
         tex = '[textures.displacement]\npath = "disp.png"\nscale_mm = 0.5\nmidlevel = 0.0\n'
     (root / "skinbake.toml").write_text(
         'name = "sphere"\n[mesh]\npath = "sphere.obj"\nmm_per_unit = 1.0\n' + tex
-        + '[scene]\neffects = ["displacement"]\n' + section)
+        + ('[scene]\neffects = ["displacement"]\n' if displacement else
+           '[scene]\ncamera_distance_mm = 400\n')  # (explicit displacement needs its map: the planner)
+        + section)
     return root
 
 
@@ -174,7 +176,7 @@ def test_zero_area_flap_is_dropped_not_a_false_crack(tmp_path, scheme):
     pos, faces, uv = _plane_with_flap()
     _write_obj(root / "plane.obj", pos, faces, uv)
     (root / "skinbake.toml").write_text(f'[mesh]\npath = "plane.obj"\nmm_per_unit = 1.0\n[scene]\n'
-                                        f'effects = ["displacement"]\n[mesh_fix]\nscheme = "{scheme}"\n'
+                                        f'camera_distance_mm = 400\n[mesh_fix]\nscheme = "{scheme}"\n'
                                         'iterations = 2\n')
     res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     data = manifest_output(tmp_path / "out", "mesh_glb")["data"]
@@ -198,7 +200,7 @@ def test_isolated_collinear_triangle_is_dropped(tmp_path):
     _write_obj(root / "sphere.obj", np.vstack([pos, line]), np.vstack([faces, len(pos) + np.arange(3)[None]]),
                np.vstack([uv, np.full((3, 2), 0.5) + [[0, 0], [0.1, 0], [0.2, 0]]]))
     (root / "skinbake.toml").write_text('[mesh]\npath = "sphere.obj"\nmm_per_unit = 1.0\n[scene]\n'
-                                        'effects = ["displacement"]\n[mesh_fix]\nscheme = "loop"\niterations = 1\n')
+                                        'camera_distance_mm = 400\n[mesh_fix]\nscheme = "loop"\niterations = 1\n')
     bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     data = manifest_output(tmp_path / "out", "mesh_glb")["data"]
     assert data["weld"]["zero_area_faces"] == 1 and data["verification"]["ok"]

@@ -163,5 +163,7 @@ def test_bad_profile_values_are_config_errors_naming_the_key(tmp_path, profile, 
 
     char = make_character(tmp_path / "c")
     write(char, BASE + f"\n[profile]\n{profile}\n")
-    with pytest.raises(ConfigError, match=f"key 'profile': {message}"):
+    sub, rest = message.split(": ", 1)  # the loader names the key inside [profile]
+    with pytest.raises(ConfigError, match=f"key 'profile.{sub}': {rest}") as err:
         load_config(char, default_registry())
+    assert err.value.key == f"profile.{sub}"

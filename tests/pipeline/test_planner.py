@@ -64,3 +64,32 @@ def test_explicit_effects_list(tmp_path):
     plan = plan_for(tmp_path, "effects = ['translucency', 'preintegrated_skin']\n")
     assert sorted(plan.names) == ["boom", "mesh_stats"]
     assert all(p.reason.endswith("requested in scene.effects") for p in plan.passes)
+
+
+def _sample_without_displacement(tmp_path, scene: str):
+    import re
+    import shutil
+    from pathlib import Path
+
+    root = tmp_path / "head"
+    shutil.copytree(Path(__file__).resolve().parents[2] / "sample_assets" / "sample_head", root)
+    text = (root / "skinbake.toml").read_text()
+    text = re.sub(r"\[textures\.displacement\][^\[]*", "", text)
+    text = re.sub(r"\[scene\][\s\S]*", scene, text)
+    (root / "skinbake.toml").write_text(text)
+    return load_config(root)
+
+
+def test_explicit_displacement_without_a_displacement_map_is_an_error(tmp_path):
+    """README: an explicitly requested effect whose input is missing fails naming the key; mesh_fix serves
+    displacement without a map only as a subdivided mesh (it baked, exit 0, with a warning)."""
+    from skinbake.passes import default_registry
+
+    cfg = _sample_without_displacement(tmp_path, "[scene]\neffects = ['displacement']\n")
+    with pytest.raises(ConfigError, match="effect 'displacement' requested but pass 'mesh_fix' needs "
+                                          "textures.displacement") as err:
+        make_plan(cfg, default_registry())
+    assert err.value.key == "scene.effects"
+    # implied by a close camera, it is still planned (subdivided, with a warning at bake time)
+    cfg = _sample_without_displacement(tmp_path / "b", "[scene]\ncamera_distance_mm = 400\n")
+    assert "mesh_fix" in make_plan(cfg, default_registry()).names

@@ -45,7 +45,7 @@ def test_config_loader_reports_the_profile_key(tmp_path):
     (tmp_path / "skinbake.toml").write_text('[mesh]\npath = "m.obj"\nmm_per_unit = 1\n'
                                             '[profile]\nmodel = "normalized_diffusion"\nalbedo_rgb = [2, 0, 0]\n'
                                             'length_mm_rgb = [1, 1, 1]\n')
-    with pytest.raises(ConfigError, match="key 'profile': albedo_rgb"):
+    with pytest.raises(ConfigError, match="key 'profile.albedo_rgb': "):
         load_config(tmp_path)
 
 

@@ -240,3 +240,35 @@ def test_an_open_error_says_cannot_open_once():
     (code, message), = _findings(CORPUS / "tex_corrupt", "albedo.png")
     assert code == "SB-TEX-001"
     assert message.startswith("albedo: cannot open as an image (") and message.count("cannot open") == 1, message
+
+
+def _normal_pixels(pixels_of: Callable[[np.ndarray], np.ndarray]) -> Callable[[Path], None]:
+    def edit(d: Path) -> None:
+        corpus._write_raw_exr(d / "normal.exr", pixels_of(corpus.normal_map(SIZE)))
+        _rename(d, "normal.png", "normal.exr")
+    return edit
+
+
+@pytest.mark.parametrize("name, pixels_of", [
+    ("into the surface", lambda n: np.concatenate([n[..., :2], 1.0 - n[..., 2:3]], axis=2)),
+    ("tilted 80 deg", lambda n: np.broadcast_to(
+        np.array([np.sin(np.radians(80)), 0.0, np.cos(np.radians(80))]) * 0.5 + 0.5, n.shape).astype(np.float32)),
+])
+def test_a_normal_map_the_bake_refuses_is_an_error_in_validate_too(tmp_path, name, pixels_of):
+    """validate exited 0 (a warning, SB-TEX-012, or none) on maps the bake refuses (a tester's probe)."""
+    char = _character(tmp_path, _normal_pixels(pixels_of))
+    found = _findings(char, "normal.exr")
+    assert "SB-TEX-020" in [c for c, _ in found], found
+    with pytest.raises(SkinbakeError, match="does not look like a tangent-space normal map"):
+        _bake_warnings(char, tmp_path / "out")
+
+
+def test_an_hdr_irradiance_with_a_png_colour_format_is_an_error_in_validate_too(tmp_path):
+    char = _character(tmp_path, _hdr_irradiance, output_extra='color_format = "png16"\n',
+                      effects='"texture_space_diffusion"')
+    report = validate_character(char)  # (the passes' registry: the rule holds where diffuse_blur is planned)
+    found = [(f.code, f.message) for f in report.findings if f.file == "irradiance.exr"]
+    assert [c for c, _ in found] == ["SB-TEX-021"], found
+    assert "values up to 3.7" in found[0][1] and "'png16'" in found[0][1]
+    with pytest.raises(SkinbakeError, match="stores \\[0, 1\\]"):
+        _bake_warnings(char, tmp_path / "out")
