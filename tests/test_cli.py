@@ -318,3 +318,9 @@ def test_an_unknown_pass_in_only_is_bad_usage_and_validate_takes_the_config_file
     other.write_text("x")
     r = run_cli("validate", other)
     assert r.returncode == 2 and "is a file, not a character folder" in r.stderr
+
+
+def test_a_scene_that_calls_for_nothing_says_so(tmp_path):
+    root = make_character(tmp_path / "c", scene="")
+    r = run_cli("bake", root, "-o", tmp_path / "out")
+    assert r.returncode == 0 and "the scene calls for no effect: nothing to bake" in r.stderr, r.stderr

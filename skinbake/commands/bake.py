@@ -61,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {pr.status:6s} {pr.name:18s} {pr.seconds:7.2f} s  ({pr.reason})", file=sys.stderr)
         for e, r in result.plan.skipped:
             print(f"  skip   {e}: {r}", file=sys.stderr)
+        if not result.plan.passes:  # (validate: SB-CFG-012; it baked silently, "up to date")
+            print("  note   the scene calls for no effect: nothing to bake (add [scene] effects, lights, a camera "
+                  "distance or environment = true)", file=sys.stderr)
         state = "up to date" if not result.baked else f"baked {len(result.baked)} pass(es)"
         print(f"skinbake: {result.config.name}: {state}; manifest {result.out_dir / 'manifest.json'}",
               file=sys.stderr)

@@ -116,6 +116,12 @@ def _mask(ctx, size: tuple[int, int]) -> np.ndarray | None:
     w, h = size
     if m.shape != (h, w):
         m = resize(m, w, h)
+    out = (m < -1e-3) | (m > 1.0 + 1e-3)
+    if out.any():
+        y, x = np.argwhere(out)[0]
+        ctx.warn(f"{ctx.config.path(tc.mask)}: textures.detail_normal.mask has {int(out.sum())} "
+                 f"texel(s) outside [0, 1] at the output resolution (first: {float(m[y, x]):.4g} at texel (x={x}, "
+                 f"y={y})): clamped (validate: SB-TEX-007)")
     return np.clip(m, 0.0, 1.0)
 
 

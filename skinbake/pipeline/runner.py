@@ -703,7 +703,21 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
         if stale is not None and old.get("path") not in current:
             with contextlib.suppress(OSError):
                 stale.unlink()
+            _remove_empty_parents(stale.parent, out_dir)
     return BakeResult(config, out_dir, plan, reports, manifest, written, manifest["warnings"], sorted(inputs_read))
+
+
+def _remove_empty_parents(folder: Path, out_dir: Path) -> None:
+    """Remove ``folder`` and its parents up to (not including) ``out_dir`` while they are empty (the
+    ``thickness/`` of a pass no longer planned stayed behind, empty)."""
+    root = out_dir.resolve()
+    folder = folder.resolve()
+    while folder != root and root in folder.parents:
+        try:
+            folder.rmdir()  # (only an empty folder; anything else in it keeps it)
+        except OSError:
+            return
+        folder = folder.parent
 
 
 def _merge_kept(previous: dict[str, Any], current: dict[str, Any]) -> dict[str, Any]:

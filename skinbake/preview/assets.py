@@ -193,11 +193,24 @@ def _is_packed(pixels: np.ndarray, data: dict[str, Any]) -> bool:
     return float(np.min(pixels)) >= -1e-3  # signed storage has negative values
 
 
+def decoded_normal_map(pixels: np.ndarray, green: str) -> NormalMap:
+    """A packed map decoded as the bake decodes it (:func:`skinbake.normals.codec.unpack_normals`: z
+    rebuilt for two channels or an empty blue, black texels flat): the preview drew a BC5-in-RGB map's
+    empty blue as z = -1, lit from behind."""
+    from skinbake.normals.codec import PACKED_CHANNELS, unpack_normals
+
+    px = np.asarray(pixels, dtype=np.float32)
+    if px.ndim != 3 or px.shape[2] not in PACKED_CHANNELS:
+        return NormalMap(px, packed=True, green=green)  # (the renderer's own reading)
+    return NormalMap(unpack_normals(px, green=green), packed=False, green="opengl")
+
+
 def _normal_map(folder: BakeFolder, name: str) -> NormalMap:
     px = folder.load(name)
     data = folder.data(name)
     green = str(data.get("green", "opengl")).lower()
-    return NormalMap(px, packed=_is_packed(px, data), green=green if green in ("opengl", "directx") else "opengl")
+    green = green if green in ("opengl", "directx") else "opengl"
+    return decoded_normal_map(px, green) if _is_packed(px, data) else NormalMap(px, packed=False, green=green)
 
 
 def _character(folder: BakeFolder) -> tuple[dict[str, Any], Path]:
@@ -251,7 +264,8 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
     if "normal" in textures:
         t = textures["normal"]
         px = read_image(root / t["path"], encoding="linear", what="normal map")
-        assets.base_normal = NormalMap(px, packed=True, green=t.get("green", "opengl"))
+        green = t.get("green", "opengl")
+        assets.base_normal = decoded_normal_map(px, green if green in ("opengl", "directx") else "opengl")
     if "specular" in textures:
         t = textures["specular"]
         assets.specular_mask = read_image(root / t["path"], encoding=t.get("encoding", "linear"),

@@ -238,3 +238,13 @@ def test_with_the_registered_curvature_pass(tmp_path):
     _, attrs = read_glb_attributes(out / entry["path"])
     # a sphere of radius 10 mm: curvature 1/r = 0.1 / mm wherever the estimator is accurate
     assert np.median(attrs[CURVATURE_ATTRIBUTE]) == pytest.approx(1.0 / RADIUS_MM, rel=0.1)
+
+
+def test_a_displacement_map_declared_srgb_bakes_with_a_warning(tmp_path):
+    """Decoded as declared (validate warns SB-TEX-014); the bake said nothing."""
+    root = make_sphere_character(tmp_path / "c", section='[mesh_fix]\nscheme = "midpoint"\niterations = 1\n')
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('path = "disp.png"\n', 'path = "disp.png"\nencoding = "srgb"\n'))
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    got = [w["message"] for w in res.warnings if "textures.displacement is declared encoding = 'srgb'" in w["message"]]
+    assert len(got) == 1 and "SB-TEX-014" in got[0]

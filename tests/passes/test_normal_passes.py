@@ -253,3 +253,17 @@ def test_small_base_normal_map_enlarged_fourfold_warns(tmp_path, quiet, effect):
 def test_base_normal_map_at_the_output_size_does_not_warn(tmp_path, quiet):
     res = bake(_write_character(tmp_path / "c"), tmp_path / "out", registry=_registry(), echo=quiet)
     assert not [w for w in res.manifest["warnings"] if "enlarged" in w["message"]]
+
+
+def test_a_detail_mask_outside_0_1_is_clamped_with_a_warning(tmp_path, quiet):
+    """It was clipped silently (validate errors SB-TEX-007 on it)."""
+    char = _write_character(tmp_path / "c")
+    m = np.zeros((64, 64, 1), np.float32)
+    m[:, :32] = 1.5
+    m[0, 40] = -0.5
+    write_image(char / "mask.exr", m, fmt="exr-float")
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('mask = "mask.png"', 'mask = "mask.exr"'))
+    res = bake(char, tmp_path / "out", echo=quiet)
+    got = [w["message"] for w in res.manifest["warnings"] if "textures.detail_normal.mask" in w["message"]]
+    assert len(got) == 1 and "2049 texel(s) outside [0, 1]" in got[0] and "clamped" in got[0], got

@@ -575,3 +575,24 @@ def test_a_separate_part_wound_inward_is_flipped_alone(tmp_path):
     assert vols[0] > 0 and vols[1] > 0
     assert [w["pass"] for w in res.warnings] == ["mesh"]
     assert "1 closed part(s) of the mesh (4 of 8 faces) are wound inward" in res.warnings[0]["message"]
+
+
+def test_a_dropped_pass_leaves_no_empty_folder(tmp_path):
+    """Its files were removed, its folder stayed (``thickness/``, empty: a README tester)."""
+    from tests.passes.test_stretch_blur_passes import _character
+
+    char = _character(tmp_path / "c")
+    out = tmp_path / "out"
+    bake(char, out, echo=lambda s: None)
+    assert any((out / "diffusion").iterdir())
+    (out / "diffusion" / "notes.txt").write_text("mine")  # a user's file keeps its folder
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('effects = ["texture_space_diffusion"]', "effects = []"))
+    bake(char, out, echo=lambda s: None)
+    assert [p.name for p in (out / "diffusion").iterdir()] == ["notes.txt"]
+    (out / "diffusion" / "notes.txt").unlink()
+    toml.write_text(toml.read_text().replace("effects = []", 'effects = ["texture_space_diffusion"]'))
+    bake(char, out, echo=lambda s: None)
+    toml.write_text(toml.read_text().replace('effects = ["texture_space_diffusion"]', "effects = []"))
+    bake(char, out, echo=lambda s: None)
+    assert not (out / "diffusion").exists() and (out / "manifest.json").is_file()

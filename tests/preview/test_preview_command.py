@@ -90,3 +90,18 @@ def test_config_light_intensity_and_color_light_the_preview(tmp_path):
     assert np.array_equal(from_config, explicit)
     assert not np.array_equal(from_config, plain)
     assert np.array_equal(render("option_wins", "--light-intensity", "1"), plain)
+
+
+def test_a_bc5_style_map_with_an_empty_blue_is_decoded_as_the_bake_decodes_it():
+    """The preview took an empty blue channel as z = -1 (lit from behind); the bake rebuilds z."""
+    from skinbake.normals.codec import unpack_normals
+    from skinbake.preview.assets import decoded_normal_map
+
+    rng = np.random.default_rng(3)
+    xy = 0.5 + 0.2 * (rng.random((8, 8, 2)) - 0.5)
+    px = np.concatenate([xy, np.zeros((8, 8, 1))], axis=2).astype(np.float32)
+    nm = decoded_normal_map(px, "opengl")
+    assert not nm.packed and (nm.pixels[..., 2] > 0.9).all()
+    np.testing.assert_allclose(nm.pixels, unpack_normals(px[..., :2]), atol=1e-6)
+    black = decoded_normal_map(np.zeros((4, 4, 3), np.float32), "opengl")  # empty texels are flat
+    np.testing.assert_allclose(black.pixels, np.broadcast_to([0, 0, 1], (4, 4, 3)), atol=1e-6)
