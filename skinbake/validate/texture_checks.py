@@ -268,8 +268,10 @@ def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, value
     if hdr:
         _check_png_range(v, path, what, pixels)
     green = min(1, pixels.shape[2] - 1)  # (a grey map's one channel)
-    if file_encoding == "srgb":
-        v.add("SB-TEX-009", f"{what} is declared linear but the file says it is sRGB-encoded", file=path)
+    if file_encoding == "srgb" or (is_float and not file_encoding and colorspace.lower().startswith("srgb")):
+        # (a float file's colour space is only ever written on purpose; OpenImageIO calls any PNG sRGB)
+        v.add("SB-TEX-009", f"{what} is declared linear but the file says it is sRGB-encoded"
+              + ("" if file_encoding else f" (oiio:ColorSpace {colorspace})"), file=path)
     elif (not hdr and not is_float and len(values)
           and float(np.median(values[:, green])) > LINEAR_SKIN_GREEN_MAX):
         v.add("SB-TEX-009", f"{what} is declared linear but its median {'green' if green else 'grey'} "

@@ -272,3 +272,25 @@ def test_an_hdr_irradiance_with_a_png_colour_format_is_an_error_in_validate_too(
     assert "values up to 3.7" in found[0][1] and "'png16'" in found[0][1]
     with pytest.raises(SkinbakeError, match="stores \\[0, 1\\]"):
         _bake_warnings(char, tmp_path / "out")
+
+
+def test_a_float_albedo_tagged_srgb_but_declared_linear_is_flagged(tmp_path):
+    """SB-TEX-009 read only skinbake's own tag; a float EXR whose oiio:ColorSpace says sRGB got no finding."""
+    import OpenImageIO as oiio
+
+    def edit(d: Path) -> None:
+        a = corpus.albedo_linear(SIZE).astype(np.float32)
+        spec = oiio.ImageSpec(SIZE, SIZE, 3, oiio.FLOAT)
+        spec.attribute("oiio:ColorSpace", "srgb_rec709_scene")
+        out = oiio.ImageOutput.create(str(d / "albedo.exr"))
+        out.open(str(d / "albedo.exr"), spec)
+        out.write_image(a)
+        out.close()
+        _rename(d, "albedo.png", "albedo.exr")
+        toml = d / "skinbake.toml"
+        toml.write_text(toml.read_text().replace('path = "albedo.exr"\nencoding = "srgb"',
+                                                 'path = "albedo.exr"\nencoding = "linear"'))
+
+    found = _findings(_character(tmp_path, edit), "albedo.exr")
+    assert [c for c, _ in found] == ["SB-TEX-009"], found
+    assert "oiio:ColorSpace srgb_rec709_scene" in found[0][1]
