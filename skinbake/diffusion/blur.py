@@ -58,7 +58,7 @@ gets a coarse sigma below the level's minimum (less accurate, and variance
 and the pass's manifest). Charts with zero stretch
 take the order-5 recursive filter.
 
-On the scanned head's own stretch map this stack takes 2.5-3.1x the time of a
+On the scanned head's own stretch map this stack takes 2.6x the time of a
 uniform one on the same mask (README.md): a fifth of its texels have axes
 more than 2x apart, so Gaussians 3-6 keep 13.5, 5.3, 1.1 and 0.2 M texels at
 full resolution, the level their narrow axis fits. Per-axis grids (halved
@@ -89,7 +89,9 @@ texels of a border went from 1.1e-2 to 1.3e-2 (max 0.18) to 6e-8 to 1.4e-7 at
 the default, high and reference levels (1.0e-3 where the default level takes
 the pyramid); it costs time on masked images: the head's charts at 4096^2,
 uniform stretch, 1.12 -> 2.00 s per stack, its own stretch map 3.10 ->
-5.26 s (best of 3 in one process, Dec 18 2026). Carrying the mask as a channel through the run-limited passes instead
+5.26 s (best of 3 in one process, Dec 18 2026); with its per-chart steps as
+numba kernels (:mod:`.chart_borders`) 1.68 and 4.38 s (``skinbake bench
+blur``, the same day). Carrying the mask as a channel through the run-limited passes instead
 (the ratio form without the per-chart boxes) only brought the error to 0.8e-2
 to 1.1e-2: most of it is the chart texels a run leaves out.
 
