@@ -468,6 +468,16 @@ def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
     return out
 
 
+def _preload_textures(session: "_Session", config: CharacterConfig, plan: Plan) -> None:
+    """Read every texture the planned passes read (the session keeps them for the passes): a truncated,
+    corrupt or non-finite one is an error before the first pass, not after the earlier passes have
+    written their outputs into a new folder (a tester found profile, stretch and manifest there)."""
+    for pp in plan.passes:
+        for key in _pass_inputs(config, pp.bake_pass):
+            if key != "mesh" and not key.startswith("mesh."):
+                session.texture(key)
+
+
 def _texture_configs(config: CharacterConfig, p: BakePass) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k in p.input_keys(config):
@@ -583,6 +593,8 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             "warnings": warnings_now(),
         }
 
+    if not prev_passes:  # a first (or forced) bake: an unusable texture fails before any pass writes
+        _preload_textures(session, config, plan)
     written = False
     with sink:
         overall = sink.task(len(plan.passes), f"{config.name}")

@@ -596,3 +596,22 @@ def test_a_dropped_pass_leaves_no_empty_folder(tmp_path):
     toml.write_text(toml.read_text().replace('effects = ["texture_space_diffusion"]', "effects = []"))
     bake(char, out, echo=lambda s: None)
     assert not (out / "diffusion").exists() and (out / "manifest.json").is_file()
+
+
+def test_an_unusable_texture_fails_a_first_bake_before_any_pass_writes(tmp_path):
+    """A NaN albedo used to fail in diffuse_blur, after profile and stretch had written their outputs and a
+    manifest into the new folder."""
+    from skinbake.errors import InputError
+    from tests.passes.test_stretch_blur_passes import _character
+    from tests.validate.make_corpus import _write_raw_exr
+
+    albedo = np.random.default_rng(0).random((64, 64, 3)).astype(np.float32)
+    albedo[5, 7, 1] = np.nan
+    char = _character(tmp_path / "c")
+    _write_raw_exr(char / "albedo.exr", albedo)  # (skinbake's own writer refuses a NaN)
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('path = "albedo.png"', 'path = "albedo.exr"\nencoding = "linear"'))
+    out = tmp_path / "out"
+    with pytest.raises(InputError, match=r"non-finite value at texel \(x=7, y=5\) channel 1"):
+        bake(char, out, echo=lambda s: None)
+    assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))
