@@ -212,7 +212,8 @@ def memory_summary(state: Mapping) -> str:
 def kernels_cached(environ: Mapping[str, str] | None = None) -> bool | None:
     """Whether numba's on-disk cache holds the blur's main kernel for this interpreter (its index file
     ``fir_fused._bands_parallel-<line>.py<ver>.nbi`` beside the sources, numba's naming); None when
-    the cache is elsewhere (``NUMBA_CACHE_DIR``) or numba cannot be asked. A first bake after an
+    the cache is elsewhere (``NUMBA_CACHE_DIR``, or a read-only install, where numba falls back to
+    the user's cache folder) or numba cannot be asked. A first bake after an
     install compiles every kernel once (about 3 minutes on 2 cores): the command line says so."""
     import sys
     from pathlib import Path
@@ -228,4 +229,11 @@ def kernels_cached(environ: Mapping[str, str] | None = None) -> bool | None:
         return None
     line = fn.__code__.co_firstlineno
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    return (Path(fir_fused.__file__).parent / "__pycache__" / f"fir_fused.{fn.__qualname__}-{line}.{tag}.nbi").is_file()
+    here = Path(fir_fused.__file__).parent
+    index = here / "__pycache__" / f"fir_fused.{fn.__qualname__}-{line}.{tag}.nbi"
+    if index.is_file():
+        return True
+    cache = here / "__pycache__"
+    if not os.access(cache if cache.is_dir() else here, os.W_OK):  # numba then caches in the user's folder
+        return None
+    return False

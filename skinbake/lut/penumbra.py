@@ -195,13 +195,18 @@ def penumbra_lut(
     """The penumbra LUT image ``(H, W, 3)`` float32, linear, in [0, 1] (axes: :func:`penumbra_lut_axes`).
 
     ``exact_ends`` (default): each row and channel mapped affinely so that the shadow values 0 and 1
-    give exactly 0 and 1 (:func:`exact_ends_map`); False: the integral :func:`preintegrate_penumbra` as it is.
+    give exactly 0 and 1 (:func:`exact_ends_map`), and the first and last columns (the texel centres
+    a shadow value of 0 or 1 reads under clamp addressing, 0.5 / W from the ends) set to 0 and 1; a
+    reviewer measured 0.0055 / 0.9945 there at 256 columns, 0.012 / 0.988 at 64, for Burley. False:
+    the integral :func:`preintegrate_penumbra` as it is.
     """
     p, width = penumbra_lut_axes(size, width_range_mm, v_axis)
     lut = preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality)
     if exact_ends:
         ends = preintegrate_penumbra(profile, [0.0, 1.0], width, sharpening=sharpening, quality=quality)
         lut = exact_ends_map(lut, ends[:, :1], ends[:, 1:])
+        if lut.shape[1] >= 2:  # the end columns hold texel centres 0.5 / W from the ends; a shader's u = 0
+            lut[:, 0], lut[:, -1] = 0.0, 1.0  # or 1 reads them (clamp addressing): pinned (0.0055 at 256)
     return lut.astype(np.float32)
 
 

@@ -23,7 +23,8 @@ NORMALIZATION = ("shadow(t) = smoothstep(clamp(sharpening (q - 1/2) + 1/2 + shar
                  "divided by its total reflectance per channel, so a zero-width profile gives the sharpened shadow")
 #: What exact_ends adds to NORMALIZATION (skinbake.lut.penumbra.exact_ends_map).
 EXACT_ENDS = ("; each row and channel then mapped affinely, (D - D(0)) / (D(1) - D(0)), so that the shadow "
-              "values 0 and 1 give exactly 0 and 1")
+              "values 0 and 1 give exactly 0 and 1, and the first and last columns (read by a shadow value of 0 "
+              "or 1 under clamp addressing) set to 0 and 1")
 
 
 class PenumbraSettings(BaseModel):

@@ -13,9 +13,11 @@ its centre). Everything else follows exactly from that interpolant:
   and the last (to 0) are discs, whose line spread ``2 J sqrt(c^2 - t^2)`` is
   added in closed form; the rest of ``P`` is evaluated exactly on a dense grid
   once (nodes clustered below each radius, where slope changes leave milder
-  kinks) and interpolated linearly: relative error below 1e-4 of its peak
-  (3e-5 to 8e-5 on a tester's tables of 2 to 200 radii, starting at 0 or not,
-  Dec 2026; 2.9e-2 before the steps were split off).
+  kinks, and below the first radius when it is not 0) and interpolated
+  linearly: 6e-7 to 3e-5 of its peak on a tester's tables of 2 to 200 radii,
+  starting at 0 or not (2.9e-2 before the steps were split off), and up to
+  2e-4 for a table whose segments are far narrower than its distance from the
+  centre (a 0.05 mm ramp 2 mm out; Dec 2026).
 
 | input | shape | range |
 | --- | --- | --- |
@@ -36,7 +38,7 @@ KEYS = ("radius_mm", "reflectance_rgb")
 
 #: Interpolation nodes of P(t) per table segment: clustered geometrically towards its outer radius, and
 #: uniform across it (module docstring).
-KINK_NODES = 64
+KINK_NODES = 128
 SEGMENT_NODES = 32
 PRESETS: dict[str, dict[str, Any]] = {}
 
@@ -84,10 +86,11 @@ class Tabulated(DiffusionProfile):
         # added in closed form; the rest has only the milder kinks of slope changes below each radius,
         # which nodes clustered geometrically there resolve
         self._steps = ((float(ext), v[-1].copy()), (float(r[0]), -v[0].copy()))
-        gap = np.diff(r)[:, None]
+        rr = np.concatenate([[0.0], r]) if r[0] > 0 else r  # (a table starting above 0: below r[0] too)
+        gap = np.diff(rr)[:, None]
         kinks = np.concatenate([
-            (r[1:, None] - gap * np.geomspace(1e-8, 1.0, KINK_NODES)[None, :]).ravel(),  # towards each radius
-            (r[:-1, None] + gap * np.linspace(0.0, 1.0, SEGMENT_NODES, endpoint=False)[None, :]).ravel()])
+            (rr[1:, None] - gap * np.geomspace(1e-8, 1.0, KINK_NODES)[None, :]).ravel(),  # towards each radius
+            (rr[:-1, None] + gap * np.linspace(0.0, 1.0, SEGMENT_NODES, endpoint=False)[None, :]).ravel()])
         self._grid = np.unique(np.concatenate([r, np.linspace(0.0, ext, 2049), ext * np.geomspace(1e-6, 1.0, 512),
                                                kinks]))
         self._p = _segment_line_spread(self._grid, r, v) - self._step_part(self._grid)

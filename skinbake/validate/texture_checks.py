@@ -263,6 +263,8 @@ def _check_color(v: Validation, path: Path, what: str, pixels: np.ndarray, value
 
             linear = read_image(path, encoding="srgb", what=what)[..., :pixels.shape[2]]
             _check_range(v, path, what, np.where(np.isfinite(linear), linear, 0.0), region, 0.0, hi)
+            if hdr:  # (the bake decodes it as declared, then refuses values above 1 for a PNG format)
+                _check_png_range(v, path, what, linear)
         return
     _check_range(v, path, what, pixels, region, 0.0, hi)
     if hdr:

@@ -118,13 +118,17 @@ def test_the_lut_gives_exactly_0_and_1_at_the_shadow_values_0_and_1(name):
     np.testing.assert_allclose(ends[:, 1], 1.0, atol=1e-12)
     lut = penumbra_lut(PROFILES[name], (16, 8))
     assert (np.diff(lut, axis=1) >= 0).all() and lut.min() >= 0 and lut.max() <= 1
+    # a shadow value of 0 or 1 reads the end columns (clamp addressing): exactly 0 and 1 there
+    assert (lut[:, 0] == 0).all() and (lut[:, -1] == 1).all()
+    lut = lut[:, 1:-1]  # (the texel centres in between: the mapped integral)
+    p_all, p = p, p[1:-1]
     # independent: the map of the brute-force integral at the texel centres
     ref = penumbra_reference(PROFILES[name], p, w, sharpening=10.0)
     ref_ends = penumbra_reference(PROFILES[name], [0.0, 1.0], w, sharpening=10.0)
     want = (ref - ref_ends[:, :1]) / (ref_ends[:, 1:] - ref_ends[:, :1])
     np.testing.assert_allclose(lut, want, atol=2e-4)  # (the default level: 3e-5 to 8e-5 measured)
     raw_lut = penumbra_lut(PROFILES[name], (16, 8), exact_ends=False)
-    np.testing.assert_allclose(raw_lut, preintegrate_penumbra(PROFILES[name], p, w).astype(np.float32))
+    np.testing.assert_allclose(raw_lut, preintegrate_penumbra(PROFILES[name], p_all, w).astype(np.float32))
 
 
 def test_exact_ends_is_the_identity_for_a_zero_width_profile():

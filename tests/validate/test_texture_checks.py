@@ -294,3 +294,18 @@ def test_a_float_albedo_tagged_srgb_but_declared_linear_is_flagged(tmp_path):
     found = _findings(_character(tmp_path, edit), "albedo.exr")
     assert [c for c, _ in found] == ["SB-TEX-009"], found
     assert "oiio:ColorSpace srgb_rec709_scene" in found[0][1]
+
+
+def test_an_hdr_irradiance_declared_srgb_with_a_png_colour_format_is_an_error_too(tmp_path):
+    """The sRGB branch returned before the PNG-range rule (a reviewer's repro): validate exited 0."""
+    def edit(d: Path) -> None:
+        _hdr_irradiance(d)
+        toml = d / "skinbake.toml"
+        toml.write_text(toml.read_text().replace('path = "irradiance.exr"\n', 'path = "irradiance.exr"\nencoding = "srgb"\n'))
+
+    char = _character(tmp_path, edit, output_extra='color_format = "png16"\n', effects='"texture_space_diffusion"')
+    report = validate_character(char)
+    codes = [f.code for f in report.findings if f.file == "irradiance.exr"]
+    assert "SB-TEX-021" in codes, codes
+    with pytest.raises(SkinbakeError, match=r"stores \[0, 1\]"):
+        _bake_warnings(char, tmp_path / "out")
