@@ -30,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--size; memory-hungry; timed per megapixel)")
     p.add_argument("--repeats", type=int, default=None, help="best of this many runs, >= 1 (default 3)")
     p.add_argument("--quick", action="store_true",
-                   help="small sizes (256), one repeat: a smoke run (options given explicitly win)")
+                   help="small sizes (256), best of 5 (milliseconds each): a smoke run (options given explicitly win)")
 
 
 def _pair(size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -75,7 +75,9 @@ def run(args: argparse.Namespace) -> int:
     # options given explicitly win over --quick's
     size = args.size if args.size is not None else (256 if args.quick else 4096)
     np_size = min(size, args.numpy_size if args.numpy_size is not None else (256 if args.quick else 2048))
-    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
+    # (--quick: a 256^2 call takes milliseconds, and one timing extrapolated 256x to 4096^2 flipped the
+    # '< 1 s' verdict under load from run to run: best of 5 of them)
+    repeats = args.repeats if args.repeats is not None else (5 if args.quick else 3)
     base, detail = _pair(size)
     nb, nd = base[:np_size, :np_size], detail[:np_size, :np_size]
     mp = size * size / 1e6
