@@ -86,13 +86,13 @@ def _json_failure(args: argparse.Namespace | None, message: str, code: int, exc:
 
 def _note_first_compile(args: argparse.Namespace) -> None:
     """One stderr line before a command that runs the kernels when numba's cache does not hold them yet
-    (a first run after an install sat silent for about 3 minutes, :func:`skinbake.runtime.kernels_cached`)."""
+    (a first run after an install sat silent for 2 to 3 minutes, :func:`skinbake.runtime.kernels_cached`)."""
     if getattr(args, "command", None) not in ("bake", "batch", "bench", "compare-normals"):
         return
     from skinbake.runtime import kernels_cached
 
     if kernels_cached() is False:
-        print("skinbake: compiling the numba kernels once for this install (about 3 minutes on 2 cores; "
+        print("skinbake: compiling the numba kernels once for this install (2 to 3 minutes on 2 cores; "
               "later runs load them from the cache)", file=sys.stderr)
 
 

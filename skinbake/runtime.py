@@ -214,7 +214,8 @@ def kernels_cached(environ: Mapping[str, str] | None = None) -> bool | None:
     ``fir_fused._bands_parallel-<line>.py<ver>.nbi`` beside the sources, numba's naming); None when
     the cache is elsewhere (``NUMBA_CACHE_DIR``, or a read-only install, where numba falls back to
     the user's cache folder) or numba cannot be asked. A first bake after an
-    install compiles every kernel once (about 3 minutes on 2 cores): the command line says so."""
+    install compiles every kernel once (139 s for the sample in a fresh clone on 2 cores, 116 s of it
+    the blur's): the command line says so."""
     import sys
     from pathlib import Path
 

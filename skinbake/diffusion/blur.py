@@ -401,13 +401,9 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0, exact_borders: 
                     pass_mode = sep.MODE_FIR
             driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
         if exact_borders and mode == sep.MODE_FIR and not spacing.extremes(mask)[1]:  # near chart borders
-            from skinbake.diffusion import chart_borders as cb
-            from skinbake.diffusion import fir_fused as ff
+            from skinbake.diffusion.chart_borders import redo_borders
 
-            todo = cb.targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(sigma_mm.max()), truncate,
-                              ff.max_sigma_texels(truncate), active)
-            if todo.any():
-                cb.exact_at(img, sigma_mm, spacing, mask, None, todo, out, np.arange(img.shape[2]), truncate)
+            redo_borders(img, sigma_mm, spacing, mask, None, active, out, np.arange(img.shape[2]), truncate)
         return _put(out, chans if out_chans is None else out_chans, active, dst_all)
 
     return run
@@ -440,18 +436,15 @@ def _fused(truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., n
                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
                            chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain)
         if exact_borders and not (full or plain):  # near a chart's border, the 2D normalised convolution
-            from skinbake.diffusion import chart_borders as cb
+            from skinbake.diffusion.chart_borders import redo_borders
 
-            todo = cb.targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(sigma_mm.max()), truncate,
-                              ff.max_sigma_texels(truncate), active)
-            if todo.any():
-                if out_chans is not None:
-                    dest_chans = np.asarray(out_chans, dtype=np.int64)
-                elif active is not None and chans is not None:
-                    dest_chans = np.asarray(chans, dtype=np.int64)
-                else:  # (the returned array: the picked channels in order)
-                    dest_chans = np.arange(len(sigma_mm))
-                cb.exact_at(img, sigma_mm, spacing, mask, chans, todo, res, dest_chans, truncate)
+            if out_chans is not None:
+                dest_chans = np.asarray(out_chans, dtype=np.int64)
+            elif active is not None and chans is not None:
+                dest_chans = np.asarray(chans, dtype=np.int64)
+            else:  # (the returned array: the picked channels in order)
+                dest_chans = np.arange(len(sigma_mm))
+            redo_borders(img, sigma_mm, spacing, mask, chans, active, res, dest_chans, truncate)
         return res
 
     run.max_sigma_texels = (_FIR_MAX_RADIUS - 1) / truncate  # what the kernel represents (fir_fused)

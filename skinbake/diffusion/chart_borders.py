@@ -211,6 +211,18 @@ def _row_nearest(sp, labels, lab: int, y0: int, x0: int, out, empty) -> None:
                     empty[y] = True
 
 
+def redo_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
+                 active: np.ndarray | None, dest: np.ndarray, dest_chans: np.ndarray, truncate: float) -> None:
+    """:func:`exact_at` the :func:`targets` of ``mask`` (within ``active``): the texels whose window
+    reaches outside the mask, for the blur methods' full-resolution FIR."""
+    from skinbake.diffusion.fir_fused import max_sigma_texels
+
+    todo = targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(np.max(sigma_mm)), truncate,
+                   max_sigma_texels(truncate), active)
+    if todo.any():
+        exact_at(img, sigma_mm, spacing, mask, chans, todo, dest, dest_chans, truncate)
+
+
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
              todo: np.ndarray, dest: np.ndarray, dest_chans: np.ndarray, truncate: float) -> None:
     """Write the 2D normalised convolution of ``img[..., chans]`` (local sigma ``sigma_mm`` per channel)
@@ -220,20 +232,21 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
     ``mask`` and the cached :meth:`chart_input` of each chart).
     """
     from skinbake.diffusion import fir_fused as ff
+    from skinbake.diffusion.blur import _groups
 
     chans = np.arange(img.shape[2], dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
     labels, boxes = spacing.border_charts(mask)
-    groups: dict[float, list[int]] = {}
-    for i, s in enumerate(sigma_mm):
-        groups.setdefault(float(s), []).append(i)
+    groups = _groups(sigma_mm)
     kk = img.shape[2]
     counts = _label_counts(labels, np.ascontiguousarray(todo, dtype=np.bool_), len(boxes) + 1)
     for lab in np.flatnonzero(counts[1:]) + 1:
-        box, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
-        if (box[0].stop - box[0].start) * (box[1].stop - box[1].start) == 1:
+        ys, xs = boxes[lab - 1]
+        shape = (ys.stop - ys.start, xs.stop - xs.start)
+        if shape == (1, 1):
             continue  # (a one-texel chart is a rectangle: the run result is exact)
-        here = spacing.buffer("border_here", (box[0].stop - box[0].start, box[1].stop - box[1].start), np.bool_)
-        _chart_part(todo, labels, int(lab), box[0].start, box[1].start, here)
+        _, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
+        here = spacing.buffer("border_here", shape, np.bool_)
+        _chart_part(todo, labels, int(lab), ys.start, xs.start, here)
         full = spacing.buffer("border_full", here.shape, np.bool_)
         full.fill(True)
         for s, idx in groups.items():
@@ -247,7 +260,7 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
             ff.fir_fused(buf, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=own, src=src,
                          active=here, out=buf, out_chans=own, plain=True)
             cols = np.asarray(dest_chans, dtype=np.int64)[idx]
-            _write_ratio(buf, here, box[0].start, box[1].start, cols, dest)
+            _write_ratio(buf, here, ys.start, xs.start, cols, dest)
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)

@@ -201,12 +201,14 @@ def penumbra_lut(
     the integral :func:`preintegrate_penumbra` as it is.
     """
     p, width = penumbra_lut_axes(size, width_range_mm, v_axis)
-    lut = preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality)
-    if exact_ends:
-        ends = preintegrate_penumbra(profile, [0.0, 1.0], width, sharpening=sharpening, quality=quality)
-        lut = exact_ends_map(lut, ends[:, :1], ends[:, 1:])
-        if lut.shape[1] >= 2:  # the end columns hold texel centres 0.5 / W from the ends; a shader's u = 0
-            lut[:, 0], lut[:, -1] = 0.0, 1.0  # or 1 reads them (clamp addressing): pinned (0.0055 at 256)
+    if not exact_ends:
+        return preintegrate_penumbra(profile, p, width, sharpening=sharpening, quality=quality).astype(np.float32)
+    # the ends in the same call (a second call's per-row set-up cost 0.04-0.07 s of 0.19 s at 256^2)
+    full = preintegrate_penumbra(profile, np.concatenate([[0.0], p, [1.0]]), width, sharpening=sharpening,
+                                 quality=quality)
+    lut = exact_ends_map(full[:, 1:-1], full[:, :1], full[:, -1:])
+    if lut.shape[1] >= 2:  # the end columns hold texel centres 0.5 / W from the ends; a shader's u = 0
+        lut[:, 0], lut[:, -1] = 0.0, 1.0  # or 1 reads them (clamp addressing): pinned (0.0055 at 256)
     return lut.astype(np.float32)
 
 

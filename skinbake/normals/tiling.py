@@ -79,9 +79,7 @@ def _prefilter(normals: np.ndarray, per_output_x: float, per_output_y: float) ->
     h, w = normals.shape[:2]
     new_w = max(1, int(round(w / per_output_x))) if per_output_x > 1.0 else w
     new_h = max(1, int(round(h / per_output_y))) if per_output_y > 1.0 else h
-    if new_w >= w and new_h >= h:
-        return normals
-    return resize(normals, min(new_w, w), min(new_h, h))
+    return resize(normals, new_w, new_h)  # (the same size: the array itself)
 
 
 def tile_detail(detail: np.ndarray, tiling: float, size: tuple[int, int]) -> np.ndarray:

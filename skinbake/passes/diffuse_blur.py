@@ -116,17 +116,6 @@ def _params(config) -> dict[str, Any]:
 ALBEDO_TOL: float = 1e-3
 
 
-def resample(image: np.ndarray, width: int, height: int) -> np.ndarray:
-    """Resize (H, W, C) float32 to (height, width, C), axis by axis: area averaging along an axis that
-    shrinks, bilinear along one that grows (:func:`skinbake.texture.resize.resize`)."""
-    from skinbake.texture.resize import resize
-
-    h, w = image.shape[:2]
-    if (w, h) == (width, height):
-        return image
-    return resize(image, width, height)
-
-
 def _input_rgb(ctx) -> tuple[np.ndarray, str]:
     key = blur_source(ctx.config)
     img = np.asarray(ctx.texture(key), dtype=np.float32)
@@ -190,7 +179,9 @@ def _run(ctx) -> None:
         note = enlargement_warning(key, (image.shape[1], image.shape[0]), (width, height))
         if note:
             ctx.warn(note)
-        image = resample(image, width, height)
+        from skinbake.texture.resize import resize
+
+        image = resize(image, width, height)  # (axis by axis: area along a shrinking axis, bilinear along a growing one)
     if not mask.any():
         raise InputError("the chart mask is empty: no UV chart covers a texel; nothing to blur")
     level_stats: list = []
