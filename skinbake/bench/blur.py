@@ -131,15 +131,18 @@ def _reset_peak_rss() -> bool:
         return False
 
 
-def _peak_rss_gib() -> float:
-    """Peak resident memory since the last reset (VmHWM), else since the process started."""
+def _peak_rss_gib(field: str = "VmHWM") -> float:
+    """Peak resident memory since the last reset (VmHWM), else since the process started; with
+    ``field="VmRSS"`` the resident memory now (NaN where /proc cannot tell)."""
     try:
         with open("/proc/self/status") as f:
             for line in f:
-                if line.startswith("VmHWM:"):
+                if line.startswith(field + ":"):
                     return int(line.split()[1]) / 2**20  # KiB
     except OSError:
         pass
+    if field != "VmHWM":
+        return float("nan")
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
 
 
@@ -302,6 +305,7 @@ def run(args: argparse.Namespace) -> int:
             if m == QUALITY_LEVELS["default"]:
                 release_free_memory()  # what the process kept of earlier runs (skinbake.runtime) is not the stack's
                 _reset_peak_rss()
+                res["rss_before_gib"] = _peak_rss_gib("VmRSS")
             sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), rep)
             if m == QUALITY_LEVELS["default"]:
                 res["peak_rss_gib"] = _peak_rss_gib()
@@ -419,8 +423,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {n}: {results[n][default] / (n * n) * 1e9:.1f} ns/texel")
     big = sizes[-1]
     peak = results[big].get("peak_rss_gib", float("nan"))
+    before = results[big].get("rss_before_gib", float("nan"))
     print(f"peak memory (process peak RSS during the default stack at {big}, input included): {peak:.2f} GiB "
-          f"(target < {TARGET_PEAK_GIB:g} GiB at 4096: {'met' if peak < TARGET_PEAK_GIB else 'NOT met'})")
+          f"(target < {TARGET_PEAK_GIB:g} GiB at 4096: {'met' if peak < TARGET_PEAK_GIB else 'NOT met'}; "
+          f"{before:.2f} GiB resident when it started: the input, this benchmark's own arrays and the "
+          "runtime; `skinbake bench memory` measures a fresh process)")
     print("(timings on a shared machine are noisy; the targets are stated for an idle 2-core machine)")
     if args.plot is not None:
         import matplotlib

@@ -17,8 +17,10 @@ their widest local sigma) are computed again, chart by chart, as the ratio of
 two plain convolutions over the chart's bounding box: ``N = G * (f m)`` and
 ``D = G * m``, ``m`` the chart's indicator (zero on every other texel, so no
 other chart contributes), ``N / D`` the normalised convolution with the same
-separable kernel (:func:`exact_at`); the pyramid's levels do the same on their
-coarse grids. Outside the chart, inside its box, the U stretch is the nearest
+separable kernel (:func:`exact_at`; the FIR divides and writes ``N / D`` at the
+texels it computes, ``ratio``, so no box-sized buffer holds ``N`` and ``D``:
+260 MB for the scanned head's face chart at 4096^2); the pyramid's levels do
+the same on their coarse grids. Outside the chart, inside its box, the U stretch is the nearest
 chart texel's of the same row (it sets the row-pass kernels at outside texels
 beside chart ones; with the chart's median there, a stretch varying along U
 left a border RMS of 4.1e-3, max 2.4e-2, against 4.6e-4 now); the V stretch
@@ -244,38 +246,22 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
         shape = (ys.stop - ys.start, xs.stop - xs.start)
         if shape == (1, 1):
             continue  # (a one-texel chart is a rectangle: the run result is exact)
-        _, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
         here = spacing.buffer("border_here", shape, np.bool_)
         _chart_part(todo, labels, int(lab), ys.start, xs.start, here)
-        full = spacing.buffer("border_full", here.shape, np.bool_)
-        full.fill(True)
+        _, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
         for s, idx in groups.items():
             picked = np.concatenate([chans[idx], [kk]]).astype(np.int64)
             every = len(picked) == kk + 1 and np.array_equal(picked, np.arange(kk + 1))
             src = sub_planar if every else np.ascontiguousarray(sub_planar[picked])
-            buf = spacing.buffer("border_out", here.shape + (len(picked),), np.float32)
-            own = np.arange(len(picked), dtype=np.int64)
-            # (the FIR reads its input from src; with every texel "inside" it never reads img, which
-            # only gives the shape: the output buffer serves)
-            ff.fir_fused(buf, np.full(len(picked), s), su, sv, full, truncate, full=True, chans=own, src=src,
-                         active=here, out=buf, out_chans=own, plain=True)
-            cols = np.asarray(dest_chans, dtype=np.int64)[idx]
-            _write_ratio(buf, here, ys.start, xs.start, cols, dest)
+            # N = G * (f m) and D = G * m over the box (every box texel "inside": the plain
+            # convolution of its planes), N / D written into dest at the texels here
+            ff.fir_fused(None, np.full(len(picked), s), su, sv, _ALL_INSIDE, truncate, full=True, src=src,
+                         active=here, out=dest, out_chans=np.asarray(dest_chans, dtype=np.int64)[idx],
+                         out_at=(ys.start, xs.start), ratio=True, plain=True)
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _write_ratio(buf, here, y0: int, x0: int, cols, dest) -> None:
-    """``dest[y0 + y, x0 + x, cols] = buf[y, x, :-1] / buf[y, x, -1]`` at the texels ``here`` whose
-    ``buf[..., -1]`` (the convolved indicator) is above 1e-30."""
-    h, w = here.shape
-    nc = cols.shape[0]
-    for y in numba.prange(h):
-        for x in range(w):
-            if here[y, x]:
-                den = buf[y, x, nc]
-                if den > 1e-30:
-                    for c in range(nc):
-                        dest[y0 + y, x0 + x, cols[c]] = buf[y, x, c] / den
+#: The mask of :func:`exact_at`'s box convolutions (``full``: every texel inside, the mask not read).
+_ALL_INSIDE = np.ones((1, 1), dtype=np.bool_)
 
 
 @numba.njit(cache=True, nogil=True)

@@ -41,7 +41,15 @@ Such calls also take narrower chunks (:data:`ACT_CHUNK` texels instead of
 the active calls of the scanned head's stack at 4096^2, timed call by call
 (best of 5, alternating; two runs), took 2.16 / 2.09 s in chunks of 256,
 2.10 / 2.03 s in 64 and 1.98 / 1.92 s in 128 (32: 2.51 s, where the
-per-chunk set-up dominates).
+per-chunk set-up dominates). Within a chunk, each pass computes only the run
+from its first to its last texel that is read (along V: the active texels;
+along U: the texels within the V radius of one, :func:`reach_and_chunks`), so a
+chart border or a sliver's few active texels no longer cost whole chunks; with
+the sliding-window count of :func:`reach_and_chunks` (6 ms at 4096^2 against
+47 ms for a last-active-row scan down and up plus a chunk pass), the call with
+no texel active went from 57 to 23 ms, and the scanned head's six-map stack
+took 0.91x the time of whole chunks (best of 3, alternating, Dec 24 2026;
+0.91x for the uniform stack on its mask).
 
 The taps are half of such a call, not most of it: the scanned head's
 Gaussian 3 (0.432 mm, 13.5 M active texels at 4096^2, the call alone, best
@@ -815,10 +823,25 @@ def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st
     return rr
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _span(flags, base: int, x0: int, m: int) -> tuple[int, int]:
+    """(first x, count) of the smallest run of texels ``x0 .. x0 + m - 1`` of a row holding every one
+    whose ``flags[base + x]`` is set; count 0 when none is."""
+    a = 0
+    while a < m and not flags[base + x0 + a]:
+        a += 1
+    if a == m:
+        return x0, 0
+    b = m
+    while not flags[base + x0 + b - 1]:
+        b -= 1
+    return x0 + a, b - a
+
+
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, achunk: int,
-          plain: int) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, place,
+          achunk: int, plain: int) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -828,9 +851,11 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     gs2 (G,) sigma_mm^2;
     wu, wvu (G, MAX_RADIUS + 1) uniform kernels along U / V with radii ru, rvu;
     rvmax the largest V radius (ring of 2 rvmax + 1 rows).
-    act (H, W) bool, need (H, W) bool (:func:`_vertical_reach` of ``act``), rc (H, chunks) uint8
-    (:func:`_active_chunks`), ochans (C,): with an ``act`` of shape (H, W), only its texels are
-    computed and written, to ``out[..., ochans[c]]`` (``out`` (H, W, K)), and a chunk's radius is
+    act (H, W) bool, need (H, W) bool and rc (H, chunks) uint8 (:func:`reach_and_chunks` of
+    ``act``), ochans (C,): with an ``act`` of shape (H, W), only its texels are
+    computed and written, to ``out[..., ochans[c]]`` (``out`` (H', W', K), the texel (y, x) at
+    (y + place[0], x + place[1]); ``place[2]``: the ratio of each channel to the last one instead,
+    which is not written, where the last is above 1e-30), and a chunk's radius is
     the largest of its texels in ``act`` (pass along V) or ``need`` (along U: the texels the pass
     along V reads); (1, 1): every texel, ``out`` (H, W, C).
     """
@@ -849,6 +874,10 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     flat_act = act.reshape(-1)
     flat_need = need.reshape(-1)
     oc = out.shape[2]
+    ow = out.shape[1]
+    oy = place[0]
+    ox = place[1]
+    ratio = place[2] != 0
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
     ssz = 6 * CHUNK
@@ -890,10 +919,15 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                     continue  # no chart texel: never read with a non-zero weight
             sbase = uint64(PAD) + uint64(yy) * plane
             rbase = uint64(yy % nslot) * slot + uint64(PAD)
-            for x0 in range(0, ww, cw):
-                if useact and not rc[yy, x0 // cw] & 2:
-                    continue
-                m = min(cw, ww - x0)
+            for xc in range(0, ww, cw):
+                x0 = xc
+                m = min(cw, ww - xc)
+                if useact:
+                    if not rc[yy, xc // cw] & 2:
+                        continue
+                    x0, m = _span(flat_need, yy * ww, xc, m)  # only the texels the pass along V reads
+                    if m == 0:
+                        continue
                 um = uint64(m)
                 for g in range(ng):
                     if vu:
@@ -966,14 +1000,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                     for j in range(ww):
                         for c in range(cc):
                             flat_out[obase + j * cc + c] = flat_img[ibase + j * ic + chans[c]]
-        for x0 in range(0, ww, cw):
-            m = min(cw, ww - x0)
-            um = uint64(m)
+        for xc in range(0, ww, cw):
             for y in range(yg, ye):
                 if not anyrow[y - yg]:
                     continue
-                if useact and not rc[y, x0 // cw] & 1:
-                    continue
+                x0 = xc
+                m = min(cw, ww - xc)
+                if useact:
+                    if not rc[y, xc // cw] & 1:
+                        continue
+                    x0, m = _span(flat_act, y * ww, xc, m)  # only the active texels
+                    if m == 0:
+                        continue
+                um = uint64(m)
                 rmax = 0
                 for g in range(ng):
                     if vv:
@@ -1027,11 +1066,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 # interleave into the output row; texels outside the mask keep the input
                 ob = (y * ww + x0) * cc
                 if useact:
-                    ab = (y * ww + x0) * oc
-                    for j in range(m):
-                        if act[y, x0 + j]:
-                            for c in range(cc):
-                                flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j]
+                    ab = ((y + oy) * ow + x0 + ox) * oc
+                    if ratio:  # (the chart borders' N / D: chart_borders.exact_at)
+                        dc = (cc - 1) * CHUNK
+                        for j in range(m):
+                            den = acc[dc + j]
+                            if act[y, x0 + j] and den > np.float32(1e-30):
+                                for c in range(cc - 1):
+                                    flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j] / den
+                    else:
+                        for j in range(m):
+                            if act[y, x0 + j]:
+                                for c in range(cc):
+                                    flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j]
                 elif full:
                     _interleave(flat_out, uint64(ob), acc, cc, um)
                 else:
@@ -1047,19 +1094,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain) -> None:
-    hh = out.shape[0]
+                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
+    hh = src.shape[1]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain) -> None:
-    _band(0, out.shape[0], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
-          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, cw, plain)
+                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
+    _band(0, src.shape[1], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
+          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain)
 
 
 #: Images smaller than this run on one thread.
@@ -1080,80 +1127,69 @@ def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndar
     return min(r, MAX_RADIUS)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _active_chunks(act, reach: int, cw: int):
-    """(H, chunks) uint8 of ``act (H, W)``: bit 0 where the row's chunk holds an active texel (its
-    pass along V runs), bit 1 where one lies within ``reach`` rows (its pass along U runs)."""
+def reach_and_chunks(act: np.ndarray, reach: int, cw: int, need: np.ndarray) -> np.ndarray:
+    """The texels and chunks an ``active`` call computes: ``need`` (H, W) bool set where a texel of
+    ``act`` (H, W) bool lies within ``reach`` rows in the same column (the texels whose pass along U
+    the pass along V of an active texel reads); returns (H, chunks of ``cw`` texels) uint8, bit 0
+    where the row's chunk holds an active texel (its pass along V runs), bit 1 where it holds a
+    ``need`` texel (its pass along U runs)."""
     h, w = act.shape
-    nc = (w + cw - 1) // cw
-    rc = np.zeros((h, nc), dtype=np.uint8)
-    for y in prange(h):
-        for c in range(nc):
-            for x in range(c * cw, min(w, (c + 1) * cw)):
-                if act[y, x]:
-                    rc[y, c] = 1
-                    break
-    for c in prange(nc):
-        _reach_column(rc, c, reach)
+    rc = np.zeros((h, (w + cw - 1) // cw), dtype=np.uint8)
+    _reach_and_chunks(act.view(np.uint8), int(reach), int(cw), need.view(np.uint8), rc)
     return rc
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _reach_column(rc, c: int, reach: int) -> None:
-    """Bit 1 of column ``c`` of ``rc`` within ``reach`` rows of a bit 0 (a function of its own: the
-    prange body above holds no conditionally assigned variable)."""
-    h = rc.shape[0]
-    last = -(reach + 1)  # the latest row with bit 0 seen, scanning down; then up
-    for y in range(h):
-        if rc[y, c] & 1:
-            last = y
-        if y - last <= reach:
-            rc[y, c] |= 2
-    last = h + reach + 1
-    for y in range(h - 1, -1, -1):
-        if rc[y, c] & 1:
-            last = y
-        if last - y <= reach:
-            rc[y, c] |= 2
-
-
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-def _vertical_reach(act, reach: int, out) -> None:
-    """``out`` (H, W) uint8: 1 where a texel of ``act`` (H, W) uint8 lies within ``reach`` rows in the same
-    column (the texels whose pass along U the pass along V of an active texel reads)."""
+def _reach_and_chunks(act, reach: int, cw: int, need, rc) -> None:
+    """:func:`reach_and_chunks` in blocks of whole chunks (about 256 columns), one pass down each:
+    per column, the count of active texels in the window of rows ``y - reach .. y + reach``
+    (uint8: at most 2 MAX_RADIUS + 1 = 129), slid by one row (the row ``reach`` below comes in,
+    the one ``reach + 1`` above goes out), so that each row is a few vectorised byte operations
+    (the last active row per column, in int32, scanned down and up again, took 34 ms at 4096^2
+    with two threads)."""
     h, w = act.shape
-    nb = (w + 255) // 256
-    fa = act.reshape(-1)
-    fo = out.reshape(-1)
+    per = max(1, 256 // cw) * cw
+    nb = (w + per - 1) // per
     for b in prange(nb):
-        _reach_block(fa, h, w, reach, b * 256, min(w, b * 256 + 256), fo)
+        _reach_block(act, h, w, reach, cw, b * per, min(w, b * per + per), need, rc)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _reach_block(fa, h: int, w: int, reach: int, x0: int, x1: int, fo) -> None:
-    """Columns ``x0 .. x1-1`` of :func:`_vertical_reach`: the last active row seen per column, scanning
-    down and then up (flat arrays and unsigned offsets, so the loops over columns vectorise; a
-    function of its own: the prange body holds no conditionally assigned variable)."""
+def _reach_block(act, h: int, w: int, reach: int, cw: int, x0: int, x1: int, need, rc) -> None:
+    """Columns ``x0 .. x1 - 1`` (whole chunks) of :func:`_reach_and_chunks` (flat arrays and unsigned
+    offsets, so that the loops over columns vectorise)."""
     n = uint64(x1 - x0)
     uw = uint64(w)
-    r = np.int32(reach)
-    last = np.full(x1 - x0, -(reach + 1), dtype=np.int32)
+    fa = act.reshape(-1)
+    fn = need.reshape(-1)
+    cnt = np.zeros(x1 - x0, dtype=np.uint8)
+    one = np.uint8(1)
+    zero = np.uint8(0)
+    for y in range(min(reach, h)):
+        base = uint64(y) * uw + uint64(x0)
+        for i in range(n):
+            cnt[i] = cnt[i] + fa[base + i]
     for y in range(h):
-        yy = np.int32(y)
+        if y + reach < h:
+            base = uint64(y + reach) * uw + uint64(x0)
+            for i in range(n):
+                cnt[i] = cnt[i] + fa[base + i]
+        if y - reach - 1 >= 0:
+            base = uint64(y - reach - 1) * uw + uint64(x0)
+            for i in range(n):
+                cnt[i] = cnt[i] - fa[base + i]
         base = uint64(y) * uw + uint64(x0)
         for i in range(n):
-            row = yy if fa[base + i] != 0 else last[i]
-            last[i] = row
-            fo[base + i] = np.uint8(1) if yy - row <= r else np.uint8(0)
-    for i in range(n):
-        last[i] = h + reach + 1
-    for y in range(h - 1, -1, -1):
-        yy = np.int32(y)
-        base = uint64(y) * uw + uint64(x0)
-        for i in range(n):
-            row = yy if fa[base + i] != 0 else last[i]
-            last[i] = row
-            fo[base + i] = fo[base + i] | (np.uint8(1) if row - yy <= r else np.uint8(0))
+            fn[base + i] = one if cnt[i] != zero else zero
+        for xc in range(x0, x1, cw):
+            ua = uint64(y) * uw + uint64(xc)
+            m = uint64(min(x1, xc + cw) - xc)
+            a = zero
+            g = zero
+            for i in range(m):
+                a |= fa[ua + i]
+                g |= fn[ua + i]
+            rc[y, xc // cw] = a | (g << one)
 
 
 def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndarray, mask: np.ndarray,
@@ -1161,10 +1197,12 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
               full: bool | None = None, extremes: tuple | None = None,
               chans: np.ndarray | None = None, active: np.ndarray | None = None,
               out: np.ndarray | None = None, clamp: bool = False,
-              out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK, plain: bool = False) -> np.ndarray:
+              out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK, plain: bool = False,
+              out_at: tuple[int, int] = (0, 0), ratio: bool = False) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
-    img : (H, W, K) float32 C-contiguous, finite
+    img : (H, W, K) float32 C-contiguous, finite; or None with ``src`` and ``full`` (then every
+        texel is inside and only ``src`` is read: K = C its planes)
     chans : the C channels of ``img`` to blur (default all, C = K)
     su, sv : mm per texel, (1, 1) uniform or (H, W); >= 0 or +inf (no blur); every local sigma
         ``sigma_mm / spacing`` inside ``mask`` must be <= :func:`max_sigma_texels` (:func:`fits`),
@@ -1173,7 +1211,11 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     active, out : (H, W) bool, a subset of ``mask``, and (H, W, K') float32: only the active texels
         are computed (the rows and chunks within reach of one) and written, to
         ``out[..., out_chans]`` (default ``chans``); the rest of ``out`` is left as it is.
-        Implies ``clamp``. ``achunk``: texels per chunk of such a call (1 .. CHUNK).
+        Implies ``clamp``. ``achunk``: texels per chunk of such a call (1 .. CHUNK). ``out_at``
+        (y, x): ``out`` is a larger image (H', W', K') holding this one's texel (0, 0) at (y, x).
+        ``ratio``: each active texel gets ``result[c] / result[C - 1]`` (where that is above 1e-30)
+        in ``out[..., out_chans[c]]``, c < C - 1 (the ratio of two convolutions,
+        :func:`skinbake.diffusion.chart_borders.exact_at`, without a (H, W, C) buffer for them).
     mask : (H, W) bool; texels outside are returned unchanged (not written with ``active``)
     src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
@@ -1183,9 +1225,17 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
         the normalised convolution with the pyramid's own kernel: :mod:`.pyramid`)
     Returns (H, W, C) float32.
     """
-    h, w, k = img.shape
+    if img is None:
+        if src is None or full is not True:
+            raise ValueError("img=None needs src and full=True")
+        k, h, w = src.shape[0], src.shape[1], src.shape[2] - 2 * PAD
+        img = np.zeros((1, 1, k), dtype=np.float32)  # (never read: every texel is inside)
+    else:
+        h, w, k = img.shape
     chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
-    if active is not None and h * w == 1:  # one texel: the plain kernel, then the copy
+    if ratio and (active is None or len(chans) < 2):
+        raise ValueError("ratio needs active texels and at least two channels")
+    if active is not None and h * w == 1 and not ratio:  # one texel: the plain kernel, then the copy
         res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True, plain=plain)
         if active[0, 0]:
             out[0, 0, chans if out_chans is None else out_chans] = res[0, 0]
@@ -1246,18 +1296,21 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
         act = need = np.zeros((1, 1), dtype=np.bool_)
         rc = np.zeros((1, 1), dtype=np.uint8)
     else:
-        if out is None or out.shape[:2] != (h, w) or not out.flags.c_contiguous or out.dtype != np.float32:
-            raise ValueError("active needs out: (H, W, K) float32 C-contiguous")
+        oy, ox = int(out_at[0]), int(out_at[1])
+        if out is None or out.ndim != 3 or not out.flags.c_contiguous or out.dtype != np.float32 or \
+                oy < 0 or ox < 0 or out.shape[0] < oy + h or out.shape[1] < ox + w:
+            raise ValueError("active needs out: (H, W, K) float32 C-contiguous (at out_at: as large as that)")
         if not 1 <= achunk <= CHUNK:
             raise ValueError(f"achunk must be 1 .. {CHUNK}; got {achunk}")
         act = np.ascontiguousarray(active, dtype=np.bool_)
-        rc = _active_chunks(act, rvmax, achunk)
         need = _scratch("need", (h, w), np.bool_)
-        _vertical_reach(act.view(np.uint8), rvmax, need.view(np.uint8))
+        rc = reach_and_chunks(act, rvmax, achunk, need)
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
             kernels[0], radii[0],
             kernels[1], radii[1], rvmax, float(truncate), tab_r, act, need, rc,
-            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64), int(achunk), int(plain))
+            chans if out_chans is None else np.asarray(out_chans, dtype=np.int64),
+            np.array([*(out_at if active is not None else (0, 0)), int(ratio)], dtype=np.int64), int(achunk),
+            int(plain))
     if h * w >= PARALLEL_MIN_TEXELS:
         _bands_parallel(numba.get_num_threads() * BANDS_PER_THREAD, *args)
     else:

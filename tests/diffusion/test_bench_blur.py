@@ -17,3 +17,8 @@ def test_bench_blur_quick(capsys):
     for text in (f"{QUALITY_LEVELS['default']} (default)", "opencv GaussianBlur", "default/opencv", "stretch/uniform",
                  "ns/texel", "peak memory", "cost vs sigma"):
         assert text in out
+    import re
+
+    peak, before = (float(g) for g in re.search(r"input included\): ([0-9.]+) GiB .*?; ([0-9.]+) GiB resident when it "
+                                                r"started", out).groups())
+    assert 0 < before <= peak  # (the peak since the reset includes what was resident at it)

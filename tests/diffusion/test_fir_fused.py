@@ -320,14 +320,52 @@ def test_a_chunk_mixing_sub_texel_and_wide_sigmas():
 
 
 @pytest.mark.parametrize("reach", [0, 3, 64])
-def test_vertical_reach_marks_the_texels_within_reach_of_an_active_one(reach):
-    # Independently: a texel is marked where its column holds an active texel at most ``reach``
-    # rows away (columns in several 256-wide blocks).
+@pytest.mark.parametrize("cw", [128, 100, 1])
+def test_reach_and_chunks_marks_the_texels_and_chunks_within_reach_of_an_active_one(reach, cw):
+    # Independently: a texel is needed where its column holds an active texel at most ``reach``
+    # rows away (columns in several blocks); a row's chunk has bit 0 where it holds an active texel
+    # and bit 1 where it holds a needed one.
     rng = np.random.default_rng(12)
     act = rng.random((150, 600)) > 0.995
-    out = np.zeros(act.shape, np.uint8)
-    ff._vertical_reach(act.view(np.uint8), reach, out)
+    act[:, 599] |= np.arange(150) % 37 == 0  # (the last, partial chunk)
+    need = np.zeros(act.shape, bool)
+    rc = ff.reach_and_chunks(act, reach, cw, need)
     ref = np.zeros(act.shape, bool)
     for y, x in zip(*np.nonzero(act)):
         ref[max(0, y - reach): y + reach + 1, x] = True
-    assert np.array_equal(out.astype(bool), ref)
+    assert np.array_equal(need, ref)
+    nc = -(-600 // cw)
+    assert rc.shape == (150, nc)
+    for c in range(nc):
+        part = np.s_[:, c * cw:(c + 1) * cw]
+        assert np.array_equal(rc[:, c] & 1, act[part].any(axis=1))
+        assert np.array_equal(rc[:, c] >> 1, ref[part].any(axis=1))
+
+
+def test_ratio_writes_the_ratio_of_the_plain_convolutions_at_the_active_texels_only():
+    # Independently: the plain convolutions of f m and m (K + 1 planes) at every texel, divided in
+    # numpy; ratio mode writes N / D into a larger image at out_at, at the active texels, and
+    # leaves every other texel (and channel) of it as it was.
+    rng = np.random.default_rng(21)
+    h, w = 40, 70
+    m = (rng.random((h, w)) > 0.3).astype(np.float32)
+    f = rng.random((h, w, 2)).astype(np.float32)
+    planes = np.concatenate([f * m[..., None], m[..., None]], axis=2)
+    su = (0.05 + 0.05 * rng.random((h, w))).astype(np.float32)
+    sv = np.full((1, 1), 0.08, np.float32)
+    inside = np.ones((h, w), bool)
+    full = ff.fir_fused(planes, np.full(3, 0.2), su, sv, inside, 4.0, plain=True)
+    act = rng.random((h, w)) > 0.8
+    dest = np.full((h + 9, w + 5, 4), -7.0, np.float32)
+    ff.fir_fused(None, np.full(3, 0.2), su, sv, np.ones((1, 1), bool), 4.0, full=True, src=ff.planar(planes),
+                 active=act, out=dest, out_chans=np.array([3, 1]), out_at=(6, 2), ratio=True, plain=True)
+    want = dest.copy()
+    want[:] = -7.0
+    sub = want[6:6 + h, 2:2 + w]
+    sub[..., 3][act] = (full[..., 0] / full[..., 2])[act]
+    sub[..., 1][act] = (full[..., 1] / full[..., 2])[act]
+    np.testing.assert_allclose(dest, want, rtol=2e-6, atol=1e-7)
+    with pytest.raises(ValueError, match="ratio"):
+        ff.fir_fused(planes, np.full(3, 0.2), su, sv, inside, 4.0, ratio=True)
+    with pytest.raises(ValueError, match="out_at"):
+        ff.fir_fused(planes, np.full(3, 0.2), su, sv, inside, 4.0, active=act, out=dest, out_at=(12, 0))
