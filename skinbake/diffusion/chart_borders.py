@@ -29,8 +29,6 @@ is only read at chart texels.
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
@@ -106,24 +104,23 @@ def targets(distance: np.ndarray, mask: np.ndarray, su: np.ndarray, sv: np.ndarr
     return out
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: float, truncate: float,
              smax: float, act, use_act: bool, out) -> None:
-    """:func:`targets`, texel by texel (numpy's full-image temporaries cost 0.7 s per map at 4096^2)."""
+    """:func:`targets`, texel by texel (numpy's full-image temporaries cost 0.7 s per map at 4096^2),
+    without a division: with ``s = sigma / narrow`` and an integer distance ``d``,
+    ``d <= ceil(truncate s)`` is ``(d - 1) narrow < truncate sigma`` and ``s <= smax`` is
+    ``sigma <= smax narrow`` (``narrow > 0``), so that the loop over a row vectorises."""
     hh, ww = mask.shape
+    reach = truncate * sigma
     for y in numba.prange(hh):
         for x in range(ww):
-            ok = mask[y, x] and (act[y, x] if use_act else True)
-            if ok:
-                a = su[0, 0] if u_uniform else su[y, x]
-                b = sv[0, 0] if v_uniform else sv[y, x]
-                narrow = a if a < b else b
-                if not narrow > 0.0:
-                    ok = False
-                else:
-                    s = sigma / narrow
-                    ok = s <= smax and distance[y, x] <= math.ceil(truncate * s)
-            out[y, x] = ok
+            a = su[0, 0] if u_uniform else su[y, x]
+            b = sv[0, 0] if v_uniform else sv[y, x]
+            narrow = np.float64(a if a < b else b)
+            d = np.float64(distance[y, x])
+            ok = mask[y, x] and (act[y, x] if use_act else True) and narrow > 0.0
+            out[y, x] = ok and sigma <= smax * narrow and (d - 1.0) * narrow < reach
 
 
 def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):

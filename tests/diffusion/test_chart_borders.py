@@ -78,6 +78,33 @@ def test_the_targets_with_one_axis_of_uniform_stretch_are_the_stated_ones(varyin
         assert np.array_equal(targets(dist, mask, su, sv, 0.3, 6.0, 63.0 / 6.0), want)
 
 
+
+def test_the_targets_match_their_definition_on_random_spacings():
+    """The kernel's division-free form against the definition in numpy: a mask texel (within
+    ``active``) whose sigma over its narrower spacing is at most smax and whose chessboard distance
+    is at most ceil(truncate sigma / narrow); +inf spacing (no blur) and 0 (left to the recursive
+    filter) are never targets."""
+    from skinbake.diffusion.chart_borders import chessboard_distance, targets
+
+    rng = np.random.default_rng(31)
+    n = 120
+    yy, xx = np.mgrid[0:n, 0:n]
+    mask = ((yy - 60) ** 2 + (xx - 55) ** 2 < 50**2) & (rng.random((n, n)) > 0.02)
+    su = rng.uniform(0.005, 0.3, (n, n)).astype(np.float32)
+    sv = rng.uniform(0.005, 0.3, (n, n)).astype(np.float32)
+    su[rng.random((n, n)) < 0.02] = np.inf
+    sv[rng.random((n, n)) < 0.02] = 0.0
+    active = rng.random((n, n)) > 0.3
+    dist = chessboard_distance(mask)
+    narrow = np.minimum(su, sv).astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = 0.3 / narrow
+        want = mask & active & (narrow > 0) & (s <= 10.5) & (dist <= np.ceil(4.0 * s))
+    got = targets(dist, mask, su, sv, 0.3, 4.0, 10.5, active)
+    assert np.array_equal(got, want) and 100 < want.sum() < mask.sum()
+    assert np.array_equal(targets(dist, mask, su, sv, 0.3, 4.0, 10.5), want | (mask & ~active & (narrow > 0)
+                          & (s <= 10.5) & (dist <= np.ceil(4.0 * s))))
+
 def test_a_varying_stretch_keeps_the_border_close_to_the_brute_force():
     """U spacing that depends on x only, V on y only: the FIR's per-pass kernels are then the brute
     force's own, so it is an exact reference. Outside the chart the row pass takes the nearest chart
