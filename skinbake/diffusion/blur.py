@@ -196,14 +196,16 @@ class Spacing:
         return None
 
     def distance(self, mask: np.ndarray) -> np.ndarray:
-        """:func:`~skinbake.diffusion.chart_borders.chessboard_distance` of ``mask``, once per mask; a
-        submask's is its parent's (other charts lie beyond a texel outside the mask already)."""
+        """:func:`~skinbake.diffusion.chart_borders.chessboard_distance` of ``mask`` capped at 255, uint8,
+        once per mask (a border target's distance is at most the FIR's tap radius, MAX_RADIUS = 64, so
+        the cap changes no target; a quarter of the int32 array's memory, which a stack keeps to its
+        end); a submask's is its parent's (other charts lie beyond a texel outside the mask already)."""
         parent = self._parent(mask)
         key = mask if parent is None else parent
         if self._distance is None or self._distance[0] is not key:
             from skinbake.diffusion.chart_borders import chessboard_distance
 
-            self._distance = (key, chessboard_distance(key))
+            self._distance = (key, np.minimum(chessboard_distance(key), 255).astype(np.uint8))
         return self._distance[1]
 
     def border_charts(self, mask: np.ndarray) -> tuple:

@@ -179,11 +179,11 @@ def _to_planar(img, chans, out) -> None:
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def vertical_extents(mask, cap: int):
-    """(up, down) int16 (H, W): texels of the same column run above / below each texel, capped at
-    ``cap``; -1 outside the mask."""
+    """(up, down) int8 (H, W): texels of the same column run above / below each texel, capped at
+    ``cap`` (<= 127; the FIR's MAX_RADIUS + 1 = 65); -1 outside the mask."""
     h, w = mask.shape
-    up = np.empty((h, w), dtype=np.int16)
-    down = np.empty((h, w), dtype=np.int16)
+    up = np.empty((h, w), dtype=np.int8)
+    down = np.empty((h, w), dtype=np.int8)
     nb = (w + 255) // 256
     for b in prange(nb):
         x0 = b * 256
@@ -1283,7 +1283,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     if src is None:
         src = planar(img, chans)
     if full:
-        up = down = np.zeros((1, 1), dtype=np.int16)
+        up = down = np.zeros((1, 1), dtype=np.int8)
     else:
         up, down = extents if extents is not None else vertical_extents(mask, MAX_RADIUS + 1)
     vu = int(su.shape != (1, 1))

@@ -296,3 +296,20 @@ def test_constants_mirrored_to_keep_blur_free_of_numba_match_their_modules():
     assert blur.COARSE_MIN_SIGMA_ == pyramid.COARSE_MIN_SIGMA
     assert blur.METHODS["fir_pyramid"].run is not None
     assert blur._fused(4.0).max_sigma_texels == fir_fused.max_sigma_texels(4.0)
+
+
+def test_the_stack_keeps_the_chart_distance_capped_at_255_in_bytes():
+    """Spacing.distance: the chessboard distance capped at 255 (uint8), which changes no border
+    target: a target's distance is at most the FIR's tap radius (MAX_RADIUS, below 255)."""
+    from skinbake.diffusion import fir_fused
+    from skinbake.diffusion.blur import Spacing
+    from skinbake.diffusion.chart_borders import chessboard_distance
+
+    n = 600
+    mask = np.ones((n, n), bool)
+    mask[:, :3] = False  # distances up to 597 along x
+    sp = Spacing(np.full((1, 1), 0.1, np.float32), np.full((1, 1), 0.1, np.float32))
+    got = sp.distance(mask)
+    assert got.dtype == np.uint8 and sp.distance(mask) is got
+    assert np.array_equal(got, np.minimum(chessboard_distance(mask), 255))
+    assert got.max() == 255 and fir_fused.MAX_RADIUS < 255

@@ -369,3 +369,27 @@ def test_ratio_writes_the_ratio_of_the_plain_convolutions_at_the_active_texels_o
         ff.fir_fused(planes, np.full(3, 0.2), su, sv, inside, 4.0, ratio=True)
     with pytest.raises(ValueError, match="out_at"):
         ff.fir_fused(planes, np.full(3, 0.2), su, sv, inside, 4.0, active=act, out=dest, out_at=(12, 0))
+
+
+def test_vertical_extents_count_the_run_above_and_below_each_texel():
+    # Independently, texel by texel: how many texels of the same column run lie above / below,
+    # capped at cap, -1 outside the mask; int8 holds the FIR's cap (MAX_RADIUS + 1).
+    rng = np.random.default_rng(17)
+    mask = rng.random((300, 260)) > 0.05
+    mask[:, 7] = True  # a column of one 300-texel run: counts reach the cap
+    cap = ff.MAX_RADIUS + 1
+    up, down = ff.vertical_extents(mask, cap)
+    assert up.dtype == np.int8 and cap <= np.iinfo(np.int8).max
+    for x in (0, 7, 100, 259):
+        for y in range(300):
+            if not mask[y, x]:
+                assert up[y, x] == -1 and down[y, x] == -1
+                continue
+            a = 0
+            while y - a - 1 >= 0 and mask[y - a - 1, x]:
+                a += 1
+            b = 0
+            while y + b + 1 < 300 and mask[y + b + 1, x]:
+                b += 1
+            assert (up[y, x], down[y, x]) == (min(a, cap), min(b, cap))
+    assert up[:, 7].max() == cap
