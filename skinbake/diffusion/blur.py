@@ -58,8 +58,9 @@ gets a coarse sigma below the level's minimum (less accurate, and variance
 and the pass's manifest). Charts with zero stretch
 take the order-5 recursive filter.
 
-On the scanned head's own stretch map this stack takes 2.6x the time of a
-uniform one on the same mask (README.md): a fifth of its texels have axes
+On the scanned head's own stretch map this stack takes 2.6-2.7x the time of a
+uniform one on the same mask (README.md; the smooth stretch field of ``skinbake
+bench blur`` 1.8-2.1x, run to run): a fifth of its texels have axes
 more than 2x apart, so Gaussians 3-6 keep 13.5, 5.3, 1.1 and 0.2 M texels at
 full resolution, the level their narrow axis fits. Per-axis grids (halved
 along the wide axis only) do not pay for such texels: emulated on the head
@@ -68,7 +69,8 @@ into the isotropic texels at full resolution and the anisotropic ones on a
 grid halved along U or along V took 1.09 / 1.19 s against 0.90 / 0.88 s for
 the one call, because an active-texel FIR costs the rows and chunks within
 reach of its active texels (:func:`~skinbake.diffusion.fir_fused.fir_fused`:
-36 ms at 4096^2 with none active), not their taps.
+36 ms at 4096^2 with none active, 23 ms since each chunk's passes run over the
+span of the texels they need, Dec 24 2026), not their taps.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
