@@ -181,6 +181,8 @@ def _to_planar(img, chans, out) -> None:
 def vertical_extents(mask, cap: int):
     """(up, down) int8 (H, W): texels of the same column run above / below each texel, capped at
     ``cap`` (<= 127; the FIR's MAX_RADIUS + 1 = 65); -1 outside the mask."""
+    if cap > 127:
+        raise ValueError("vertical_extents: cap must be <= 127 (int8)")
     h, w = mask.shape
     up = np.empty((h, w), dtype=np.int8)
     down = np.empty((h, w), dtype=np.int8)
@@ -1229,16 +1231,24 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
         if src is None or full is not True:
             raise ValueError("img=None needs src and full=True")
         k, h, w = src.shape[0], src.shape[1], src.shape[2] - 2 * PAD
-        img = np.zeros((1, 1, k), dtype=np.float32)  # (never read: every texel is inside)
+        if h * w == 1:  # (the one-texel path below reads it)
+            img = np.ascontiguousarray(src[:, :, PAD:PAD + 1].transpose(1, 2, 0), dtype=np.float32)
+        else:
+            img = np.zeros((1, 1, k), dtype=np.float32)  # (never read: every texel is inside)
     else:
         h, w, k = img.shape
     chans = np.arange(k, dtype=np.int64) if chans is None else np.asarray(chans, dtype=np.int64)
     if ratio and (active is None or len(chans) < 2):
         raise ValueError("ratio needs active texels and at least two channels")
-    if active is not None and h * w == 1 and not ratio:  # one texel: the plain kernel, then the copy
+    if active is not None and h * w == 1:  # one texel: the plain kernel, then the copy (or the ratio)
         res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True, plain=plain)
         if active[0, 0]:
-            out[0, 0, chans if out_chans is None else out_chans] = res[0, 0]
+            oy, ox = int(out_at[0]), int(out_at[1])
+            dst = chans if out_chans is None else np.asarray(out_chans, dtype=np.int64)
+            if not ratio:
+                out[oy, ox, dst] = res[0, 0]
+            elif res[0, 0, -1] > 1e-30:
+                out[oy, ox, dst] = res[0, 0, :-1] / res[0, 0, -1]
         return out
     tab_r = _table_radii()
     full = bool(mask.all()) if full is None else full

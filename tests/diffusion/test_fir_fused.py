@@ -393,3 +393,25 @@ def test_vertical_extents_count_the_run_above_and_below_each_texel():
                 b += 1
             assert (up[y, x], down[y, x]) == (min(a, cap), min(b, cap))
     assert up[:, 7].max() == cap
+    with pytest.raises(ValueError, match="127"):
+        ff.vertical_extents(mask, 128)
+
+
+def test_a_one_texel_image_honours_out_at_and_ratio():
+    # Regression (a reviewer's repro): the one-texel shortcut wrote at out[0, 0] whatever out_at
+    # said, and with ratio the band wrote the raw N and D planes there, undivided.
+    one = np.ones((1, 1), bool)
+    sp = np.full((1, 1), 0.1, np.float32)
+    img = np.array([[[5.0, 6.0]]], np.float32)
+    out = np.zeros((4, 5, 2), np.float32)
+    ff.fir_fused(img, np.array([0.3, 0.3]), sp, sp, one, 4.0, active=one, out=out, out_at=(2, 3))
+    want = np.zeros_like(out)
+    want[2, 3] = [5.0, 6.0]  # (one texel: the normalised blur is the texel itself)
+    np.testing.assert_allclose(out, want, rtol=1e-6)
+    src = ff.planar(np.array([[[2.0, 1.0]]], np.float32), np.arange(2))
+    out = np.zeros((4, 5, 2), np.float32)
+    ff.fir_fused(None, np.array([0.3, 0.3]), sp, sp, one, 4.0, full=True, src=src, active=one, out=out,
+                 out_chans=np.array([1]), out_at=(2, 3), ratio=True, plain=True)
+    want = np.zeros_like(out)
+    want[2, 3, 1] = 2.0  # N / D of one texel: 2 w0 / w0
+    np.testing.assert_allclose(out, want, rtol=1e-6)
