@@ -813,6 +813,29 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
+def _put_active(dst, d0, oc: int, ochans, dense: bool, acc, cc: int, act, a0, m) -> None:
+    """``dst[d0 + j oc + ochans[c]] = acc[c CHUNK + j]`` for the texels ``j < m`` with ``act[a0 + j]``:
+    a run whose texels are all active, with ``ochans`` = 0 .. C - 1 = ``oc`` - 1 (``dense``), as
+    :func:`_interleave` (vectorised), else channel by channel. (One texel at a time with the channel
+    loop inside took a third of an active call: the scanned head's full-resolution texels, or a
+    smooth stretch field's 4.3-texel blur with every texel active, 0.32 s against 0.25 s.)"""
+    every = True
+    for j in range(m):
+        every = every and act[a0 + j]
+    if dense and every:
+        _interleave(dst, d0, acc, cc, m)
+        return
+    uoc = uint64(oc)
+    ch = uint64(CHUNK)
+    for c in range(cc):
+        o = d0 + uint64(ochans[c])
+        a = uint64(c) * ch
+        for j in range(m):
+            if act[a0 + j]:
+                dst[o + uoc * j] = acc[a + j]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
 def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st, sr, lazy, g: int, care,
                   usecare: bool) -> int:
     """:func:`_setup` for one chunk and sigma group ``g``; the weight rows are filled (:func:`_fill`)
@@ -880,6 +903,9 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
     oy = place[0]
     ox = place[1]
     ratio = place[2] != 0
+    dense = oc == cc  # out's channels are the filtered ones in order: whole active runs interleave
+    for c in range(cc):
+        dense = dense and ochans[c] == c
     wsz = DEN + CHUNK
     wt = np.zeros(ng * wsz, dtype=np.float32)
     ssz = 6 * CHUNK
@@ -1077,10 +1103,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                                 for c in range(cc - 1):
                                     flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j] / den
                     else:
-                        for j in range(m):
-                            if act[y, x0 + j]:
-                                for c in range(cc):
-                                    flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j]
+                        _put_active(flat_out, uint64(ab), oc, ochans, dense, acc, cc, flat_act, uint64(y * ww + x0), um)
                 elif full:
                     _interleave(flat_out, uint64(ob), acc, cc, um)
                 else:

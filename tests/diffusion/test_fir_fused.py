@@ -281,6 +281,27 @@ def test_active_texels_only_match_the_whole_blur(achunk):
         assert np.all(out[~active] == -7.0) and np.all(out[..., 1] == -7.0)
 
 
+@pytest.mark.parametrize("achunk", [ff.ACT_CHUNK, 48])
+def test_active_whole_runs_into_an_image_of_the_filtered_channels(achunk):
+    # ``out`` holds exactly the filtered channels (the pyramid's full-resolution texels of a stack):
+    # a chunk's run whose texels are all active is written whole (interleaved), the others texel
+    # by texel; both give the whole blur's values and leave every inactive texel as it was.
+    h, w = 90, 700
+    rng = np.random.default_rng(21)
+    img = rng.random((h, w, 3), dtype=np.float32)
+    yy, xx = np.mgrid[0:h, 0:w]
+    mask = (xx - 350) ** 2 / 340**2 + (yy - 45) ** 2 / 44**2 < 1
+    st = np.stack([0.1 * (1 + 0.4 * np.sin(xx / 41.0)), 0.1 * (1 + 0.3 * np.cos(yy / 19.0))], -1).astype(np.float32)
+    su, sv = np.ascontiguousarray(st[..., 0]), np.ascontiguousarray(st[..., 1])
+    active = mask & ((xx < 400) | ((xx + 3 * yy) % 7 == 0))  # whole runs on the left, scattered texels right
+    for s in (0.07, 0.3):
+        ref = ff.fir_fused(img, np.full(3, s), su, sv, mask)
+        out = np.full((h, w, 3), -7.0, np.float32)
+        ff.fir_fused(img, np.full(3, s), su, sv, mask, active=active, out=out, achunk=achunk)
+        np.testing.assert_allclose(out[active], ref[active], rtol=0, atol=1e-6)
+        assert np.all(out[~active] == -7.0)
+
+
 def test_clamp_caps_only_the_texels_that_do_not_fit():
     # A strip of near-zero spacing (local sigma far beyond the tap radius) next to normal texels:
     # without clamp the kernel refuses; with it, texels whose row and column kernels never reach
