@@ -813,13 +813,17 @@ def _interleave(dst, d0, acc, cc: int, m) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
-def _put_active(dst, d0, oc: int, ochans, dense: bool, acc, cc: int, act, a0, m) -> None:
-    """``dst[d0 + j oc + ochans[c]] = acc[c CHUNK + j]`` for the texels ``j < m`` with ``act[a0 + j]``:
-    a run whose texels are all active, with ``ochans`` = 0 .. C - 1 = ``oc`` - 1 (``dense``), as
-    :func:`_interleave` (vectorised), else channel by channel. (One texel at a time with the channel
-    loop inside took a third of an active call: the scanned head's full-resolution texels, or a
-    smooth stretch field's 4.3-texel blur with every texel active, 0.32 s against 0.25 s.)"""
-    every = True
+def _put_active(dst, d0, oc: int, ochans, dense: bool, ratio: bool, acc, cc: int, act, a0, m) -> None:
+    """An active call's chunk run into ``out``: for the texels ``j < m`` with ``act[a0 + j]``,
+    ``dst[d0 + j oc + ochans[c]] = acc[c CHUNK + j]``, c < C; with ``ratio``, ``acc[c CHUNK + j]``
+    divided by the last channel's ``acc[(C - 1) CHUNK + j]`` (where that is above 1e-30), c < C - 1.
+
+    A run whose texels are all active, with ``ochans`` = 0 .. C - 1 and ``oc`` = C (``dense``), is
+    written as :func:`_interleave` (vectorised); the others channel by channel. (One texel at a
+    time with the channel loop inside: a smooth stretch field's 4.3-texel blur at 4096^2 with every
+    texel active took 0.33-0.38 s against 0.30-0.31 s written so, best of 7-9; on the scanned head's
+    stack the gain was within the machine's noise.)"""
+    every = not ratio
     for j in range(m):
         every = every and act[a0 + j]
     if dense and every:
@@ -827,11 +831,17 @@ def _put_active(dst, d0, oc: int, ochans, dense: bool, acc, cc: int, act, a0, m)
         return
     uoc = uint64(oc)
     ch = uint64(CHUNK)
-    for c in range(cc):
+    dc = uint64(cc - 1) * ch
+    tiny = np.float32(1e-30)
+    for c in range(cc - 1 if ratio else cc):
         o = d0 + uint64(ochans[c])
         a = uint64(c) * ch
         for j in range(m):
-            if act[a0 + j]:
+            if ratio:
+                den = acc[dc + j]
+                if act[a0 + j] and den > tiny:
+                    dst[o + uoc * j] = acc[a + j] / den
+            elif act[a0 + j]:
                 dst[o + uoc * j] = acc[a + j]
 
 
@@ -1094,16 +1104,9 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 # interleave into the output row; texels outside the mask keep the input
                 ob = (y * ww + x0) * cc
                 if useact:
-                    ab = ((y + oy) * ow + x0 + ox) * oc
-                    if ratio:  # (the chart borders' N / D: chart_borders.exact_at)
-                        dc = (cc - 1) * CHUNK
-                        for j in range(m):
-                            den = acc[dc + j]
-                            if act[y, x0 + j] and den > np.float32(1e-30):
-                                for c in range(cc - 1):
-                                    flat_out[ab + j * oc + ochans[c]] = acc[c * CHUNK + j] / den
-                    else:
-                        _put_active(flat_out, uint64(ab), oc, ochans, dense, acc, cc, flat_act, uint64(y * ww + x0), um)
+                    ab = ((y + oy) * ow + x0 + ox) * oc  # (ratio: the chart borders' N / D, exact_at)
+                    _put_active(flat_out, uint64(ab), oc, ochans, dense, ratio, acc, cc, flat_act,
+                                uint64(y * ww + x0), um)
                 elif full:
                     _interleave(flat_out, uint64(ob), acc, cc, um)
                 else:
