@@ -110,7 +110,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from skinbake.diffusion.discrete_gaussian import SIGMA_SWITCH_TEXELS
+from skinbake.diffusion.discrete_gaussian import COARSE_SWITCH_TEXELS, SIGMA_SWITCH_TEXELS
 from skinbake.errors import ParameterError, check_choice
 
 
@@ -373,14 +373,16 @@ def _put(res: np.ndarray, chans: np.ndarray | None, active: np.ndarray | None, o
 
 def _separable(mode: int, order: int = 5, truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., np.ndarray]:
     """A method running one pass along U (rows) then one along V (columns); always the normalised
-    convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised).
+    convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised;
+    so is ``coarse``: the only pyramid over this method keeps coarse sigmas >= 2.5, above every switch).
     The FIR's texels near a chart's border are computed again as the 2D normalised convolution
     (:mod:`.chart_borders`, where their sigma fits its tap radius) unless ``exact_borders`` is False;
     the recursive filter's are not (normalised per run)."""
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
-            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False) -> np.ndarray:
+            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False,
+            coarse: bool = False) -> np.ndarray:
         from skinbake.diffusion import discrete_gaussian as dg
         from skinbake.diffusion import iir_young_van_vliet as iir
         from skinbake.diffusion import separable as sep
@@ -422,12 +424,15 @@ def _fused(truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., n
     than its tap radius (zero stretch, a chart much wider than its narrowest part). ``plain``: the
     plain convolution (:func:`skinbake.diffusion.fir_fused.fir_fused`), for the pyramid's coarse blur.
     ``exact_borders``: the texels near a chart's border again as the 2D normalised convolution
-    (:mod:`.chart_borders`); without it, each pass normalised over its run (the draft level)."""
+    (:mod:`.chart_borders`); without it, each pass normalised over its run (the draft level).
+    ``coarse``: a pyramid level's blur, where the sampled Gaussian starts at
+    :data:`~skinbake.diffusion.discrete_gaussian.COARSE_SWITCH_TEXELS` (its docstring)."""
     fallback = _separable(MODE_IIR_, order=5)
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
-            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False) -> np.ndarray:
+            clamp: bool = False, out_chans: np.ndarray | None = None, plain: bool = False,
+            coarse: bool = False) -> np.ndarray:
         from skinbake.diffusion import fir_fused as ff
 
         extremes, full = spacing.extremes(mask)
@@ -438,7 +443,8 @@ def _fused(truncate: float = 4.0, exact_borders: bool = True) -> Callable[..., n
             return fallback(img, sigma_mm, spacing, mask, chans)
         res = ff.fir_fused(img, sigma_mm, spacing.u, spacing.v, mask, truncate, src=spacing.planar(img, chans),
                            extents=None if full else spacing.extents(mask), full=full, extremes=extremes,
-                           chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain)
+                           chans=chans, active=active, out=out, clamp=clamp, out_chans=out_chans, plain=plain,
+                           switch=COARSE_SWITCH_TEXELS if coarse else SIGMA_SWITCH_TEXELS)
         if exact_borders and not (full or plain):  # near a chart's border, the 2D normalised convolution
             from skinbake.diffusion.chart_borders import redo_borders
 
@@ -525,12 +531,13 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
     if cext is not None:
         sub._extents = (cmask, cext)
     if need is None:
-        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp, plain=True)
+        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp, plain=True,
+                       coarse=True)
     else:
         res = spacing.buffer("coarse_res", coarse.shape[:2] + (len(chans) + 1,), np.float32)
         res.fill(0.0)  # (upsampling reads the needed texels outside the chart too: weight 0)
         full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp,
-                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1), plain=True)
+                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1), plain=True, coarse=True)
     pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
                  np.asarray(chans, dtype=np.int64), img, out)
 

@@ -17,15 +17,17 @@ reorganised for speed:
 
 Kernel weights, per output texel ``n`` at local width ``sigma = sigma_mm / spacing[n]`` texels:
 
-- ``sigma < SIGMA_SWITCH_TEXELS``: Lindeberg's discrete Gaussian (1990, eq. 19;
+- ``sigma < switch`` (:data:`~skinbake.diffusion.discrete_gaussian.SIGMA_SWITCH_TEXELS` unless the
+  call says otherwise: the pyramid's coarse blurs take
+  :data:`~skinbake.diffusion.discrete_gaussian.COARSE_SWITCH_TEXELS`): Lindeberg's discrete Gaussian (1990, eq. 19;
   :mod:`skinbake.diffusion.discrete_gaussian`), exact variance even below one
   texel, computed per texel by Miller's recurrence (:func:`_discrete`), taps
   up to the radius of the :mod:`~skinbake.diffusion.discrete_gaussian` table;
 - otherwise the sampled Gaussian ``w_k = q^(k^2)``, ``q = exp(-1 / (2 sigma^2))``,
   built by the recurrence ``w_k = w_(k-1) q^(2k - 1)`` (two products per tap,
   vectorised over texels), ``q`` from a degree-7 Taylor polynomial of
-  ``exp(-z)`` on ``z <= 1 / (2 SIGMA_SWITCH_TEXELS^2) = 1/8`` (truncation
-  error < z^8 / 8! < 2e-12); taps ``k <= ceil(truncate sigma)`` (as
+  ``exp(-z)`` on ``z <= 1 / (2 switch^2) <= 0.32`` (truncation
+  error < z^8 / 8! < 3e-9; 2e-12 at the default switch); taps ``k <= ceil(truncate sigma)`` (as
   :func:`skinbake.diffusion.fir_truncated.half_kernel`). Where a chunk of a row
   holds no discrete-Gaussian texel and its taps stay inside the chart, the
   recurrence runs inside the tap loop (:func:`_gen_sym3`: three channels of one
@@ -126,6 +128,11 @@ TABLE_TAIL = 1e-7
 
 _SW2 = SIGMA_SWITCH_TEXELS * SIGMA_SWITCH_TEXELS
 
+#: Smallest ``switch`` (texels) a call may take: the sampled Gaussian's ``q = exp(-1 / (2 sigma^2))``
+#: comes from :func:`_exp_neg`, whose degree-7 polynomial is within z^8 / 8! < 3e-9 of exp(-z) for
+#: z <= 1 / (2 MIN_SWITCH_TEXELS^2) = 0.32.
+MIN_SWITCH_TEXELS: float = 1.25
+
 #: LLVM fast-math flags of :func:`_setup`, the one kernel that reads the spacings: reassociation,
 #: contraction and cheap reciprocals, but not "no NaN / no inf": +inf spacing (no blur) and NaN
 #: spacing outside the mask are legitimate inputs, and under those flags an infinite operand is
@@ -211,7 +218,7 @@ def vertical_extents(mask, cap: int):
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
 def _exp_neg(z):
-    """exp(-z) for 0 <= z <= 1/8: Taylor polynomial of degree 7 (error < z^8 / 8!)."""
+    """exp(-z) for 0 <= z <= 0.32 (:data:`MIN_SWITCH_TEXELS`): Taylor polynomial of degree 7 (error < z^8 / 8!)."""
     return 1.0 - z * (1.0 - z * (0.5 - z * (1.0 / 6.0 - z * (1.0 / 24.0 - z * (1.0 / 120.0 - z * (
         1.0 / 720.0 - z * (1.0 / 5040.0)))))))
 
@@ -227,7 +234,8 @@ _S_TQ = 5
 
 
 @numba.njit(cache=True, nogil=True, fastmath=_FASTMATH, error_model="numpy")
-def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, st, care, usecare: bool):
+def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, sw2: float, tab_r, st, care,
+           usecare: bool):
     """Per texel ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``), j < m: ``t = sigma_texels^2`` into ``st``
     section 0 and, unless every t is below the switch, the sampled Gaussian's ``q``, ``q^2``
     (sections ``_S_Q``, ``_S_Q2``). Returns (R, any t below the switch, every t below it); R is
@@ -242,7 +250,7 @@ def _setup(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r,
     ch = uint64(CHUNK)
     o_q = uint64(_S_Q) * ch
     o_q2 = uint64(_S_Q2) * ch
-    sw2 = np.float32(_SW2)
+    sw2 = np.float32(sw2)
     s2f = np.float32(s2)
     tcap = np.float32(((MAX_RADIUS - 1) / truncate) ** 2)  # max_sigma_texels^2
     for j in range(um):
@@ -363,7 +371,7 @@ def _sampled(st, um, rr: int, truncate: float, wt) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_r, wt, st, sr) -> int:
+def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, sw2: float, tab_r, wt, st, sr) -> int:
     """Half kernels of the ``m`` texels whose spacing is ``sp[s0 + j]`` (or ``sp[0]`` if ``uniform``).
 
     Writes ``wt[k * CHUNK + j]`` (k = 0..R, unnormalised, zero beyond each texel's own radius)
@@ -371,18 +379,18 @@ def _weights(sp, s0: int, m: int, uniform: int, s2: float, truncate: float, tab_
     radius. ``tab_r``: :func:`table_radii`; ``st`` (6 CHUNK,) and ``sr`` (MILLER_ROWS CHUNK,)
     float32 scratch. The loops over texels are branch-free and touch few arrays, so they vectorise.
     """
-    rr, anysmall, allsmall = _setup(sp, s0, m, uniform, s2, truncate, tab_r, st, sp, False)
-    _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
+    rr, anysmall, allsmall = _setup(sp, s0, m, uniform, s2, truncate, sw2, tab_r, st, sp, False)
+    _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, sw2, wt)
     return rr
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
-def _fill(st, sr, um, rr: int, anysmall: bool, allsmall: bool, truncate: float, wt) -> None:
+def _fill(st, sr, um, rr: int, anysmall: bool, allsmall: bool, truncate: float, sw2: float, wt) -> None:
     """The half kernels of :func:`_setup`'s texels into ``wt`` (see :func:`_weights`)."""
     if not allsmall:
         _sampled(st, um, rr, truncate, wt)
     if anysmall:
-        _discrete(st, sr, um, min(rr, TABLE_RADIUS), rr, allsmall, wt)
+        _discrete(st, sr, um, min(rr, TABLE_RADIUS), rr, allsmall, sw2, wt)
 
 
 #: Sections of the (6 CHUNK,) per-texel scratch ``st`` used by :func:`_discrete` (section 0 holds t).
@@ -453,9 +461,9 @@ def _miller_sweep(st, sr, n: int, steps: int, um) -> None:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def _discrete(st, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
+def _discrete(st, sr, um, kt: int, rr: int, allsmall: bool, sw2: float, wt) -> None:
     """Lindeberg's discrete Gaussian ``T(n; t) = exp(-t) I_n(t)`` (1990, eq. 19) for the texels with
-    ``t = st[j] < SIGMA_SWITCH_TEXELS^2``, taps ``n = 0..kt``, into ``wt`` (and 0 for ``kt < n <= rr``).
+    ``t = st[j] < sw2`` (the call's switch squared), taps ``n = 0..kt``, into ``wt`` (and 0 for ``kt < n <= rr``).
 
     ``I_n(t)`` by Miller's backward recurrence ``I_(n-1) = I_(n+1) + (2 n / t) I_n`` (Abramowitz and
     Stegun 1964, 9.6.26; downwards is the stable direction), started at each texel's own
@@ -472,7 +480,7 @@ def _discrete(st, sr, um, kt: int, rr: int, allsmall: bool, wt) -> None:
     o_s = uint64(_S_SUM) * ch
     o_p = uint64(_S_PREV) * ch
     o_q = uint64(_S_CUR) * ch
-    sw2 = np.float32(_SW2)
+    sw2 = np.float32(sw2)
     tiny = np.float32(TINY_T)
     zero = np.float32(0.0)
     dn = uint64(DEN)
@@ -771,13 +779,13 @@ def _row_extents(mask, y: int, w: int, lo, hi) -> int:
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
-def uniform_kernel(spacing: float, s2: float, truncate: float, tab_r):
+def uniform_kernel(spacing: float, s2: float, truncate: float, tab_r, sw2: float = _SW2):
     """(normalised half kernel (MAX_RADIUS + 1,) float32, radius) at one spacing, as :func:`_weights`."""
     sp = np.full(1, spacing, dtype=np.float32)
     wt = np.zeros(DEN + CHUNK, dtype=np.float32)
     st = np.empty(6 * CHUNK, dtype=np.float32)
     sr = np.empty(MILLER_ROWS * CHUNK, dtype=np.float32)
-    r = _weights(sp, 0, 1, 1, s2, truncate, tab_r, wt, st, sr)
+    r = _weights(sp, 0, 1, 1, s2, truncate, sw2, tab_r, wt, st, sr)
     w = np.zeros(MAX_RADIUS + 1, dtype=np.float32)
     d = 0.0
     for k in range(r + 1):
@@ -846,15 +854,15 @@ def _put_active(dst, d0, oc: int, ochans, dense: bool, ratio: bool, acc, cc: int
 
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy", inline="always")
-def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, tab_r, wt, st, sr, lazy, g: int, care,
+def _chunk_kernel(sp, s0: int, m: int, s2: float, truncate: float, sw2: float, tab_r, wt, st, sr, lazy, g: int, care,
                   usecare: bool) -> int:
     """:func:`_setup` for one chunk and sigma group ``g``; the weight rows are filled (:func:`_fill`)
     only where a texel takes the discrete Gaussian, else ``lazy[g]`` is set: the symmetric loops
     generate the weights on the fly. Returns the chunk's radius."""
-    rr, anysmall, allsmall = _setup(sp, s0, m, 0, s2, truncate, tab_r, st, care, usecare)
+    rr, anysmall, allsmall = _setup(sp, s0, m, 0, s2, truncate, sw2, tab_r, st, care, usecare)
     lazy[g] = not anysmall
     if anysmall:
-        _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, wt)
+        _fill(st, sr, uint64(m), rr, anysmall, allsmall, truncate, sw2, wt)
     return rr
 
 
@@ -875,8 +883,8 @@ def _span(flags, base: int, x0: int, m: int) -> tuple[int, int]:
 
 @numba.njit(cache=True, nogil=True, fastmath=True, error_model="numpy")
 def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su, vu: int, sv, vv: int,
-          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, tab_r, act, need, rc, ochans, place,
-          achunk: int, plain: int) -> None:
+          groups, fuse, gs2, wu, ru, wvu, rvu, rvmax: int, truncate: float, sw2: float, tab_r, act, need, rc, ochans,
+          place, achunk: int, plain: int) -> None:
     """Output rows ``y0 .. y1`` (see the module docstring).
 
     src (C, H, W + 2 PAD) planar input; out (H, W, C); img (H, W, K) with the
@@ -969,7 +977,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 um = uint64(m)
                 for g in range(ng):
                     if vu:
-                        rad[g] = _chunk_kernel(su, yy * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
+                        rad[g] = _chunk_kernel(su, yy * ww + x0, m, gs2[g], truncate, sw2, tab_r, wt[g * wsz:],
                                                st[g * ssz:], sr, lazy, g, flat_need, useact)
                     else:
                         rad[g] = ru[g]
@@ -1054,7 +1062,7 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
                 rmax = 0
                 for g in range(ng):
                     if vv:
-                        rad[g] = _chunk_kernel(sv, y * ww + x0, m, gs2[g], truncate, tab_r, wt[g * wsz:],
+                        rad[g] = _chunk_kernel(sv, y * ww + x0, m, gs2[g], truncate, sw2, tab_r, wt[g * wsz:],
                                                st[g * ssz:], sr, lazy, g, flat_act, useact)
                     else:
                         rad[g] = rvu[g]
@@ -1122,19 +1130,19 @@ def _band(y0: int, y1: int, src, out, img, chans, mask, full: int, up, down, su,
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
 def _bands_parallel(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                    wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
+                    wvu, rvu, rvmax, truncate, sw2, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
     hh = src.shape[1]
     step = (hh + nb - 1) // nb
     for b in prange(nb):
         _band(b * step, min(hh, (b + 1) * step), src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups,
-              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain)
+              fuse, gs2, wu, ru, wvu, rvu, rvmax, truncate, sw2, tab_r, act, need, rc, ochans, place, cw, plain)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bands_serial(nb: int, src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru,
-                  wvu, rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
+                  wvu, rvu, rvmax, truncate, sw2, tab_r, act, need, rc, ochans, place, cw, plain) -> None:
     _band(0, src.shape[1], src, out, img, chans, mask, full, up, down, su, vu, sv, vv, groups, fuse, gs2, wu, ru, wvu,
-          rvu, rvmax, truncate, tab_r, act, need, rc, ochans, place, cw, plain)
+          rvu, rvmax, truncate, sw2, tab_r, act, need, rc, ochans, place, cw, plain)
 
 
 #: Images smaller than this run on one thread.
@@ -1144,13 +1152,15 @@ PARALLEL_MIN_TEXELS = 256 * 256
 BANDS_PER_THREAD = 2
 
 
-def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndarray) -> int:
-    """An upper bound of the radii :func:`_weights` returns for local sigmas in [s_min_t, s_max_t]."""
+def _axis_radius(s_max_t: float, s_min_t: float, truncate: float, tab_r: np.ndarray,
+                 switch: float = SIGMA_SWITCH_TEXELS) -> int:
+    """An upper bound of the radii :func:`_weights` returns for local sigmas in [s_min_t, s_max_t]
+    (the sampled Gaussian from ``switch`` texels up)."""
     r = 0
-    if s_max_t >= SIGMA_SWITCH_TEXELS:
+    if s_max_t >= switch:
         r = int(np.ceil(truncate * s_max_t))
-    if s_min_t < SIGMA_SWITCH_TEXELS:
-        top = min(s_max_t, SIGMA_SWITCH_TEXELS) ** 2 / TABLE_DT
+    if s_min_t < switch:
+        top = min(s_max_t, switch) ** 2 / TABLE_DT
         r = max(r, int(tab_r[: min(int(top) + 2, tab_r.shape[0])].max()))
     return min(r, MAX_RADIUS)
 
@@ -1226,7 +1236,8 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
               chans: np.ndarray | None = None, active: np.ndarray | None = None,
               out: np.ndarray | None = None, clamp: bool = False,
               out_chans: np.ndarray | None = None, achunk: int = ACT_CHUNK, plain: bool = False,
-              out_at: tuple[int, int] = (0, 0), ratio: bool = False) -> np.ndarray:
+              out_at: tuple[int, int] = (0, 0), ratio: bool = False,
+              switch: float = SIGMA_SWITCH_TEXELS) -> np.ndarray:
     """Chart-safe Gaussian of ``sigma_mm`` (C,) per channel: pass along U (``su``) then V (``sv``).
 
     img : (H, W, K) float32 C-contiguous, finite; or None with ``src`` and ``full`` (then every
@@ -1248,6 +1259,9 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     src : :func:`planar` of ``img`` (and ``chans``) when the caller already has it (a stack reuses one)
     extents : :func:`vertical_extents` of ``mask`` (capped at MAX_RADIUS + 1), likewise
     extremes : ((min, max) of ``su``, (min, max) of ``sv``) inside ``mask``, likewise
+    switch : local sigmas (texels) below it take the discrete Gaussian, the others the sampled one
+        (:data:`MIN_SWITCH_TEXELS` .. SIGMA_SWITCH_TEXELS; the pyramid's coarse blurs take
+        :data:`~skinbake.diffusion.discrete_gaussian.COARSE_SWITCH_TEXELS`)
     plain : a plain convolution, the texels beyond a texel's run of ``mask`` taken as zeros, instead
         of the normalised one (the pyramid's coarse blur of ``f m`` and ``m``, whose ratio is then
         the normalised convolution with the pyramid's own kernel: :mod:`.pyramid`)
@@ -1267,7 +1281,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
     if ratio and (active is None or len(chans) < 2):
         raise ValueError("ratio needs active texels and at least two channels")
     if active is not None and h * w == 1:  # one texel: the plain kernel, then the copy (or the ratio)
-        res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True, plain=plain)
+        res = fir_fused(img, sigma_mm, su, sv, mask, truncate, chans=chans, clamp=True, plain=plain, switch=switch)
         if active[0, 0]:
             oy, ox = int(out_at[0]), int(out_at[1])
             dst = chans if out_chans is None else np.asarray(out_chans, dtype=np.int64)
@@ -1276,6 +1290,9 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
             elif res[0, 0, -1] > 1e-30:
                 out[oy, ox, dst] = res[0, 0, :-1] / res[0, 0, -1]
         return out
+    if not MIN_SWITCH_TEXELS <= switch <= SIGMA_SWITCH_TEXELS:
+        raise ValueError(f"switch must be {MIN_SWITCH_TEXELS} .. {SIGMA_SWITCH_TEXELS} texels; got {switch}")
+    sw2 = float(switch) ** 2
     tab_r = _table_radii()
     full = bool(mask.all()) if full is None else full
     sig = np.asarray(sigma_mm, dtype=np.float64)
@@ -1307,10 +1324,10 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
             elif not fits(s_max_t, truncate):
                 raise ValueError(f"local sigma {s_max_t:.3g} texels exceeds the FIR radius (fits() first)")
             if not vary:
-                ks[g], rs[g] = uniform_kernel(lo_sp, s * s, truncate, tab_r)
+                ks[g], rs[g] = uniform_kernel(lo_sp, s * s, truncate, tab_r, sw2)
                 bound = max(bound, int(rs[g]))
             else:
-                bound = max(bound, _axis_radius(s_max_t, s_min_t, truncate, tab_r))
+                bound = max(bound, _axis_radius(s_max_t, s_min_t, truncate, tab_r, switch))
         kernels.append(ks)
         radii.append(rs)
         if vary:
@@ -1343,7 +1360,7 @@ def fir_fused(img: np.ndarray, sigma_mm: np.ndarray, su: np.ndarray, sv: np.ndar
         rc = reach_and_chunks(act, rvmax, achunk, need)
     args = (src, out, img, chans, m8, int(full), up, down, fu, vu, fv, vv, groups, _fuse(groups), gs2,
             kernels[0], radii[0],
-            kernels[1], radii[1], rvmax, float(truncate), tab_r, act, need, rc,
+            kernels[1], radii[1], rvmax, float(truncate), sw2, tab_r, act, need, rc,
             chans if out_chans is None else np.asarray(out_chans, dtype=np.int64),
             np.array([*(out_at if active is not None else (0, 0)), int(ratio)], dtype=np.int64), int(achunk),
             int(plain))

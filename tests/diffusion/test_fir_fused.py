@@ -39,6 +39,43 @@ def test_sampled_kernel_is_the_truncated_gaussian(sigma):
     assert np.abs(w[: r + 1] - k / (k[0] + 2 * k[1:].sum())).max() < 1e-6
 
 
+@pytest.mark.parametrize("sigma", [1.25, 1.6, 1.99])
+def test_a_lower_switch_takes_the_sampled_gaussian_below_two_texels(sigma):
+    # the pyramid's coarse blurs (switch = COARSE_SWITCH_TEXELS): from the switch up, the sampled
+    # Gaussian exp(-k^2 / (2 sigma^2)) (numpy here), not the discrete one of the default switch
+    tab_r = ff._table_radii()
+    w, r = ff.uniform_kernel(1.0, sigma**2, 4.0, tab_r, min(sigma, 1.5) ** 2)
+    assert r == int(np.ceil(4.0 * sigma))
+    k = np.exp(-np.arange(r + 1) ** 2 / (2 * sigma**2))
+    assert np.abs(w[: r + 1] - k / (k[0] + 2 * k[1:].sum())).max() < 1e-6
+    wd, rd = ff.uniform_kernel(1.0, sigma**2, 4.0, tab_r)  # default switch: Lindeberg's kernel
+    ref = ive(np.arange(rd + 1), sigma**2)
+    assert np.abs(wd[: rd + 1] - ref / (ref[0] + 2 * ref[1:].sum())).max() < 1e-7
+    assert np.abs(wd[:4] - w[:4]).max() > 1e-4  # (the two kernels do differ at these sigmas)
+
+
+def test_switch_sets_the_kernel_of_a_varying_stretch_call_and_is_range_checked():
+    # per-texel weights: sigma 1.6-1.9 texels across the image, switch 1.5 -> the sampled Gaussian
+    # at every texel, compared with a direct 1D convolution per column of rows (numpy)
+    h, w = 40, 64
+    rng = np.random.default_rng(3)
+    img = rng.random((h, w, 1), dtype=np.float32)
+    sig_t = np.linspace(1.6, 1.9, w, dtype=np.float32)
+    su = np.broadcast_to(0.1 / sig_t, (h, w)).astype(np.float32)
+    sv = np.full((1, 1), np.inf, np.float32)  # no blur along V
+    mask = np.ones((h, w), bool)
+    out = ff.fir_fused(img, np.array([0.1]), su, sv, mask, switch=1.5)
+    x = np.arange(w)
+    for j in (5, 20, 40, 58):
+        k = np.exp(-((x - j) ** 2) / (2 * float(sig_t[j]) ** 2)) * (np.abs(x - j) <= np.ceil(4 * sig_t[j]))
+        assert np.abs(out[:, j, 0] - img[:, :, 0] @ k / k.sum()).max() < 1e-5
+    dflt = ff.fir_fused(img, np.array([0.1]), su, sv, mask)
+    assert np.abs(dflt - out).max() > 1e-4  # the default switch keeps the discrete Gaussian there
+    for bad in (1.0, 2.5):
+        with pytest.raises(ValueError, match="switch must be"):
+            ff.fir_fused(img, np.array([0.1]), su, sv, mask, switch=bad)
+
+
 @pytest.mark.parametrize("shape", [(96, 130), (300, 257)])
 @pytest.mark.parametrize("sigma_texels", [0.3, 0.8, 2.2, 4.3, 9.0])
 def test_uniform_matches_brute_force_2d(shape, sigma_texels):

@@ -41,21 +41,39 @@ def test_impulse_variance_is_sigma_squared_at_every_phase(sigma_texels):
         assert abs(var_x - sigma_texels**2) < tol and abs(var_y - sigma_texels**2) < tol
 
 
-def test_wide_blurs_match_brute_force():
-    # The default level's reduced-resolution maps keep the full-resolution recursive
-    # filter's accuracy class: RMS < 1e-4 on white noise in [0, 1] (bench: 1e-5 .. 3e-5).
+def _rms_inside_vs_brute_force(sigma_mm: float, quality: str, rng, npts: int) -> float:
+    """RMS error of blur_mm on 176^2 white noise at 0.1 mm/texel, at ``npts`` texels 4 sigma inside."""
     n = 176
     img = np.random.default_rng(5).random((n, n, 3)).astype(np.float32)
     st = np.full((n, n, 2), 0.1, np.float32)
     mask = np.ones((n, n), bool)
+    out = blur_mm(img, sigma_mm, st, mask, quality=quality)
+    margin = int(4 * sigma_mm / 0.1) + 1
+    pts = rng.integers(margin, n - margin, size=(npts, 2))
+    ref = brute_force_at(img, sigma_mm, st, mask, pts)
+    return float(np.sqrt(np.mean((out[pts[:, 0], pts[:, 1]] - ref) ** 2)))
+
+
+def test_wide_blurs_match_brute_force():
+    # The default level's reduced-resolution maps keep the full-resolution recursive
+    # filter's accuracy class: RMS < 1e-4 on white noise in [0, 1] (bench: 1e-5 .. 3e-5).
     rng = np.random.default_rng(6)
     for sigma_mm in (0.75, 1.41):  # 7.5 and 14 texels: D = 2 and 4
         assert pyr.level_for(sigma_mm / 0.1) > 1
-        out = blur_mm(img, sigma_mm, st, mask)
-        margin = int(4 * sigma_mm / 0.1) + 1
-        pts = rng.integers(margin, n - margin, size=(40, 2))
-        ref = brute_force_at(img, sigma_mm, st, mask, pts)
-        assert np.sqrt(np.mean((out[pts[:, 0], pts[:, 1]] - ref) ** 2)) < 1e-4
+        assert _rms_inside_vs_brute_force(sigma_mm, "default", rng, 40) < 1e-4
+
+
+def test_draft_level_near_its_coarse_minimum_matches_brute_force():
+    # The draft level keeps coarse sigmas down to 1.6; there the coarse blur is the sampled Gaussian
+    # (discrete_gaussian.COARSE_SWITCH_TEXELS), not Lindeberg's discrete one, whose fourth cumulant
+    # (t, against a Gaussian's 0) showed after upsampling: RMS 1.1e-3 / 5.9e-4 / 2.1e-4 at
+    # D = 2 / 4 / 8 with the discrete kernel, 1.8e-4 / 1.5e-4 / 7e-5 with the sampled one.
+    rng = np.random.default_rng(6)
+    for s_t, d, bound in ((3.61, 2, 2.5e-4), (7.26, 4, 2.5e-4), (14.5, 8, 1.2e-4)):
+        assert pyr.level_for(s_t, coarse_min=1.6) == d
+        coarse_sigma = np.sqrt((s_t**2 - pyr.extra_variance(d)) / d**2)
+        assert 1.6 <= coarse_sigma < 2.0  # below the default switch: the case at stake
+        assert _rms_inside_vs_brute_force(s_t * 0.1, "draft", rng, 60) < bound
 
 
 def test_charts_across_a_gap_and_diagonal_stay_apart():
