@@ -598,6 +598,23 @@ def build_report(out_dir: Path | str, *, render_preview: bool = True,
     return path
 
 
+def own_files(out_dir: Path | str) -> set[Path]:
+    """The files of ``<out_dir>`` that the report writes and the manifest does not list: report.html,
+    everything in ``report_files/`` (rebuilt whole each time) and the generated or shipped files of
+    ``shaders/`` (:func:`skinbake.shaders.generate.write_shader_files`), as resolved paths. Any other
+    file there (a stale shader of an older version, say) is not the report's."""
+    from skinbake.shaders.generate import LANGUAGES, SHIPPED
+
+    root = Path(out_dir)
+    names = [REPORT_NAME, *(f"{SHADERS_DIR}/shader_constants.{lang}" for lang in LANGUAGES),
+             *(f"{SHADERS_DIR}/{name}" for name in SHIPPED)]
+    found = {(root / n).resolve() for n in names}
+    files = root / FILES_DIR
+    if files.is_dir():
+        found.update(p.resolve() for p in files.rglob("*") if p.is_file())
+    return found
+
+
 def is_current(out_dir: Path | str) -> bool:
     """Whether ``<out_dir>/report.html`` (with ``report_files/`` and ``shaders/``) was built from the
     manifest now in the folder: its ``<meta>`` names the manifest's hash. A bake that bakes no pass

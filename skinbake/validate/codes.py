@@ -96,7 +96,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-OUT-010", E, "output does not decode or its size differs from the manifest"),
     ("SB-OUT-011", E, "output has NaN or Inf values"),
     ("SB-OUT-012", W, "temporary files left by an interrupted bake"),
-    ("SB-OUT-013", I, "file in the output folder not listed in the manifest"),
+    ("SB-OUT-013", I, "file in the output folder not listed in the manifest (nor one of the report's own)"),
     ("SB-OUT-014", W, "warning recorded by the bake"),
     ("SB-OUT-015", E, "manifest belongs to another character"),
     ("SB-OUT-016", E, "image provenance metadata disagrees with the manifest"),

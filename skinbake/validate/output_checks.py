@@ -333,8 +333,10 @@ def check_freshness(v: Validation) -> None:
 
 def check_leftovers(v: Validation) -> None:
     from skinbake.io.atomic import LOCK_NAME, TMP_PREFIX
+    from skinbake.report.build import own_files
 
     listed = {(v.output_dir / str(o.get("path", ""))).resolve() for o in v.manifest["outputs"]}
+    listed |= own_files(v.output_dir)  # report.html, report_files/, shaders/: built from the manifest
     temps, unlisted = [], []
     for p in sorted(v.output_dir.rglob("*")):
         if not p.is_file() or p.name == MANIFEST_NAME or p == v.output_dir / LOCK_NAME:  # (the bake's own files)
@@ -347,7 +349,7 @@ def check_leftovers(v: Validation) -> None:
         v.add("SB-OUT-012", f"{len(temps)} temporary file(s) of an interrupted bake (the next bake removes them)",
               file=temps[0], count=len(temps))
     if unlisted:
-        v.add("SB-OUT-013", f"{len(unlisted)} file(s) not listed in the manifest (reports, shaders, or stale files; "
+        v.add("SB-OUT-013", f"{len(unlisted)} file(s) not listed in the manifest nor the report's own (stale files?; "
               f"first: {v.rel(unlisted[0])})", file=unlisted[0], count=len(unlisted))
     for w in v.manifest.get("warnings") or []:
         v.add("SB-OUT-014", f"pass {w.get('pass')!r}: {w.get('message')}", file=v.output_dir / MANIFEST_NAME)

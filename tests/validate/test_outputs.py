@@ -146,6 +146,24 @@ def test_leftovers_and_unlisted(tmp_path):
     assert [(f.file, f.count) for f in unlisted] == [("notes.txt", 1)]
 
 
+def test_the_reports_own_files_are_not_unlisted_but_a_stale_shader_is(tmp_path):
+    # report.html, report_files/ and the shaders the report writes come from the manifest: a fresh
+    # bake with its report must not read as "N files not listed"; an unknown file in shaders/ still does
+    from skinbake.shaders.generate import LANGUAGES, SHIPPED
+
+    char, out = _bake(tmp_path)
+    (out / "report.html").write_text("<html></html>")
+    (out / "report_files" / "fig").mkdir(parents=True)
+    (out / "report_files" / "fig" / "a.png").write_bytes(b"png")
+    (out / "shaders").mkdir()
+    for name in [f"shader_constants.{lang}" for lang in LANGUAGES] + list(SHIPPED):
+        (out / "shaders" / name).write_text("// generated")
+    assert not validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-013")
+    (out / "shaders" / "skin_v0.glsl").write_text("// an older version's file")
+    unlisted = validate_character(char, out, registry=fake_bake.registry()).by_code("SB-OUT-013")
+    assert [(f.file, f.count) for f in unlisted] == [("shaders/skin_v0.glsl", 1)]
+
+
 def _replace_output(out: Path, name: str, pixels: np.ndarray) -> None:
     """Overwrite an image output with arbitrary values (NaN allowed) and fix its manifest hash."""
     import OpenImageIO as oiio
