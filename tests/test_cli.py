@@ -165,17 +165,23 @@ def test_sigterm_discards_the_staged_files_and_exits_143(tmp_path):
 
     from tests.conftest import REPO
 
-    char = tmp_path / "char"
-    shutil.copytree(REPO / "sample_assets" / "sample_head", char)
-    toml = char / "skinbake.toml"
-    toml.write_text(toml.read_text().replace("resolution = 512", "resolution = 256"))
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "skinbake", "bake", str(char), "-o", str(out), "-q"],
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not list(out.glob("*.exr")) and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)  # until the first pass has committed: the bake is under way
-    assert proc.poll() is None, "the bake finished before it could be terminated"
+    # the smallest texture first; a larger one where the machine was fast (or this process slow)
+    # enough for the whole bake to finish before the signal: each try is a fresh bake
+    for resolution in (256, 512, 1024):
+        char = tmp_path / f"char{resolution}"
+        shutil.copytree(REPO / "sample_assets" / "sample_head", char)
+        toml = char / "skinbake.toml"
+        toml.write_text(toml.read_text().replace("resolution = 512", f"resolution = {resolution}"))
+        out = tmp_path / f"out{resolution}"
+        proc = subprocess.Popen([sys.executable, "-m", "skinbake", "bake", str(char), "-o", str(out), "-q"],
+                                stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while not list(out.glob("*.exr")) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)  # until the first pass has committed: the bake is under way
+        if proc.poll() is None:
+            break
+        proc.communicate(timeout=120)
+    assert proc.poll() is None, "the bake finished before it could be terminated, even at 1024^2"
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143, err
