@@ -131,9 +131,8 @@ def _reset_peak_rss() -> bool:
         return False
 
 
-def _peak_rss_gib(field: str = "VmHWM") -> float:
-    """Peak resident memory since the last reset (VmHWM), else since the process started; with
-    ``field="VmRSS"`` the resident memory now (NaN where /proc cannot tell)."""
+def _status_gib(field: str) -> float:
+    """A memory field of /proc/self/status (``VmHWM``, ``VmRSS``) in GiB; NaN where /proc cannot tell."""
     try:
         with open("/proc/self/status") as f:
             for line in f:
@@ -141,9 +140,20 @@ def _peak_rss_gib(field: str = "VmHWM") -> float:
                     return int(line.split()[1]) / 2**20  # KiB
     except OSError:
         pass
-    if field != "VmHWM":
-        return float("nan")
+    return float("nan")
+
+
+def _peak_rss_gib() -> float:
+    """Peak resident memory since the last reset (VmHWM), else since the process started."""
+    peak = _status_gib("VmHWM")
+    if peak == peak:  # (not NaN)
+        return peak
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
+
+
+def _rss_gib() -> float:
+    """Resident memory now (VmRSS; NaN where /proc cannot tell)."""
+    return _status_gib("VmRSS")
 
 
 def _sample_points(n: int, margin: int, count: int, seed: int = 1) -> np.ndarray:
@@ -305,7 +315,7 @@ def run(args: argparse.Namespace) -> int:
             if m == QUALITY_LEVELS["default"]:
                 release_free_memory()  # what the process kept of earlier runs (skinbake.runtime) is not the stack's
                 _reset_peak_rss()
-                res["rss_before_gib"] = _peak_rss_gib("VmRSS")
+                res["rss_before_gib"] = _rss_gib()
             sec, maps = _best(lambda: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, full, quality=m), rep)
             if m == QUALITY_LEVELS["default"]:
                 res["peak_rss_gib"] = _peak_rss_gib()
