@@ -394,36 +394,37 @@ def _gltf_json(raw: bytes) -> dict | None:
 #: glTF extensions a file may require without changing what the bake reads (materials, lights).
 GLTF_IGNORABLE_EXTENSION_PREFIXES = ("KHR_materials_", "KHR_lights_punctual", "KHR_xmp", "EXT_lights_")
 
+#: glTF extensions a file may require that skinbake reads itself (:mod:`skinbake.io.gltf_plain`).
+GLTF_READ_EXTENSIONS = ("KHR_mesh_quantization", "KHR_texture_transform")
+
 #: glTF primitive modes (glTF 2.0, "mesh.primitive.mode"): 4 TRIANGLES and 5 TRIANGLE_STRIP are read.
 GLTF_MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
                    5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
-
-#: accessor.componentType 5126: FLOAT.
-_GLTF_FLOAT = 5126
 
 
 def gltf_preflight(path: Path, doc: dict) -> list[str]:
     """What of a glTF document the mesh reader (trimesh) would misread, checked on the JSON first.
 
     Raises :class:`InputError` naming the file for what would bake wrong geometry or UVs without a
-    word: a required extension that is not only about materials (Draco and meshopt compression,
-    KHR_texture_transform, ...), a sparse or a quantized (integer, ``normalized``) POSITION or
-    TEXCOORD_0 accessor (KHR_mesh_quantization; trimesh does not dequantize: UVs read 0..65535),
-    a TRIANGLE_FAN primitive (trimesh skips it) and morph targets with non-zero default weights
-    (not applied). Returns warnings for what it leaves out on purpose: point and line primitives.
+    word: a required extension that is neither only about materials nor read by skinbake (Draco
+    and meshopt compression, ...; KHR_mesh_quantization and KHR_texture_transform are read), a
+    TRIANGLE_FAN primitive (trimesh skips it) and morph targets with non-zero default weights (not
+    applied). Returns warnings for what it leaves out on purpose: point and line primitives.
+
+    Sparse accessors, quantized (integer, ``normalized`` or not) POSITION, NORMAL and TEXCOORD_0
+    and KHR_texture_transform on a material's textures are not refused here: trimesh reads none
+    of them right, so :func:`skinbake.io.gltf_plain.gltf_plain_float` rewrites those primitives'
+    accessors as plain floats first (it refuses, naming the file and the accessor, what it cannot
+    read, and conflicting texture transforms, naming the primitive).
     """
     def refuse(what: str) -> InputError:
         return InputError(f"{path}: {what}; export the mesh without it (plain float triangles)")
 
     required = [e for e in doc.get("extensionsRequired", []) or []
-                if isinstance(e, str) and not e.startswith(GLTF_IGNORABLE_EXTENSION_PREFIXES)]
+                if isinstance(e, str) and not e.startswith(GLTF_IGNORABLE_EXTENSION_PREFIXES)
+                and e not in GLTF_READ_EXTENSIONS]
     if required:
         raise refuse(f"requires the glTF extension(s) {', '.join(required)}, which skinbake does not read")
-    accessors = doc.get("accessors", []) or []
-
-    def accessor(i):
-        return accessors[i] if isinstance(i, int) and 0 <= i < len(accessors) and isinstance(accessors[i], dict) \
-            else {}
 
     warnings_: list[str] = []
     skipped: dict[str, int] = {}
@@ -438,29 +439,49 @@ def gltf_preflight(path: Path, doc: dict) -> list[str]:
             if not isinstance(prim, dict):
                 continue
             mode = prim.get("mode", 4)
-            where = f"mesh {mi} primitive {pi}"
             if mode == 6:
-                raise refuse(f"{where} is a TRIANGLE_FAN, which the mesh reader skips")
+                raise refuse(f"mesh {mi} primitive {pi} is a TRIANGLE_FAN, which the mesh reader skips")
             if mode not in (4, 5):
                 kind = GLTF_MODE_NAMES.get(mode, f"mode {mode}")
                 skipped[kind] = skipped.get(kind, 0) + 1
-                continue
-            attrs = prim.get("attributes", {}) or {}
-            for name in ("POSITION", "TEXCOORD_0", "NORMAL"):
-                acc = accessor(attrs.get(name))
-                if not acc:
-                    continue
-                if "sparse" in acc:
-                    raise refuse(f"{where}: {name} is a sparse accessor, which the mesh reader does not apply")
-                if acc.get("componentType", _GLTF_FLOAT) != _GLTF_FLOAT:
-                    raise refuse(f"{where}: {name} is stored as {'normalized ' if acc.get('normalized') else ''}"
-                                 f"integers (componentType {acc.get('componentType')}; KHR_mesh_quantization), "
-                                 "which the mesh reader does not dequantize")
-            if "sparse" in accessor(prim.get("indices")):
-                raise refuse(f"{where}: its indices are a sparse accessor, which the mesh reader does not apply")
     for name, n in skipped.items():
         warnings_.append(f"{path}: {n} {name} primitive(s) are not surfaces and are not read")
     return warnings_
+
+
+def _gltf_for_trimesh(path: Path, raw: bytes, doc: dict) -> tuple[io.BytesIO | None, str]:
+    """What trimesh reads a glTF/GLB file from: (a file object, its type), or (None, "") for the
+    file itself.
+
+    A file whose triangle primitives are all plain float, non-sparse and untransformed is read as
+    it is (only the JSON is looked at), or with materials added (:func:`_gltf_with_materials`).
+    Otherwise its buffers are read and the primitives that need it get plain float accessors
+    (:func:`skinbake.io.gltf_plain.gltf_plain_float`), in an in-memory GLB.
+    """
+    from skinbake.io import gltf_plain
+
+    plan = gltf_plain.gltf_rewrite_plan(path, doc)
+    if not plan:
+        file = _gltf_with_materials(raw, doc)
+        return file, path.suffix.lower()[1:] if file is not None else ""
+    doc, binary = gltf_plain.gltf_plain_float(path, doc, gltf_plain.gltf_buffers(path, raw, doc), plan)
+    _add_default_material(doc)
+    return io.BytesIO(gltf_plain.glb_bytes(doc, binary)), "glb"
+
+
+def _add_default_material(doc: dict) -> bool:
+    """Give every triangle primitive of ``doc`` with a TEXCOORD_0 a material (one plain material
+    added for them); False when all have one (``doc`` unchanged)."""
+    lacking = [p for m in doc.get("meshes", []) or [] if isinstance(m, dict)
+               for p in m.get("primitives", []) or []
+               if isinstance(p, dict) and "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {})]
+    if not lacking:
+        return False
+    materials = doc.setdefault("materials", [])
+    materials.append({"name": "skinbake-default"})
+    for p in lacking:
+        p["material"] = len(materials) - 1
+    return True
 
 
 def _gltf_with_materials(raw: bytes, doc: dict):
@@ -476,15 +497,8 @@ def _gltf_with_materials(raw: bytes, doc: dict):
     import struct
 
     doc = copy.deepcopy(doc)
-    lacking = [p for m in doc.get("meshes", []) or [] if isinstance(m, dict)
-               for p in m.get("primitives", []) or []
-               if isinstance(p, dict) and "material" not in p and "TEXCOORD_0" in (p.get("attributes") or {})]
-    if not lacking:
+    if not _add_default_material(doc):
         return None
-    materials = doc.setdefault("materials", [])
-    materials.append({"name": "skinbake-default"})
-    for p in lacking:
-        p["material"] = len(materials) - 1
     body = json.dumps(doc).encode("utf-8")
     if raw[:4] != b"glTF":
         return io.BytesIO(body)
@@ -576,9 +590,9 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
             gltf_file = None
             if gltf_doc is not None:
                 load_warnings += gltf_preflight(path, gltf_doc)
-                gltf_file = _gltf_with_materials(gltf_raw, gltf_doc)
+                gltf_file, gltf_type = _gltf_for_trimesh(path, gltf_raw, gltf_doc)
             if gltf_file is not None:
-                loaded = trimesh.load(gltf_file, file_type=path.suffix.lower()[1:],
+                loaded = trimesh.load(gltf_file, file_type=gltf_type,
                                       resolver=trimesh.resolvers.FilePathResolver(str(path)),
                                       process=False, maintain_order=False)
             elif obj_text is None:

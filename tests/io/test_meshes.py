@@ -407,9 +407,8 @@ def test_a_gltf_primitive_without_a_material_keeps_its_uvs(tmp_path):
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"uv_type": "uint16"}, r"TEXCOORD_0 is stored as normalized integers \(componentType 5123"),  # read 0..65535
-    ({"sparse": True}, "POSITION is a sparse accessor"),                  # silently ignored
     ({"required": ["KHR_draco_mesh_compression"]}, "requires the glTF extension"),  # "zero extent"
+    ({"required": ["EXT_meshopt_compression"]}, "requires the glTF extension"),
     ({"required": ["KHR_foo"]}, r"requires the glTF extension\(s\) KHR_foo"),       # baked, no word
     ({"mode": 6}, "mesh 0 primitive 0 is a TRIANGLE_FAN"),               # dropped silently
     ({"weights": [1.0]}, "morph targets with non-zero default weights"),  # the unmorphed shape
@@ -418,6 +417,239 @@ def test_gltf_features_the_reader_would_misread_are_errors(tmp_path, kwargs, mes
     with pytest.raises(InputError, match=message) as info:
         load_mesh(_glb(tmp_path / "m.glb", **kwargs), 1.0)
     assert "m.glb" in str(info.value)
+
+
+def test_formerly_refused_uint16_uvs_and_sparse_positions_now_load(tmp_path):
+    """Both were refused (trimesh read UVs 0..65535 and ignored the substitution); the sparse
+    accessor of _glb substitutes vertex 0 by the first position, (0, 0, 0): a no-op."""
+    plain = load_mesh(_glb(tmp_path / "a.glb"), 1.0)
+    quantized = load_mesh(_glb(tmp_path / "b.glb", uv_type="uint16"), 1.0)
+    np.testing.assert_allclose(quantized.uv, plain.uv, atol=0.5 / 65535 + 1e-7)
+    sparse = load_mesh(_glb(tmp_path / "c.glb", sparse=True), 1.0)
+    np.testing.assert_array_equal(sparse.positions_mm, plain.positions_mm)
+
+
+# A small closed mesh (an octahedron) for the quantization, sparse and texture-transform tests.
+_OCTA_POS = np.array([[1.5, 0.2, -0.7], [-1.1, 0.3, -0.6], [0.1, 1.9, -0.4], [0.2, -1.3, -0.5],
+                      [0.3, 0.1, 1.2], [-0.1, 0.2, -2.3]])
+_OCTA_FACES = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+_OCTA_UV = np.array([[0.21, 0.33], [0.64, 0.29], [0.47, 0.71], [0.30, 0.52], [0.58, 0.45], [0.26, 0.68]])
+
+
+def _octa_normals():
+    n = _OCTA_POS - _OCTA_POS.mean(0)
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def _gltf(path, arrays, accessors, *, attributes, indices=None, nodes=None, material=None, required=None,
+          container="glb"):
+    """A glTF of one triangle primitive: ``arrays`` (numpy arrays, or (array, byteStride)) become
+    one bufferView each, in one buffer; ``accessors`` are written as given. ``container``: "glb",
+    "bin" (a .gltf beside an external .bin) or "data" (a .gltf with a base64 data: URI)."""
+    import base64
+    import json
+    import struct
+
+    views, chunks, offset = [], [], 0
+    for item in arrays:
+        array, stride = item if isinstance(item, tuple) else (item, None)
+        blob = np.ascontiguousarray(array).tobytes()
+        views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(blob),
+                      **({"byteStride": stride} if stride else {})})
+        chunks.append(blob + b"\0" * (-len(blob) % 4))
+        offset += len(chunks[-1])
+    binary = b"".join(chunks)
+    prim = {"attributes": attributes, "material": 0}
+    if indices is not None:
+        prim["indices"] = indices
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": list(range(len(nodes or [{}])))}],
+           "nodes": [dict(n, mesh=0) for n in (nodes or [{}])], "meshes": [{"primitives": [prim]}],
+           "materials": [material or {"name": "skin"}], "textures": [{}, {}],
+           "accessors": accessors, "bufferViews": views, "buffers": [{"byteLength": len(binary)}]}
+    if required:
+        doc["extensionsRequired"] = doc["extensionsUsed"] = required
+    if container == "bin":
+        (path.parent / (path.stem + " data.bin")).write_bytes(binary)
+        doc["buffers"][0]["uri"] = path.stem + "%20data.bin"  # percent-encoded, as a URI may be
+    elif container == "data":
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(binary).decode()
+    body = json.dumps(doc).encode()
+    if container != "glb":
+        path.write_bytes(body)
+        return path
+    body += b" " * (-len(body) % 4)
+    out = struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(body) + 8 + len(binary))
+    out += struct.pack("<I4s", len(body), b"JSON") + body + struct.pack("<I4s", len(binary), b"BIN\0") + binary
+    path.write_bytes(out)
+    return path
+
+
+def _float_octa(path, *, uv=_OCTA_UV, material=None, container="glb"):
+    """The octahedron with FLOAT positions, normals and UVs."""
+    return _gltf(path, [_OCTA_POS.astype(np.float32), _octa_normals().astype(np.float32), uv.astype(np.float32),
+                        _OCTA_FACES.astype(np.uint16)],
+                 [{"bufferView": 0, "componentType": 5126, "count": 6, "type": "VEC3"},
+                  {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC3"},
+                  {"bufferView": 2, "componentType": 5126, "count": 6, "type": "VEC2"},
+                  {"bufferView": 3, "componentType": 5123, "count": 24, "type": "SCALAR"}],
+                 attributes={"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, indices=3, material=material,
+                 container=container)
+
+
+#: gltfpack-style quantization of the octahedron, computed here: positions int16 on a grid of
+#: _STEP with the node's scale and translation undoing it, UVs unsigned-short normalized over
+#: their bounding box with KHR_texture_transform (offset, scale) undoing it, normals int8 normalized.
+_STEP = 1.0 / 4000
+_ORIGIN = _OCTA_POS.min(0)
+_UV_OFFSET = _OCTA_UV.min(0)
+_UV_SCALE = np.ptp(_OCTA_UV, axis=0)
+
+
+def _quantized_octa(path, *, transforms=None, container="glb", **changes):
+    """The octahedron quantized (see _STEP); ``transforms``: the KHR_texture_transform of the
+    material's baseColorTexture and normalTexture (default: the dequantization on both);
+    ``changes``: accessor fields to override, by accessor index (e.g. ``{1: {"bufferView": 9}}``)."""
+    q_pos = np.round((_OCTA_POS - _ORIGIN) / _STEP).astype(np.int16)
+    q_uv = np.round((_OCTA_UV - _UV_OFFSET) / _UV_SCALE * 65535).astype(np.uint16)
+    q_nrm = np.zeros((6, 4), np.int8)  # an int8 VEC3 is 4-byte aligned: byteStride 4
+    q_nrm[:, :3] = np.round(_octa_normals() * 127)
+    dequantize = {"offset": _UV_OFFSET.tolist(), "scale": _UV_SCALE.tolist()}
+    base, normal = transforms or (dequantize, dequantize)
+    material = {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "normalTexture": {"index": 1}}
+    for ref, t in ((material["pbrMetallicRoughness"]["baseColorTexture"], base), (material["normalTexture"], normal)):
+        if t is not None:
+            ref["extensions"] = {"KHR_texture_transform": t}
+    accessors = [{"bufferView": 0, "componentType": 5122, "count": 6, "type": "VEC3"},
+                 {"bufferView": 1, "componentType": 5123, "normalized": True, "count": 6, "type": "VEC2"},
+                 {"bufferView": 2, "componentType": 5120, "normalized": True, "count": 6, "type": "VEC3"},
+                 {"bufferView": 3, "componentType": 5121, "count": 24, "type": "SCALAR"}]
+    for i, fields in changes.get("accessors", {}).items():
+        accessors[i].update(fields)
+    pad = np.zeros((6, 1), np.int16)  # int16 VEC3 positions padded to 8 bytes, as gltfpack writes them
+    return _gltf(path, [(np.hstack([q_pos, pad]), 8), q_uv, (q_nrm, 4), _OCTA_FACES.astype(np.uint8)], accessors,
+                 attributes={"POSITION": 0, "TEXCOORD_0": 1, "NORMAL": 2}, indices=3, material=material,
+                 nodes=[{"translation": _ORIGIN.tolist(), "scale": [_STEP] * 3}],
+                 required=["KHR_mesh_quantization", "KHR_texture_transform"], container=container)
+
+
+@pytest.mark.parametrize("container", ["glb", "bin", "data"])
+def test_a_quantized_gltf_loads_as_the_float_one(tmp_path, container):
+    """KHR_mesh_quantization as gltfpack writes it: trimesh alone read the UVs as 0..65535 (no
+    dequantization, no texture transform) and the int8 normals unscaled; the file was refused."""
+    want = load_mesh(_float_octa(tmp_path / "float.glb"), 10.0)
+    got = load_mesh(_quantized_octa(tmp_path / f"q.{'glb' if container == 'glb' else 'gltf'}",
+                                    container=container), 10.0)
+    assert not got.uv_generated and got.uv is not None and got.normals is not None
+    np.testing.assert_array_equal(got.faces, want.faces)
+    np.testing.assert_allclose(want.positions_mm, _OCTA_POS * 10.0, rtol=1e-6)  # the float file is the truth
+    np.testing.assert_allclose(got.positions_mm, want.positions_mm, atol=10.0 * (_STEP / 2 + 1e-6))
+    np.testing.assert_allclose(got.uv, want.uv, atol=float(_UV_SCALE.max()) / 65535 + 1e-6)
+    np.testing.assert_allclose(got.normals, want.normals, atol=1.5 / 127)
+
+
+def test_a_plain_float_gltf_is_not_rewritten(tmp_path, monkeypatch):
+    """The fast path: only the JSON is looked at."""
+    from skinbake.io import gltf_plain
+
+    def fail(*args, **kwargs):
+        raise AssertionError("rewrote a plain float file")
+
+    monkeypatch.setattr(gltf_plain, "gltf_plain_float", fail)
+    monkeypatch.setattr(gltf_plain, "gltf_buffers", fail)
+    m = load_mesh(_float_octa(tmp_path / "f.glb"), 1.0)
+    np.testing.assert_allclose(m.positions_mm, _OCTA_POS, rtol=1e-6)
+
+
+@pytest.mark.parametrize("base_view", [True, False])
+def test_a_sparse_position_accessor_substitutes_its_vertices(tmp_path, base_view):
+    """glTF 2.0, "Sparse Accessors": the base (the bufferView, or zeros without one) with
+    sparse.count values put at sparse.indices. Here also sparse indices (faces 2 and 5 reversed)."""
+    moved = np.array([[2.0, 2.5, 0.5], [-1.0, -2.0, 3.0]])
+    where = np.array([1, 4], np.uint16)
+    base = _OCTA_POS.copy() if base_view else np.zeros_like(_OCTA_POS)
+    if not base_view:  # every vertex but 0 (which stays at the origin) comes from the substitution
+        where = np.arange(1, 6, dtype=np.uint16)
+        moved = _OCTA_POS[1:] + 0.25
+    expected = base.copy()
+    expected[where] = moved
+    faces = _OCTA_FACES.copy()
+    faces[[2, 5]] = faces[[2, 5], ::-1]  # stored; the sparse indices put back the order of _OCTA_FACES
+    arrays = [_OCTA_POS.astype(np.float32), where, moved.astype(np.float32), faces.astype(np.uint16),
+              np.array([6, 7, 8, 15, 16, 17], np.uint8), _OCTA_FACES[[2, 5]].astype(np.uint16)]
+    position = {"componentType": 5126, "count": 6, "type": "VEC3",
+                "sparse": {"count": len(where), "indices": {"bufferView": 1, "componentType": 5123},
+                           "values": {"bufferView": 2}}}
+    if base_view:
+        position["bufferView"] = 0
+    accessors = [position,
+                 {"bufferView": 3, "componentType": 5123, "count": 24, "type": "SCALAR",
+                  "sparse": {"count": 6, "indices": {"bufferView": 4, "componentType": 5121},
+                             "values": {"bufferView": 5}}}]
+    m = load_mesh(_gltf(tmp_path / "s.glb", arrays, accessors, attributes={"POSITION": 0}, indices=1), 1.0,
+                  unwrap=False)
+    np.testing.assert_allclose(m.positions_mm, expected, rtol=1e-6, atol=1e-7)
+    np.testing.assert_array_equal(m.faces, _OCTA_FACES)
+
+
+@pytest.mark.parametrize("transform, expected", [
+    # rotation pi/2 alone: u' = v, v' = -u (glTF's V-down space); loaded as (u', 1 - v')
+    ({"rotation": np.pi / 2}, lambda u, v: (v, 1.0 + u)),
+    # the README's example, "the lower left quadrant of the source image, rotated clockwise 90 degrees":
+    # u' = 0.5 v, v' = 1 - 0.5 u
+    ({"offset": [0.0, 1.0], "rotation": np.pi / 2, "scale": [0.5, 0.5]}, lambda u, v: (0.5 * v, 0.5 * u)),
+    # offset and non-uniform scale, with the texCoord override naming set 0 itself
+    ({"offset": [0.25, -0.5], "scale": [2.0, 0.5], "texCoord": 0}, lambda u, v: (0.25 + 2 * u, 1.5 - 0.5 * v)),
+])
+def test_khr_texture_transform_transforms_the_uvs(tmp_path, transform, expected):
+    """KHR_texture_transform: uv' = T R S uv, R = [[cos, sin], [-sin, cos]] in rows (README's example,
+    KhronosGroup/glTF#1563). Expected values by hand from the stored (glTF, V-down) UVs."""
+    ref = {"index": 0, "extensions": {"KHR_texture_transform": transform}}
+    material = {"pbrMetallicRoughness": {"baseColorTexture": ref}, "emissiveTexture": ref}
+    m = load_mesh(_float_octa(tmp_path / "t.glb", material=material), 1.0)
+    u, v = _OCTA_UV[:, 0], _OCTA_UV[:, 1]
+    np.testing.assert_allclose(m.uv, np.stack(expected(u, v), axis=1), atol=1e-6)
+
+
+@pytest.mark.parametrize("transforms, message", [
+    (({"offset": [0.1, 0.0]}, {"offset": [0.2, 0.0]}), "different KHR_texture_transforms"),
+    (({"scale": [2.0, 2.0]}, None), "different KHR_texture_transforms"),  # one texture without it
+    (({"texCoord": 1}, {"texCoord": 1}), "redirects a texture from TEXCOORD_0 to texCoord 1"),
+])
+def test_texture_transforms_one_uv_set_cannot_serve_are_errors(tmp_path, transforms, message):
+    with pytest.raises(InputError, match=message) as info:
+        load_mesh(_quantized_octa(tmp_path / "c.glb", transforms=transforms), 1.0)
+    assert "c.glb: mesh 0 primitive 0" in str(info.value)
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({1: {"bufferView": 9}}, r"accessor 1 \(mesh 0 primitive 0 TEXCOORD_0\): bufferView 9 does not exist"),
+    ({0: {"count": 7}}, r"accessor 0 \(mesh 0 primitive 0 POSITION\): 7 elements .* need 54 bytes"),
+    ({2: {"byteOffset": 4000}}, r"accessor 2 \(mesh 0 primitive 0 NORMAL\): 6 elements from byteOffset 4000"),
+    ({1: {"componentType": 5124}}, r"accessor 1 \(mesh 0 primitive 0 TEXCOORD_0\) is VEC2 of componentType 5124"),
+    ({2: {"componentType": 5126}}, r"accessor 2 \(mesh 0 primitive 0 NORMAL\): bufferView 2's byteStride 4 is less "
+                                   r"than an element \(12 bytes\)"),  # FLOAT: not rewritten, but trimesh reads it
+    ({1: {"sparse": {"count": 1, "indices": {"bufferView": 3, "componentType": 5121}, "values": {"bufferView": 7}}}},
+     r"accessor 1 \(mesh 0 primitive 0 TEXCOORD_0\) sparse values: bufferView 7 does not exist"),
+    ({1: {"sparse": {"count": 2, "indices": {"bufferView": 3, "componentType": 5121, "byteOffset": 2},
+                     "values": {"bufferView": 1}}}}, r"TEXCOORD_0\) sparse: indices must increase strictly"),
+])
+def test_malformed_quantized_accessors_are_errors_naming_the_accessor(tmp_path, changes, message):
+    """Not a traceback, nor a silent wrong read."""
+    with pytest.raises(InputError, match=message) as info:
+        load_mesh(_quantized_octa(tmp_path / "m.glb", accessors=changes), 1.0)
+    assert "m.glb: accessor" in str(info.value)
+
+
+def test_a_truncated_external_buffer_is_an_error_naming_the_accessor(tmp_path):
+    path = _quantized_octa(tmp_path / "m.gltf", container="bin")
+    bin_path = tmp_path / "m data.bin"
+    bin_path.write_bytes(bin_path.read_bytes()[:84])  # positions (48 bytes), UVs (24) whole, the normals cut
+    with pytest.raises(InputError, match=r"m.gltf: accessor 2 \(mesh 0 primitive 0 NORMAL\): bufferView 2 "
+                                         r"\(bytes 72..96\) lies beyond the end of buffer 0 \(84 bytes"):
+        load_mesh(path, 1.0)
+    bin_path.unlink()
+    with pytest.raises(InputError, match=r"m.gltf: buffer 0 \(m%20data.bin\) cannot be read"):
+        load_mesh(path, 1.0)
 
 
 def test_gltf_material_extensions_and_zero_morph_weights_are_fine(tmp_path):
