@@ -543,8 +543,31 @@ def test_a_quantized_gltf_loads_as_the_float_one(tmp_path, container):
     np.testing.assert_array_equal(got.faces, want.faces)
     np.testing.assert_allclose(want.positions_mm, _OCTA_POS * 10.0, rtol=1e-6)  # the float file is the truth
     np.testing.assert_allclose(got.positions_mm, want.positions_mm, atol=10.0 * (_STEP / 2 + 1e-6))
-    np.testing.assert_allclose(got.uv, want.uv, atol=float(_UV_SCALE.max()) / 65535 + 1e-6)
+    np.testing.assert_allclose(got.uv, want.uv, atol=0.5 * float(_UV_SCALE.max()) / 65535 + 1e-6)  # half a step
     np.testing.assert_allclose(got.normals, want.normals, atol=1.5 / 127)
+
+
+@pytest.mark.parametrize("ctype, stored, expected", [
+    # KHR_mesh_quantization, "Encoding Quantized Data": f = max(c / 127, -1), c / 255, max(c / 32767, -1), c / 65535
+    (5120, [[-128, 0, 0], [127, 0, 0], [0, -127, 0], [0, 0, 64]], [[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 0, 64 / 127]]),
+    (5121, [[0, 0, 0], [255, 0, 0], [0, 51, 0], [0, 0, 1]], [[0, 0, 0], [1, 0, 0], [0, 0.2, 0], [0, 0, 1 / 255]]),
+    (5122, [[-32768, 0, 0], [32767, 0, 0], [0, -1, 0], [0, 0, 16384]],
+     [[-1, 0, 0], [1, 0, 0], [0, -1 / 32767, 0], [0, 0, 16384 / 32767]]),
+    (5123, [[0, 0, 0], [65535, 0, 0], [0, 13107, 0], [0, 0, 1]], [[0, 0, 0], [1, 0, 0], [0, 0.2, 0], [0, 0, 1 / 65535]]),
+])
+def test_normalized_integer_positions_dequantize_as_the_spec_says(tmp_path, ctype, stored, expected):
+    from skinbake.io.gltf_plain import COMPONENT_TYPES
+
+    dtype = COMPONENT_TYPES[ctype]
+    q = np.zeros((4, 4), dtype)  # VEC3 padded to 4 or 8 bytes (glTF 2.0, "Data Alignment")
+    q[:, :3] = stored
+    tetra = np.array([0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3], np.uint8)
+    path = _gltf(tmp_path / "n.glb", [(q, q.strides[0]), tetra],
+                 [{"bufferView": 0, "componentType": ctype, "normalized": True, "count": 4, "type": "VEC3"},
+                  {"bufferView": 1, "componentType": 5121, "count": 12, "type": "SCALAR"}],
+                 attributes={"POSITION": 0}, indices=1, required=["KHR_mesh_quantization"])
+    m = load_mesh(path, 1.0, unwrap=False)
+    np.testing.assert_allclose(m.positions_mm, np.array(expected, float), rtol=1e-6, atol=1e-9)
 
 
 def test_a_plain_float_gltf_is_not_rewritten(tmp_path, monkeypatch):
