@@ -552,6 +552,10 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
     parsed, has no faces, has non-finite coordinates, or has UVs on some parts
     (glTF meshes, OBJ faces) but not on others. A mesh without any UVs is
     unwrapped with xatlas (``uv_generated``) unless ``unwrap`` is False.
+
+    glTF primitives with quantized (KHR_mesh_quantization) or sparse attributes, or with a
+    KHR_texture_transform on their material's textures, are read through plain float accessors
+    (:mod:`skinbake.io.gltf_plain`); the transform goes into the UVs.
     """
     path = Path(path)
     if not path.is_file():
