@@ -114,10 +114,13 @@ def uv_transform(source, doc: dict, mi: int, pi: int, prim: dict) -> np.ndarray 
     (KhronosGroup/glTF issue #1563, "KHR_texture_transform has the wrong rotation matrix"). Its
     ``texCoord`` "overrides the textureInfo texCoord value if supplied".
 
-    Every texture reference of the material that reads texCoord 0 must carry the same transform
-    (an absent one is the identity); references that differ, or a transform that redirects a
-    texCoord 0 reference to another set, are an :class:`InputError` naming the file, mesh and
-    primitive: one UV set cannot serve both.
+    Which transform: the UV layout skinbake bakes in is the albedo's, so the material's
+    ``baseColorTexture`` decides where it reads TEXCOORD_0 (a tiled detail normal map's own
+    ``scale`` is then not applied to the mesh). Without one, every texture reference of the
+    material that reads texCoord 0 must carry the same transform (an absent one is the identity:
+    gltfpack writes its dequantization on all of them); references that differ are an
+    :class:`InputError` naming the file, mesh and primitive (one UV set cannot serve both), and so
+    is a transform that redirects the texCoord 0 reference it decides by to another set.
     """
     where = f"{source}: mesh {mi} primitive {pi}"
     materials = doc.get("materials") or []
@@ -126,6 +129,9 @@ def uv_transform(source, doc: dict, mi: int, pi: int, prim: dict) -> np.ndarray 
         return None
     refs: list[dict] = []
     _texture_refs(materials[m], refs)
+    base = (materials[m].get("pbrMetallicRoughness") or {}).get("baseColorTexture")
+    if isinstance(base, dict) and "index" in base and base.get("texCoord", 0) == 0:
+        refs = [base]  # the albedo's layout decides (docstring)
     chosen = None
     for ref in refs:
         tex_coord, values = _transform_of(ref, f"{where} (material {m})")

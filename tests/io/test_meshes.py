@@ -633,14 +633,39 @@ def test_khr_texture_transform_transforms_the_uvs(tmp_path, transform, expected)
     np.testing.assert_allclose(m.uv, np.stack(expected(u, v), axis=1), atol=1e-6)
 
 
+def test_the_albedos_transform_decides_not_a_tiled_detail_map(tmp_path):
+    """The baseColorTexture's KHR_texture_transform is the layout skinbake bakes in: a normal map
+    tiled 10x on the same UVs must not scale the mesh's UVs (float file), and a quantized file whose
+    normal map tiles reads its UVs with the albedo's dequantization."""
+    plain = load_mesh(_float_octa(tmp_path / "plain.glb"), 1.0)
+    tiled = {"index": 1, "extensions": {"KHR_texture_transform": {"scale": [10.0, 10.0]}}}
+    material = {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "normalTexture": tiled}
+    m = load_mesh(_float_octa(tmp_path / "tiled.glb", material=material), 1.0)
+    np.testing.assert_array_equal(m.uv, plain.uv)
+    want = load_mesh(_float_octa(tmp_path / "float.glb"), 10.0)
+    dequantize = {"offset": _UV_OFFSET.tolist(), "scale": _UV_SCALE.tolist()}
+    got = load_mesh(_quantized_octa(tmp_path / "q.glb", transforms=(dequantize, {"scale": [10.0, 10.0]})), 10.0)
+    np.testing.assert_allclose(got.uv, want.uv, atol=0.5 * _UV_SCALE.max() / 65535 + 1e-7)
+
+
 @pytest.mark.parametrize("transforms, message", [
     (({"offset": [0.1, 0.0]}, {"offset": [0.2, 0.0]}), "different KHR_texture_transforms"),
     (({"scale": [2.0, 2.0]}, None), "different KHR_texture_transforms"),  # one texture without it
-    (({"texCoord": 1}, {"texCoord": 1}), "redirects a texture from TEXCOORD_0 to texCoord 1"),
 ])
 def test_texture_transforms_one_uv_set_cannot_serve_are_errors(tmp_path, transforms, message):
+    # without a baseColorTexture (which would decide), the texCoord 0 textures must agree
+    material: dict = {"normalTexture": {"index": 0}, "occlusionTexture": {"index": 1}}
+    for ref, t in zip((material["normalTexture"], material["occlusionTexture"]), transforms):
+        if t is not None:
+            ref["extensions"] = {"KHR_texture_transform": t}
     with pytest.raises(InputError, match=message) as info:
-        load_mesh(_quantized_octa(tmp_path / "c.glb", transforms=transforms), 1.0)
+        load_mesh(_float_octa(tmp_path / "c.glb", material=material), 1.0)
+    assert "c.glb: mesh 0 primitive 0" in str(info.value)
+
+
+def test_an_albedo_transform_redirected_to_another_uv_set_is_an_error(tmp_path):
+    with pytest.raises(InputError, match="redirects a texture from TEXCOORD_0 to texCoord 1") as info:
+        load_mesh(_quantized_octa(tmp_path / "c.glb", transforms=({"texCoord": 1}, {"texCoord": 1})), 1.0)
     assert "c.glb: mesh 0 primitive 0" in str(info.value)
 
 
