@@ -363,6 +363,26 @@ class _Reader:
         return values
 
 
+def check_accessors(source, doc: dict, buffers: list[bytes]) -> _Reader:
+    """Check every accessor of ``doc`` (componentType, type, count, its bytes inside its bufferView
+    and buffer; :meth:`_Reader.stored`); the first bad one is an :class:`InputError` naming the file
+    and the accessor (by its first use by a triangle primitive and role, where it has one). Returns
+    the reader. (trimesh reads every accessor, and fails on a bad one with an AssertionError or an
+    IndexError that names nothing.)"""
+    reader = _Reader(source, doc, buffers)
+    names = {}  # accessor -> its first use by a triangle primitive, for messages
+    for mi, mesh in enumerate(doc.get("meshes") or []):
+        for pi, prim in enumerate((mesh.get("primitives") or []) if isinstance(mesh, dict) else []):
+            if isinstance(prim, dict) and prim.get("mode", 4) in (4, 5):
+                uses = dict(prim.get("attributes") or {}, indices=prim.get("indices"))
+                for role, i in uses.items():
+                    if _integer(i, 0):
+                        names.setdefault(i, _accessor_name(i, role, mi, pi))
+    for i in range(len(doc.get("accessors") or [])):
+        reader.stored(i, names.get(i, f"accessor {i}"))
+    return reader
+
+
 def gltf_plain_float(source, doc: dict, buffers: list[bytes], plan: list[Rewrite]) -> tuple[dict, bytes]:
     """A copy of ``doc`` and its one binary buffer in which the ``plan``'s primitives read plain
     accessors: POSITION, NORMAL (VEC3) and TEXCOORD_0 (VEC2, its KHR_texture_transform applied) as
@@ -376,17 +396,7 @@ def gltf_plain_float(source, doc: dict, buffers: list[bytes], plan: list[Rewrite
     unknown componentType) is an :class:`InputError` naming the file and the accessor; every
     accessor is checked so (trimesh reads them all), the rewritten ones by their primitive and role.
     """
-    reader = _Reader(source, doc, buffers)
-    names = {}  # accessor -> its first use by a triangle primitive, for messages
-    for mi, mesh in enumerate(doc.get("meshes") or []):
-        for pi, prim in enumerate((mesh.get("primitives") or []) if isinstance(mesh, dict) else []):
-            if isinstance(prim, dict) and prim.get("mode", 4) in (4, 5):
-                uses = dict(prim.get("attributes") or {}, indices=prim.get("indices"))
-                for role, i in uses.items():
-                    if _integer(i, 0):
-                        names.setdefault(i, _accessor_name(i, role, mi, pi))
-    for i in range(len(doc.get("accessors") or [])):  # trimesh reads them all: name a bad one here
-        reader.stored(i, names.get(i, f"accessor {i}"))
+    reader = check_accessors(source, doc, buffers)
     doc = copy.deepcopy(doc)
     starts, pieces, at = [], [], 0
     for data in buffers:

@@ -614,6 +614,10 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
     except InputError:
         raise
     except Exception as exc:  # trimesh raises many types for corrupt files
+        if gltf_doc is not None:  # name the accessor that made trimesh fail, where one did
+            from skinbake.io import gltf_plain
+
+            gltf_plain.check_accessors(path, gltf_doc, gltf_plain.gltf_buffers(path, gltf_raw, gltf_doc))
         if path.suffix.lower() not in {".obj", ".ply"}:
             raise InputError(f"{path}: cannot parse mesh: {_one_line(f'{type(exc).__name__}: {exc}')}") from None
         if text is not None and not scanned:

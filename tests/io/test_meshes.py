@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import trimesh
@@ -667,6 +669,27 @@ def test_an_albedo_transform_redirected_to_another_uv_set_is_an_error(tmp_path):
     with pytest.raises(InputError, match="redirects a texture from TEXCOORD_0 to texCoord 1") as info:
         load_mesh(_quantized_octa(tmp_path / "c.glb", transforms=({"texCoord": 1}, {"texCoord": 1})), 1.0)
     assert "c.glb: mesh 0 primitive 0" in str(info.value)
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({0: {"count": 7}}, r"accessor 0 \(mesh 0 primitive 0 POSITION\): 7 elements .* need 84 bytes"),
+    ({3: {"bufferView": 9}}, r"accessor 3 \(mesh 0 primitive 0 indices\): bufferView 9 does not exist"),
+])
+def test_a_malformed_plain_float_gltf_names_the_accessor(tmp_path, changes, message):
+    """A plain float file goes to trimesh as it is; where trimesh then fails (an AssertionError or
+    IndexError naming nothing), the error names the accessor instead."""
+    path = _float_octa(tmp_path / "p.glb")
+    raw = path.read_bytes()
+    jlen = int.from_bytes(raw[12:16], "little")
+    doc = json.loads(raw[20:20 + jlen])
+    for i, fields in changes.items():
+        doc["accessors"][i].update(fields)
+    from skinbake.io.gltf_plain import glb_bytes, glb_chunks
+
+    path.write_bytes(glb_bytes(doc, glb_chunks(raw, path)[1]))
+    with pytest.raises(InputError, match=message) as info:
+        load_mesh(path, 1.0)
+    assert "p.glb: accessor" in str(info.value)
 
 
 @pytest.mark.parametrize("changes, message", [
