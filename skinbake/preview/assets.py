@@ -248,6 +248,7 @@ def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
     from skinbake.io.meshes import load_mesh
 
     folder = BakeFolder.open(out_dir)
+    folder.require_complete("the preview would render without those assets")
     raw, root = _character(folder)
     mesh_cfg = raw.get("mesh") or {}
     if "path" not in mesh_cfg or "mm_per_unit" not in mesh_cfg:

@@ -75,6 +75,20 @@ class BakeFolder:
                 return o
         return None
 
+    def missing_outputs(self) -> list[Path]:
+        """Files of outputs the manifest lists that are not in the folder (deleted, or an interrupted
+        copy): a reader that skipped them would present an incomplete bake as a complete one."""
+        return [self.root / o["path"] for o in self.outputs if not (self.root / o["path"]).exists()]
+
+    def require_complete(self, what: str) -> None:
+        """Raise :class:`InputError` naming the first missing output file (:meth:`missing_outputs`)."""
+        missing = self.missing_outputs()
+        if missing:
+            more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+            raise InputError(f"{missing[0]}: output listed in {self.root / MANIFEST_NAME} is missing{more}: the "
+                             f"bake is incomplete; {what}; bake again (skinbake bake CHARACTER -o {self.root})",
+                             file=missing[0])
+
     def has(self, name: str) -> bool:
         out = self.output(name)
         return out is not None and self.path(name).exists()

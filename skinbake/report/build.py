@@ -511,6 +511,8 @@ def _section_shaders(rep: _Report) -> None:
 
     rep.add("<h2 id='shaders'>Reference shaders and generated constants</h2>")
     try:
+        rep.folder.require_complete("the shader constants were not regenerated (their SKIN_HAS_* flags "
+                                    "would switch those assets off)")
         written = write_shader_files(rep.folder.root)
         consts = shader_constants(rep.folder)
     except Exception as exc:  # noqa: BLE001 - reported in the page

@@ -31,6 +31,24 @@ def test_missing_manifest_is_a_user_error(tmp_path, capsys):
     assert "manifest" in capsys.readouterr().err
 
 
+def test_an_output_file_missing_from_the_bake_is_an_error_not_a_render_without_it(bake_dir, tmp_path, capsys):
+    """A bake folder whose manifest lists a file that is gone (deleted, an interrupted copy): the preview
+    rendered without that asset and exited 0 (no note); now it fails naming the file, and writes no PNG."""
+    import json
+    import shutil
+
+    out = tmp_path / "incomplete"
+    shutil.copytree(bake_dir, out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    gone = next(o["path"] for o in manifest["outputs"] if o["name"] == "detail_normals")
+    (out / gone).unlink()
+    png = tmp_path / "p.png"
+    assert main(["preview", str(out), "-o", str(png), "--size", "32"]) == 1
+    err = capsys.readouterr().err
+    assert f"{gone}: output listed in" in err and "is missing" in err and "bake again" in err
+    assert not png.exists()
+
+
 def test_non_png_output_is_refused(bake_dir, tmp_path, capsys):
     assert main(["preview", str(bake_dir), "-o", str(tmp_path / "x.jpg")]) == 2
 

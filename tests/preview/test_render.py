@@ -154,6 +154,9 @@ def test_broken_assets_on_disk_change_the_render_and_are_reported(bake_dir, tmp_
         out["data"].pop("weight_rgb", None)
         if out["name"] == "profile":
             out["data"].pop("weights_rgb", None)
+    # (the profile output leaves the manifest with its file: a listed file that is gone is an incomplete
+    # bake, which the preview refuses, test_preview_command)
+    manifest["outputs"] = [o for o in manifest["outputs"] if o["name"] != "profile"]
     (broken / "manifest.json").write_text(json.dumps(manifest))
     (broken / "profile.json").unlink()
     assets = load_preview_assets(broken)

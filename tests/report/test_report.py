@@ -94,6 +94,28 @@ def test_missing_output_file_is_reported_not_fatal(bake_dir, tmp_path):
     assert "stretch.exr listed in the manifest is missing" in text
 
 
+def test_report_command_on_an_incomplete_bake_fails_and_keeps_the_shader_constants(bake_dir, tmp_path, capsys):
+    """`skinbake report` where an output file is gone: it regenerated shaders/shader_constants.* with that
+    asset's SKIN_HAS_* flag at 0 and exited 0, saying nothing on the terminal. Now the report (a
+    diagnostic) still marks it MISSING, the shader constants are left as the bake wrote them, each note
+    is a warning on stderr, and the command exits 1 naming the file."""
+    out = tmp_path / "broken"
+    shutil.copytree(bake_dir, out)
+    build_report(out, render_preview=False)  # the complete bake's constants
+    constants = out / "shaders" / "shader_constants.glsl"
+    before = constants.read_text()
+    assert "#define SKIN_HAS_DETAIL_NORMALS 1" in before
+    manifest = json.loads((out / "manifest.json").read_text())
+    gone = next(o["path"] for o in manifest["outputs"] if o["name"] == "detail_normals")
+    (out / gone).unlink()
+    assert main(["report", str(out), "--no-preview"]) == 1
+    err = capsys.readouterr().err
+    assert f"skinbake: error: {out / gone}: output listed in" in err and "bake again" in err
+    assert f"warning: report: output detail_normals: file {gone} listed in the manifest is missing" in err
+    assert constants.read_text() == before
+    assert "listed in the manifest is missing" in (out / "report.html").read_text()
+
+
 def test_no_manifest_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="manifest"):
         build_report(tmp_path)
