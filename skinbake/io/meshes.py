@@ -182,6 +182,53 @@ def _obj_faces_need_scan(raw: bytes) -> bool:
     return bool(zero.any())
 
 
+#: Bytes of a v / vt / vn line's numbers (and nan / inf, which the finiteness check names).
+_NUMBER_BYTES = np.zeros(256, dtype=bool)
+_NUMBER_BYTES[np.frombuffer(b"0123456789.+-eE naifNAIF\t\r\n", dtype=np.uint8)] = True
+_OBJ_ELEMENT_FIELDS = {"v": 3, "vt": 1, "vn": 3}
+
+
+def check_obj_elements(raw: bytes, text: str, source: str) -> None:
+    """Refuse, naming the line, an OBJ whose ``v`` / ``vt`` / ``vn`` line holds something that is not a
+    number (trimesh dropped the line and every later index then pointed at the wrong vertex: a garbled
+    mesh, or a bake that failed minutes later on non-manifold edges) and one whose last line is cut off
+    (no final newline, and a face corner ending in ``/`` or too few fields: a truncated download or
+    export, which trimesh read as a mesh missing its last faces and baked with exit 0).
+
+    Byte-wise with numpy (the file's element lines are scanned in Python only when a byte is not a number's).
+    """
+    b = np.frombuffer(raw, dtype=np.uint8)
+    if len(b) >= 3:
+        starts = np.concatenate([[0], np.flatnonzero(b[:-1] == 10) + 1])
+        first, second = b[starts], b[np.minimum(starts + 1, len(b) - 1)]
+        third = b[np.minimum(starts + 2, len(b) - 1)]
+        blank = (second == 32) | (second == 9)
+        element = (first == ord("v")) & (blank | (((second == ord("t")) | (second == ord("n")))
+                                                  & ((third == 32) | (third == 9))))
+        if element.any():
+            on = np.repeat(element, np.diff(starts, append=len(b)))
+            keep = starts[element]
+            on[keep] = False
+            on[np.minimum(keep + 1, len(b) - 1)] &= blank[element]  # the t / n of vt / vn
+            if np.any(on & ~_NUMBER_BYTES[b]):
+                for lineno, line in enumerate(text.split("\n"), 1):
+                    body = line.split("#", 1)[0].split()
+                    if body and body[0] in _OBJ_ELEMENT_FIELDS and not line.rstrip().endswith("\\"):
+                        for field in body[1:]:
+                            try:
+                                float(field)
+                            except ValueError:
+                                raise InputError(f"{source}: line {lineno}: {body[0]} value {field!r} is not a "
+                                                 f"number") from None
+    if raw and not raw.endswith(b"\n"):
+        lines = text.rstrip("\r").split("\n")
+        body, lineno = lines[-1].split(), len(lines)
+        if body and (body[0] == "f" and (len(body) < 4 or body[-1].endswith("/"))
+                     or body[0] in _OBJ_ELEMENT_FIELDS and len(body) - 1 < _OBJ_ELEMENT_FIELDS[body[0]]):
+            raise InputError(f"{source}: line {lineno}: the last line is cut off ({lines[-1].strip()!r}): the file "
+                             "looks truncated (an interrupted download, copy or export); export it again")
+
+
 def obj_absolute_indices(text: str, source: str) -> str | None:
     """Check an OBJ file's face indices; return the text with relative indices made absolute.
 
@@ -581,6 +628,7 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
         raw = path.read_bytes()
         original = raw.decode("utf-8", "surrogateescape")
         text = clean_obj_text(original)
+        check_obj_elements(raw, text, str(path))
         if _obj_faces_need_scan(raw):
             obj_text, scanned = obj_absolute_indices(text, str(path)), True
         if obj_text is None and text != original:

@@ -785,3 +785,31 @@ def test_flip_v_registers_the_scanned_heads_textures(tmp_path):
 
     as_stored, flipped = seam_disagreement(False), seam_disagreement(True)
     assert flipped < 0.5 * as_stored, (as_stored, flipped)
+
+
+_QUAD = "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+
+
+@pytest.mark.parametrize("content, pattern", [
+    # a vertex line that is not numbers: trimesh dropped it, so every later index was off by one (a garbled
+    # mesh, which failed minutes into the bake on non-manifold edges, naming no line)
+    ("v 0 0 0\nv 10 abc 0\nv 10 10 0\nv 0 10 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+     r"line 2: v value 'abc' is not a number"),
+    ("v 0 0 0\nv 10 0 0\nv 10 10 0\nvt 0 0\nvt 1 x0\nvt 1 1\nf 1/1 2/2 3/3\n", r"line 5: vt value 'x0' is not a number"),
+    # a file cut off mid-face (an interrupted download): trimesh read it without its last faces, exit 0
+    (_QUAD + "f 1/1 2/2 3/3\nf 1/1 3/3 4/", r"line 10: the last line is cut off \('f 1/1 3/3 4/'\): the file "
+     r"looks truncated"),
+    (_QUAD + "f 1/1 2/2 3/3\nf 1/1 3/3", r"line 10: the last line is cut off"),
+    ("v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10", r"line 4: the last line is cut off \('v 0 10'\)"),
+])
+def test_a_garbled_or_truncated_obj_names_the_line(tmp_path, content, pattern):
+    p = tmp_path / "m.obj"
+    p.write_text(content)
+    with pytest.raises(InputError, match=pattern):
+        load_mesh(p, 1.0)
+
+
+def test_an_obj_without_a_final_newline_and_comments_on_element_lines_still_load(tmp_path):
+    p = tmp_path / "m.obj"
+    p.write_text(_QUAD.replace("vt 1 1\n", "vt 1 1 # corner\n") + "f 1/1 2/2 3/3\nf 1/1 3/3 4/4")
+    assert len(load_mesh(p, 1.0).faces) == 2
