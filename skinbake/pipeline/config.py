@@ -375,7 +375,7 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         raise ConfigError(f"{file}: config file not found" + ("" if p.exists() else f" (no folder {where})"),
                           file=file)
     try:
-        raw = tomllib.loads(file.read_text(encoding="utf-8"))
+        raw = tomllib.loads(file.read_text(encoding="utf-8-sig"))  # (a BOM: Notepad)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{file}: not valid TOML: {exc}", file=file) from None
     except UnicodeDecodeError:

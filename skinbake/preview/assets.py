@@ -228,7 +228,7 @@ def _character(folder: BakeFolder) -> tuple[dict[str, Any], Path]:
     except ConfigError:
         raise
     except Exception:  # noqa: BLE001 - registry not importable yet: read the raw file
-        return tomllib.loads(cfg_path.read_text(encoding="utf-8")), cfg_path.parent
+        return tomllib.loads(cfg_path.read_text(encoding="utf-8-sig")), cfg_path.parent
 
 
 def _vertex_or_map(folder: BakeFolder, name: str) -> tuple[np.ndarray | None, np.ndarray | None]:

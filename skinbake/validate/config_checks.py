@@ -60,7 +60,7 @@ def check_syntax(v: Validation) -> None:
         v.add("SB-CFG-001", f"no {CONFIG_NAME} in {v.root}", file=CONFIG_NAME)
         return
     try:
-        v.raw = tomllib.loads(file.read_text(encoding="utf-8"))
+        v.raw = tomllib.loads(file.read_text(encoding="utf-8-sig"))  # (a BOM: Notepad)
     except UnicodeDecodeError:
         v.add("SB-CFG-002", "not UTF-8 text", file=CONFIG_NAME)
     except tomllib.TOMLDecodeError as exc:

@@ -167,3 +167,14 @@ def test_bad_profile_values_are_config_errors_naming_the_key(tmp_path, profile, 
     with pytest.raises(ConfigError, match=f"key 'profile.{sub}': {rest}") as err:
         load_config(char, default_registry())
     assert err.value.key == f"profile.{sub}"
+
+
+def test_a_config_saved_with_a_byte_order_mark_loads(char):
+    # Windows Notepad saves UTF-8 with a BOM; tomllib alone reads it as "line 1: Invalid statement"
+    (char / "skinbake.toml").write_bytes(b"\xef\xbb\xbf" + BASE.encode("utf-8"))
+    cfg = load_config(char, registry())
+    assert cfg.raw["mesh"]["mm_per_unit"] == 10.0
+    from skinbake.validate import validate_character
+
+    report = validate_character(char, registry=registry())
+    assert not [f for f in report.findings if f.code.startswith("SB-CFG") and int(f.severity) == 0]
