@@ -531,6 +531,9 @@ def bake(
     config = load_config(character, registry)
     plan = make_plan(config, registry, only=only)
     out_dir = Path(out_dir).resolve()
+    if out_dir == config.file.parent.resolve():  # outputs among the inputs: validate and the next bake
+        raise OutputError(f"{out_dir}: the output folder is the character folder itself; bake into a folder "
+                          f"of its own (-o), e.g. {out_dir / 'build'}")
     make_folder(out_dir, "output folder")
     with folder_lock(out_dir, echo):  # one bake at a time per folder (make, CI jobs, two terminals)
         result = _bake_into(config, plan, out_dir, force=force, only=only, echo=echo, progress=progress,

@@ -234,6 +234,17 @@ def test_output_folder_where_a_file_is_names_the_file(tmp_path, below):
     assert clash.read_text() == "not a folder"
 
 
+def test_the_character_folder_is_not_an_output_folder(tmp_path):
+    # `skinbake bake CHAR -o CHAR` wrote the manifest and every output among the inputs
+    root = make_character(tmp_path / "c", scene=ALL)
+    before = sorted(p.name for p in root.iterdir())
+    with pytest.raises(OutputError, match="the output folder is the character folder itself"):
+        bake(root, root / "sub" / "..", registry=registry(), echo=lambda s: None)
+    assert sorted(p.name for p in root.iterdir()) == before
+    bake(root, root / "build", registry=registry(), echo=lambda s: None)  # a folder inside it is fine
+    assert (root / "build" / "manifest.json").is_file()
+
+
 def test_depfile_lists_inputs(tmp_path):
     from skinbake.pipeline.runner import write_depfile
 
