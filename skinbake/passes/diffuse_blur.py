@@ -183,7 +183,9 @@ def _run(ctx) -> None:
 
         image = resize(image, width, height)  # (axis by axis: area along a shrinking axis, bilinear along a growing one)
     if not mask.any():
-        raise InputError("the chart mask is empty: no UV chart covers a texel; nothing to blur")
+        raise InputError(f"the chart mask (output chart_mask of the stretch pass) is empty at {width}x{height}: no "
+                         "triangle's UVs cover a texel centre (UVs outside [0, 1] or degenerate: skinbake validate "
+                         "names the mesh's UV problems); nothing to blur")
     level_stats: list = []
     blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
                        stats=level_stats)

@@ -391,3 +391,17 @@ def test_a_chart_whose_raster_area_is_half_its_mesh_area_warns_naming_texel_char
     assert len(got) == 1 and got[0].startswith("1 of 1 texel charts (4-connected covered texels"), got
     assert "3200.0 mm^2" in got[0] and "1600.0 mm^2 against" in got[0], got
     assert _entries(res)["stretch"]["data"]["chart_area_ok"] == [False]
+
+
+def test_uvs_that_cover_no_texel_stop_the_blur_naming_the_mask_and_the_size(tmp_path):
+    # every UV off the 0..1 tile: the stretch pass warns naming the mesh, the blur stops (no outputs)
+    from skinbake.errors import InputError
+
+    char = _character(tmp_path / "c")
+    (char / "quad.obj").write_text(QUAD_OBJ.replace("vt 0.", "vt 3."))
+    lines: list[str] = []
+    with pytest.raises(InputError, match=r"the chart mask \(output chart_mask of the stretch pass\) is empty at "
+                                         r"64x64: no triangle's UVs cover a texel centre"):
+        bake(char, tmp_path / "out", echo=lines.append)
+    assert any("quad.obj covers a texel centre at 64x64" in w for w in lines), lines
+    assert not list((tmp_path / "out").rglob("diffuse_blur*"))
