@@ -77,7 +77,8 @@ def _scene_parts(loaded, path: Path, warnings_out: list[str] | None = None) -> l
             hidden.append(name or "the mesh")
             continue
         pos = np.asarray(g.vertices, dtype=np.float64)
-        pos = pos @ linear.T + transform[:3, 3]
+        with np.errstate(invalid="ignore", over="ignore"):  # (a non-finite vertex: refused by name below)
+            pos = pos @ linear.T + transform[:3, 3]
         faces = np.asarray(g.faces, dtype=np.int64)
         if np.linalg.det(linear) < 0:
             faces = faces[:, [0, 2, 1]]  # same corners and per-vertex attributes, opposite winding

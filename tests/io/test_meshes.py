@@ -813,3 +813,17 @@ def test_an_obj_without_a_final_newline_and_comments_on_element_lines_still_load
     p = tmp_path / "m.obj"
     p.write_text(_QUAD.replace("vt 1 1\n", "vt 1 1 # corner\n") + "f 1/1 2/2 3/3\nf 1/1 3/3 4/4")
     assert len(load_mesh(p, 1.0).faces) == 2
+
+
+@pytest.mark.parametrize("value", ["inf", "nan", "-inf"])
+def test_a_non_finite_vertex_is_refused_by_name_without_a_numpy_warning(tmp_path, value):
+    # the error names the vertex; before, numpy's "invalid value encountered in matmul" (with its
+    # source line) was printed first, from transforming the positions
+    import warnings
+
+    path = tmp_path / "m.obj"
+    path.write_text(f"v 0 0 0\nv 1 0 0\nv {value} 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(InputError, match="m.obj: vertex 2 has a non-finite coordinate"):
+            load_mesh(path, 1.0)
