@@ -152,7 +152,30 @@ def clean_obj_text(text: str) -> str:
     return text
 
 
-def _obj_faces_need_scan(raw: bytes) -> bool:
+class _ObjLines(NamedTuple):
+    """An OBJ's bytes and its lines' first three bytes, for the byte-wise scans below (one pass to
+    find the lines, shared by them)."""
+
+    b: np.ndarray  # the file's bytes, uint8
+    starts: np.ndarray  # each line's first byte
+    first: np.ndarray
+    second: np.ndarray
+    third: np.ndarray
+
+    def bytes_of(self, lines: np.ndarray) -> np.ndarray:
+        """Per byte: whether it is on one of ``lines`` (bool per line)."""
+        return np.repeat(lines, np.diff(self.starts, append=len(self.b)))
+
+
+def _obj_lines(raw: bytes) -> _ObjLines:
+    b = np.frombuffer(raw, dtype=np.uint8)
+    starts = np.concatenate([[0], np.flatnonzero(b[:-1] == 10) + 1]) if len(b) else np.zeros(0, np.int64)
+    last = max(len(b) - 1, 0)
+    at = [b[np.minimum(starts + k, last)] if len(b) else np.zeros(0, np.uint8) for k in range(3)]
+    return _ObjLines(b, starts, *at)
+
+
+def _obj_faces_need_scan(raw: bytes, lines: _ObjLines) -> bool:
     """Whether an OBJ's face lines hold anything but positive indices, so that the full
     :func:`obj_absolute_indices` scan must read them: a minus sign (a relative index), an index 0,
     any other character (a comment, a typo), a continued or an indented line.
@@ -163,18 +186,15 @@ def _obj_faces_need_scan(raw: bytes) -> bool:
     """
     if b"\\\n" in raw or b"\\\r\n" in raw:
         return True
-    b = np.frombuffer(raw, dtype=np.uint8)
+    b, starts, first, second = lines.b, lines.starts, lines.first, lines.second
     if len(b) < 2:
         return False
-    starts = np.concatenate([[0], np.flatnonzero(b[:-1] == 10) + 1])
-    first = b[starts]
     if np.any((first == 32) | (first == 9)):
         return True
-    second = b[np.minimum(starts + 1, len(b) - 1)]
     face = (first == ord("f")) & ((second == 32) | (second == 9))
     if not face.any():
         return False
-    in_face = np.repeat(face, np.diff(starts, append=len(b)))  # per byte: on a face line
+    in_face = lines.bytes_of(face)  # per byte: on a face line
     in_face[starts[face]] = False  # the "f" itself
     if np.any(in_face & ~_PLAIN_FACE_BYTES[b]):
         return True
@@ -189,7 +209,7 @@ _NUMBER_BYTES[np.frombuffer(b"0123456789.+-eE naifNAIF\t\r\n", dtype=np.uint8)] 
 _OBJ_ELEMENT_FIELDS = {"v": 3, "vt": 1, "vn": 3}
 
 
-def check_obj_elements(raw: bytes, text: str, source: str) -> None:
+def check_obj_elements(raw: bytes, text: str, source: str, lines: _ObjLines) -> None:
     """Refuse, naming the line, an OBJ whose ``v`` / ``vt`` / ``vn`` line holds something that is not a
     number (trimesh dropped the line and every later index then pointed at the wrong vertex: a garbled
     mesh, or a bake that failed minutes later on non-manifold edges) and one whose last line is cut off
@@ -198,16 +218,13 @@ def check_obj_elements(raw: bytes, text: str, source: str) -> None:
 
     Byte-wise with numpy (the file's element lines are scanned in Python only when a byte is not a number's).
     """
-    b = np.frombuffer(raw, dtype=np.uint8)
+    b, starts, first, second, third = lines
     if len(b) >= 3:
-        starts = np.concatenate([[0], np.flatnonzero(b[:-1] == 10) + 1])
-        first, second = b[starts], b[np.minimum(starts + 1, len(b) - 1)]
-        third = b[np.minimum(starts + 2, len(b) - 1)]
         blank = (second == 32) | (second == 9)
         element = (first == ord("v")) & (blank | (((second == ord("t")) | (second == ord("n")))
                                                   & ((third == 32) | (third == 9))))
         if element.any():
-            on = np.repeat(element, np.diff(starts, append=len(b)))
+            on = lines.bytes_of(element)
             keep = starts[element]
             on[keep] = False
             on[np.minimum(keep + 1, len(b) - 1)] &= blank[element]  # the t / n of vt / vn
@@ -222,11 +239,11 @@ def check_obj_elements(raw: bytes, text: str, source: str) -> None:
                                 raise InputError(f"{source}: line {lineno}: {body[0]} value {field!r} is not a "
                                                  f"number") from None
     if raw and not raw.endswith(b"\n"):
-        lines = text.rstrip("\r").split("\n")
-        body, lineno = lines[-1].split(), len(lines)
+        rows = text.rstrip("\r").split("\n")
+        body, lineno = rows[-1].split(), len(rows)
         if body and (body[0] == "f" and (len(body) < 4 or body[-1].endswith("/"))
                      or body[0] in _OBJ_ELEMENT_FIELDS and len(body) - 1 < _OBJ_ELEMENT_FIELDS[body[0]]):
-            raise InputError(f"{source}: line {lineno}: the last line is cut off ({lines[-1].strip()!r}): the file "
+            raise InputError(f"{source}: line {lineno}: the last line is cut off ({rows[-1].strip()!r}): the file "
                              "looks truncated (an interrupted download, copy or export); export it again")
 
 
@@ -629,8 +646,9 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
         raw = path.read_bytes()
         original = raw.decode("utf-8", "surrogateescape")
         text = clean_obj_text(original)
-        check_obj_elements(raw, text, str(path))
-        if _obj_faces_need_scan(raw):
+        lines = _obj_lines(raw)
+        check_obj_elements(raw, text, str(path), lines)
+        if _obj_faces_need_scan(raw, lines):
             obj_text, scanned = obj_absolute_indices(text, str(path)), True
         if obj_text is None and text != original:
             obj_text = text
