@@ -527,7 +527,7 @@ def _gltf_for_trimesh(path: Path, raw: bytes, doc: dict) -> tuple[io.BytesIO | N
 
     plan = gltf_plain.gltf_rewrite_plan(path, doc)
     if not plan:
-        file = _gltf_with_materials(raw, doc)
+        file = _gltf_with_materials(path, raw, doc)
         return file, path.suffix.lower()[1:] if file is not None else ""
     doc, binary = gltf_plain.gltf_plain_float(path, doc, gltf_plain.gltf_buffers(path, raw, doc), plan)
     _add_default_material(doc)
@@ -549,29 +549,26 @@ def _add_default_material(doc: dict) -> bool:
     return True
 
 
-def _gltf_with_materials(raw: bytes, doc: dict):
+def _gltf_with_materials(path: Path, raw: bytes, doc: dict):
     """A file object of the glTF/GLB bytes ``raw`` (``doc``: its JSON) in which every triangle
     primitive with a TEXCOORD_0 has a material, or None when all do.
 
     trimesh reads a primitive's TEXCOORD_0 only when the primitive names a material, so a valid
     glTF without materials lost its UVs (and was unwrapped by xatlas, its textures no longer fitting).
-    The document gets one plain material for such primitives; a GLB's binary chunk is kept as is.
+    The document gets one plain material for such primitives; a GLB's binary chunk is kept as is
+    (:func:`skinbake.io.gltf_plain.glb_bytes`).
     """
     import copy
     import json
-    import struct
+
+    from skinbake.io import gltf_plain
 
     doc = copy.deepcopy(doc)
     if not _add_default_material(doc):
         return None
-    body = json.dumps(doc).encode("utf-8")
     if raw[:4] != b"glTF":
-        return io.BytesIO(body)
-    body += b" " * (-len(body) % 4)
-    jlen = struct.unpack_from("<I", raw, 12)[0]
-    rest = raw[20 + jlen:]  # the BIN chunk (and any others), unchanged
-    total = 12 + 8 + len(body) + len(rest)
-    return io.BytesIO(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(body), b"JSON") + body + rest)
+        return io.BytesIO(json.dumps(doc).encode("utf-8"))
+    return io.BytesIO(gltf_plain.glb_bytes(doc, gltf_plain.glb_chunks(raw, path)[1]))
 
 
 def gltf_declares_tangents(path: Path, doc: dict | None = None) -> bool:

@@ -605,12 +605,10 @@ def own_files(out_dir: Path | str) -> set[Path]:
     everything in ``report_files/`` (rebuilt whole each time) and the generated or shipped files of
     ``shaders/`` (:func:`skinbake.shaders.generate.write_shader_files`), as resolved paths. Any other
     file there (a stale shader of an older version, say) is not the report's."""
-    from skinbake.shaders.generate import LANGUAGES, SHIPPED
+    from skinbake.shaders.generate import shader_file_names
 
     root = Path(out_dir)
-    names = [REPORT_NAME, *(f"{SHADERS_DIR}/shader_constants.{lang}" for lang in LANGUAGES),
-             *(f"{SHADERS_DIR}/{name}" for name in SHIPPED)]
-    found = {(root / n).resolve() for n in names}
+    found = {(root / REPORT_NAME).resolve(), *((root / SHADERS_DIR / n).resolve() for n in shader_file_names())}
     files = root / FILES_DIR
     if files.is_dir():
         found.update(p.resolve() for p in files.rglob("*") if p.is_file())

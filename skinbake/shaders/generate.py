@@ -186,6 +186,16 @@ def generate_constants(folder: BakeFolder | Path | str, language: str) -> str:
     return "\n".join(lines)
 
 
+def constants_name(lang: str) -> str:
+    """The file name of the generated constants header for ``lang`` (in ``shaders/``)."""
+    return f"shader_constants.{lang}"
+
+
+def shader_file_names() -> list[str]:
+    """Every file :func:`write_shader_files` writes into ``shaders/``, by name."""
+    return [constants_name(lang) for lang in LANGUAGES] + list(SHIPPED)
+
+
 def write_shader_files(out_dir: Path | str) -> list[Path]:
     """Write ``<out>/shaders/`` (generated headers + shipped shaders); returns the paths written."""
     folder = BakeFolder.open(out_dir)
@@ -193,7 +203,7 @@ def write_shader_files(out_dir: Path | str) -> list[Path]:
     dest.mkdir(exist_ok=True)
     written = []
     for lang in LANGUAGES:
-        path = dest / f"shader_constants.{lang}"
+        path = dest / constants_name(lang)
         with atomic_path(path) as tmp:
             Path(tmp).write_text(generate_constants(folder, lang), encoding="utf-8")
         written.append(path)
