@@ -40,6 +40,7 @@ Timings on the shared 2-core development machine are noisy and pessimistic.
 from __future__ import annotations
 
 import argparse
+import math
 import resource
 import time
 from collections.abc import Callable
@@ -146,7 +147,7 @@ def _status_gib(field: str) -> float:
 def _peak_rss_gib() -> float:
     """Peak resident memory since the last reset (VmHWM), else since the process started."""
     peak = _status_gib("VmHWM")
-    if peak == peak:  # (not NaN)
+    if not math.isnan(peak):
         return peak
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
 

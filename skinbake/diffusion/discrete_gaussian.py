@@ -29,9 +29,10 @@ SIGMA_SWITCH_TEXELS: float = 2.0
 #: upsampled), and the discrete Gaussian's shape differs from it beyond the variance: its
 #: cumulant-generating function is ``t (cosh s - 1)``, so every even cumulant is ``t`` (fourth
 #: cumulant ``t``, a continuous Gaussian's 0). The coarse texels a level keeps have sigma >= the
-#: level's coarse minimum (1.6 at the draft level, 2 at default), so the sampled Gaussian (variance
-#: within 1e-20 of sigma^2 at sigma >= 1.5) replaces the discrete one wherever a coarse sigma is in
-#: [1.5, 2): measured on white noise (1024^2, against the reference level), the draft stack's
+#: level's coarse minimum (1.6 at the draft level, 2 at default), so the sampled Gaussian replaces
+#: the discrete one wherever a coarse sigma is in [1.5, 2) (its variance, untruncated, is sigma^2
+#: to 9e-18 relative at sigma 1.5, Poisson summation; the 4-sigma truncation takes 2.2e-4 off, the
+#: same as at every wider sigma: 3.5e-4 at sigma 2; computed with mpmath, 50 digits): measured on white noise (1024^2, against the reference level), the draft stack's
 #: Gaussians 4 and 5 (coarse sigma 1.77 and 1.64) went from RMS 4.9e-4 / 3.0e-4 to 1.3e-4 / 9.2e-5,
 #: the six-map stack from 2.4e-4 to 8.0e-5 (Dec 24 2026); the default and high levels (coarse
 #: sigma >= 2 and 3.5) are unchanged.
