@@ -197,22 +197,28 @@ def gltf_rewrite_plan(source, doc: dict) -> list[Rewrite]:
     return plan
 
 
-def glb_chunks(raw: bytes, source) -> tuple[int, bytes | None]:
-    """(length of the JSON chunk, the BIN chunk's bytes or None) of a GLB (glTF 2.0, "GLB File
-    Format Specification", "Chunks": a JSON chunk, then optionally one BIN chunk)."""
+def glb_bin(raw: bytes, source) -> bytes | None:
+    """The BIN chunk's bytes of a GLB, or None without one (glTF 2.0, "GLB File Format
+    Specification", "Chunks": a JSON chunk, then optionally one BIN chunk)."""
     try:
         jlen = struct.unpack_from("<I", raw, 12)[0]
         at = 20 + jlen + (-jlen % 4)
         if len(raw) < at + 8:
-            return jlen, None
+            return None
         blen, kind = struct.unpack_from("<I4s", raw, at)
     except struct.error:
         raise InputError(f"{source}: not a GLB file (its header is cut short)") from None
     if kind != b"BIN\0":
-        return jlen, None
+        return None
     if len(raw) < at + 8 + blen:
         raise InputError(f"{source}: the GLB's BIN chunk is cut short ({len(raw) - at - 8} of {blen} bytes)")
-    return jlen, raw[at + 8:at + 8 + blen]
+    return raw[at + 8:at + 8 + blen]
+
+
+def buffer_file(path: Path, uri: str) -> Path:
+    """The file a glTF's ``buffers[].uri`` names (not a ``data:`` URI): relative to the glTF's folder,
+    percent-decoded (glTF 2.0, "URIs"). Both the reader and the bake's input hash resolve it here."""
+    return Path(path).parent / unquote(uri)
 
 
 def gltf_buffers(path: Path, raw: bytes, doc: dict) -> list[bytes]:
@@ -229,7 +235,7 @@ def gltf_buffers(path: Path, raw: bytes, doc: dict) -> list[bytes]:
             if i != 0 or raw[:4] != b"glTF":
                 raise InputError(f"{path}: buffer {i} has no uri (only a GLB's first buffer, its BIN chunk, may "
                                  "omit it)")
-            _, data = glb_chunks(raw, path)
+            data = glb_bin(raw, path)
             if data is None:
                 raise InputError(f"{path}: buffer 0 is the GLB's BIN chunk, but the file has none")
         elif not isinstance(uri, str):
@@ -244,7 +250,7 @@ def gltf_buffers(path: Path, raw: bytes, doc: dict) -> list[bytes]:
             except (binascii.Error, ValueError) as exc:
                 raise InputError(f"{path}: buffer {i}'s data: URI is not valid base64 ({exc})") from None
         else:
-            file = path.parent / unquote(uri)
+            file = buffer_file(path, uri)
             try:
                 data = file.read_bytes()
             except OSError as exc:

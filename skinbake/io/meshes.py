@@ -568,7 +568,7 @@ def _gltf_with_materials(path: Path, raw: bytes, doc: dict):
         return None
     if raw[:4] != b"glTF":
         return io.BytesIO(json.dumps(doc).encode("utf-8"))
-    return io.BytesIO(gltf_plain.glb_bytes(doc, gltf_plain.glb_chunks(raw, path)[1]))
+    return io.BytesIO(gltf_plain.glb_bytes(doc, gltf_plain.glb_bin(raw, path)))
 
 
 def gltf_declares_tangents(path: Path, doc: dict | None = None) -> bool:
@@ -588,7 +588,7 @@ def mesh_companions(path: Path) -> list[Path]:
     ``buffers[].uri`` that are not ``data:`` URIs, relative to its folder). A bake hashes them with
     the mesh, so an edited ``.bin`` rebakes (and a depfile lists it). Other formats: none (an OBJ's
     ``.mtl`` holds materials, which the bake does not read)."""
-    from urllib.parse import unquote
+    from skinbake.io.gltf_plain import buffer_file
 
     path = Path(path)
     if path.suffix.lower() != ".gltf":
@@ -599,7 +599,7 @@ def mesh_companions(path: Path) -> list[Path]:
     for b in buffers if isinstance(buffers, list) else []:
         uri = b.get("uri") if isinstance(b, dict) else None
         if isinstance(uri, str) and uri and not uri.startswith("data:"):
-            out.append(path.parent / unquote(uri))
+            out.append(buffer_file(path, uri))
     return out
 
 

@@ -684,9 +684,9 @@ def test_a_malformed_plain_float_gltf_names_the_accessor(tmp_path, changes, mess
     doc = json.loads(raw[20:20 + jlen])
     for i, fields in changes.items():
         doc["accessors"][i].update(fields)
-    from skinbake.io.gltf_plain import glb_bytes, glb_chunks
+    from skinbake.io.gltf_plain import glb_bin, glb_bytes
 
-    path.write_bytes(glb_bytes(doc, glb_chunks(raw, path)[1]))
+    path.write_bytes(glb_bytes(doc, glb_bin(raw, path)))
     with pytest.raises(InputError, match=message) as info:
         load_mesh(path, 1.0)
     assert "p.glb: accessor" in str(info.value)
