@@ -313,3 +313,24 @@ def test_the_stack_keeps_the_chart_distance_capped_at_255_in_bytes():
     assert got.dtype == np.uint8 and sp.distance(mask) is got
     assert np.array_equal(got, np.minimum(chessboard_distance(mask), 255))
     assert got.max() == 255 and fir_fused.MAX_RADIUS < 255
+
+
+def test_the_plan_samples_are_contiguous_copies_of_every_fourth_texel_made_once_per_mask():
+    """Spacing.sampled: the per-texel pyramid's plan reads (u, v, mask, labels)[::4, ::4]; the copies
+    hold exactly those values, are C-contiguous, are made once per mask, and a (1, 1) uniform
+    spacing stays (1, 1)."""
+    from skinbake.diffusion.blur import Spacing
+
+    rng = np.random.default_rng(3)
+    u = rng.random((37, 50), dtype=np.float32) + 0.05
+    v = np.full((1, 1), 0.2, np.float32)
+    mask = rng.random((37, 50)) < 0.8
+    labels = rng.integers(0, 5, (37, 50)).astype(np.int32)
+    sp = Spacing(u, v)
+    su, sv, sm, sl = sp.sampled(mask, labels)
+    for got, full in ((su, u), (sm, mask), (sl, labels)):
+        assert got.flags.c_contiguous and np.array_equal(got, full[::4, ::4])
+    assert sv is v
+    assert sp.sampled(mask, labels)[0] is su  # cached
+    other = mask.copy()
+    assert sp.sampled(other, labels)[0] is not su  # a new mask: new copies
