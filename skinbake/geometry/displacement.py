@@ -104,6 +104,22 @@ def reconcile_per_position(wedge_position: np.ndarray, wedge_values: np.ndarray,
     return np.divide(total, count, out=np.zeros(n_positions), where=count > 0)
 
 
+def one_sided_note(h_min: float, h_max: float, midlevel: float, scale_mm: float) -> str | None:
+    """A warning (naming ``textures.displacement.midlevel``) when ``midlevel`` lies outside the map's
+    values ``h_min .. h_max`` where the mesh reads it and outside 0..1 too, so that every point moves
+    the same way by at least the distance to the nearest value (a midlevel meant for another map);
+    None otherwise, and for scale_mm = 0 (nothing moves). A midlevel of 0 or 1 with a map on one side
+    of it is a common convention (outward-only or inward-only relief) and gives no warning."""
+    if scale_mm == 0 or min(h_min, 0.0) <= midlevel <= max(h_max, 1.0):
+        return None
+    lo, hi = sorted(((h_min - midlevel) * scale_mm, (h_max - midlevel) * scale_mm))
+    way = "outward" if lo > 0 else "inward"
+    return (f"textures.displacement.midlevel = {midlevel:g} is outside the map's values on the mesh "
+            f"({h_min:.4g} .. {h_max:.4g}) and outside 0..1: every point moves {way}, by "
+            f"{min(abs(lo), abs(hi)):.4g} to {max(abs(lo), abs(hi)):.4g} mm; midlevel is the map value meaning "
+            "no displacement (0.5 for relief stored around mid-grey, 0 for signed float heights)")
+
+
 def height_to_offset_mm(height: np.ndarray, *, scale_mm: float, midlevel: float) -> np.ndarray:
     """``(h - midlevel) * scale_mm``: map value to signed offset along the normal (mm)."""
     if not np.isfinite(scale_mm) or not np.isfinite(midlevel):
@@ -116,12 +132,14 @@ class Displaced:
     """positions_mm (P, 3) displaced; offset_mm (P,) signed offset applied;
     normals (P, 3) the normals displaced along; seam_spread_mm: largest
     difference between the offsets two wedges of one position asked for (the
-    crack a per-wedge displacement would have opened, before reconciling)."""
+    crack a per-wedge displacement would have opened, before reconciling);
+    height_range: the smallest and largest map value the wedges read."""
 
     positions_mm: np.ndarray
     offset_mm: np.ndarray
     normals: np.ndarray
     seam_spread_mm: float
+    height_range: tuple[float, float] = (0.0, 0.0)
 
 
 def displace(
@@ -156,7 +174,8 @@ def displace(
     pos = np.asarray(positions_mm, dtype=np.float64)
     nrm = position_normals(pos, faces) if normals is None else np.asarray(normals, dtype=np.float64)
     w_pos, w_uv, _ = wedges(faces, corner_uv)
-    w_offset = height_to_offset_mm(sample_bilinear(img, w_uv), scale_mm=scale_mm, midlevel=midlevel)
+    w_height = sample_bilinear(img, w_uv)
+    w_offset = height_to_offset_mm(w_height, scale_mm=scale_mm, midlevel=midlevel)
     offset = reconcile_per_position(w_pos, w_offset, len(pos))
     lo = np.full(len(pos), np.inf)
     hi = np.full(len(pos), -np.inf)
@@ -164,4 +183,5 @@ def displace(
     np.maximum.at(hi, w_pos, w_offset)
     has = np.isfinite(lo)
     spread = float((hi[has] - lo[has]).max()) if has.any() else 0.0
-    return Displaced(pos + nrm * offset[:, None], offset, nrm, spread)
+    h_range = (float(w_height.min()), float(w_height.max())) if w_height.size else (0.0, 0.0)
+    return Displaced(pos + nrm * offset[:, None], offset, nrm, spread, h_range)

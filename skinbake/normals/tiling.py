@@ -82,6 +82,24 @@ def _prefilter(normals: np.ndarray, per_output_x: float, per_output_y: float) ->
     return resize(normals, new_w, new_h)  # (the same size: the array itself)
 
 
+#: Below this many output texels per repeat of a tiling detail map (along the output's narrower side)
+#: the anti-aliasing box filter leaves little of the detail: at 2 texels per repeat a map's finest
+#: structure is at the output's Nyquist frequency, below it the repeats average towards their mean.
+MIN_TEXELS_PER_REPEAT: float = 2.0
+
+
+def tiling_note(tiling: float, size: tuple[int, int]) -> str | None:
+    """A warning (naming ``textures.detail_normal.tiling``) when one repeat of the detail map spans
+    fewer than :data:`MIN_TEXELS_PER_REPEAT` output texels of ``size = (W, H)``, else None."""
+    per = min(size) / tiling
+    if per >= MIN_TEXELS_PER_REPEAT:
+        return None
+    return (f"textures.detail_normal.tiling = {tiling:g}: one repeat of the detail map spans {per:.4g} output "
+            f"texel(s) ({size[0]} x {size[1]} output); under {MIN_TEXELS_PER_REPEAT:g} texels per repeat the "
+            "detail averages towards its mean normal and the bake is the base map, nearly unchanged (tiling is "
+            "repeats across the whole UV square: typically 4-64)")
+
+
 def tile_detail(detail: np.ndarray, tiling: float, size: tuple[int, int]) -> np.ndarray:
     """The detail normal map ``(h, w, 3)`` repeated ``tiling`` times across an output of
     ``size = (W, H)`` texels: ``(H, W, 3)`` float32 unit vectors."""

@@ -129,7 +129,7 @@ def _run(ctx) -> None:
     from skinbake.normals.blend import BLEND_METHODS, blend_normals, detail_at_strength
     from skinbake.normals.codec import pack_normals
     from skinbake.normals.compare import compare_methods, render_comparison_sheet
-    from skinbake.normals.tiling import resample_normals, tile_detail
+    from skinbake.normals.tiling import resample_normals, tile_detail, tiling_note
     from skinbake.texture.sampling import enlargement_warning
 
     s: NormalsSettings = ctx.settings or NormalsSettings()
@@ -138,6 +138,9 @@ def _run(ctx) -> None:
     base_raw, base_diag = read_normal_map(ctx, "normal")
     detail_raw, detail_diag = read_normal_map(ctx, "detail_normal")
     note = enlargement_warning("normal", (base_raw.shape[1], base_raw.shape[0]), size)
+    if note:
+        ctx.warn(note)
+    note = tiling_note(dcfg.tiling, size)
     if note:
         ctx.warn(note)
     base = resample_normals(base_raw, size)

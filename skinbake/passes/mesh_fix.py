@@ -64,7 +64,7 @@ def _curvature_per_position(curv_vertex: np.ndarray, vertex_to_position: np.ndar
 def _run(ctx) -> None:
     from skinbake.errors import InputError
     from skinbake.geometry.crack_check import require_crack_free, verify_crack_free
-    from skinbake.geometry.displacement import displace
+    from skinbake.geometry.displacement import displace, one_sided_note
     from skinbake.geometry.mesh_export import build_export_mesh, write_glb, write_obj
     from skinbake.geometry.seams import check_weld_damage, drop_zero_area_faces, weld_skinmesh
     from skinbake.geometry.subdivision import SCHEMES, subdivide
@@ -115,6 +115,9 @@ def _run(ctx) -> None:
                      "and will land in the wrong places")
         d = displace(sub.positions_mm, sub.faces, sub.corner_uv, ctx.texture("displacement"),
                      scale_mm=dc.scale_mm, midlevel=dc.midlevel)
+        note = one_sided_note(*d.height_range, dc.midlevel, dc.scale_mm)
+        if note:
+            ctx.warn(note)
         positions = d.positions_mm
         disp_data = {"displaced": True, "scale_mm": dc.scale_mm, "midlevel": dc.midlevel,
                      "offset_min_mm": float(d.offset_mm.min()), "offset_max_mm": float(d.offset_mm.max()),

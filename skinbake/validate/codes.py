@@ -40,6 +40,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-CFG-013", E, "light direction has zero length"),
     ("SB-CFG-014", W, "displacement scale is zero or implausible"),
     ("SB-CFG-015", I, "plan summary"),
+    ("SB-CFG-016", W, "detail normal tiling so high that a repeat spans under 2 output texels (the detail averages out)"),
     # input textures
     ("SB-TEX-001", E, "texture cannot be opened or decoded (missing, empty, truncated, corrupt)"),
     ("SB-TEX-002", E, "texture has the wrong number of channels for its role"),
@@ -62,6 +63,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-TEX-019", W, "texture enlarged more than 2x to the output resolution (the bake warns)"),
     ("SB-TEX-020", E, "normal map the bake refuses: it does not look like a tangent-space normal map"),
     ("SB-TEX-021", E, "blurred input with values above 1 while output.color_format is PNG (the bake refuses)"),
+    ("SB-TEX-022", W, "displacement midlevel outside the map's values: every point moves the same way"),
     # mesh and UVs
     ("SB-MSH-001", E, "mesh cannot be loaded"),
     ("SB-MSH-002", W, "mesh has no UVs: an automatic (xatlas) unwrap will be used"),

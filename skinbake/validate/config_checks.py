@@ -140,6 +140,13 @@ def check_semantics(v: Validation) -> None:
             v.add("SB-CFG-014", f"scale_mm = {disp.scale_mm} mm is not skin relief "
                   f"(expected |scale_mm| <= {MAX_PLAUSIBLE_DISPLACEMENT_MM}); check the units",
                   file=CONFIG_NAME, location=at_key("textures.displacement.scale_mm"))
+    detail = cfg.textures.detail_normal
+    if detail is not None:
+        from skinbake.normals.tiling import tiling_note
+
+        note = tiling_note(detail.tiling, cfg.output.size)
+        if note:
+            v.add("SB-CFG-016", note, file=CONFIG_NAME, location=at_key("textures.detail_normal.tiling"))
 
 
 def check_plan(v: Validation) -> None:

@@ -367,7 +367,7 @@ def _check_normal(v: Validation, path: Path, what: str, pixels: np.ndarray, regi
 
 def _check_height(v: Validation, path: Path, what: str, height: np.ndarray, region: np.ndarray,
                   pixel_type: str) -> None:
-    """Bit depth and clipping of a displacement map (integer files)."""
+    """Bit depth and clipping of a displacement map (integer files); its midlevel against its values in ``region``."""
     if pixel_type == "uint8":
         scale = v.config.textures.displacement.scale_mm
         v.add("SB-TEX-017", f"{what} is 8-bit: steps of {abs(scale) / 255:.4f} mm; use 16-bit or float", file=path)
@@ -376,6 +376,14 @@ def _check_height(v: Validation, path: Path, what: str, height: np.ndarray, regi
         frac = float(((vals <= 0.0) | (vals >= 1.0)).mean()) if vals.size else 0.0
         if frac > CLIPPED_FRACTION:
             v.add("SB-TEX-018", f"{100 * frac:.1f}% of {what} texels are at 0 or 1: the relief is clipped", file=path)
+    vals = height[region]
+    if vals.size:
+        from skinbake.geometry.displacement import one_sided_note
+
+        dc = v.config.textures.displacement
+        note = one_sided_note(float(vals.min()), float(vals.max()), dc.midlevel, dc.scale_mm)
+        if note:
+            v.add("SB-TEX-022", f"{what}: {note}", file=path)
 
 
 def texture_keys(v: Validation) -> list[str]:

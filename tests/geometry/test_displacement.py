@@ -194,3 +194,30 @@ def test_even_a_constant_map_cracks_without_one_normal_per_position():
     export = build_export_mesh(d.positions_mm, w.faces, w.corner_uv)
     assert group_gap_mm(export.positions_mm[export.wedge_position], export.wedge_position) == 0.0
     np.testing.assert_allclose(d.offset_mm, amplitude)
+
+
+def test_a_midlevel_outside_the_map_and_outside_0_1_is_named():
+    """one_sided_note: midlevel 7 on a map of 0.3 .. 0.7 moves everything inward by 6.3-6.7 map units
+    (x scale); 0 or 1 with a map on one side is a convention (no warning), so is a midlevel inside."""
+    from skinbake.geometry.displacement import one_sided_note
+
+    note = one_sided_note(0.3, 0.7, 7.0, 2.0)
+    assert note is not None and "midlevel = 7" in note and "inward" in note
+    assert "12.6 to 13.4 mm" in note  # (7 - 0.7) * 2 .. (7 - 0.3) * 2
+    assert "outward" in one_sided_note(0.3, 0.7, -0.5, 1.0)
+    assert "inward" in one_sided_note(0.3, 0.7, -0.5, -1.0)  # a negative scale turns the direction
+    for mid in (0.0, 1.0, 0.5, 0.3):
+        assert one_sided_note(0.3, 0.7, mid, 2.0) is None, mid
+    assert one_sided_note(0.3, 0.7, 7.0, 0.0) is None  # nothing moves
+    assert one_sided_note(100.0, 200.0, 150.0, 1.0) is None  # float heights around their own midlevel
+
+
+def test_displace_reports_the_range_of_map_values_its_wedges_read():
+    from skinbake.geometry.displacement import displace
+
+    pos = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    faces = np.array([[0, 1, 2]])
+    uv = np.array([[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]])
+    ramp = np.tile(np.linspace(0.2, 0.6, 8, dtype=np.float32), (8, 1))  # u = 0 -> 0.2 .. u = 1 -> 0.6
+    d = displace(pos, faces, uv, ramp, scale_mm=1.0, midlevel=0.5)
+    assert d.height_range == pytest.approx((0.2, 0.6))

@@ -87,3 +87,14 @@ def test_a_base_map_is_prefiltered_along_each_axis_by_its_own_ratio():
     angle = np.degrees(np.arccos(np.clip((got * want).sum(axis=2), -1, 1)))
     assert angle.max() < 0.5, angle.max()
     assert np.abs(got[..., 1]).max() > 0.45
+
+
+def test_tiling_note_names_the_key_below_two_output_texels_per_repeat():
+    """tiling_note: min(W, H) / tiling output texels per repeat; from 2 up no note."""
+    from skinbake.normals.tiling import MIN_TEXELS_PER_REPEAT, tiling_note
+
+    assert MIN_TEXELS_PER_REPEAT == 2.0
+    assert tiling_note(512.0, (1024, 2048)) is None  # exactly 2 texels per repeat along the narrow side
+    note = tiling_note(513.0, (1024, 2048))
+    assert note is not None and "textures.detail_normal.tiling = 513" in note and "1.996 output texel" in note
+    assert tiling_note(8.0, (32, 32)) is None

@@ -248,3 +248,18 @@ def test_a_displacement_map_declared_srgb_bakes_with_a_warning(tmp_path):
     res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
     got = [w["message"] for w in res.warnings if "textures.displacement is declared encoding = 'srgb'" in w["message"]]
     assert len(got) == 1 and "SB-TEX-014" in got[0]
+
+
+def test_a_midlevel_no_map_value_reaches_bakes_with_a_warning_naming_the_key(tmp_path):
+    """midlevel = 7 on a 0..1 map: every point moves inward; the bake said nothing (a helper's sweep).
+    The sphere's own midlevel 0 (outward-only relief) gives no such warning."""
+    root = make_sphere_character(tmp_path / "c", section='[mesh_fix]\nscheme = "midpoint"\niterations = 1\n')
+    res = bake(root, tmp_path / "out0", registry=registry(), echo=lambda s: None)
+    assert not [w for w in res.warnings if "textures.displacement.midlevel" in w["message"]]
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("midlevel = 0.0", "midlevel = 7.0"))
+    res = bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    got = [w["message"] for w in res.warnings if "textures.displacement.midlevel = 7" in w["message"]]
+    assert len(got) == 1 and "every point moves inward" in got[0], res.warnings
+    disp = manifest_output(tmp_path / "out", "mesh_glb")["data"]["displacement"]
+    assert disp["offset_max_mm"] < 0  # what the warning says: all inward

@@ -267,3 +267,18 @@ def test_a_detail_mask_outside_0_1_is_clamped_with_a_warning(tmp_path, quiet):
     res = bake(char, tmp_path / "out", echo=quiet)
     got = [w["message"] for w in res.manifest["warnings"] if "textures.detail_normal.mask" in w["message"]]
     assert len(got) == 1 and "2049 texel(s) outside [0, 1]" in got[0] and "clamped" in got[0], got
+
+
+def test_a_tiling_whose_repeats_are_under_two_texels_bakes_with_a_warning_naming_the_key(tmp_path, quiet):
+    """tiling = 1e9 at 64^2: one repeat is 6.4e-8 texels, the detail averages to its mean and the
+    output is the base map; the bake said nothing (a helper's sweep). 32 repeats (2 texels) do not warn."""
+    char = _write_character(tmp_path / "char")
+    toml = char / "skinbake.toml"
+    text = toml.read_text()
+    assert "tiling = 2.0" in text
+    toml.write_text(text.replace("tiling = 2.0", "tiling = 32.0"))
+    assert not [w for w in bake(char, tmp_path / "o1", echo=quiet).warnings if "tiling" in w["message"]]
+    toml.write_text(text.replace("tiling = 2.0", "tiling = 1e9"))
+    res = bake(char, tmp_path / "o2", echo=quiet)
+    got = [w["message"] for w in res.warnings if "textures.detail_normal.tiling = 1e+09" in w["message"]]
+    assert len(got) == 1 and "6.4e-08 output texel(s)" in got[0], res.warnings

@@ -295,6 +295,9 @@ defect("cfg_explicit_effect_unbakeable", "SB-CFG-010", effects='"detail_normals"
                                                   'tiling = 8.0\n', "")))
 defect("cfg_zero_light", "SB-CFG-013", light="[0.0, 0.0, 0.0]")()
 defect("cfg_zero_displacement", "SB-CFG-014", scale_mm="0.0")()
+defect("cfg_detail_tiling_too_high", "SB-CFG-016")(
+    lambda d: (d / "skinbake.toml").write_text(
+        (d / "skinbake.toml").read_text().replace("tiling = 8.0", "tiling = 1e9")))
 defect("cfg_bad_toml", "SB-CFG-002")(
     lambda d: (d / "skinbake.toml").write_text((d / "skinbake.toml").read_text() + "\n[output\nbroken = \n"))
 defect("cfg_missing_config", "SB-CFG-001")(lambda d: (d / "skinbake.toml").unlink())
@@ -395,6 +398,11 @@ def _disp8(d: Path) -> None:
 def _clipped(d: Path) -> None:
     h, _, _ = height_field(SIZE)
     write_image(d / "displacement.png", np.clip(0.5 + 2.0 * h[..., None], 0, 1).astype(np.float32), fmt="png16")
+
+
+defect("tex_displacement_midlevel", "SB-TEX-022")(
+    lambda d: (d / "skinbake.toml").write_text(
+        (d / "skinbake.toml").read_text().replace("scale_mm = 2.0\n", "scale_mm = 2.0\nmidlevel = 7.0\n")))
 
 
 # 16 x 16 albedo to a 64 x 64 output: enlarged 4x (the 32 x 32 normal map, 2x, is not reported)
