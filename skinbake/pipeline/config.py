@@ -439,6 +439,11 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         raw=raw,
     )
     for key, path in cfg.input_paths().items():
+        if key.startswith("mesh.") and leaves_folder(root, str(path)):  # (a .gltf's buffer: lexically, as paths)
+            raise ConfigError(f"{file}: key 'mesh.path': a buffer the glTF file {cfg.path(cfg.mesh.path).name} "
+                              f"refers to leaves the character folder: {os.path.normpath(path)} (a character "
+                              "folder holds every input, as config paths must; put the buffer beside the .gltf "
+                              "or embed it)", file=file, key="mesh.path")
         if not path.is_file():
             cfg_key = "mesh.path" if key.startswith("mesh") else (
                 f"textures.{key.split('.')[0]}.mask" if key.endswith(".mask") else f"textures.{key}.path")

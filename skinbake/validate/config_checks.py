@@ -107,6 +107,29 @@ def check_paths(v: Validation) -> bool:
             what = "is a folder, not a file" if target.is_dir() else "file not found"
             v.add("SB-CFG-007", f"{what}: {rel}", file=CONFIG_NAME, location=at_key(key))
             ok = False
+        elif key == "mesh.path":
+            ok = _check_buffers(v, target, rel) and ok
+    return ok
+
+
+def _check_buffers(v: Validation, mesh: Path, rel: str) -> bool:
+    """A ``.gltf``'s external buffers (:func:`skinbake.io.meshes.mesh_companions`) stay inside the
+    folder and exist, as the bake requires (:func:`skinbake.pipeline.config.load_config`)."""
+    import os
+
+    from skinbake.io.meshes import mesh_companions
+    from skinbake.pipeline.config import leaves_folder
+
+    ok = True
+    for buf in mesh_companions(mesh):
+        if leaves_folder(v.root, str(buf)):
+            v.add("SB-CFG-006", f"a buffer {rel} refers to leaves the character folder: {os.path.normpath(buf)}",
+                  file=CONFIG_NAME, location=at_key("mesh.path"))
+            ok = False
+        elif not buf.is_file():
+            v.add("SB-CFG-007", f"a buffer {rel} refers to: file not found: {os.path.normpath(buf)}",
+                  file=CONFIG_NAME, location=at_key("mesh.path"))
+            ok = False
     return ok
 
 

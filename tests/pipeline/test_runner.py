@@ -626,3 +626,39 @@ def test_an_unusable_texture_fails_a_first_bake_before_any_pass_writes(tmp_path)
     with pytest.raises(InputError, match=r"non-finite value at texel \(x=7, y=5\) channel 1"):
         bake(char, out, echo=lambda s: None)
     assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))
+
+
+def test_a_gltf_buffer_outside_the_character_folder_is_refused_as_config_paths_are(tmp_path):
+    """A .gltf whose buffer uri is '../shared.bin' read a file outside the folder (config paths may
+    not; a farm copying the folder then fails or bakes another file): a config error naming the key
+    and the resolved path, and validate's SB-CFG-006 at mesh.path. A missing buffer inside is SB-CFG-007."""
+    import json as _json
+
+    import trimesh
+
+    from skinbake.errors import ConfigError
+    from skinbake.validate import validate_character
+
+    root = make_character(tmp_path / "c", scene=ALL)
+    mesh = trimesh.load(root / "mesh.obj", process=False)
+    files = trimesh.exchange.gltf.export_gltf(trimesh.Scene(mesh))
+    doc = _json.loads(files["model.gltf"])
+    names = [b["uri"] for b in doc["buffers"]]
+    for name, data in files.items():
+        (root / name).write_bytes(data)
+    (tmp_path / "shared.bin").write_bytes(files[names[0]])
+    doc["buffers"][0]["uri"] = "../shared.bin"
+    (root / "model.gltf").write_text(_json.dumps(doc))
+    toml = root / "skinbake.toml"
+    toml.write_text(toml.read_text().replace('"mesh.obj"', '"model.gltf"'))
+    with pytest.raises(ConfigError, match="key 'mesh.path': a buffer the glTF file model.gltf refers to leaves "
+                                          f"the character folder: {tmp_path / 'shared.bin'}"):
+        bake(root, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    assert not (tmp_path / "out" / "manifest.json").exists()
+    found = validate_character(root, registry=registry()).by_code("SB-CFG-006")
+    assert [f.message for f in found] == [f"a buffer model.gltf refers to leaves the character folder: "
+                                          f"{tmp_path / 'shared.bin'}"]
+    doc["buffers"][0]["uri"] = "gone.bin"
+    (root / "model.gltf").write_text(_json.dumps(doc))
+    found = validate_character(root, registry=registry()).by_code("SB-CFG-007")
+    assert [f.message for f in found] == [f"a buffer model.gltf refers to: file not found: {root / 'gone.bin'}"]
