@@ -7,6 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from skinbake.errors import ParameterError
+
 from skinbake.normals.blend import blend_normals
 from skinbake.normals.codec import pack_normals, quantize_packed, unpack_normals
 from skinbake.normals.compare import (
@@ -191,3 +193,21 @@ def test_compare_methods_on_hard_maps_is_finite():
     assert any("left out" in n for n in cmp.notes)
     for m in cmp.methods:
         assert np.isfinite(m.result).all()
+
+
+def test_angular_error_matches_arccos_of_the_normalised_dot_for_vectors_of_any_length():
+    """The one-pass kernel against an independent formula, arccos(a.b / |a||b|), where that is
+    well-conditioned (angles 0.1 .. 3.0 rad); a zero vector gives 0; float32 input; shapes kept."""
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(40, 30, 3)) * rng.uniform(0.01, 100.0, size=(40, 30, 1))
+    b = rng.normal(size=(40, 30, 3))
+    ref = np.arccos(np.sum(a * b, -1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)))
+    got = angular_error_rad(a, b)
+    ok = (ref > 0.1) & (ref < 3.0)
+    assert got.shape == (40, 30) and ok.sum() > 1000
+    np.testing.assert_allclose(got[ok], ref[ok], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(angular_error_rad(a.astype(np.float32), b.astype(np.float32))[ok], ref[ok],
+                               rtol=1e-5)
+    assert angular_error_rad(np.zeros((2, 3)), b[0, :2])[0] == 0.0
+    with pytest.raises(ParameterError, match=r"two \(\.\.\., 3\) arrays of one shape"):
+        angular_error_rad(a, b[:1])
