@@ -14,6 +14,12 @@ bounding box, uniform directions), handed to ``embreex`` in one call with
 nothing else timed. The ratio ours / raw is the cost of generating rays and
 reducing hits in numpy. The estimated time of a full texel bake at 1024 x 1024
 uses the measured rays per second and the head's chart coverage.
+
+On the head (not with ``--quick``), a last table runs the pass's texel bake
+(:func:`skinbake.passes.thickness.texel_thickness`) at ``--texel-size`` with
+``texel_step`` 1, 2, 4, 8 and 16 at the default rays, against every texel at
+``--texel-reference-rays``: spacing on the surface at the median texel, texels
+given rays, mean / p95 / p99 absolute error (mm), time and speed-up over step 1.
 """
 
 from __future__ import annotations
@@ -36,6 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rays of the reference, 1..65536 as [thickness] rays (default 4096; --quick 256)")
     parser.add_argument("--max-distance-mm", type=float, default=50.0,
                         help="saturation depth, in (0, 10000] mm as [thickness] max_distance_mm (default 50)")
+    parser.add_argument("--texel-size", type=int, default=1024,
+                        help="texture size of the texel_step table (the head only), 16..4096 (default 1024)")
+    parser.add_argument("--texel-reference-rays", type=int, default=256,
+                        help="rays per texel of that table's reference, every texel, 1..65536 (default 256)")
 
 
 def _mesh(args) -> tuple[str, np.ndarray, np.ndarray, float | None]:
@@ -64,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if args.reference_rays is not None:
         check_number("--reference-rays", args.reference_rays, minimum=1, maximum=65536, integer=True)
     check_number("--max-distance-mm", args.max_distance_mm, above=0.0, maximum=10000.0, unit="mm")
+    check_number("--texel-size", args.texel_size, minimum=16, maximum=4096, integer=True, unit="texels")
+    check_number("--texel-reference-rays", args.texel_reference_rays, minimum=1, maximum=65536, integer=True)
     what, pos, faces, coverage = _mesh(args)
     normals = vertex_normals(pos, faces)
     scene = RayScene(pos, faces)
@@ -118,6 +130,52 @@ def run(args: argparse.Namespace) -> int:
         texels = coverage * 1024 * 1024
         for level in ("draft", "default"):
             est = texels * levels[level] / rates[level]
-            print(f"estimated texel bake at 1024 x 1024 ({coverage:.0%} covered), {level}: {est:.1f} s")
+            print(f"estimated bake with rays from every texel at 1024 x 1024 ({coverage:.0%} covered), {level}: "
+                  f"{est:.1f} s (texel_step 1; the table below: the steps the pass takes by default)")
+    _texel_steps(args, d_mm, levels["default"])
     print("(timings on a shared 2-core machine are noisy and pessimistic)")
     return 0
+
+
+def _texel_steps(args, d_mm: float, rays: int) -> None:
+    """The texel bake at ``texel_step`` 1, 2, 4, 8, 16 (the pass's own code,
+    :func:`skinbake.passes.thickness.texel_thickness`) against every texel at more rays."""
+    from skinbake.geometry.curvature import vertex_normals
+    from skinbake.geometry.thickness import RayScene
+    from skinbake.io.meshes import load_mesh
+    from skinbake.passes.thickness import texel_spacing_mm, texel_thickness
+    from skinbake.texture.raster import rasterize_uv
+
+    glb = args.head / "LeePerrySmith.glb"
+    if args.quick or not glb.is_file():
+        print()
+        print("texel_step table: needs the head's UVs (skipped with --quick or without the asset)")
+        return
+    n = args.texel_size
+    mesh = load_mesh(glb, HEAD_MM_PER_UNIT)
+    welded = mesh.weld(1e-3)
+    scene = RayScene(welded.positions_mm, welded.faces)
+    normals = vertex_normals(welded.positions_mm, welded.faces)
+    raster = rasterize_uv(mesh.corner_uv, n, n)
+    mask = raster.mask
+    spacing = texel_spacing_mm(mesh, raster)
+
+    def run(step: int, n_rays: int, seed: int):
+        t0 = time.perf_counter()
+        t, samples, _ = texel_thickness(welded, scene, normals, raster, step, rays=n_rays, max_distance_mm=d_mm,
+                                        seed=seed, mesh=mesh)
+        return time.perf_counter() - t0, t, samples
+
+    ref_s, ref, _ = run(1, args.texel_reference_rays, 12345)
+    print()
+    print(f"texel_step at {n} x {n} ({int(mask.sum()):,} covered texels, median {spacing:.3f} mm per texel), "
+          f"{rays} rays; reference every texel at {args.texel_reference_rays} rays ({ref_s:.1f} s)")
+    print(f"{'step':>5}{'spacing mm':>12}{'texels w/ rays':>16}{'mean |err| mm':>15}{'p95':>8}{'p99':>8}"
+          f"{'seconds':>9}{'speed-up':>10}")
+    base = None
+    for step in (1, 2, 4, 8, 16):
+        sec, t, samples = run(step, rays, 0)
+        base = sec if base is None else base
+        err = np.abs(t[mask] - ref[mask])
+        print(f"{step:>5}{step * spacing:>12.2f}{samples:>16,}{err.mean():>15.3f}{np.percentile(err, 95):>8.3f}"
+              f"{np.percentile(err, 99):>8.3f}{sec:>9.2f}{base / sec:>9.1f}x")

@@ -16,8 +16,25 @@ Outputs:
 
 Settings ``[thickness]``: ``quality`` (rays per texel: draft 16, default 64,
 high 256, reference 1024) or an explicit ``rays``, ``max_distance_mm``,
-``polarity``, ``seed``, ``sampling`` (``texel``: rays from every texel;
-``vertex``: rays from every welded vertex, interpolated, much faster).
+``polarity``, ``seed``, ``sampling`` (``texel``: rays from texels;
+``vertex``: rays from every welded vertex, interpolated, much faster),
+``texel_step`` and ``sample_spacing_mm``.
+
+Texel sampling casts rays from every ``texel_step``-th texel along U and V and
+interpolates the texels between them bilinearly from the samples of their own
+chart (:mod:`skinbake.texture.subgrid`; a chart part narrower than the step gets
+its own rays). ``texel_step = "auto"`` (default) takes the largest power of two
+up to 16 whose step on the surface, at the median texel, stays within
+``sample_spacing_mm`` (default 1 mm). Thickness is as smooth as the geometry
+and the 64-ray estimate is noisy, so the interpolation loses nothing there:
+on the scanned head (``skinbake bench thickness``, against every texel at 256
+rays, Dec 25 2026), at 1024^2 (0.49 mm per texel) every texel at 64 rays had
+mean / p95 / p99 error 0.25 / 0.73 / 1.10 mm in 13.1 s, every 2nd (0.98 mm)
+0.20 / 0.60 / 1.00 mm in 3.3 s, every 4th (1.95 mm) 0.22 / 0.62 / 1.50 mm in
+0.88 s, every 8th (3.9 mm) 0.29 / 0.80 / 3.47 mm; at 512^2 (0.98 mm per texel,
+against 1024 rays) every texel 0.24 / 0.70 / 1.06 and every 2nd 0.21 / 0.61 /
+1.34 mm. At 1 mm no column is worse than rays from every texel; a bake of the
+head at 2048^2 took 57 s of thickness with every texel.
 """
 
 from __future__ import annotations
@@ -25,7 +42,7 @@ from __future__ import annotations
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
@@ -47,9 +64,22 @@ class ThicknessSettings(BaseModel):
     polarity: Literal["bright_thin", "bright_thick"] = Field(
         "bright_thin", description="thickness_map: bright = thin (1 - t/D) or bright = thick (t/D)")
     sampling: Literal["texel", "vertex"] = Field(
-        "texel", description="cast rays from every texel, or from every vertex and interpolate")
+        "texel", description="cast rays from texels (every texel_step-th), or from every vertex and interpolate")
+    texel_step: int | Literal["auto"] = Field(
+        "auto", description="texel sampling: rays from every n-th texel along U and V, the texels between "
+                            "interpolated within their chart (1 = every texel); auto: the largest power of two "
+                            "up to 16 whose step on the surface stays within sample_spacing_mm")
+    sample_spacing_mm: float = Field(1.0, gt=0.0, le=100.0,
+                                     description="auto texel_step: the largest sample spacing on the surface (mm)")
     seed: int = Field(0, ge=0, description="rotation of the ray pattern per sample (deterministic)")
     weld_tolerance_mm: float = Field(1e-3, gt=0.0, le=1.0, description="positions closer than this are welded")
+
+    @field_validator("texel_step")
+    @classmethod
+    def _step(cls, v):
+        if v != "auto" and not 1 <= v <= 64:
+            raise ValueError(f"expected an integer 1..64 or \"auto\", got {v!r}")
+        return v
 
     @property
     def resolved_rays(self) -> int:
@@ -84,11 +114,94 @@ OUTPUTS = (
 )
 
 
+def texel_spacing_mm(mesh, raster) -> float:
+    """Median over the covered texels of their face's mm per texel, ``sqrt(3D area / UV area in
+    texels)`` (the geometric mean of the two axes' spacings)."""
+    h, w = raster.face.shape
+    p = mesh.positions_mm[mesh.faces]
+    a3 = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    uv = mesh.corner_uv
+    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    auv = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) * w * h
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_face = np.sqrt(a3 / auv)
+    vals = per_face[raster.face[raster.mask]]
+    vals = vals[np.isfinite(vals)]
+    return float(np.median(vals)) if vals.size else float("nan")
+
+
+def texel_step(s: ThicknessSettings, mesh, raster) -> int:
+    """``s.texel_step``, or for "auto" :func:`skinbake.texture.subgrid.auto_step` of the median texel
+    spacing (:func:`texel_spacing_mm`) and ``s.sample_spacing_mm``."""
+    from skinbake.texture.subgrid import auto_step
+
+    if s.texel_step != "auto":
+        return int(s.texel_step)
+    return auto_step(texel_spacing_mm(mesh, raster), s.sample_spacing_mm)
+
+
+def texel_charts(mesh, welded, raster) -> np.ndarray:
+    """(H, W) int64: per covered texel, its 4-connected component of covered texels and its face's UV
+    chart (:func:`skinbake.geometry.uv_charts.uv_charts`) as one label, -1 elsewhere: texels that
+    touch in the texture but belong to different charts get different labels."""
+    from scipy import ndimage
+
+    from skinbake.geometry.uv_charts import uv_charts
+
+    face_chart = uv_charts(mesh, welded.vertex_to_position).astype(np.int64)
+    comp, _ = ndimage.label(raster.mask)
+    out = np.full(raster.mask.shape, -1, dtype=np.int64)
+    cov = raster.mask
+    out[cov] = comp[cov].astype(np.int64) * (int(face_chart.max()) + 1) + face_chart[raster.face[cov]]
+    return out
+
+
+def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, rays: int, max_distance_mm: float,
+                    seed: int, mesh, progress=None) -> tuple[np.ndarray, int, int]:
+    """Thickness (mm) of every covered texel of ``raster``: rays from each one (``step`` 1) or from
+    the texels of a ``step`` grid, the others interpolated within their chart
+    (:mod:`skinbake.texture.subgrid`, with its surface-distance test; a texel with no grid sample
+    in its chart gets its own rays).
+    ``progress``: ``ctx.progress`` (total, description) -> a bar with ``advance``, or None.
+    Returns ((H, W) float64, ``max_distance_mm`` outside the charts; texels with rays; texels
+    interpolated)."""
+    from skinbake.geometry.thickness import local_thickness_mm, raster_surface_points
+    from skinbake.texture.subgrid import face_spacing_max, fill_from_grid, grid_mask
+
+    mask = raster.mask
+    raster_uv = mesh.corner_uv
+    corner_pos = welded.positions_mm[welded.faces]
+    corner_nrm = normals_p[welded.faces]
+
+    def cast(where: np.ndarray, what: str) -> np.ndarray:
+        points, normals = raster_surface_points(np.where(where, raster.face, -1), raster.bary, corner_pos,
+                                                corner_nrm)
+        bar = progress(len(points), what) if progress is not None else None
+        return local_thickness_mm(welded.positions_mm, welded.faces, points, normals, rays=rays,
+                                  max_distance_mm=max_distance_mm, seed=seed, scene=scene,
+                                  progress=bar.advance if bar is not None else None)
+
+    labels = texel_charts(mesh, welded, raster) if step > 1 else None
+    todo = mask if labels is None else grid_mask(labels, step)
+    out = np.full(mask.shape, float(max_distance_mm))
+    out[todo] = cast(todo, "thickness (texels)" if step == 1 else f"thickness (every {step}th texel)")
+    samples = int(todo.sum())
+    if labels is None:
+        return out, samples, 0
+    smax = face_spacing_max(corner_pos, raster_uv, *mask.shape[::-1])
+    filled, need = fill_from_grid(out, labels, step, surface=(raster.face, raster.bary, corner_pos, smax))
+    if need.any():  # (a sliver narrower than the step)
+        filled[need] = cast(need, "thickness (narrow chart parts)")
+        samples += int(need.sum())
+    out[mask] = filled[mask]
+    return out, samples, int(mask.sum()) - samples
+
+
 def _run(ctx) -> None:
     from skinbake.errors import InputError
     from skinbake.geometry.curvature import vertex_normals
     from skinbake.geometry.seams import check_weld_damage
-    from skinbake.geometry.thickness import RayScene, local_thickness_mm, raster_surface_points
+    from skinbake.geometry.thickness import RayScene, local_thickness_mm
     from skinbake.texture.padding import pad_charts
     from skinbake.texture.raster import rasterize_uv
 
@@ -108,8 +221,6 @@ def _run(ctx) -> None:
     mask = raster.mask
     if not mask.any():
         raise InputError(f"{mesh.source}: no triangle covers a texel at {w}x{h} (UVs outside [0, 1]?)")
-    corner_pos = welded.positions_mm[welded.faces]
-    corner_nrm = normals_p[welded.faces]
     if s.sampling == "vertex":
         bar = ctx.progress(len(welded.positions_mm), "thickness (vertices)")
         t_pos = local_thickness_mm(welded.positions_mm, welded.faces, welded.positions_mm, normals_p, rays=rays,
@@ -117,13 +228,11 @@ def _run(ctx) -> None:
         t_map = raster.interpolate(t_pos[welded.faces], fill=d_mm)
         samples = len(t_pos)
     else:
-        points, normals = raster_surface_points(raster.face, raster.bary, corner_pos, corner_nrm)
-        bar = ctx.progress(len(points), "thickness (texels)")
-        t_tex = local_thickness_mm(welded.positions_mm, welded.faces, points, normals, rays=rays,
-                                   max_distance_mm=d_mm, seed=s.seed, scene=scene, progress=bar.advance)
-        t_map = np.full((h, w), d_mm, dtype=np.float32)
-        t_map[mask] = t_tex
-        samples = len(t_tex)
+        step = texel_step(s, mesh, raster)
+        t_full, samples, interpolated = texel_thickness(welded, scene, normals_p, raster, step, rays=rays,
+                                                        max_distance_mm=d_mm, seed=s.seed, mesh=mesh,
+                                                        progress=ctx.progress)
+        t_map = t_full.astype(np.float32)
     t_map = pad_charts(t_map, mask, ctx.config.output.padding_px, fill=d_mm)
     n_map = normalise(t_map, d_mm, s.polarity).astype(np.float32)
     inside = t_map[mask]
@@ -134,6 +243,9 @@ def _run(ctx) -> None:
         "quality": s.quality if s.rays is None else "custom",
         "sampling": s.sampling,
         "samples": int(samples),
+        **({"texel_step": step, "texels_interpolated": interpolated,
+            "interpolation": "bilinear from the step grid's samples of the texel's own chart (renormalised); "
+                             "texels with no such sample have their own rays"} if s.sampling == "texel" else {}),
         "max_distance_mm": d_mm,
         "padding_px": ctx.config.output.padding_px,
         "median_mm": float(np.median(inside)),
@@ -156,8 +268,9 @@ def _run(ctx) -> None:
 PASS = BakePass(
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
-    version=3,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
-    # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage)
+    version=4,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage);
+    # 4: texel sampling from a texel_step grid, auto by default (texture.subgrid)
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",
     run=_run,
     outputs=OUTPUTS,

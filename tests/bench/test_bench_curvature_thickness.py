@@ -28,3 +28,19 @@ def test_thickness_bench_quick_reports_levels_and_raw_embree(capsys):
     text = capsys.readouterr().out
     for label in ("draft", "default", "high", "reference", "Embree raw, same rays", "Embree raw, incoherent"):
         assert label in text, label
+
+
+def test_thickness_bench_on_the_head_reports_the_texel_step_table(capsys, lee_perry_smith):
+    """The texel_step table: steps 1..16, the texels given rays falling about 4x per step, finite
+    errors, step 1's speed-up 1.0x (small sizes: a smoke run of the real table)."""
+    assert _run(thickness, ["--head", str(lee_perry_smith), "--reference-rays", "64", "--texel-size", "128",
+                            "--texel-reference-rays", "32"]) == 0
+    text = capsys.readouterr().out
+    assert "texel_step at 128 x 128" in text
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("step"))
+    rows = [line.split() for line in lines[start + 1:start + 6]]
+    assert [int(r[0]) for r in rows] == [1, 2, 4, 8, 16]
+    texels = [int(r[2].replace(",", "")) for r in rows]
+    assert texels[0] > 3.5 * texels[1] > 3.5 * 3.5 * texels[2]
+    assert all(0 <= float(r[3]) < 50 for r in rows) and rows[0][7] == "1.0x"

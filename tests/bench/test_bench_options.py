@@ -42,6 +42,9 @@ from skinbake.errors import PipelineError
     (["normals", "--quick", "--numpy-size", "-4"], "--numpy-size: expected an integer 8..8192 texels, got -4"),
     (["normals", "--quick", "--repeats", "0"], "--repeats: expected an integer >= 1, got 0"),
     (["thickness", "--quick", "--reference-rays", "0"], "--reference-rays: expected an integer 1..65536, got 0"),
+    (["thickness", "--quick", "--texel-size", "8"], "--texel-size: expected an integer 16..4096 texels, got 8"),
+    (["thickness", "--quick", "--texel-reference-rays", "0"],
+     "--texel-reference-rays: expected an integer 1..65536, got 0"),
     (["thickness", "--quick", "--max-distance-mm", "0"],
      "--max-distance-mm: expected a finite number in (0, 10000] mm, got 0.0"),
 ])

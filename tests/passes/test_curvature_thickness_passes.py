@@ -211,3 +211,52 @@ def test_thickness_warns_when_most_texels_find_no_back_surface(tmp_path):
     sphere = bake(make_character(tmp_path / "s", extra='[thickness]\nquality = "draft"\n'), tmp_path / "out_s",
                   echo=lambda s: None, only=["thickness"])
     assert not [w for w in sphere.manifest["warnings"] if w["pass"] == "thickness"]
+
+
+def test_thickness_from_a_texel_subgrid_reads_the_sphere_radius_everywhere(tmp_path):
+    """texel_step = 4: rays from every 4th texel along U and V, the rest interpolated within their
+    chart; the sphere still reads R at every covered texel (seam and poles included), and the
+    manifest says how many texels had rays."""
+    root = make_character(tmp_path / "char", '[thickness]\nquality = "draft"\ntexel_step = 4\n')
+    out = tmp_path / "out"
+    bake(root, out, only=["thickness"], echo=lambda line: None)
+    entry = _output(_manifest(out), "thickness_mm")
+    t = read_image(out / entry["path"], encoding="linear", channels=(1,))[..., 0]
+    mask = _covered(out)
+    np.testing.assert_allclose(t[mask], RADIUS_MM, rtol=0.02)
+    data = entry["data"]
+    assert data["texel_step"] == 4 and data["sampling"] == "texel"
+    assert mask.sum() / 20 < data["samples"] < mask.sum() / 8  # about one texel in 16, plus slivers
+    assert data["texels_interpolated"] == mask.sum() - data["samples"]
+
+
+def test_auto_texel_step_follows_the_sample_spacing_on_the_surface(tmp_path):
+    """The sphere at 64^2 has a median texel of 1.18 mm (texel_spacing_mm): the default 1 mm spacing
+    keeps every texel (step 1), 10 mm allows step 8 (9.5 mm), not 16."""
+    from skinbake.io.meshes import load_mesh
+    from skinbake.passes.thickness import texel_spacing_mm
+    from skinbake.texture.raster import rasterize_uv
+
+    root = make_character(tmp_path / "char", '[thickness]\nquality = "draft"\nsample_spacing_mm = 10.0\n')
+    mesh = load_mesh(root / "sphere.obj", 1.0)
+    assert texel_spacing_mm(mesh, rasterize_uv(mesh.corner_uv, 64, 64)) == pytest.approx(1.182, abs=1e-3)
+    out = tmp_path / "out"
+    bake(root, out, only=["thickness"], echo=lambda line: None)
+    assert _output(_manifest(out), "thickness_mm")["data"]["texel_step"] == 8
+    bake(make_character(tmp_path / "c1", '[thickness]\nquality = "draft"\n'), tmp_path / "o1", only=["thickness"],
+         echo=lambda line: None)
+    assert _output(_manifest(tmp_path / "o1"), "thickness_mm")["data"]["texel_step"] == 1
+
+
+def test_texel_spacing_of_a_flat_square_is_its_side_over_the_texels():
+    """A 100 x 100 mm square mapped onto the whole UV square at 64 x 32 texels: 100 / 64 mm along U,
+    100 / 32 along V, so sqrt(100 / 64 * 100 / 32) mm per texel (the geometric mean)."""
+    from skinbake.geometry.skinmesh import SkinMesh
+    from skinbake.passes.thickness import texel_spacing_mm
+    from skinbake.texture.raster import rasterize_uv
+
+    pos = np.array([[0, 0, 0], [100, 0, 0], [100, 100, 0], [0, 100, 0]], float)
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    mesh = SkinMesh(positions_mm=pos, faces=np.array([[0, 1, 2], [0, 2, 3]]), uv=uv)
+    spacing = texel_spacing_mm(mesh, rasterize_uv(mesh.corner_uv, 64, 32))
+    assert spacing == pytest.approx(np.sqrt(100 / 64 * 100 / 32), rel=1e-9)

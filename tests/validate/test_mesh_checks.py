@@ -25,7 +25,7 @@ def test_a_degenerate_join_does_not_merge_uv_charts():
     import numpy as np
 
     from skinbake.geometry.skinmesh import SkinMesh
-    from skinbake.validate.mesh_checks import uv_charts
+    from skinbake.geometry.uv_charts import uv_charts
 
     pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
                     [5, 0, 0], [6, 0, 0], [6, 1, 0], [5, 1, 0]], float)

@@ -1,0 +1,169 @@
+"""Texel maps from a regular subgrid of texels: chart-safe bilinear interpolation.
+
+A smooth per-texel quantity that costs much per sample (the thickness pass's rays) is computed at
+every ``step``-th texel along each axis (rows and columns 0, step, 2 step, ...; :func:`grid_mask`)
+and interpolated bilinearly to the texels between them (:func:`fill_from_grid`) from the grid
+samples of the texel's own chart only: the bilinear weights of the corners in the chart,
+renormalised (normalised convolution, Knutsson and Westin 1993, "Normalized and differential
+convolution", CVPR), so that nothing from across a seam or another chart leaks in. A grid texel
+keeps its own sample exactly; a texel none of whose four grid corners is in its chart (a chart
+narrower than the step there) is returned in ``need`` for the caller to compute directly.
+
+One chart can come back close to itself in UV (the two arms of a U-shaped island, a few texels
+apart across a gap, far apart on the surface). With the texels' surface points (``surface``),
+a corner also counts only where its point is within ``KAPPA d s`` of the texel's point, ``d``
+the texel distance between them and ``s`` the larger of the two faces' widest mm per texel
+(the Jacobian's largest singular value): neighbours along the surface are ``d s`` apart at most
+(a chord is no longer than its arc), the two arms of a U much further.
+
+:func:`auto_step` picks the step from the texel spacing on the surface and the sample spacing
+the quantity needs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from skinbake.errors import ParameterError
+
+#: Largest step :func:`auto_step` returns.
+MAX_STEP: int = 16
+
+#: Slack of the surface-distance test (module docstring) over the bound ``d s``: the widest
+#: spacing varies between the two faces and along the path.
+KAPPA: float = 1.5
+
+
+def auto_step(texel_mm: float, sample_spacing_mm: float, max_step: int = MAX_STEP) -> int:
+    """The largest power of two ``s <= max_step`` with ``s * texel_mm <= sample_spacing_mm`` (1 when
+    even one texel is wider, or the spacing is not a finite positive number)."""
+    if not (np.isfinite(texel_mm) and texel_mm > 0 and np.isfinite(sample_spacing_mm) and sample_spacing_mm > 0):
+        return 1
+    step = 1
+    while 2 * step <= max_step and 2 * step * texel_mm <= sample_spacing_mm:
+        step *= 2
+    return step
+
+
+def grid_mask(labels: np.ndarray, step: int) -> np.ndarray:
+    """(H, W) bool: the texels with a label (>= 0) on rows and columns that are multiples of ``step``."""
+    _check(labels, step)
+    out = np.zeros(labels.shape, dtype=bool)
+    out[::step, ::step] = labels[::step, ::step] >= 0
+    return out
+
+
+def face_spacing_max(corner_positions_mm: np.ndarray, corner_uv: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(F,) the widest mm per texel of each face: the largest singular value of the Jacobian from
+    texel coordinates to the surface, ``[E1 E2] [e1 e2]^-1`` (edges in mm and in texels); +inf for a
+    face with no UV area (it covers no texel)."""
+    p = np.asarray(corner_positions_mm, dtype=np.float64)
+    t = np.asarray(corner_uv, dtype=np.float64) * np.array([width, height], dtype=np.float64)
+    e3 = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=2)  # (F, 3, 2)
+    e2 = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], axis=2)  # (F, 2, 2)
+    det = e2[:, 0, 0] * e2[:, 1, 1] - e2[:, 0, 1] * e2[:, 1, 0]
+    ok = np.abs(det) > 1e-300
+    inv = np.zeros_like(e2)
+    d = np.where(ok, det, 1.0)
+    inv[:, 0, 0], inv[:, 1, 1] = e2[:, 1, 1] / d, e2[:, 0, 0] / d
+    inv[:, 0, 1], inv[:, 1, 0] = -e2[:, 0, 1] / d, -e2[:, 1, 0] / d
+    jac = e3 @ inv  # (F, 3, 2)
+    g = np.transpose(jac, (0, 2, 1)) @ jac  # (F, 2, 2), symmetric
+    tr, dt = g[:, 0, 0] + g[:, 1, 1], g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
+    lam = 0.5 * (tr + np.sqrt(np.maximum(tr * tr - 4.0 * dt, 0.0)))
+    return np.where(ok, np.sqrt(np.maximum(lam, 0.0)), np.inf)
+
+
+def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
+                   surface: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Interpolate the grid samples of ``values`` (H, W) (read at :func:`grid_mask`'s texels only) to
+    every labelled texel, within its label (module docstring).
+
+    labels : (H, W) int64, the chart of each texel, -1 where there is none.
+    surface : optional (face (H, W) int, bary (H, W, 3), corner_positions_mm (F, 3, 3), widest
+        mm per texel per face (F,), :func:`face_spacing_max`): the surface-distance test too.
+    Returns (out (H, W) float64: the interpolated values, NaN where none could be made or the texel
+    has no label; need (H, W) bool: labelled texels with no grid corner in their chart).
+    """
+    _check(labels, step)
+    if values.shape != labels.shape:
+        raise ParameterError(f"values {values.shape} and labels {labels.shape} must have one shape")
+    out = np.full(labels.shape, np.nan)
+    need = np.zeros(labels.shape, dtype=bool)
+    if surface is None:
+        face = np.zeros((1, 1), np.int32)
+        bary = np.zeros((1, 1, 3), np.float32)
+        corners = np.zeros((1, 3, 3))
+        smax = np.zeros(1)
+    else:
+        face, bary, corners, smax = surface
+        if face.shape != labels.shape or bary.shape != labels.shape + (3,):
+            raise ParameterError(f"surface face {face.shape} / bary {bary.shape} must match labels {labels.shape}")
+    _fill(np.ascontiguousarray(values, dtype=np.float64), np.ascontiguousarray(labels, dtype=np.int64), int(step),
+          surface is not None, np.ascontiguousarray(face, dtype=np.int32), np.ascontiguousarray(bary),
+          np.ascontiguousarray(corners, dtype=np.float64), np.ascontiguousarray(smax, dtype=np.float64),
+          float(KAPPA), out, need)
+    return out, need
+
+
+def _check(labels: np.ndarray, step: int) -> None:
+    if labels.ndim != 2:
+        raise ParameterError(f"labels must be (H, W); got shape {labels.shape}")
+    if int(step) != step or step < 1:
+        raise ParameterError(f"step must be an integer >= 1; got {step!r}")
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _point(face, bary, corners, y: int, x: int):
+    f = face[y, x]
+    b0, b1, b2 = bary[y, x, 0], bary[y, x, 1], bary[y, x, 2]
+    px = b0 * corners[f, 0, 0] + b1 * corners[f, 1, 0] + b2 * corners[f, 2, 0]
+    py = b0 * corners[f, 0, 1] + b1 * corners[f, 1, 1] + b2 * corners[f, 2, 1]
+    pz = b0 * corners[f, 0, 2] + b1 * corners[f, 1, 2] + b2 * corners[f, 2, 2]
+    return px, py, pz
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, out, need) -> None:
+    h, w = labels.shape
+    inv = 1.0 / step
+    for y in numba.prange(h):
+        gy = y // step
+        fy = (y - gy * step) * inv
+        for x in range(w):
+            lab = labels[y, x]
+            if lab < 0:
+                continue
+            gx = x // step
+            fx = (x - gx * step) * inv
+            px = py = pz = 0.0
+            if use_surface:
+                px, py, pz = _point(face, bary, corners, y, x)
+            acc = 0.0
+            wsum = 0.0
+            for dy in range(2):
+                wy = fy if dy else 1.0 - fy
+                yy = (gy + dy) * step
+                if wy == 0.0 or yy >= h:
+                    continue
+                for dx in range(2):
+                    wx = fx if dx else 1.0 - fx
+                    xx = (gx + dx) * step
+                    if wx == 0.0 or xx >= w or labels[yy, xx] != lab:
+                        continue
+                    if use_surface and (yy != y or xx != x):
+                        qx, qy, qz = _point(face, bary, corners, yy, xx)
+                        dist2 = (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
+                        reach = kappa * math.sqrt((yy - y) ** 2 + (xx - x) ** 2) * max(smax[face[y, x]],
+                                                                                       smax[face[yy, xx]])
+                        if not dist2 <= reach * reach:
+                            continue
+                    acc += wy * wx * values[yy, xx]
+                    wsum += wy * wx
+            if wsum > 0.0:
+                out[y, x] = acc / wsum
+            else:
+                need[y, x] = True
