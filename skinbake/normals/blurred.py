@@ -117,20 +117,26 @@ def blur_normals_by_profile(
         sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
         stacked = np.concatenate([n] * len(sigmas), axis=-1)
         blurred = blur_fn(stacked, np.repeat(sigmas, 3), stretch, m, quality=quality)
+        # R_c = sum_i w_ic G(v_i) / sum_i w_ic: per channel, the weight of each distinct width
         index = {float(s): k for k, s in enumerate(sigmas)}
-        for c, name in enumerate(CHANNELS):
-            acc = np.zeros((h, w, 3), dtype=np.float64)
+        per_width = np.zeros((3, len(sigmas)))
+        for c in range(3):
             for i in range(v.shape[0]):
-                k = index[float(np.sqrt(v[i, c]))]
-                acc += wts[i, c] * blurred[..., 3 * k:3 * k + 3]  # R_c = sum_i w_ic G(v_i)
-            out[name] = acc / wts[:, c].sum()
+                per_width[c, index[float(np.sqrt(v[i, c]))]] += wts[i, c]
+            per_width[c] /= wts[:, c].sum()
+        # one contraction for the three channels (float32: six terms of unit vectors); per-term
+        # float64 accumulators took 1.3 s of the head's pass at 2048^2 (Dec 25 2026)
+        mixed = np.einsum("hwkd,ck->chwd", np.asarray(blurred, dtype=np.float32).reshape(h, w, len(sigmas), 3),
+                          per_width.astype(np.float32), optimize=True)
+        for c, name in enumerate(CHANNELS):
+            out[name] = mixed[c]
     for name in CHANNELS:
         res = np.asarray(out[name], dtype=np.float32)
-        res = np.where(np.isfinite(res), res, 0.0)
-        res = normalize(res)
+        res = np.where(np.isfinite(res), res, np.float32(0.0))
+        length = np.sqrt(np.einsum("...i,...i->...", res, res))
         # zero-length averages (opposite normals cancelling) and texels outside charts keep the input
-        length = np.linalg.norm(np.asarray(out[name], dtype=np.float64), axis=-1)
-        keep = ~m | ~(length > 1e-6) | ~np.isfinite(length)
+        keep = ~m | ~(length > 1e-6)
+        res = res / np.where(keep, np.float32(1.0), length)[..., None]
         res[keep] = n[keep]
         out[name] = res
     return out
