@@ -32,8 +32,9 @@ rays, Dec 25 2026), at 1024^2 (0.49 mm per texel) every texel at 64 rays had
 mean / p95 / p99 error 0.25 / 0.73 / 1.10 mm in 13.1 s, every 2nd (0.98 mm)
 0.20 / 0.60 / 1.00 mm in 3.3 s, every 4th (1.95 mm) 0.22 / 0.62 / 1.50 mm in
 0.88 s, every 8th (3.9 mm) 0.29 / 0.80 / 3.47 mm; at 512^2 (0.98 mm per texel,
-against 1024 rays) every texel 0.24 / 0.70 / 1.06 and every 2nd 0.21 / 0.61 /
-1.34 mm. At 1 mm no column is worse than rays from every texel; a bake of the
+against 1024 rays; a script doing the same before the surface test, which
+changed the 1024^2 table by at most 0.01 mm) every texel 0.24 / 0.70 / 1.06 and
+every 2nd 0.21 / 0.61 / 1.34 mm. At 1 mm no column is worse than rays from every texel; a bake of the
 head at 2048^2 took 57 s of thickness with every texel.
 """
 
