@@ -46,7 +46,7 @@ OUTPUTS = (
 
 def _run(ctx) -> None:
     from skinbake.errors import InputError
-    from skinbake.texture.padding import pad_charts
+    from skinbake.texture.padding import ChartPadding
     from skinbake.texture.raster import rasterize_uv
 
     s = settings_of(ctx.config)
@@ -62,9 +62,10 @@ def _run(ctx) -> None:
         raise InputError(f"{mesh.source}: no triangle covers a texel at {w}x{h} (UVs outside [0, 1]?)")
     padding = ctx.config.output.padding_px
     k_map = raster.interpolate(k_vertex[mesh.faces])
-    k_map = pad_charts(k_map, mask, padding, fill=0.0)
+    pad = ChartPadding.of(mask, padding)
+    k_map = pad.apply(k_map, fill=0.0)
     v_map = map_to_lut_axis(k_map, (lo, hi), s.lut_mapping).astype(np.float32)
-    covered = pad_charts(mask.astype(np.float32), mask, padding, fill=0.0) > 0.5
+    covered = pad.apply(mask.astype(np.float32), fill=0.0) > 0.5
     v_map[~covered] = 0.0
     inside = np.abs(k_map[mask]) if s.lut_mapping == "magnitude" else np.maximum(k_map[mask], 0.0)
     common = {**describe(s), "median_radius_mm": ctx.output_data("curvature_vertex").get("median_radius_mm")}

@@ -148,7 +148,7 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
 def _run(ctx) -> None:
     from skinbake.diffusion.blur import blur_stack, method_for
     from skinbake.errors import InputError, PipelineError
-    from skinbake.texture.padding import pad_charts
+    from skinbake.texture.padding import ChartPadding
     from skinbake.texture.sampling import enlargement_warning
 
     s = _settings(ctx)
@@ -223,12 +223,12 @@ def _run(ctx) -> None:
             "anisotropic_texels_capped": int(sum(g[3] for g in level_stats[i - 1])),
         }
 
-    padding = ctx.config.output.padding_px
+    pad = ChartPadding.of(mask, ctx.config.output.padding_px)  # (one distance transform for every map)
     if s.pack == "rgba":
         from skinbake.diffusion import packing
 
         for i in range(MAP_COUNT):  # padded in place of the unpadded (one more map in memory at a time)
-            blurs[i] = pad_charts(blurs[i], mask, padding)
+            blurs[i] = pad.apply(blurs[i])
         record = packing.layout_record()
         for k, name in enumerate(packing.PACKED_NAMES):
             tex = packing.pack_texture(blurs, k)
@@ -239,7 +239,7 @@ def _run(ctx) -> None:
             del tex
         return
     for i, blurred in enumerate(blurs, start=1):
-        padded = pad_charts(blurred, mask, padding)
+        padded = pad.apply(blurred)
         data = dict(common)
         data.update(map_data(i))
         ctx.write_image(f"diffuse_blur_{i}", padded, data=data)

@@ -72,3 +72,31 @@ def test_bilinear_sampling_exact_for_linear_ramp():
     img = (2 * uv[..., 0] + 3 * uv[..., 1]).astype(np.float32)
     q = np.random.default_rng(0).uniform(0.1, 0.9, (100, 2))
     assert np.allclose(sample_bilinear(img, q), 2 * q[:, 0] + 3 * q[:, 1], atol=1e-5)
+
+
+def test_one_chart_padding_pads_every_image_of_its_mask_as_pad_charts_does():
+    """ChartPadding.of(mask, margin) once, applied to several images (one and three channels): each
+    result equals pad_charts of that image, and a texel outside takes its nearest chart texel's
+    value (brute force over the chart's texels) within the margin, the fill beyond it."""
+    from skinbake.errors import ParameterError
+    from skinbake.texture.padding import ChartPadding
+
+    rng = np.random.default_rng(4)
+    mask = np.zeros((30, 40), bool)
+    mask[5:12, 6:15] = True
+    mask[20:27, 25:38] = True
+    pad = ChartPadding.of(mask, 3)
+    inside = np.argwhere(mask)
+    for img in (rng.random((30, 40)).astype(np.float32), rng.random((30, 40, 3)).astype(np.float32)):
+        got = pad.apply(img, fill=-1.0)
+        assert np.array_equal(got, pad_charts(img, mask, 3, fill=-1.0))
+        for y, x in np.argwhere(~mask):
+            d2 = ((inside - (y, x)) ** 2).sum(axis=1)
+            if d2.min() <= 9:
+                # ties between equidistant chart texels may pick either: the value is one of them
+                assert any(np.array_equal(got[y, x], img[ty, tx]) for ty, tx in inside[d2 == d2.min()])
+            else:
+                assert np.all(got[y, x] == -1.0)
+        assert np.array_equal(got[mask], img[mask])
+    with pytest.raises(ParameterError, match="does not match image shape"):
+        pad.apply(np.zeros((30, 41)))
