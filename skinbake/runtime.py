@@ -73,6 +73,7 @@ import functools
 import os
 import platform
 from collections.abc import Mapping
+from pathlib import Path
 
 from skinbake.errors import ParameterError
 
@@ -209,29 +210,37 @@ def memory_summary(state: Mapping) -> str:
     return "; ".join(parts) + "".join(f" ({n})" for n in state.get("notes", []))
 
 
-def kernels_cached(environ: Mapping[str, str] | None = None) -> bool | None:
+def kernels_cached(environ: Mapping[str, str] | None = None, source: Path | None = None) -> bool | None:
     """Whether numba's on-disk cache holds the blur's main kernel for this interpreter (its index file
     ``fir_fused._bands_parallel-<line>.py<ver>.nbi`` beside the sources, numba's naming); None when
     the cache is elsewhere (``NUMBA_CACHE_DIR``, or a read-only install, where numba falls back to
-    the user's cache folder) or numba cannot be asked. A first bake after an
+    the user's cache folder) or the question cannot be answered. A first bake after an
     install compiles every kernel once (139 s for the sample in a fresh clone on 2 cores, 116 s of it
-    the blur's): the command line says so."""
+    the blur's): the command line says so.
+
+    The kernel's line is read from the source (``source``, default the installed ``fir_fused.py``)
+    with :mod:`ast`, not by importing the module: that import (numba with it) took 0.34 s of every
+    command line, a no-op rebake included (Dec 25 2026)."""
+    import ast
     import sys
-    from pathlib import Path
 
     env = os.environ if environ is None else environ
     if env.get("NUMBA_CACHE_DIR") or env.get("NUMBA_DISABLE_JIT"):
         return None
     try:
-        from skinbake.diffusion import fir_fused
+        if source is None:
+            import skinbake.diffusion
 
-        fn = fir_fused._bands_parallel.py_func
+            source = Path(skinbake.diffusion.__file__).parent / "fir_fused.py"
+        tree = ast.parse(Path(source).read_text(encoding="utf-8"))
+        node = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "_bands_parallel")
     except Exception:  # noqa: BLE001 - a question for a message, never a failure
         return None
-    line = fn.__code__.co_firstlineno
+    # a decorated function's code starts at its first decorator (co_firstlineno, which numba names it by)
+    line = min([d.lineno for d in node.decorator_list] + [node.lineno])
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    here = Path(fir_fused.__file__).parent
-    index = here / "__pycache__" / f"fir_fused.{fn.__qualname__}-{line}.{tag}.nbi"
+    here = Path(source).parent
+    index = here / "__pycache__" / f"fir_fused._bands_parallel-{line}.{tag}.nbi"
     if index.is_file():
         return True
     cache = here / "__pycache__"

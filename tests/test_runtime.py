@@ -7,6 +7,7 @@ import os
 import platform
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -114,9 +115,10 @@ def test_cli_rejects_a_bad_memory_mode_with_one_line():
         "skinbake: error: environment variable SKINBAKE_MEMORY='bogus': expected one of tuned, system"]
 
 
-def test_kernels_cached_reads_numbas_index_file_of_the_blur_kernel(tmp_path, monkeypatch):
-    """True with the index file numba writes for ``fir_fused._bands_parallel`` (at its current line),
-    False without it, None when the cache lives elsewhere."""
+def test_kernels_cached_reads_numbas_index_file_of_the_blur_kernel(tmp_path):
+    """True with the index file numba writes for ``fir_fused._bands_parallel`` (at the line numba
+    names it by, the imported function's co_firstlineno), False without it, None when the cache lives
+    elsewhere."""
     import sys
 
     from skinbake import runtime
@@ -124,11 +126,23 @@ def test_kernels_cached_reads_numbas_index_file_of_the_blur_kernel(tmp_path, mon
 
     fn = fir_fused._bands_parallel.py_func
     fake = tmp_path / "fir_fused.py"
-    fake.write_text("")
-    monkeypatch.setattr(fir_fused, "__file__", str(fake))
-    assert runtime.kernels_cached({}) is False
+    fake.write_text(Path(fir_fused.__file__).read_text())
+    assert runtime.kernels_cached({}, source=fake) is False
     (tmp_path / "__pycache__").mkdir()
     tag = f"py{sys.version_info.major}{sys.version_info.minor}"
     (tmp_path / "__pycache__" / f"fir_fused._bands_parallel-{fn.__code__.co_firstlineno}.{tag}.nbi").write_text("")
-    assert runtime.kernels_cached({}) is True
-    assert runtime.kernels_cached({"NUMBA_CACHE_DIR": "/elsewhere"}) is None
+    assert runtime.kernels_cached({}, source=fake) is True
+    assert runtime.kernels_cached({}, source=tmp_path / "missing.py") is None
+    assert runtime.kernels_cached({"NUMBA_CACHE_DIR": "/elsewhere"}, source=fake) is None
+
+
+def test_kernels_cached_does_not_import_numba():
+    """The question is asked by every bake command line (a no-op rebake included): answering it must
+    not import the kernels' module, nor numba (0.34 s)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from skinbake.runtime import kernels_cached; kernels_cached(); "
+            "print('skinbake.diffusion.fir_fused' in sys.modules, 'numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
