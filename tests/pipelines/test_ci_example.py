@@ -32,3 +32,20 @@ def test_workflow_commands_run_and_produce_junit(tmp_path):
         root = ET.parse(rep).getroot()
         assert root.tag in ("testsuites", "testsuite")
         assert int(root.get("failures", "0")) == 0 and int(root.get("errors", "0")) == 0
+
+
+def test_workflow_keeps_numbas_kernel_cache_between_runs():
+    """A fresh CI machine compiles every kernel (2-3 minutes): the job points NUMBA_CACHE_DIR into the
+    workspace and a cache step, before the first command that runs skinbake, keeps that folder,
+    keyed on skinbake's sources (numba itself rejects entries whose source or CPU differ)."""
+    wf = yaml.safe_load(WORKFLOW.read_text())
+    job = wf["jobs"]["bake-and-validate"]
+    cache_dir = job["env"]["NUMBA_CACHE_DIR"]
+    assert cache_dir == "${{ github.workspace }}/.numba-cache"
+    steps = job["steps"]
+    at = next(i for i, s in enumerate(steps) if str(s.get("uses", "")).startswith("actions/cache@"))
+    first_run = next(i for i, s in enumerate(steps) if "skinbake " in s.get("run", ""))
+    assert at < first_run
+    with_ = steps[at]["with"]
+    assert with_["path"] == ".numba-cache" and cache_dir.endswith("/" + with_["path"])
+    assert "hashFiles(" in with_["key"] and "skinbake/**/*.py" in with_["key"]
