@@ -59,10 +59,20 @@ and the pass's manifest). Charts with zero stretch
 take the order-5 recursive filter.
 
 On the scanned head's own stretch map this stack takes 2.4-2.8x the time of a
-uniform one on the same mask (README.md, Dec 24 2026 runs; the smooth stretch field of
+uniform one on the same mask (README.md, Dec 24 and 25 2026 runs; the smooth stretch field of
 ``skinbake bench blur`` 1.8-2.1x, run to run): a fifth of its texels have axes
 more than 2x apart, so Gaussians 3-6 keep 13.5, 5.3, 1.1 and 0.2 M texels at
-full resolution, the level their narrow axis fits. Per-axis grids (halved
+full resolution, the level their narrow axis fits. That is not much more
+full-resolution work: counted in texels times maps at level 0, 3.28 N against
+the uniform stack's 3.0 N (N the mask's texels); each costs 2.1x as much
+(1.63 against 0.71 s for the full-resolution FIR; the smooth field 3.0 N
+against 2.0 N, 0.675 against 0.213 s: 2.1x again): per-texel kernels, a chunk's
+radius set by its widest texel, and wider kernels (the texels just below a
+level's threshold) where the uniform kernel broadcasts one set of weights.
+Neither dropping the per-texel truncation test from the on-the-fly
+recurrence (0.203 -> 0.200 s for the smooth field's Gaussian 3: the tap loop is
+bound by loads) nor three or four taps per sweep (0.20 -> 0.54 / 0.70 s:
+register pressure) closes it (Dec 25 2026). Per-axis grids (halved
 along the wide axis only) do not pay for such texels: emulated on the head
 at 4096^2 (Dec 17 2026, the FIR alone, two runs), splitting each level-0 call
 into the isotropic texels at full resolution and the anisotropic ones on a
