@@ -79,7 +79,7 @@ class ThicknessSettings(BaseModel):
     @classmethod
     def _step(cls, v):
         if v != "auto" and not 1 <= v <= 64:
-            raise ValueError(f"expected an integer 1..64 or \"auto\", got {v!r}")
+            raise ValueError(f"expected an integer 1..64 or 'auto', got {v!r}")
         return v
 
     @property

@@ -260,3 +260,15 @@ def test_texel_spacing_of_a_flat_square_is_its_side_over_the_texels():
     mesh = SkinMesh(positions_mm=pos, faces=np.array([[0, 1, 2], [0, 2, 3]]), uv=uv)
     spacing = texel_spacing_mm(mesh, rasterize_uv(mesh.corner_uv, 64, 32))
     assert spacing == pytest.approx(np.sqrt(100 / 64 * 100 / 32), rel=1e-9)
+
+
+@pytest.mark.parametrize("value, message", [
+    ("0", "expected an integer 1..64 or 'auto', got 0"),
+    ("65", "expected an integer 1..64 or 'auto', got 65"),
+    ('"fast"', "expected an integer or 'auto', got 'fast'"),
+])
+def test_a_bad_texel_step_is_a_config_error_naming_the_key(tmp_path, value, message):
+    root = make_character(tmp_path / "char", f"[thickness]\ntexel_step = {value}\n")
+    with pytest.raises(ConfigError, match=f"key 'thickness.texel_step': {message}"):
+        bake(root, tmp_path / "out", only=["thickness"], echo=lambda line: None)
+    assert not (tmp_path / "out" / "manifest.json").exists()
