@@ -566,45 +566,79 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
                  np.asarray(chans, dtype=np.int64), img, out)
 
 
-def _full_res_charts(full_res, img, sigma_mm, spacing: Spacing, mask, labels, sp_lo, keep) -> np.ndarray:
-    """``full_res`` on the charts ``keep`` (1-based labels) of ``mask``; the charts with zero stretch
-    somewhere (the widest blur: the FIR falls back to the recursive filter for a whole call) in a
-    call of their own, so that the others keep the FIR and its exact chart borders."""
+def _full_res_charts(full_res, img, sigma_mm, spacing: Spacing, mask, labels, sp_lo, keep,
+                     chans: np.ndarray | None = None) -> np.ndarray:
+    """``full_res`` on the charts ``keep`` (1-based labels) of ``mask`` (channels ``chans`` of
+    ``img``, default all: the result has those channels); the charts with zero stretch somewhere
+    (the widest blur: the FIR falls back to the recursive filter for a whole call) in a call of
+    their own, so that the others keep the FIR and its exact chart borders."""
     zero = keep[sp_lo[keep - 1] <= 0]
     whole = len(keep) == len(sp_lo)
     if not len(zero) or len(zero) == len(keep):
-        return full_res(img, sigma_mm, spacing, mask if whole else spacing.submask(mask, labels, keep))
+        return full_res(img, sigma_mm, spacing, mask if whole else spacing.submask(mask, labels, keep), chans)
     rest = np.setdiff1d(keep, zero)
-    out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, rest))
+    out = full_res(img, sigma_mm, spacing, spacing.submask(mask, labels, rest), chans)
     bad = mask & np.isin(labels, zero)
-    out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]
+    out[bad] = full_res(img, sigma_mm, spacing, bad, chans)[bad]
     return out
 
 
 def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, mask) -> np.ndarray:
-    """The uniform-stretch pyramid: one level per chart and group (see :func:`_pyramid`)."""
+    """The uniform-stretch pyramid: one level per chart and group of channels of equal sigma (see
+    :func:`_pyramid`). (The level of every group was the narrowest group's until Dec 25 2026: a call
+    with per-channel sigmas ran its wide channels at that finer level, at full resolution where the
+    narrowest needed it, and its results differed from per-sigma calls by up to 4e-4.)"""
     from skinbake.diffusion import pyramid as pyr
 
     labels, boxes, sp_hi, sp_lo = spacing.charts(mask)
     usable = np.isfinite(sp_hi) & (sp_lo > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sig_min = np.where(usable, float(sigma_mm.min()) / np.where(usable, sp_hi, 1.0), 0.0)
-    factors = np.array([pyr.level_for(s, coarse_min=cmin) for s in sig_min], dtype=np.int64)
-    if not np.any(factors > 1):
-        return _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo, np.arange(1, len(boxes) + 1))
-    if np.any(factors == 1):
-        out = _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo, np.flatnonzero(factors == 1) + 1)
-    elif spacing.mask_full:
-        out = np.empty_like(img)  # every texel is written below
-    else:  # every texel in the mask is written below (its chart's upsampling)
-        from skinbake.diffusion.checks import outside_copied
+    groups = _groups(sigma_mm)
 
-        out = outside_copied(img, mask)
-    for k in np.flatnonzero(factors > 1):
-        for s, chans in _groups(sigma_mm).items():
-            _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), s, chans, labels, int(k) + 1,
+    def factors_for(sig: float) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sig_min = np.where(usable, sig / np.where(usable, sp_hi, 1.0), 0.0)
+        return np.array([pyr.level_for(x, coarse_min=cmin) for x in sig_min], dtype=np.int64)
+
+    plans = {g: factors_for(g) for g in groups}
+    if len({p.tobytes() for p in plans.values()}) == 1:  # every group on the same levels: one call each
+        factors = next(iter(plans.values()))
+        if not np.any(factors > 1):
+            return _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo,
+                                    np.arange(1, len(boxes) + 1))
+        if np.any(factors == 1):
+            out = _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo,
+                                   np.flatnonzero(factors == 1) + 1)
+        else:
+            out = _outside_kept(img, spacing, mask)
+        for k in np.flatnonzero(factors > 1):
+            for g, chans in groups.items():
+                _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), g, chans, labels, int(k) + 1,
+                             out, False)
+        return out
+    out = _outside_kept(img, spacing, mask)
+    for g, chans in groups.items():
+        factors = plans[g]
+        fine = np.flatnonzero(factors == 1) + 1
+        if len(fine):
+            ch = np.asarray(chans, dtype=np.int64)
+            res = _full_res_charts(full_res, img, np.full(len(chans), g), spacing, mask, labels, sp_lo, fine, ch)
+            sel = mask if len(fine) == len(boxes) else spacing.submask(mask, labels, fine)
+            for i, c in enumerate(chans):
+                out[..., c][sel] = res[..., i][sel]
+        for k in np.flatnonzero(factors > 1):
+            _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), g, chans, labels, int(k) + 1,
                          out, False)
     return out
+
+
+def _outside_kept(img: np.ndarray, spacing: Spacing, mask: np.ndarray) -> np.ndarray:
+    """The output array of a pyramid blur whose every texel in ``mask`` is written later: ``img``'s
+    values outside the mask (returned unchanged), anything inside."""
+    if spacing.mask_full:
+        return np.empty_like(img)
+    from skinbake.diffusion.checks import outside_copied
+
+    return outside_copied(img, mask)
 
 
 def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing: Spacing, mask) -> np.ndarray:

@@ -17,7 +17,7 @@ cheaper mode ``"variance_matched"`` uses one Gaussian per channel with the
 profile's per-axis variance ``sum_i w_ic v_ic / sum_i w_ic`` (the second moment
 of a mixture of 2D Gaussians is the weighted mean of their variances).
 
-The blur itself is :func:`skinbake.diffusion.blur.blur_mm` (stretch-corrected,
+The blur itself is :func:`skinbake.diffusion.blur.blur_stack` (stretch-corrected,
 no texel outside the chart mask contributes), applied to the unpacked vectors.
 Texels outside the mask keep their unblurred normal.
 """
@@ -57,10 +57,21 @@ def variance_matched_sigma_mm(variances_mm2: np.ndarray, weights_rgb: np.ndarray
     return np.sqrt((w * v).sum(axis=0) / w.sum(axis=0))
 
 
-def _default_blur() -> Callable[..., np.ndarray]:
-    from skinbake.diffusion.blur import blur_mm
+def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: np.ndarray, quality: str,
+                    blur: Callable[..., np.ndarray] | None) -> list[np.ndarray]:
+    """``n`` (H, W, 3) blurred at each of ``sigmas`` (mm): one (H, W, 3) per width. Default: one
+    :func:`skinbake.diffusion.blur.blur_stack` of the three components (the stack shares the
+    planar copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
+    0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18
+    channels, within 6.6e-7 of it, Dec 25 2026); ``blur`` (a ``blur_mm``-like function) once on
+    the stacked channels."""
+    if blur is None:
+        from skinbake.diffusion.blur import blur_stack
 
-    return blur_mm
+        return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
+    stacked = np.concatenate([n] * len(sigmas), axis=-1)
+    out = blur(stacked, np.repeat(np.asarray(sigmas, dtype=np.float64), 3), stretch, m, quality=quality)
+    return [out[..., 3 * k:3 * k + 3] for k in range(len(sigmas))]
 
 
 def blur_normals_by_profile(
@@ -86,7 +97,8 @@ def blur_normals_by_profile(
     mode : ``"sum_of_gaussians"`` (the profile itself) or ``"variance_matched"`` (one
         Gaussian per channel).
     quality : passed to the blur.
-    blur : the blur function, default :func:`skinbake.diffusion.blur.blur_mm`.
+    blur : a ``blur_mm``-like function run once on the stacked channels; default one
+        :func:`skinbake.diffusion.blur.blur_stack` of the three components.
 
     Returns
     -------
@@ -104,19 +116,14 @@ def blur_normals_by_profile(
     if m.shape != (h, w):
         raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
     v, wts = _check_profile(variances_mm2, weights_rgb)
-    blur_fn = _default_blur() if blur is None else blur
     out: dict[str, np.ndarray] = {}
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
-        stacked = np.concatenate([n, n, n], axis=-1)
-        sig = np.repeat(sigma, 3).astype(np.float64)
-        blurred = blur_fn(stacked, sig, stretch, m, quality=quality)
-        for c, name in enumerate(CHANNELS):
-            out[name] = blurred[..., 3 * c:3 * c + 3]
+        for name, res in zip(CHANNELS, _widths_blurred(n, sigma, stretch, m, quality, blur)):
+            out[name] = res
     else:
         sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
-        stacked = np.concatenate([n] * len(sigmas), axis=-1)
-        blurred = blur_fn(stacked, np.repeat(sigmas, 3), stretch, m, quality=quality)
+        blurred = np.stack(_widths_blurred(n, sigmas, stretch, m, quality, blur), axis=2)  # (H, W, K, 3)
         # R_c = sum_i w_ic G(v_i) / sum_i w_ic: per channel, the weight of each distinct width
         index = {float(s): k for k, s in enumerate(sigmas)}
         per_width = np.zeros((3, len(sigmas)))
@@ -126,8 +133,8 @@ def blur_normals_by_profile(
             per_width[c] /= wts[:, c].sum()
         # one contraction for the three channels (float32: six terms of unit vectors); per-term
         # float64 accumulators took 1.3 s of the head's pass at 2048^2 (Dec 25 2026)
-        mixed = np.einsum("hwkd,ck->chwd", np.asarray(blurred, dtype=np.float32).reshape(h, w, len(sigmas), 3),
-                          per_width.astype(np.float32), optimize=True)
+        mixed = np.einsum("hwkd,ck->chwd", np.asarray(blurred, dtype=np.float32), per_width.astype(np.float32),
+                          optimize=True)
         for c, name in enumerate(CHANNELS):
             out[name] = mixed[c]
     for name in CHANNELS:

@@ -48,10 +48,8 @@ def _run(ctx) -> None:
     if note:
         ctx.warn(note)
     normals = resample_normals(normals_raw, (w, h))
-    from skinbake.diffusion.blur import blur_mm  # provided by the texture-diffusion module
-
     blurred = blur_normals_by_profile(normals, variances, weights, stretch, mask, mode=s.blur_profile,
-                                      quality=s.blur_quality, blur=blur_mm)
+                                      quality=s.blur_quality)
     sigma = variance_matched_sigma_mm(variances, weights)
     for c, name in enumerate(("r", "g", "b")):
         data = {

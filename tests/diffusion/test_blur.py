@@ -334,3 +334,21 @@ def test_the_plan_samples_are_contiguous_copies_of_every_fourth_texel_made_once_
     assert sp.sampled(mask, labels)[0] is su  # cached
     other = mask.copy()
     assert sp.sampled(other, labels)[0] is not su  # a new mask: new copies
+
+
+def test_per_channel_sigmas_take_each_groups_own_pyramid_level_under_uniform_stretch():
+    """One call with per-channel sigmas (1.18, 0.26, 0.16 mm at 0.2 mm per texel: levels D = 2, 1, 1)
+    equals one call per sigma, channel by channel: each group of equal sigma takes its own level.
+    Before Dec 25 2026 every group took the narrowest group's level, and the wide channel differed
+    from its own call by 4e-4 (run at full resolution where its own call takes the pyramid)."""
+    rng = np.random.default_rng(11)
+    img = rng.normal(size=(96, 120, 3)).astype(np.float32)
+    stretch = np.full((96, 120, 2), 0.2, np.float32)
+    mask = np.zeros((96, 120), bool)
+    mask[4:90, 6:70] = True
+    mask[10:60, 80:116] = True
+    sig = np.array([1.17595417, 0.26101609, 0.15739187])
+    together = blur_mm(img, sig, stretch, mask)
+    for c, s in enumerate(sig):
+        alone = blur_mm(img[..., c], s, stretch, mask)
+        np.testing.assert_allclose(together[..., c], alone, rtol=0, atol=1e-6)
