@@ -116,16 +116,14 @@ OUTPUTS = (
 
 
 def texel_spacing_mm(mesh, raster) -> float:
-    """Median over the covered texels of their face's mm per texel, ``sqrt(3D area / UV area in
-    texels)`` (the geometric mean of the two axes' spacings)."""
+    """Median over the covered texels of their face's mm per texel, ``sqrt(area per texel)`` (the
+    geometric mean of the two axes' spacings; area per texel ``|dP/du x dP/dv| / (W H)``,
+    :mod:`skinbake.diffusion.stretch`)."""
+    from skinbake.diffusion.stretch import face_jacobians
+
     h, w = raster.face.shape
-    p = mesh.positions_mm[mesh.faces]
-    a3 = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-    uv = mesh.corner_uv
-    e1, e2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
-    auv = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) * w * h
-    with np.errstate(divide="ignore", invalid="ignore"):
-        per_face = np.sqrt(a3 / auv)
+    jac = face_jacobians(mesh.positions_mm[mesh.faces], mesh.corner_uv)
+    per_face = np.sqrt(np.linalg.norm(np.cross(jac[:, :, 0], jac[:, :, 1]), axis=1) / (w * h))
     vals = per_face[raster.face[raster.mask]]
     vals = vals[np.isfinite(vals)]
     return float(np.median(vals)) if vals.size else float("nan")

@@ -58,23 +58,17 @@ def grid_mask(labels: np.ndarray, step: int) -> np.ndarray:
 
 def face_spacing_max(corner_positions_mm: np.ndarray, corner_uv: np.ndarray, width: int, height: int) -> np.ndarray:
     """(F,) the widest mm per texel of each face: the largest singular value of the Jacobian from
-    texel coordinates to the surface, ``[E1 E2] [e1 e2]^-1`` (edges in mm and in texels); +inf for a
-    face with no UV area (it covers no texel)."""
-    p = np.asarray(corner_positions_mm, dtype=np.float64)
-    t = np.asarray(corner_uv, dtype=np.float64) * np.array([width, height], dtype=np.float64)
-    e3 = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=2)  # (F, 3, 2)
-    e2 = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], axis=2)  # (F, 2, 2)
-    det = e2[:, 0, 0] * e2[:, 1, 1] - e2[:, 0, 1] * e2[:, 1, 0]
-    ok = np.abs(det) > 1e-300
-    inv = np.zeros_like(e2)
-    d = np.where(ok, det, 1.0)
-    inv[:, 0, 0], inv[:, 1, 1] = e2[:, 1, 1] / d, e2[:, 0, 0] / d
-    inv[:, 0, 1], inv[:, 1, 0] = -e2[:, 0, 1] / d, -e2[:, 1, 0] / d
-    jac = e3 @ inv  # (F, 3, 2)
-    g = np.transpose(jac, (0, 2, 1)) @ jac  # (F, 2, 2), symmetric
-    tr, dt = g[:, 0, 0] + g[:, 1, 1], g[:, 0, 0] * g[:, 1, 1] - g[:, 0, 1] ** 2
-    lam = 0.5 * (tr + np.sqrt(np.maximum(tr * tr - 4.0 * dt, 0.0)))
-    return np.where(ok, np.sqrt(np.maximum(lam, 0.0)), np.inf)
+    texel coordinates to the surface (:func:`skinbake.diffusion.stretch.face_jacobians`, per UV unit,
+    scaled to texels); +inf for a face with no UV area (it covers no texel)."""
+    from skinbake.diffusion.stretch import face_jacobians
+
+    jac = face_jacobians(corner_positions_mm, corner_uv) / np.array([width, height], dtype=np.float64)
+    a = np.einsum("fi,fi->f", jac[:, :, 0], jac[:, :, 0])  # J^T J = [[a, b], [b, c]], its largest eigenvalue
+    b = np.einsum("fi,fi->f", jac[:, :, 0], jac[:, :, 1])
+    c = np.einsum("fi,fi->f", jac[:, :, 1], jac[:, :, 1])
+    with np.errstate(invalid="ignore"):
+        lam = 0.5 * (a + c + np.sqrt((a - c) ** 2 + 4.0 * b * b))
+    return np.where(np.isfinite(lam), np.sqrt(lam), np.inf)
 
 
 def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
