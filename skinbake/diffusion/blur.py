@@ -599,35 +599,32 @@ def _per_chart_levels(full_res, cmin: float, img, sigma_mm, spacing: Spacing, ma
             sig_min = np.where(usable, sig / np.where(usable, sp_hi, 1.0), 0.0)
         return np.array([pyr.level_for(x, coarse_min=cmin) for x in sig_min], dtype=np.int64)
 
-    plans = {g: factors_for(g) for g in groups}
-    if len({p.tobytes() for p in plans.values()}) == 1:  # every group on the same levels: one call each
-        factors = next(iter(plans.values()))
-        if not np.any(factors > 1):
-            return _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo,
-                                    np.arange(1, len(boxes) + 1))
-        if np.any(factors == 1):
-            out = _full_res_charts(full_res, img, sigma_mm, spacing, mask, labels, sp_lo,
-                                   np.flatnonzero(factors == 1) + 1)
-        else:
-            out = _outside_kept(img, spacing, mask)
-        for k in np.flatnonzero(factors > 1):
-            for g, chans in groups.items():
-                _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), g, chans, labels, int(k) + 1,
-                             out, False)
-        return out
-    out = _outside_kept(img, spacing, mask)
-    for g, chans in groups.items():
-        factors = plans[g]
+    # groups that take the same level on every chart share their calls (the six published Gaussians
+    # have one sigma per map: one group, one class)
+    classes: dict[bytes, tuple[np.ndarray, list[float]]] = {}
+    for g in groups:
+        f = factors_for(g)
+        classes.setdefault(f.tobytes(), (f, []))[1].append(g)
+    out = None
+    for factors, members in classes.values():
+        chans = [c for g in members for c in groups[g]]
         fine = np.flatnonzero(factors == 1) + 1
         if len(fine):
-            ch = np.asarray(chans, dtype=np.int64)
-            res = _full_res_charts(full_res, img, np.full(len(chans), g), spacing, mask, labels, sp_lo, fine, ch)
-            sel = mask if len(fine) == len(boxes) else spacing.submask(mask, labels, fine)
-            for i, c in enumerate(chans):
-                out[..., c][sel] = res[..., i][sel]
+            ch = None if len(classes) == 1 else np.asarray(chans, dtype=np.int64)
+            res = _full_res_charts(full_res, img, sigma_mm if ch is None else sigma_mm[ch], spacing, mask, labels,
+                                   sp_lo, fine, ch)
+            if ch is None:  # (the only class: its result is the output, with the other charts written below)
+                out = res
+            else:
+                out = _outside_kept(img, spacing, mask) if out is None else out
+                sel = mask if len(fine) == len(boxes) else spacing.submask(mask, labels, fine)
+                for i, c in enumerate(chans):
+                    out[..., c][sel] = res[..., i][sel]
+        out = _outside_kept(img, spacing, mask) if out is None else out
         for k in np.flatnonzero(factors > 1):
-            _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), g, chans, labels, int(k) + 1,
-                         out, False)
+            for g in members:
+                _coarse_blur(full_res, img, spacing, int(k), boxes[k], int(factors[k]), g, groups[g], labels,
+                             int(k) + 1, out, False)
     return out
 
 
