@@ -24,7 +24,6 @@ Texels outside the mask keep their unblurred normal.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -57,21 +56,16 @@ def variance_matched_sigma_mm(variances_mm2: np.ndarray, weights_rgb: np.ndarray
     return np.sqrt((w * v).sum(axis=0) / w.sum(axis=0))
 
 
-def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: np.ndarray, quality: str,
-                    blur: Callable[..., np.ndarray] | None) -> list[np.ndarray]:
-    """``n`` (H, W, 3) blurred at each of ``sigmas`` (mm): one (H, W, 3) per width. Default: one
-    :func:`skinbake.diffusion.blur.blur_stack` of the three components (the stack shares the
-    planar copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
-    0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18
-    channels, within 6.6e-7 of it, Dec 25 2026); ``blur`` (a ``blur_mm``-like function) once on
-    the stacked channels."""
-    if blur is None:
-        from skinbake.diffusion.blur import blur_stack
+def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: np.ndarray,
+                    quality: str) -> list[np.ndarray]:
+    """``n`` (H, W, 3) blurred at each of ``sigmas`` (mm): one (H, W, 3) per width, from one
+    :func:`skinbake.diffusion.blur.blur_stack` of the three components (the stack shares the planar
+    copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
+    0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18 channels
+    stacked, within 6.6e-7 of it, Dec 25 2026)."""
+    from skinbake.diffusion.blur import blur_stack
 
-        return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
-    stacked = np.concatenate([n] * len(sigmas), axis=-1)
-    out = blur(stacked, np.repeat(np.asarray(sigmas, dtype=np.float64), 3), stretch, m, quality=quality)
-    return [out[..., 3 * k:3 * k + 3] for k in range(len(sigmas))]
+    return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
 
 
 def blur_normals_by_profile(
@@ -83,7 +77,6 @@ def blur_normals_by_profile(
     *,
     mode: BlurMode = "sum_of_gaussians",
     quality: str = "default",
-    blur: Callable[..., np.ndarray] | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-channel blurred normals.
 
@@ -97,8 +90,6 @@ def blur_normals_by_profile(
     mode : ``"sum_of_gaussians"`` (the profile itself) or ``"variance_matched"`` (one
         Gaussian per channel).
     quality : passed to the blur.
-    blur : a ``blur_mm``-like function run once on the stacked channels; default one
-        :func:`skinbake.diffusion.blur.blur_stack` of the three components.
 
     Returns
     -------
@@ -119,11 +110,11 @@ def blur_normals_by_profile(
     out: dict[str, np.ndarray] = {}
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
-        for name, res in zip(CHANNELS, _widths_blurred(n, sigma, stretch, m, quality, blur)):
+        for name, res in zip(CHANNELS, _widths_blurred(n, sigma, stretch, m, quality)):
             out[name] = res
     else:
         sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
-        blurred = np.stack(_widths_blurred(n, sigmas, stretch, m, quality, blur), axis=2)  # (H, W, K, 3)
+        blurred = np.stack(_widths_blurred(n, sigmas, stretch, m, quality), axis=2)  # (H, W, K, 3)
         # R_c = sum_i w_ic G(v_i) / sum_i w_ic: per channel, the weight of each distinct width
         index = {float(s): k for k, s in enumerate(sigmas)}
         per_width = np.zeros((3, len(sigmas)))
