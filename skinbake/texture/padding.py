@@ -62,8 +62,7 @@ class ChartPadding:
             out[...] = fill
             return out
         flat = out.reshape(self.shape[0] * self.shape[1], -1)
-        src = np.asarray(img, dtype=np.float32).reshape(flat.shape)
-        flat[self.target] = src[self.source]
+        flat[self.target] = flat[self.source]  # (sources are chart texels: never targets)
         if self.far is not None:
             flat[self.far] = fill
         return out
