@@ -371,12 +371,11 @@ def _check_height(v: Validation, path: Path, what: str, height: np.ndarray, regi
     if pixel_type == "uint8":
         scale = v.config.textures.displacement.scale_mm
         v.add("SB-TEX-017", f"{what} is 8-bit: steps of {abs(scale) / 255:.4f} mm; use 16-bit or float", file=path)
+    vals = height[region]
     if pixel_type in ("uint8", "uint16"):
-        vals = height[region]
         frac = float(((vals <= 0.0) | (vals >= 1.0)).mean()) if vals.size else 0.0
         if frac > CLIPPED_FRACTION:
             v.add("SB-TEX-018", f"{100 * frac:.1f}% of {what} texels are at 0 or 1: the relief is clipped", file=path)
-    vals = height[region]
     if vals.size:
         from skinbake.geometry.displacement import one_sided_note
 
