@@ -65,14 +65,16 @@ more than 2x apart, so Gaussians 3-6 keep 13.5, 5.3, 1.1 and 0.2 M texels at
 full resolution, the level their narrow axis fits. That is not much more
 full-resolution work: counted in texels times maps at level 0, 3.28 N against
 the uniform stack's 3.0 N (N the mask's texels); each costs 2.1x as much
-(1.63 against 0.71 s for the full-resolution FIR; the smooth field 3.0 N
-against 2.0 N, 0.675 against 0.213 s: 2.1x again): per-texel kernels, a chunk's
-radius set by its widest texel, and wider kernels (the texels just below a
-level's threshold) where the uniform kernel broadcasts one set of weights.
-Neither dropping the per-texel truncation test from the on-the-fly
-recurrence (0.203 -> 0.200 s for the smooth field's Gaussian 3: the tap loop is
-bound by loads) nor three or four taps per sweep (0.20 -> 0.54 / 0.70 s:
-register pressure) closes it (Dec 25 2026). Per-axis grids (halved
+(1.63 against 0.71 s for the full-resolution FIR, Dec 24; the smooth field
+3.0 N against 2.0 N, 0.675 against 0.213 s, Dec 25: 2.1x again). What differs:
+per-texel kernels, a chunk's radius set by its widest texel, and wider kernels
+(the texels just below a level's threshold) where the uniform kernel
+broadcasts one set of weights; how much each costs is not measured, except
+that the weight arithmetic is not it: dropping the per-texel truncation test
+from the on-the-fly recurrence took the smooth field's Gaussian 3 from 0.203
+to 0.200 s. Three or four taps per sweep there were slower (0.20 -> 0.54 s,
+and 0.29 -> 0.70 s in a run whose two-tap baseline was 0.29 s; register
+pressure, presumably) (Dec 25 2026). Per-axis grids (halved
 along the wide axis only) do not pay for such texels: emulated on the head
 at 4096^2 (Dec 17 2026, the FIR alone, two runs), splitting each level-0 call
 into the isotropic texels at full resolution and the anisotropic ones on a

@@ -98,8 +98,8 @@ def angular_error_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     vectors need not be unit; a zero vector gives 0).
 
     One pass per texel in float64 (:func:`_angles`): numpy's ``cross`` / ``norm`` / ``arctan2``
-    with their temporaries took 38 ms per 512^2 pair, 0.9 s of the sample's ``detail_normals`` pass
-    (23 calls), against 6 ms with the float64 copies (Dec 25 2026)."""
+    with their temporaries took 40 ms per 512^2 pair (float32 input, best of 5), and the sample's
+    ``detail_normals`` pass makes 23 calls; this one 6 ms with the float64 copies (Dec 25 2026)."""
     a = np.asarray(a)
     b = np.asarray(b)
     if a.shape != b.shape or a.shape[-1:] != (3,):
@@ -426,8 +426,9 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
     }
     n_rows = 1 + len(cmp.methods)
     n_cols = 1 + len(truth_names)
-    # A fixed grid (inches): matplotlib's constrained layout took 1.4 s of the sheet's 2.0 s for the
-    # sample's 8 x 3 panels (Dec 25 2026); every panel is an image without ticks, so its place is known.
+    # A fixed grid (inches): every panel is an image without ticks, so its place is known. The sheet of
+    # 8 x 3 panels at 512^2 took 0.84-0.93 s with matplotlib's constrained layout and set_title, 0.67 s
+    # with this grid, 0.46-0.48 s with the text labels below too (in-process, best of 3, Dec 25 2026).
     cell_w, cell_h, img, title_h, top, bottom, right = 2.4, 2.3, 2.0, 0.3, 0.45, 0.75, 0.55
     fig_w, fig_h = cell_w * n_cols + right, top + cell_h * n_rows + bottom
     fig = Figure(figsize=(fig_w, fig_h), dpi=dpi)
@@ -442,8 +443,8 @@ def render_comparison_sheet(cmp: Comparison, *, crop_px: int = 128, dpi: int = 1
     axes = np.array([[fig.add_axes(panel(r, c)) for c in range(n_cols)] for r in range(n_rows)], dtype=object)
 
     def title(ax, text: str, fontsize: float) -> None:
-        # (text above the panel: Axes.set_title re-measures the hidden axis' ticks on every draw to
-        # place itself, 0.8 s of the sheet)
+        # (text above the panel: Axes.set_title measures the hidden axis' ticks to place itself; the
+        # labels took the sheet from 0.67 to 0.47 s)
         ax.text(0.5, 1.0 + 0.04 / img, text, transform=ax.transAxes, ha="center", va="bottom", fontsize=fontsize)
     for ax in axes[0]:
         ax.set_axis_off()

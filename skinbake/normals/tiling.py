@@ -83,8 +83,9 @@ def _prefilter(normals: np.ndarray, per_output_x: float, per_output_y: float) ->
 
 
 #: Below this many output texels per repeat of a tiling detail map (along the output's narrower side)
-#: the anti-aliasing box filter leaves little of the detail: at 2 texels per repeat a map's finest
-#: structure is at the output's Nyquist frequency, below it the repeats average towards their mean.
+#: the anti-aliasing box filter leaves little of the detail: at 2 texels per repeat even the map's
+#: lowest frequency (one cycle per repeat) is at the output's Nyquist frequency, below it every
+#: frequency of the detail is above it and the repeats average towards their mean.
 MIN_TEXELS_PER_REPEAT: float = 2.0
 
 
@@ -96,8 +97,8 @@ def tiling_note(tiling: float, size: tuple[int, int]) -> str | None:
         return None
     return (f"textures.detail_normal.tiling = {tiling:g}: one repeat of the detail map spans {per:.4g} output "
             f"texel(s) ({size[0]} x {size[1]} output); under {MIN_TEXELS_PER_REPEAT:g} texels per repeat the "
-            "detail averages towards its mean normal and the bake is the base map, nearly unchanged (tiling is "
-            "repeats across the whole UV square: typically 4-64)")
+            "anti-aliasing filter averages the repeats towards the detail's mean normal (tiling is repeats "
+            "across the whole UV square; the sample character uses 24)")
 
 
 def tile_detail(detail: np.ndarray, tiling: float, size: tuple[int, int]) -> np.ndarray:

@@ -25,9 +25,8 @@ interpolates the texels between them bilinearly from the samples of their own
 chart (:mod:`skinbake.texture.subgrid`; a chart part narrower than the step gets
 its own rays). ``texel_step = "auto"`` (default) takes the largest power of two
 up to 16 whose step on the surface, at the median texel, stays within
-``sample_spacing_mm`` (default 1 mm). Thickness is as smooth as the geometry
-and the 64-ray estimate is noisy, so the interpolation loses nothing there:
-on the scanned head (``skinbake bench thickness``, against every texel at 256
+``sample_spacing_mm`` (default 1 mm). The 64-ray estimate is noisy and the
+interpolation averages that noise: on the scanned head (``skinbake bench thickness``, against every texel at 256
 rays, Dec 25 2026), at 1024^2 (0.49 mm per texel) every texel at 64 rays had
 mean / p95 / p99 error 0.25 / 0.73 / 1.10 mm in 13.1 s, every 2nd (0.98 mm)
 0.20 / 0.60 / 1.00 mm in 3.3 s, every 4th (1.95 mm) 0.22 / 0.62 / 1.50 mm in
