@@ -35,6 +35,15 @@ def test_missing_folder_is_a_clear_error(tmp_path):
     assert r.returncode == 1 and "config file not found" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_a_mesh_given_instead_of_its_folder_is_one_line_naming_the_folder(tmp_path):
+    root = make_character(tmp_path / "c")
+    r = run_cli("bake", root / "mesh.obj", "-o", tmp_path / "out")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and f"this is a mesh file: pass its folder {root}" in lines[0], r.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_usage_error_exit_2():
     r = run_cli("bake")
     assert r.returncode == 2 and "Traceback" not in r.stderr

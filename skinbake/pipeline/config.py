@@ -356,6 +356,19 @@ def validate_strict(model: type[BaseModel], raw: dict[str, Any]) -> BaseModel:
     return model.model_validate_json(json.dumps(raw, default=str), strict=True)
 
 
+def _file_kind(p: Path) -> str:
+    """``"a mesh file"`` / ``"an image file"`` for the suffixes a character folder holds, else ``""``."""
+    from skinbake.io.images import READABLE_SUFFIXES
+    from skinbake.io.meshes import MESH_SUFFIXES
+
+    suffix = p.suffix.lower()
+    if suffix in MESH_SUFFIXES:
+        return "a mesh file"
+    if suffix in READABLE_SUFFIXES:
+        return "an image file"
+    return ""
+
+
 def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
     """Read and validate a character's ``skinbake.toml``.
 
@@ -370,6 +383,11 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
         registry = default_registry()
     p = Path(folder_or_file)
     file = p / CONFIG_NAME if p.is_dir() else p
+    if p.is_file() and p.suffix.lower() != ".toml":
+        # (a mesh or texture given instead of its folder read as TOML and failed with a parse error)
+        what = _file_kind(p)
+        raise ConfigError(f"{p}: expected a character folder or its {CONFIG_NAME} (a .toml file)"
+                          + (f"; this is {what}: pass its folder {p.parent}" if what else ""), file=p)
     if not file.is_file():
         where = p if p.exists() else p
         raise ConfigError(f"{file}: config file not found" + ("" if p.exists() else f" (no folder {where})"),

@@ -114,6 +114,27 @@ def test_missing_config_file(tmp_path):
         load_config(tmp_path, registry())
 
 
+@pytest.mark.parametrize("name, kind", [("mesh.obj", "a mesh file"), ("albedo.png", "an image file"),
+                                        ("notes.txt", None)])
+def test_a_file_that_is_not_toml_is_refused_naming_what_it_is(char, name, kind):
+    # (a mesh given instead of its folder was read as TOML: "not valid TOML: Expected '=' ...")
+    f = char / name
+    if not f.exists():
+        f.write_text("x")
+    with pytest.raises(ConfigError) as info:
+        load_config(f, registry())
+    msg = str(info.value)
+    assert msg.startswith(f"{f}: expected a character folder or its skinbake.toml"), msg
+    assert "TOML:" not in msg
+    if kind:
+        assert f"this is {kind}: pass its folder {char}" in msg
+    else:
+        assert "pass its folder" not in msg
+    other = char / "other.TOML"  # any .toml name is a config (relative paths from its folder)
+    other.write_text((char / "skinbake.toml").read_text())
+    assert load_config(other, registry()).mesh.mm_per_unit == 10.0
+
+
 def test_pass_section_is_validated_by_its_settings_model(char):
     write(char, BASE + "\n[boom]\nvalue = 'x'\n")
     with pytest.raises(ConfigError, match="key 'boom.value'"):
