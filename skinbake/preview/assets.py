@@ -9,6 +9,7 @@ asset may be absent: the preview then shades without it and says so in
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,9 @@ class NormalMap:
     pixels: np.ndarray
     packed: bool = True
     green: str = "opengl"
+    #: taps (N, C) -> unit normals (N, 3) (OpenGL), applied to each texel a bilinear lookup gathers
+    #: before it blends them (:func:`decoded_normal_map`); None: ``pixels`` are sampled as they are
+    decode_taps: Callable[[np.ndarray], np.ndarray] | None = None
 
 
 @dataclass
@@ -197,12 +201,20 @@ def decoded_normal_map(pixels: np.ndarray, green: str) -> NormalMap:
     """A packed map decoded as the bake decodes it (:func:`skinbake.normals.codec.unpack_normals`: z
     rebuilt for two channels or an empty blue, black texels flat): the preview drew a BC5-in-RGB map's
     empty blue as z = -1, lit from behind."""
-    from skinbake.normals.codec import PACKED_CHANNELS, unpack_normals
+    from skinbake.normals.codec import PACKED_CHANNELS, rebuilds_z, unpack_normals
 
     px = np.asarray(pixels, dtype=np.float32)
     if px.ndim != 3 or px.shape[2] not in PACKED_CHANNELS:
         return NormalMap(px, packed=True, green=green)  # (the renderer's own reading)
-    return NormalMap(unpack_normals(px, green=green), packed=False, green="opengl")
+    # Decoded at the texels a lookup gathers, not over the whole map (a 4096^2 map took 0.2-0.3 s
+    # to decode for a preview that reads some 10^5 of its texels); the same values, since the
+    # decoding is per texel once the map-wide choice to rebuild z is made here.
+    rebuild = rebuilds_z(px)
+
+    def decode_taps(taps: np.ndarray) -> np.ndarray:
+        return unpack_normals(taps[:, None, :], green=green, reconstruct_z=rebuild)[:, 0, :]
+
+    return NormalMap(px, packed=False, green="opengl", decode_taps=decode_taps)
 
 
 def _normal_map(folder: BakeFolder, name: str) -> NormalMap:

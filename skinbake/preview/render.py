@@ -62,12 +62,14 @@ def vertex_normals(mesh) -> np.ndarray:
     return acc[welded.vertex_to_position]
 
 
-def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+def sample_texture(image: np.ndarray, uv: np.ndarray, decode_taps=None) -> np.ndarray:
     """Bilinear, clamp-to-edge lookup of ``image`` (H, W) or (H, W, C) at ``uv`` (N, 2): (N, C) float64.
 
     The same texel-centre convention and result as :func:`skinbake.texture.sampling.sample_bilinear`
     (``x = u W - 0.5``, ``y = (1 - v) H - 0.5``), but it gathers the four taps from the image in its own
     dtype instead of converting the whole image to float64 first (a 4096^2 RGB map would be 400 MB).
+    ``decode_taps`` ((N, C) -> (N, C')): applied to each gathered tap before the blend, which is the
+    lookup of the map with every texel so decoded (a per-texel decoding).
     """
     img = image if image.ndim == 3 else image[..., None]
     h, w = img.shape[:2]
@@ -81,7 +83,10 @@ def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     yi = np.clip(y0.astype(np.int64), 0, h - 1)
     xj = np.clip(x0.astype(np.int64) + 1, 0, w - 1)
     yj = np.clip(y0.astype(np.int64) + 1, 0, h - 1)
-    tap = lambda yy, xx: img[yy, xx].astype(np.float64)  # noqa: E731 - four gathers
+    if decode_taps is None:
+        tap = lambda yy, xx: img[yy, xx].astype(np.float64)  # noqa: E731 - four gathers
+    else:
+        tap = lambda yy, xx: np.asarray(decode_taps(img[yy, xx]), dtype=np.float64)  # noqa: E731
     return (tap(yi, xi) * (1 - fx) * (1 - fy) + tap(yi, xj) * fx * (1 - fy)
             + tap(yj, xi) * (1 - fx) * fy + tap(yj, xj) * fx * fy)
 
@@ -91,7 +96,7 @@ def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
 
 
 def _world_normals(nm: NormalMap, uv, normal, tangent) -> np.ndarray:
-    px = _sample(nm.pixels, uv)
+    px = sample_texture(nm.pixels, uv, nm.decode_taps)
     if nm.packed:
         n_ts = unpack_normal(px, green=nm.green)
     else:

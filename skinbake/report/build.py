@@ -163,32 +163,42 @@ def _is_colour(out: dict[str, Any]) -> bool:
             or any(w in units for w in ("reflectance", "irradiance", "shadow")))
 
 
-def _display(arr: np.ndarray, colour: bool) -> tuple[np.ndarray, str]:
-    """A displayable RGB [0,1] version of an image and how it was made."""
-    a = np.asarray(arr, dtype=np.float64)
-    a = np.where(np.isfinite(a), a, 0.0)
-    c = a.shape[2]
-    if c == 1:
-        a = np.repeat(a, 3, axis=2)
-    elif c == 2:
-        a = np.concatenate([a, np.zeros(a.shape[:2] + (1,))], axis=2)
+def _display_thumbnail(arr: np.ndarray, colour: bool) -> tuple[np.ndarray, str]:
+    """A displayable RGB [0, 1] thumbnail of an image (H, W, C) and how it was made.
+
+    Values already in [0, 1] are shown as stored (sRGB-encoded when written, for ``colour``
+    outputs); others are normalised to their 0.5-99.5 percentiles over the image's channels.
+    Non-finite values are shown as 0. The normalised, clipped image is box-filtered to at most
+    :data:`THUMB_PX` (each thumbnail texel the mean of a ``step x step`` block). One channel is
+    shown grey, two with a zero blue channel. float32 throughout: the float64 copies of the
+    earlier version took 0.2 s of a 2048^2 RGB output's 0.3 s card (the report of the scanned
+    head at 2048^2: 4.2 s for its 19 image cards, Dec 25 2026).
+    """
+    a = np.asarray(arr, dtype=np.float32)
+    if not np.isfinite(a).all():
+        a = np.where(np.isfinite(a), a, np.float32(0.0))
     a = a[..., :3]
     lo, hi = float(a.min()), float(a.max())
     if lo >= -1e-6 and hi <= 1.0 + 1e-6:
-        return np.clip(a, 0, 1), ("sRGB-encoded for display" if colour else "stored values")
-    plo, phi = (float(x) for x in np.percentile(a, [0.5, 99.5]))
-    if not phi > plo:
-        plo, phi = lo, (hi if hi > lo else lo + 1.0)
-    return np.clip((a - plo) / (phi - plo), 0, 1), f"normalised {plo:.4g}..{phi:.4g} (0.5-99.5 percentile)"
-
-
-def _thumbnail(arr: np.ndarray) -> np.ndarray:
-    h, w = arr.shape[:2]
+        how = "sRGB-encoded for display" if colour else "stored values"
+        a = np.clip(a, 0.0, 1.0)
+    else:
+        plo, phi = (float(x) for x in np.percentile(a, [0.5, 99.5]))
+        if not phi > plo:
+            plo, phi = lo, (hi if hi > lo else lo + 1.0)
+        how = f"normalised {plo:.4g}..{phi:.4g} (0.5-99.5 percentile)"
+        a = (a - np.float32(plo)) * np.float32(1.0 / (phi - plo))
+        np.clip(a, 0.0, 1.0, out=a)
+    h, w, c = a.shape
     step = max(1, int(np.ceil(max(h, w) / THUMB_PX)))
-    if step == 1:
-        return arr
-    hh, ww = (h // step) * step, (w // step) * step
-    return arr[:hh, :ww].reshape(hh // step, step, ww // step, step, -1).mean(axis=(1, 3))  # box filter
+    if step > 1:  # box filter: sums along each axis in turn (a mean over both axes at once took 7x longer)
+        hh, ww = (h // step) * step, (w // step) * step
+        a = a[:hh, :ww].reshape(hh // step, step, ww // step, step, c).sum(axis=1).sum(axis=2) / np.float32(step * step)
+    if c == 1:
+        a = np.repeat(a, 3, axis=2)
+    elif c == 2:
+        a = np.concatenate([a, np.zeros(a.shape[:2] + (1,), np.float32)], axis=2)
+    return a, how
 
 
 def _output_card(rep: _Report, out: dict[str, Any]) -> str:
@@ -214,10 +224,10 @@ def _output_card(rep: _Report, out: dict[str, Any]) -> str:
                 rows["range"] = "; ".join(f"{float(arr[..., c].min()):.4g}..{float(arr[..., c].max()):.4g}"
                                           for c in range(arr.shape[2]))
                 colour = _is_colour(out)
-                disp, how = _display(arr, colour)
+                thumb_px, how = _display_thumbnail(arr, colour)
                 rows["thumbnail"] = how
                 rel = f"{FILES_DIR}/thumb_{name}.png"
-                write_image(folder.root / rel, _thumbnail(disp), fmt="png8", encoding="srgb" if colour else "linear")
+                write_image(folder.root / rel, thumb_px, fmt="png8", encoding="srgb" if colour else "linear")
                 thumb = rep.img(rel, f"thumbnail of {name}", cls="thumb")
             elif kind == "array":
                 arr = np.asarray(folder.load(name))

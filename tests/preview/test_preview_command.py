@@ -118,8 +118,12 @@ def test_a_bc5_style_map_with_an_empty_blue_is_decoded_as_the_bake_decodes_it():
     rng = np.random.default_rng(3)
     xy = 0.5 + 0.2 * (rng.random((8, 8, 2)) - 0.5)
     px = np.concatenate([xy, np.zeros((8, 8, 1))], axis=2).astype(np.float32)
+    def decoded(nm):  # every texel through the map's tap decoder
+        h, w, c = nm.pixels.shape
+        return nm.decode_taps(nm.pixels.reshape(-1, c)).reshape(h, w, 3)
+
     nm = decoded_normal_map(px, "opengl")
-    assert not nm.packed and (nm.pixels[..., 2] > 0.9).all()
-    np.testing.assert_allclose(nm.pixels, unpack_normals(px[..., :2]), atol=1e-6)
+    assert not nm.packed and (decoded(nm)[..., 2] > 0.9).all()
+    np.testing.assert_allclose(decoded(nm), unpack_normals(px[..., :2]), atol=1e-6)
     black = decoded_normal_map(np.zeros((4, 4, 3), np.float32), "opengl")  # empty texels are flat
-    np.testing.assert_allclose(black.pixels, np.broadcast_to([0, 0, 1], (4, 4, 3)), atol=1e-6)
+    np.testing.assert_allclose(decoded(black), np.broadcast_to([0, 0, 1], (4, 4, 3)), atol=1e-6)

@@ -178,3 +178,24 @@ def test_tonemap_is_reinhard_above_the_knee_and_finite_for_any_exposure():
     assert tonemap(x) == pytest.approx(expected, abs=1e-12)
     huge = tonemap(np.array([0.0, 1e-300, 0.5, 3.0]), exposure=1e308)
     assert np.isfinite(huge).all() and huge[0] == 0.0 and huge[2] == 1.0 and huge[3] == 1.0
+
+
+@pytest.mark.parametrize("channels, green, empty_blue", [(3, "opengl", False), (3, "directx", False),
+                                                         (3, "opengl", True), (2, "opengl", False),
+                                                         (4, "directx", False)])
+def test_a_normal_map_decoded_at_its_taps_samples_as_the_whole_map_decoded(channels, green, empty_blue):
+    # (the preview decodes only the texels its lookups gather; this is the whole-map decode it replaced)
+    from skinbake.normals.codec import unpack_normals
+    from skinbake.preview.assets import decoded_normal_map
+    from skinbake.preview.render import sample_texture
+
+    rng = np.random.default_rng(channels + 7 * empty_blue)
+    px = rng.random((37, 53, channels)).astype(np.float32)
+    if empty_blue:
+        px[..., 2] = 0.0  # z rebuilt from x, y over the whole map
+    px[4, 9, :3 if channels >= 3 else 2] = 0.0  # a black texel: flat
+    nm = decoded_normal_map(px, green)
+    assert nm.decode_taps is not None and not nm.packed and nm.green == "opengl"
+    uv = np.concatenate([rng.random((500, 2)), [[0.0, 0.0], [1.0, 1.0], [9.5 / 53, 1 - 4.5 / 37]]])
+    whole = unpack_normals(px, green=green)
+    assert np.allclose(sample_texture(nm.pixels, uv, nm.decode_taps), sample_texture(whole, uv), atol=1e-7, rtol=0)

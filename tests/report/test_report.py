@@ -308,3 +308,50 @@ def test_a_lut_figure_with_a_zero_width_range_draws_without_a_warning(tmp_path):
         figures.lut_figure(tmp_path / "f.png", np.full((1, 4, 3), 0.5, np.float32), x_label="x", y_label="y",
                            x_range=(-1.0, 1.0), y_range=(0.2, 0.2), title="t")
     assert (tmp_path / "f.png").stat().st_size > 1000
+
+
+def _display_float64(arr, colour):
+    """The report's thumbnail as first written (float64, whole-image normalisation, then a box filter
+    over both axes at once), kept here as the reference for the float32 version."""
+    import numpy as np
+
+    a = np.asarray(arr, dtype=np.float64)
+    a = np.where(np.isfinite(a), a, 0.0)[..., :3]
+    lo, hi = float(a.min()), float(a.max())
+    if lo >= -1e-6 and hi <= 1.0 + 1e-6:
+        a = np.clip(a, 0, 1)
+    else:
+        plo, phi = (float(x) for x in np.percentile(a, [0.5, 99.5]))
+        if not phi > plo:
+            plo, phi = lo, (hi if hi > lo else lo + 1.0)
+        a = np.clip((a - plo) / (phi - plo), 0, 1)
+    h, w = a.shape[:2]
+    step = max(1, int(np.ceil(max(h, w) / 192)))
+    hh, ww = (h // step) * step, (w // step) * step
+    a = a[:hh, :ww].reshape(hh // step, step, ww // step, step, -1).mean(axis=(1, 3))
+    if a.shape[2] == 1:
+        a = np.repeat(a, 3, axis=2)
+    elif a.shape[2] == 2:
+        a = np.concatenate([a, np.zeros(a.shape[:2] + (1,))], axis=2)
+    return a
+
+
+@pytest.mark.parametrize("shape, scale, offset", [((500, 700, 3), 1.0, 0.0), ((401, 399, 1), 30.0, -2.0),
+                                                  ((64, 96, 2), 5.0, 0.0), ((1000, 300, 4), 1.0, 0.0),
+                                                  ((150, 150, 3), 1.0, 0.0)])
+def test_output_thumbnails_match_the_float64_box_filter(shape, scale, offset):
+    import numpy as np
+
+    from skinbake.report.build import THUMB_PX, _display_thumbnail
+
+    rng = np.random.default_rng(sum(shape))
+    arr = (rng.random(shape) * scale + offset).astype(np.float32)
+    arr[3, 5, 0] = np.nan  # shown as 0, not spreading NaN over its block
+    arr[7, 2, -1] = np.inf
+    thumb, how = _display_thumbnail(arr, colour=False)
+    ref = _display_float64(arr, False)
+    assert thumb.dtype == np.float32 and thumb.shape == ref.shape and thumb.shape[2] == 3
+    assert max(thumb.shape[:2]) <= THUMB_PX
+    assert np.isfinite(thumb).all() and thumb.min() >= 0.0 and thumb.max() <= 1.0
+    assert np.abs(thumb - ref).max() < 1e-5
+    assert ("normalised" in how) == (scale != 1.0)
