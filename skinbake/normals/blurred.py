@@ -30,6 +30,7 @@ import numpy as np
 
 from skinbake.errors import ParameterError, check_choice
 from skinbake.normals.codec import normalize
+from skinbake.normals.profile_mix import mix_normalised
 
 BlurMode = Literal["sum_of_gaussians", "variance_matched"]
 BLUR_MODES: tuple[str, ...] = ("sum_of_gaussians", "variance_matched")
@@ -107,14 +108,13 @@ def blur_normals_by_profile(
     if m.shape != (h, w):
         raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
     v, wts = _check_profile(variances_mm2, weights_rgb)
-    out: dict[str, np.ndarray] = {}
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
-        for name, res in zip(CHANNELS, _widths_blurred(n, sigma, stretch, m, quality)):
-            out[name] = res
+        fields = _widths_blurred(n, sigma, stretch, m, quality)  # field c is channel c's
+        per_width = np.eye(3)
     else:
         sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
-        blurred = np.stack(_widths_blurred(n, sigmas, stretch, m, quality), axis=2)  # (H, W, K, 3)
+        fields = _widths_blurred(n, sigmas, stretch, m, quality)
         # R_c = sum_i w_ic G(v_i) / sum_i w_ic: per channel, the weight of each distinct width
         index = {float(s): k for k, s in enumerate(sigmas)}
         per_width = np.zeros((3, len(sigmas)))
@@ -122,19 +122,8 @@ def blur_normals_by_profile(
             for i in range(v.shape[0]):
                 per_width[c, index[float(np.sqrt(v[i, c]))]] += wts[i, c]
             per_width[c] /= wts[:, c].sum()
-        # one contraction for the three channels (float32: six terms of unit vectors); per-term
-        # float64 accumulators took 1.3 s of the head's pass at 2048^2 (Dec 25 2026)
-        mixed = np.einsum("hwkd,ck->chwd", np.asarray(blurred, dtype=np.float32), per_width.astype(np.float32),
-                          optimize=True)
-        for c, name in enumerate(CHANNELS):
-            out[name] = mixed[c]
-    for name in CHANNELS:
-        res = np.asarray(out[name], dtype=np.float32)
-        res = np.where(np.isfinite(res), res, np.float32(0.0))
-        length = np.sqrt(np.einsum("...i,...i->...", res, res))
-        # zero-length averages (opposite normals cancelling) and texels outside charts keep the input
-        keep = ~m | ~(length > 1e-6)
-        res = res / np.where(keep, np.float32(1.0), length)[..., None]
-        res[keep] = n[keep]
-        out[name] = res
+    # the mix and the renormalisation in one pass (float32: a few terms of unit vectors); zero-length
+    # sums (opposite normals cancelling) and texels outside charts keep the input
+    mixed = mix_normalised(fields, per_width, n, m)
+    out = {name: mixed[c] for c, name in enumerate(CHANNELS)}
     return out

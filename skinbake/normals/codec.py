@@ -72,7 +72,9 @@ def normalize(vectors: np.ndarray, *, fallback: tuple[float, float, float] = (0.
     v = np.asarray(vectors, dtype=np.float32)
     with np.errstate(over="ignore"):
         length = np.sqrt(np.einsum("...i,...i->...", v, v, dtype=np.float32))
-    huge = np.isinf(length) & np.isfinite(v).all(axis=-1)
+    huge = np.isinf(length)
+    if huge.any():  # (the finite test only then: .all over a last axis of 3 took 0.25 s at 4096^2)
+        huge &= np.isfinite(v).all(axis=-1)
     if huge.any():  # |v|^2 beyond float32: scale by the largest component first
         v = v.copy()
         v[huge] /= np.abs(v[huge]).max(axis=-1, keepdims=True)
