@@ -27,6 +27,7 @@ the UV map is orthogonal (no shear) and to more where it shears
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,11 +96,62 @@ def stretch_map(mesh, width: int, height: int) -> StretchMap:
     raster = rasterize_uv(cuv, width, height)
     mask = raster.mask
     f = raster.face
-    stretch = np.zeros((height, width, 2), dtype=np.float32)
-    area = np.zeros((height, width), dtype=np.float32)
-    stretch[mask] = face_stretch[f[mask]].astype(np.float32)
-    area[mask] = face_area_density[f[mask]].astype(np.float32)
+    stretch = np.empty((height, width, 2), dtype=np.float32)
+    area = np.empty((height, width), dtype=np.float32)
+    # each texel takes its face's values (0 outside): one parallel pass (boolean-mask indexing took
+    # 1.4 s at 4096^2, Dec 25 2026)
+    _kernels()[0](f, face_stretch.astype(np.float32), face_area_density.astype(np.float32), stretch, area)
     return StretchMap(stretch, mask, area, f, face_stretch, face_area)
+
+
+@functools.cache
+def _kernels():
+    """(fill, label_sums), compiled on first use (numba is not imported with this module)."""
+    import numba
+    from numba import prange
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def fill(face, face_stretch, face_area, stretch, area):
+        h, w = face.shape
+        for y in prange(h):
+            for x in range(w):
+                fi = face[y, x]
+                if fi >= 0:
+                    stretch[y, x, 0] = face_stretch[fi, 0]
+                    stretch[y, x, 1] = face_stretch[fi, 1]
+                    area[y, x] = face_area[fi]
+                else:
+                    stretch[y, x, 0] = 0.0
+                    stretch[y, x, 1] = 0.0
+                    area[y, x] = 0.0
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def label_sums(labels, count, area, stretch, nb, border):
+        h, w = labels.shape
+        tex = np.zeros((nb, count + 1), dtype=np.int64)
+        ras = np.zeros((nb, count + 1))
+        prod = np.zeros((nb, count + 1))
+        edge = np.zeros((nb, count + 1), dtype=np.int64)
+        for b in prange(nb):
+            for y in range(b * h // nb, (b + 1) * h // nb):
+                for x in range(w):
+                    lab = labels[y, x]
+                    if lab > 0:
+                        tex[b, lab] += 1
+                        ras[b, lab] += np.float64(area[y, x])
+                        prod[b, lab] += np.float64(stretch[y, x, 0]) * np.float64(stretch[y, x, 1])
+                        # a border texel: a 4-neighbour outside the mask or the image (the texels that
+                        # scipy's binary_erosion with border_value=0 removes)
+                        out = (x == 0 or y == 0 or x == w - 1 or y == h - 1 or labels[y, x - 1] == 0
+                               or labels[y, x + 1] == 0 or labels[y - 1, x] == 0 or labels[y + 1, x] == 0)
+                        border[y, x] = out
+                        if out:
+                            edge[b, lab] += 1
+                    else:
+                        border[y, x] = False
+        return tex.sum(axis=0), ras.sum(axis=0), prod.sum(axis=0), edge.sum(axis=0)
+
+    return fill, label_sums
 
 
 @dataclass(frozen=True)
@@ -111,6 +163,8 @@ class ChartAreas:
     raster_mm2 : sum of the area per texel over the chart's texels
     stretch_mm2 : sum of stretch_u * stretch_v over the chart's texels
     texels : number of texels of each chart
+    border_texels : those with a 4-neighbour outside the mask or the image
+    face_chart : (F,) the chart label each face's area counts for (0: no chart at all)
     """
 
     labels: np.ndarray
@@ -118,6 +172,8 @@ class ChartAreas:
     raster_mm2: np.ndarray
     stretch_mm2: np.ndarray
     texels: np.ndarray
+    border_texels: np.ndarray
+    face_chart: np.ndarray
 
     @property
     def relative_error(self) -> np.ndarray:
@@ -130,28 +186,42 @@ def chart_areas(smap: StretchMap, mesh) -> ChartAreas:
     """Compare each chart's rasterised area with its mesh area (charts = 4-connected texel components).
 
     Each face is assigned to the chart under its UV centroid (or the nearest
-    chart texel when the centroid texel is empty).
+    chart texel when the centroid texel is empty: a k-d tree of the charts' border texels, which
+    hold the nearest chart texel of any texel outside them; between equidistant charts either
+    may be taken). One parallel pass makes the per-chart sums and border counts: scipy's labelled
+    sums, distance transform and erosion took 4.3 s at 4096^2 on the scanned head, this 0.17 s
+    (Dec 25 2026).
     """
     from scipy import ndimage
 
     h, w = smap.mask.shape
     labels, count = ndimage.label(smap.mask)
+    labels = labels.astype(np.int32, copy=False)
+    border = np.empty((h, w), dtype=np.bool_)
+    texels, raster_mm2, stretch_mm2, border_texels = _kernels()[1](
+        labels, int(count), np.ascontiguousarray(smap.area_mm2_per_texel, dtype=np.float32),
+        np.ascontiguousarray(smap.stretch_mm_per_texel, dtype=np.float32), 4 * _threads(), border)
     cuv = mesh.corner_uv
     cen = np.nanmean(cuv, axis=1)
     cen = np.where(np.isfinite(cen), cen, 0.0)
     x = np.clip(np.floor(cen[:, 0] * w).astype(np.int64), 0, w - 1)
     y = np.clip(np.floor((1.0 - cen[:, 1]) * h).astype(np.int64), 0, h - 1)
-    if count and not smap.mask.all():
-        _, (iy, ix) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
-        lab_at = labels[iy, ix]
-    else:
-        lab_at = labels
-    face_label = lab_at[y, x] if count else np.zeros(len(cuv), dtype=np.int64)
+    face_label = labels[y, x] if count else np.zeros(len(cuv), dtype=np.int32)
+    off = np.flatnonzero(face_label == 0) if count else np.zeros(0, dtype=np.int64)
+    if len(off):  # centroid texel outside the mask: the nearest chart texel's chart (a border texel)
+        from scipy.spatial import cKDTree
+
+        by, bx = np.nonzero(border)
+        _, nearest = cKDTree(np.column_stack([by, bx])).query(np.column_stack([y[off], x[off]]))
+        face_label = face_label.copy()
+        face_label[off] = labels[by[nearest], bx[nearest]]
     fa = np.where(np.isfinite(smap.face_area_mm2), smap.face_area_mm2, 0.0)
     mesh_mm2 = np.bincount(face_label, weights=fa, minlength=count + 1)[1:]
-    raster_mm2 = ndimage.sum(smap.area_mm2_per_texel.astype(np.float64), labels, np.arange(1, count + 1))
-    s = smap.stretch_mm_per_texel.astype(np.float64)
-    stretch_mm2 = ndimage.sum(s[..., 0] * s[..., 1], labels, np.arange(1, count + 1))
-    texels = np.bincount(labels.reshape(-1), minlength=count + 1)[1:]
-    return ChartAreas(labels.astype(np.int32), mesh_mm2, np.asarray(raster_mm2, dtype=np.float64),
-                      np.asarray(stretch_mm2, dtype=np.float64), texels)
+    return ChartAreas(labels, mesh_mm2, raster_mm2[1:], stretch_mm2[1:], texels[1:], border_texels[1:],
+                      np.asarray(face_label, dtype=np.int32))
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())

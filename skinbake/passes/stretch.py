@@ -30,13 +30,10 @@ AREA_TOLERANCE = 0.02
 
 def area_report(smap, mesh) -> dict[str, Any]:
     """Per-chart area check as JSON-able data, with each chart's tolerance and pass/fail."""
-    from scipy import ndimage
-
     from skinbake.diffusion.stretch import chart_areas
 
     ca = chart_areas(smap, mesh)
-    interior = ndimage.binary_erosion(smap.mask, border_value=0)
-    border = np.bincount(ca.labels[smap.mask & ~interior], minlength=len(ca.texels) + 1)[1:]
+    border = ca.border_texels
     # Border texels are covered or not by where their centre falls: up to half of
     # each may be missing or extra.
     tol = AREA_TOLERANCE + 0.5 * border / np.maximum(ca.texels, 1)

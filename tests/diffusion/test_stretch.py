@@ -95,3 +95,42 @@ def test_head_chart_areas():
     big = ca.texels > 5000
     assert np.all(ca.relative_error[big] < 0.02)
     assert np.isfinite(sm.stretch_mm_per_texel).all()
+
+
+@pytest.mark.parametrize("size", [(96, 64), (200, 200)])
+def test_chart_sums_borders_and_face_charts_match_scipy(bunny_obj, size):
+    # The one-pass chart sums against scipy's labelled sums and binary erosion, and each face whose
+    # UV centroid texel is empty against the Euclidean distance transform: the chart it joins holds
+    # a mask texel at the distance of the nearest one (tie-robust: equidistant charts may differ).
+    from scipy import ndimage
+
+    from skinbake.io.meshes import load_mesh
+
+    mesh = load_mesh(bunny_obj, 100.0)
+    w, h = size
+    sm = stretch_map(mesh, w, h)
+    ca = chart_areas(sm, mesh)
+    labels, count = ndimage.label(sm.mask)
+    assert np.array_equal(ca.labels, labels) and len(ca.texels) == count > 1
+    idx = np.arange(1, count + 1)
+    np.testing.assert_array_equal(ca.texels, ndimage.sum(np.ones_like(labels), labels, idx))
+    np.testing.assert_allclose(ca.raster_mm2, ndimage.sum(sm.area_mm2_per_texel.astype(np.float64), labels, idx),
+                               rtol=1e-12)
+    s = sm.stretch_mm_per_texel.astype(np.float64)
+    np.testing.assert_allclose(ca.stretch_mm2, ndimage.sum(s[..., 0] * s[..., 1], labels, idx), rtol=1e-12)
+    interior = ndimage.binary_erosion(sm.mask, border_value=0)
+    np.testing.assert_array_equal(ca.border_texels, np.bincount(labels[sm.mask & ~interior], minlength=count + 1)[1:])
+    # faces: recompute the centroid texels and the distance to the nearest mask texel
+    cen = np.nanmean(mesh.corner_uv, axis=1)
+    x = np.clip(np.floor(cen[:, 0] * w).astype(int), 0, w - 1)
+    y = np.clip(np.floor((1.0 - cen[:, 1]) * h).astype(int), 0, h - 1)
+    off = labels[y, x] == 0
+    assert off.any()  # the case under test
+    dist = ndimage.distance_transform_edt(labels == 0)
+    fc = ca.face_chart
+    assert np.array_equal(fc[~off], labels[y, x][~off]) and (fc[off] > 0).all()
+    for f in np.flatnonzero(off):  # its chart holds a mask texel at the nearest mask texel's distance
+        ly, lx = np.nonzero(labels == fc[f])
+        assert np.sqrt((ly - y[f]) ** 2 + (lx - x[f]) ** 2).min() == pytest.approx(dist[y[f], x[f]], abs=1e-9)
+    fa = np.where(np.isfinite(sm.face_area_mm2), sm.face_area_mm2, 0.0)
+    np.testing.assert_allclose(ca.mesh_mm2, np.bincount(fc, weights=fa, minlength=count + 1)[1:], rtol=1e-12)
