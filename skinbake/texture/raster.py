@@ -14,6 +14,7 @@ algorithm for polygon rasterization", SIGGRAPH) compiled with numba.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,11 +64,9 @@ class UVRaster:
         if squeeze:
             cv = cv[..., None]
         h, w = self.face.shape
-        out = np.full((h, w, cv.shape[2]), fill, dtype=np.float32)
-        m = self.mask
-        f = self.face[m]
-        b = self.bary[m].astype(np.float64)
-        out[m] = np.einsum("nk,nkc->nc", b, cv[f].astype(np.float64)).astype(np.float32)
+        out = np.empty((h, w, cv.shape[2]), dtype=np.float32)
+        # one parallel pass in float64 (boolean-mask indexing and einsum took 1.1 s at 4096^2, Dec 25 2026)
+        _interp_kernel()(self.face, self.bary, np.ascontiguousarray(cv, dtype=np.float64), float(fill), out)
         return out[..., 0] if squeeze else out
 
 
@@ -113,6 +112,31 @@ def _kernel():
 
 
 _RASTER = None
+
+
+@functools.cache
+def _interp_kernel():
+    """The per-texel barycentric interpolation of :meth:`UVRaster.interpolate`, compiled on first use."""
+    import numba
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def interp(face, bary, cv, fill, out):
+        h, w = face.shape
+        nc = cv.shape[2]
+        for y in numba.prange(h):
+            for x in range(w):
+                f = face[y, x]
+                if f >= 0:
+                    b0 = np.float64(bary[y, x, 0])
+                    b1 = np.float64(bary[y, x, 1])
+                    b2 = np.float64(bary[y, x, 2])
+                    for c in range(nc):
+                        out[y, x, c] = np.float32(b0 * cv[f, 0, c] + b1 * cv[f, 1, c] + b2 * cv[f, 2, c])
+                else:
+                    for c in range(nc):
+                        out[y, x, c] = np.float32(fill)
+
+    return interp
 
 
 def rasterize_uv(corner_uv: np.ndarray, width: int, height: int) -> UVRaster:

@@ -43,6 +43,11 @@ def test_barycentrics_reconstruct_texel_uv():
     ref = texel_uv(32, 32)
     m = r.mask
     assert np.abs(uv[m] - ref[m]).max() < 1e-5
+    assert (uv[~m] == 0.0).all()  # uncovered texels take the fill
+    one = r.interpolate(np.array([[2.0, 3.0, 5.0]]), fill=-7.0)  # (F, 3): one channel, squeezed
+    assert one.shape == (32, 32) and one.dtype == np.float32 and (one[~m] == -7.0).all()
+    b = r.bary[m].astype(np.float64)
+    np.testing.assert_allclose(one[m], b @ [2.0, 3.0, 5.0], rtol=1e-6)
 
 
 def test_degenerate_and_nan_triangles_cover_nothing():
