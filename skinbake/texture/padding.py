@@ -1,15 +1,17 @@
 """Padding (dilation) of texture charts beyond their borders.
 
 Each texel outside the chart mask but within ``margin_px`` of it takes the
-value of the nearest chart texel (exact Euclidean nearest, from the distance
-transform of Maurer et al. 2003 as implemented by ``scipy.ndimage.
-distance_transform_edt``). This is the "edge padding" of bakers such as
+value of the nearest chart texel (exact Euclidean nearest: for margins up to
+:data:`WINDOW_MAX_MARGIN` a search over the offsets within the margin, nearest
+first; beyond, the distance transform of Maurer et al. 2003 as implemented by
+``scipy.ndimage.distance_transform_edt``). This is the "edge padding" of bakers such as
 Blender (16 px margin by default): bilinear and mip sampling at a chart border
 then reads chart values, never background.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,12 +46,17 @@ class ChartPadding:
         none = np.zeros(0, dtype=np.int64)
         if not m.any() or m.all():
             return cls(m.shape, none, none, None, not m.any())
-        dist, (iy, ix) = ndimage.distance_transform_edt(~m, return_indices=True)
         outside = ~m
-        near = dist <= margin_px
-        target = np.flatnonzero(outside & near)
-        source = (iy.ravel()[target] * m.shape[1] + ix.ravel()[target]).astype(np.int64)
-        far = (outside & ~near).ravel()
+        if margin_px <= WINDOW_MAX_MARGIN:
+            target, source = _window_nearest(m, margin_px)
+            far = outside.ravel()
+            far[target] = False
+        else:
+            dist, (iy, ix) = ndimage.distance_transform_edt(outside, return_indices=True)
+            near = dist <= margin_px
+            target = np.flatnonzero(outside & near)
+            source = (iy.ravel()[target] * m.shape[1] + ix.ravel()[target]).astype(np.int64)
+            far = (outside & ~near).ravel()
         return cls(m.shape, target, source, far if far.any() else None, False)
 
     def apply(self, image: np.ndarray, *, fill: float = 0.0) -> np.ndarray:
@@ -66,6 +73,58 @@ class ChartPadding:
         if self.far is not None:
             flat[self.far] = fill
         return out
+
+
+#: Margins up to this many texels find each padded texel's nearest chart texel by a search over the
+#: offsets within the margin, nearest first; wider ones take the distance transform of the whole image.
+#: Both are exact (between equidistant chart texels either may be taken). On the scanned head's mask,
+#: margin 8 (the default): 2.4-2.8 s for the distance transform at 4096^2, 0.46-0.49 s for the search
+#: (0.33 against 0.07 s at 2048^2; Dec 25 2026).
+WINDOW_MAX_MARGIN: int = 32
+
+
+def _window_nearest(mask: np.ndarray, margin: int) -> tuple[np.ndarray, np.ndarray]:
+    """(target, source) flat indices: every texel outside ``mask`` within ``margin`` (Euclidean, in
+    texels) of it, and its nearest texel of ``mask``. Only the texels within the margin's square
+    around the mask (a separable maximum filter) are searched."""
+    from scipy import ndimage
+
+    h, w = mask.shape
+    r = int(margin)
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    d2 = dy * dy + dx * dx
+    keep = (d2 <= r * r) & (d2 > 0)
+    order = np.lexsort((dx[keep], dy[keep], d2[keep]))  # nearest first; ties in a fixed order
+    offs = np.stack([dy[keep][order], dx[keep][order]], axis=1).astype(np.int64)
+    box = ndimage.maximum_filter1d(mask.view(np.uint8), 2 * r + 1, axis=0)
+    box = ndimage.maximum_filter1d(box, 2 * r + 1, axis=1).view(bool)
+    cand = np.flatnonzero(box & ~mask)
+    src = np.empty(len(cand), dtype=np.int64)
+    _search_kernel()(mask, cand, offs, src)
+    hit = src >= 0
+    return cand[hit], src[hit]
+
+
+@functools.cache
+def _search_kernel():
+    import numba
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def search(mask, cand, offs, src):
+        h, w = mask.shape
+        for i in numba.prange(len(cand)):
+            y = cand[i] // w
+            x = cand[i] - y * w
+            found = -1
+            for k in range(offs.shape[0]):
+                yy = y + offs[k, 0]
+                xx = x + offs[k, 1]
+                if 0 <= yy < h and 0 <= xx < w and mask[yy, xx]:
+                    found = yy * w + xx
+                    break
+            src[i] = found
+
+    return search
 
 
 def pad_charts(image: np.ndarray, mask: np.ndarray, margin_px: int, *, fill: float = 0.0) -> np.ndarray:

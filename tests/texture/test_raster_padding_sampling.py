@@ -105,3 +105,26 @@ def test_one_chart_padding_pads_every_image_of_its_mask_as_pad_charts_does():
         assert np.array_equal(got[mask], img[mask])
     with pytest.raises(ParameterError, match="does not match image shape"):
         pad.apply(np.zeros((30, 41)))
+
+
+@pytest.mark.parametrize("margin", [1, 5, 32])
+def test_the_windowed_search_pads_the_texels_the_distance_transform_does(monkeypatch, margin):
+    # margins up to WINDOW_MAX_MARGIN search offsets nearest first; wider ones take the distance
+    # transform: the same targets, and each source at the same (nearest) distance
+    from skinbake.texture import padding
+
+    rng = np.random.default_rng(margin)
+    mask = np.zeros((90, 70), bool)
+    for _ in range(6):
+        y, x = rng.integers(0, 80, 2)
+        mask[y:y + rng.integers(1, 12), x:x + rng.integers(1, 9)] = True
+    mask[0, :5] = True  # a chart on the image's edge
+    win = padding.ChartPadding.of(mask, margin)
+    monkeypatch.setattr(padding, "WINDOW_MAX_MARGIN", -1)
+    edt = padding.ChartPadding.of(mask, margin)
+    assert np.array_equal(np.sort(win.target), np.sort(edt.target)) and len(win.target)
+    w = mask.shape[1]
+    d2 = lambda p: (p.target // w - p.source // w) ** 2 + (p.target % w - p.source % w) ** 2  # noqa: E731
+    assert np.array_equal(d2(win)[np.argsort(win.target)], d2(edt)[np.argsort(edt.target)])
+    assert mask.ravel()[win.source].all() and d2(win).max() <= margin * margin
+    assert np.array_equal(win.far, edt.far)
