@@ -216,6 +216,12 @@ def _library_stderr() -> Iterator[None]:
             os.close(saved)
 
 
+#: EXR compression names of :func:`write_image` -> OpenImageIO's ``compression`` attribute. Measured
+#: on a 4096^2 RGB half map of the scanned head's blurred albedo (Dec 25 2026, 2-core machine, best of
+#: 3 and of 2 runs): zip 0.84-0.96 s and 22.1 MB, zip-fast 0.58-0.65 s and 23.2 MB (no compression:
+#: 0.41-0.52 s, 100.7 MB; piz 0.80 s, 25.4 MB; zlib level 9 2.9 s, 21.0 MB).
+EXR_COMPRESSIONS: dict[str, str] = {"zip": "zip", "zip-fast": "zip:1"}
+
 #: Values stored by each format (the rest are clamped by :func:`write_image`); EXR float stores all.
 FORMAT_RANGE: dict[str, tuple[float, float]] = {
     "png8": (0.0, 1.0), "png16": (0.0, 1.0), "exr-half": (-65504.0, 65504.0),
@@ -260,6 +266,7 @@ def write_image(
     fmt: str,
     encoding: Encoding = "linear",
     metadata: dict[str, Any] | None = None,
+    compression: str = "zip",
 ) -> None:
     """Write ``data`` (linear float, ``(H, W)`` or ``(H, W, C)``) atomically.
 
@@ -268,7 +275,8 @@ def write_image(
     (values are clamped); EXR half clamps to the finite half range. Non-finite
     values are refused: no NaN or Inf ever reaches an output.
     ``metadata`` values are stored as ``skinbake:<key>`` attributes (non-string
-    values as JSON).
+    values as JSON). ``compression`` (EXR only, both lossless, :data:`EXR_COMPRESSIONS`): ``"zip"``
+    (OpenEXR's default zlib level) or ``"zip-fast"`` (level 1).
     """
     oiio = _oiio()
     path = Path(path)
@@ -277,6 +285,8 @@ def write_image(
         raise ParameterError(f"unknown image format {fmt!r}; valid: {', '.join(IMAGE_FORMATS)}")
     if path.suffix.lower() != ext:
         raise OutputError(f"{path}: format {fmt} needs the extension {ext}")
+    if compression not in EXR_COMPRESSIONS:
+        raise ParameterError(f"unknown EXR compression {compression!r}; valid: {', '.join(EXR_COMPRESSIONS)}")
     arr = np.asarray(data, dtype=np.float32)
     if arr.ndim == 2:
         arr = arr[..., None]
@@ -303,7 +313,7 @@ def write_image(
     spec.attribute("skinbake:encoding", encoding)
     spec.attribute("oiio:UnassociatedAlpha", 1)  # store channel values as given (no premultiplication)
     if fmt.startswith("exr"):
-        spec.attribute("compression", "zip")
+        spec.attribute("compression", EXR_COMPRESSIONS[compression])
         # No time stamp: the same pixels and metadata give the same bytes (reproducible bakes).
         spec.attribute("DateTime", "")
     for key, value in (metadata or {}).items():

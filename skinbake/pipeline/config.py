@@ -77,6 +77,7 @@ class TexturesConfig(Strict):
 
 
 IMAGE_FORMAT = Literal["exr-half", "exr-float", "png8", "png16"]
+EXR_COMPRESSION = Literal["zip", "zip-fast"]
 
 
 class OutputConfig(Strict):
@@ -84,6 +85,9 @@ class OutputConfig(Strict):
     data_format: IMAGE_FORMAT = "exr-half"
     color_format: IMAGE_FORMAT = "exr-half"
     padding_px: int = Field(8, ge=0, le=256, description="chart padding beyond borders, texels")
+    exr_compression: EXR_COMPRESSION = Field(
+        "zip", description="lossless compression of every EXR output: zip "
+                           "(OpenEXR's default level) or zip-fast (level 1: faster to write, slightly larger files)")
     power_of_two: bool = Field(False, description="require power-of-two output resolution")
 
     @field_validator("resolution", mode="before")

@@ -119,8 +119,10 @@ class BakePass:
         if unknown:
             raise ValueError(f"pass {self.name!r}: output_keys {sorted(unknown)} are not [output] keys "
                              f"({', '.join(OUTPUT_KEYS)})")
-        formats = {("color_format" if o.encoding == "srgb" else "data_format")
-                   for o in self.outputs_for(config) if o.kind == "image" and o.format is None}
+        images = [o for o in self.outputs_for(config) if o.kind == "image"]
+        formats = {("color_format" if o.encoding == "srgb" else "data_format") for o in images if o.format is None}
+        if any(image_format(o, config).startswith("exr") for o in images):
+            formats.add("exr_compression")
         return frozenset(self.output_keys) | formats
 
     def output_material(self, config: "CharacterConfig") -> dict[str, Any]:
@@ -130,8 +132,16 @@ class BakePass:
         return dump if keys is None else {k: dump[k] for k in sorted(keys)}
 
 
+def image_format(out: Output, config: "CharacterConfig") -> str:
+    """The format an image output is written in: its own, else the config's ``data_format``
+    (``color_format`` for sRGB images)."""
+    if out.format:
+        return out.format
+    return config.output.color_format if out.encoding == "srgb" else config.output.data_format
+
+
 #: The keys of ``[output]`` a pass may depend on (``power_of_two`` only checks the resolution).
-OUTPUT_KEYS: tuple[str, ...] = ("resolution", "data_format", "color_format", "padding_px")
+OUTPUT_KEYS: tuple[str, ...] = ("resolution", "data_format", "color_format", "padding_px", "exr_compression")
 
 
 class OutputView:

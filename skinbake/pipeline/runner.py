@@ -189,7 +189,8 @@ class BakeContext:
         if data:
             meta["data"] = to_jsonable(data)
         enc = "srgb" if out.encoding == "srgb" else "linear"
-        write_image(tmp, array, fmt=fmt, encoding=enc, metadata=meta)
+        compression = self.config.output.exr_compression if fmt.startswith("exr") else "zip"  # (unused for PNG)
+        write_image(tmp, array, fmt=fmt, encoding=enc, metadata=meta, compression=compression)
         lost = clamped(array, fmt)
         if lost is not None:  # written, but not as computed: say so (a wider format stores it)
             key = None if out.format else ("output.color_format" if out.encoding == "srgb" else "output.data_format")

@@ -190,3 +190,23 @@ def test_clamped_names_what_each_format_cannot_store():
     assert clamped(img, "exr-half") == ("1 texel(s) outside [-65504, 65504], which format exr-half stores clamped "
                                         "(first: pixel (x=1, y=2) channel 1 = 70000)")
     assert clamped(img[..., 0] - 0.5, "png16").startswith("12 texel(s) outside [0, 1]")
+
+
+def test_zip_fast_is_lossless_and_trades_size(tmp_path):
+    # a smooth field with noise: zlib level 1 keeps every value and writes a larger file than the default level
+    from skinbake.errors import ParameterError
+
+    rng = np.random.default_rng(5)
+    y, x = np.mgrid[0:256, 0:256] / 256.0
+    img = (np.stack([x, y, x * y], axis=-1) + 0.02 * rng.random((256, 256, 3))).astype(np.float32)
+    sizes = {}
+    for comp in ("zip", "zip-fast"):
+        p = tmp_path / f"{comp}.exr"
+        write_image(p, img, fmt="exr-float", compression=comp)
+        assert np.array_equal(read_image(p), img)
+        assert read_info(p).attributes.get("compression") == "zip"
+        sizes[comp] = p.stat().st_size
+    assert sizes["zip-fast"] > sizes["zip"]
+    with pytest.raises(ParameterError, match="unknown EXR compression 'lz4'; valid: zip, zip-fast"):
+        write_image(tmp_path / "x.exr", img, fmt="exr-half", compression="lz4")
+    assert not (tmp_path / "x.exr").exists()

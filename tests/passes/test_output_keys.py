@@ -35,6 +35,7 @@ CHANGES = {
     "data_format": 'data_format = "exr-float"',
     "color_format": 'color_format = "png16"',
     "padding_px": "padding_px = 2",
+    "exr_compression": 'exr_compression = "zip-fast"',
 }
 
 

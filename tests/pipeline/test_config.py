@@ -38,6 +38,7 @@ def write(char, text):
         (BASE + '\n[scene]\neffects = ["glow"]\n', r"key 'scene\.effects\[0\]': expected .*preintegrated_skin"),
         (BASE + "\n[output]\nresolution = 0\n", r"key 'output.resolution"),
         (BASE + '\n[output]\ndata_format = "jpg"\n', r"key 'output.data_format': expected 'exr-half'"),
+        (BASE + '\n[output]\nexr_compression = "lz4"\n', r"key 'output.exr_compression': expected 'zip' or 'zip-fast'"),
         (BASE.replace('"albedo.png"', '"../albedo.png"'), r"key 'textures.albedo.path': path '../albedo.png' leaves"),
         (BASE.replace('"albedo.png"', '"/etc/passwd"'), r"key 'textures.albedo.path': .*relative"),
         (BASE.replace('"albedo.png"', '"missing.png"'), r"key 'textures.albedo.path': file not found"),
