@@ -78,17 +78,16 @@ class ChartPadding:
 #: Margins up to this many texels find each padded texel's nearest chart texel by a search over the
 #: offsets within the margin, nearest first; wider ones take the distance transform of the whole image.
 #: Both are exact (between equidistant chart texels either may be taken). On the scanned head's mask,
-#: margin 8 (the default): 2.4-2.8 s for the distance transform at 4096^2, 0.46-0.49 s for the search
-#: (0.33 against 0.07 s at 2048^2; Dec 25 2026).
+#: margin 8 (the default): 2.4-2.8 s for the distance transform at 4096^2, 0.055-0.077 s for the search
+#: (0.33 s against 0.01 s at 2048^2; Dec 25 2026).
 WINDOW_MAX_MARGIN: int = 32
 
 
 def _window_nearest(mask: np.ndarray, margin: int) -> tuple[np.ndarray, np.ndarray]:
     """(target, source) flat indices: every texel outside ``mask`` within ``margin`` (Euclidean, in
     texels) of it, and its nearest texel of ``mask``. Only the texels within the margin's square
-    around the mask (a separable maximum filter) are searched."""
-    from scipy import ndimage
-
+    around the mask are searched (:func:`_search_kernel`'s ``near_rows``; scipy's separable maximum
+    filter took 0.33 s of the 0.49 s at 4096^2, Dec 25 2026)."""
     h, w = mask.shape
     r = int(margin)
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
@@ -96,11 +95,12 @@ def _window_nearest(mask: np.ndarray, margin: int) -> tuple[np.ndarray, np.ndarr
     keep = (d2 <= r * r) & (d2 > 0)
     order = np.lexsort((dx[keep], dy[keep], d2[keep]))  # nearest first; ties in a fixed order
     offs = np.stack([dy[keep][order], dx[keep][order]], axis=1).astype(np.int64)
-    box = ndimage.maximum_filter1d(mask.view(np.uint8), 2 * r + 1, axis=0)
-    box = ndimage.maximum_filter1d(box, 2 * r + 1, axis=1).view(bool)
+    search, near_rows = _search_kernel()
+    box = np.empty(mask.shape, dtype=np.bool_)
+    near_rows(np.ascontiguousarray(mask), r, box)
     cand = np.flatnonzero(box & ~mask)
     src = np.empty(len(cand), dtype=np.int64)
-    _search_kernel()(mask, cand, offs, src)
+    search(mask, cand, offs, src)
     hit = src >= 0
     return cand[hit], src[hit]
 
@@ -124,7 +124,39 @@ def _search_kernel():
                     break
             src[i] = found
 
-    return search
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def near_rows(mask, r, out):
+        """``out``: the texels within Chebyshev distance ``r`` of ``mask`` (the square dilation), as
+        the rows within ``r`` of a row-run dilation: along each row the distance to the nearest mask
+        texel (two sweeps), then down the columns in blocks of 64 (two sweeps over the rows)."""
+        h, w = mask.shape
+        far = h + w + 1
+        horiz = np.empty((h, w), dtype=np.bool_)
+        for y in numba.prange(h):
+            d = far
+            for x in range(w):
+                d = 0 if mask[y, x] else min(d + 1, far)
+                horiz[y, x] = d <= r
+            d = far
+            for x in range(w - 1, -1, -1):
+                d = 0 if mask[y, x] else min(d + 1, far)
+                horiz[y, x] = horiz[y, x] or d <= r
+        nb = (w + 63) // 64
+        for b in numba.prange(nb):
+            x0 = b * 64
+            x1 = min(w, x0 + 64)
+            dist = np.full(x1 - x0, far, dtype=np.int64)
+            for y in range(h):
+                for x in range(x0, x1):
+                    dist[x - x0] = 0 if horiz[y, x] else min(dist[x - x0] + 1, far)
+                    out[y, x] = dist[x - x0] <= r
+            dist[:] = far
+            for y in range(h - 1, -1, -1):
+                for x in range(x0, x1):
+                    dist[x - x0] = 0 if horiz[y, x] else min(dist[x - x0] + 1, far)
+                    out[y, x] = out[y, x] or dist[x - x0] <= r
+
+    return search, near_rows
 
 
 def pad_charts(image: np.ndarray, mask: np.ndarray, margin_px: int, *, fill: float = 0.0) -> np.ndarray:

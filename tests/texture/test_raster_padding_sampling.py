@@ -128,3 +128,18 @@ def test_the_windowed_search_pads_the_texels_the_distance_transform_does(monkeyp
     assert np.array_equal(d2(win)[np.argsort(win.target)], d2(edt)[np.argsort(edt.target)])
     assert mask.ravel()[win.source].all() and d2(win).max() <= margin * margin
     assert np.array_equal(win.far, edt.far)
+
+
+@pytest.mark.parametrize("shape, r, density", [((64, 97), 1, 0.01), ((130, 70), 5, 0.002), ((40, 40), 32, 0.001),
+                                               ((33, 65), 3, 0.0), ((20, 30), 2, 1.0)])
+def test_the_search_region_is_the_square_dilation_of_the_mask(shape, r, density):
+    from scipy import ndimage
+
+    from skinbake.texture.padding import _search_kernel
+
+    mask = np.random.default_rng(r).random(shape) < density
+    out = np.empty(shape, dtype=bool)
+    _search_kernel()[1](mask, r, out)
+    ref = ndimage.maximum_filter1d(ndimage.maximum_filter1d(mask.view(np.uint8), 2 * r + 1, axis=0),
+                                   2 * r + 1, axis=1).view(bool)
+    assert np.array_equal(out, ref)
