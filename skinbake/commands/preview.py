@@ -107,7 +107,7 @@ def check_options(*, size: int, light: Sequence[float] | None, back_light: Seque
     check_number("--ambient", ambient, minimum=0.0)
 
 
-def render_to_file(out_dir: Path, output: Path, *, size: int = 512, light=None, back_light=None,
+def render_to_file(out_dir, output: Path, *, size: int = 512, light=None, back_light=None,
                    light_intensity: float | None = None, back_intensity: float | None = None,
                    camera=(0.0, 0.0, 1.0),
                    up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,

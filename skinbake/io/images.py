@@ -149,7 +149,10 @@ def read_image(
         raise InputError(
             f"{path}: {what} has {spec.nchannels} channel(s); expected {' or '.join(map(str, channels))}"
         )
-    pixels = np.array(raw, dtype=np.float32, copy=True)
+    # OpenImageIO hands back a new float32 array of its own: copied only if it is not one (the copy
+    # was 0.05-0.5 s of a 4096^2 RGB read, the upper figure with the system allocator's page faults)
+    writable = isinstance(raw, np.ndarray) and raw.flags.writeable and raw.flags.c_contiguous
+    pixels = raw if writable and raw.dtype == np.float32 else np.array(raw, dtype=np.float32, copy=True)
     if pixels.ndim == 2:
         pixels = pixels[..., None]
     if pixels.shape[:2] != (spec.height, spec.width):

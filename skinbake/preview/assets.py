@@ -254,12 +254,20 @@ def _vertex_or_map(folder: BakeFolder, name: str) -> tuple[np.ndarray | None, np
     return np.asarray(value, dtype=np.float32)[..., 0], None
 
 
-def load_preview_assets(out_dir: Path | str) -> PreviewAssets:
-    """Gather the mesh, character textures and baked outputs of a bake folder."""
+#: The outputs :func:`load_preview_assets` may load (the report keeps them once its cards loaded them:
+#: :meth:`~skinbake.report.bake_folder.BakeFolder.keep_loaded`).
+PREVIEW_OUTPUTS: tuple[str, ...] = (DIFFUSE_BLUR_NAMES + tuple(PACKED_NAMES) + BLURRED_NORMAL_NAMES
+                                    + ("detail_normals", "lut_curvature", "curvature_map", "curvature_vertex",
+                                       "thickness_mm", "thickness_map"))
+
+
+def load_preview_assets(out_dir: Path | str | BakeFolder) -> PreviewAssets:
+    """Gather the mesh, character textures and baked outputs of a bake folder (a path, or a folder
+    already open, whose kept loads are reused)."""
     from skinbake.io.images import read_image
     from skinbake.io.meshes import load_mesh
 
-    folder = BakeFolder.open(out_dir)
+    folder = out_dir if isinstance(out_dir, BakeFolder) else BakeFolder.open(out_dir)
     folder.require_complete("the preview would render without those assets")
     raw, root = _character(folder)
     mesh_cfg = raw.get("mesh") or {}

@@ -29,6 +29,16 @@ class BakeFolder:
     #: outputs whose hash :meth:`load` checked, by (name, mtime_ns, size): the report's sections, the
     #: preview and the shader generator load the same outputs again
     _verified: set = field(default_factory=set, compare=False, repr=False)
+    #: names whose loaded content :meth:`load` keeps (:meth:`keep_loaded`), and what it kept, by name:
+    #: (stamp, content)
+    _keep: set = field(default_factory=set, compare=False, repr=False)
+    _kept: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def keep_loaded(self, names) -> None:
+        """Keep the content of these outputs once loaded, and return it (read-only) on later loads of
+        an unchanged file: the report's output cards load every image, and the preview loads many of
+        them again (the scanned head's report at 4096^2 read 36 images, 7.1 s of its 13.3 s)."""
+        self._keep.update(names)
 
     @classmethod
     def open(cls, out_dir: Path | str) -> "BakeFolder":
@@ -116,6 +126,16 @@ class BakeFolder:
         want = (out or {}).get("hash")
         st = path.stat()
         stamp = (name, st.st_mtime_ns, st.st_size)
+        kept = self._kept.get(name)
+        if kept is not None and kept[0] == stamp:
+            return kept[1]
+        value = self._load(name, out, path, want, stamp)
+        if name in self._keep and hasattr(value, "flags"):
+            value.flags.writeable = False  # (shared between readers: none may change it)
+            self._kept[name] = (stamp, value)
+        return value
+
+    def _load(self, name: str, out: dict[str, Any] | None, path: Path, want: str | None, stamp: tuple) -> Any:
         if want and stamp not in self._verified:
             from skinbake.io.atomic import file_hash
 

@@ -547,7 +547,7 @@ def _section_preview(rep: _Report, render_preview: bool) -> None:
         try:
             from skinbake.commands.preview import render_to_file
 
-            render_to_file(rep.folder.root, rep.files / "preview.png", size=320)
+            render_to_file(rep.folder, rep.files / "preview.png", size=320)  # (its kept loads: build_report)
             rep.add("<p>Left: plain Lambert. Middle: the skin model with the baked assets. Right: 4 |skin - "
                     "Lambert|, where the assets change the image. Key and back light from the config "
                     "(or the default key light); rebuild larger with <code>skinbake preview OUT</code>.</p>")
@@ -573,6 +573,10 @@ def build_report(out_dir: Path | str, *, render_preview: bool = True,
     broken specular map was visible only inside report.html).
     """
     folder = BakeFolder.open(out_dir)
+    if render_preview:  # the preview reads many of the images the output cards read first
+        from skinbake.preview.assets import PREVIEW_OUTPUTS
+
+        folder.keep_loaded(PREVIEW_OUTPUTS)
     built_from = file_hash(folder.root / MANIFEST_NAME)
     rep = _Report(folder)
     if rep.files.exists():
