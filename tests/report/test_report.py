@@ -355,3 +355,25 @@ def test_output_thumbnails_match_the_float64_box_filter(shape, scale, offset):
     assert np.isfinite(thumb).all() and thumb.min() >= 0.0 and thumb.max() <= 1.0
     assert np.abs(thumb - ref).max() < 1e-5
     assert ("normalised" in how) == (scale != 1.0)
+
+
+def test_kept_loads_are_shared_read_only_and_follow_the_file(bake_dir, tmp_path):
+    import numpy as np
+
+    from skinbake.report.bake_folder import BakeFolder
+
+    work = tmp_path / "bake"
+    shutil.copytree(bake_dir, work)
+    folder = BakeFolder.open(work)
+    folder.keep_loaded(["lut_curvature"])
+    a = folder.load("lut_curvature")
+    assert folder.load("lut_curvature") is a and not a.flags.writeable
+    with pytest.raises(ValueError):
+        a[0, 0, 0] = 1.0  # (shared by the report's readers: nobody may change it)
+    other = folder.load("diffuse_blur_1")  # not kept: a new array each time
+    assert folder.load("diffuse_blur_1") is not other and other.flags.writeable
+    path = folder.path("lut_curvature")  # the file changes (another stamp): read again, and checked again
+    path.write_bytes(path.read_bytes() + b"\0")
+    with pytest.raises(InputError, match="does not match its manifest hash"):
+        folder.load("lut_curvature")
+    assert np.isfinite(a).all()
