@@ -95,6 +95,9 @@ class BakePass:
     #: that picks one of several inputs (``diffuse_blur``: the irradiance map if declared, else the
     #: albedo), so a change to the input it does not use rebakes nothing.
     reads_for: Callable[["CharacterConfig"], tuple[str, ...]] | None = None
+    #: Peak memory per output texel above a bake's base (measured; :mod:`skinbake.pipeline.memory`):
+    #: the runner refuses to start the pass where that will not fit. 0: not a texture-sized pass.
+    memory_bytes_per_texel: float = 0.0
 
     @property
     def section_name(self) -> str:

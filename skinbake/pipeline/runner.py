@@ -597,6 +597,11 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             "warnings": warnings_now(),
         }
 
+    from skinbake.pipeline.memory import check_fits
+
+    for pp in plan.passes:  # a pass sure to run (not baked before) that will not fit fails before any pass runs
+        if pp.bake_pass.memory_bytes_per_texel and pp.name not in prev_passes:
+            check_fits(pp.name, pp.bake_pass.memory_bytes_per_texel, *config.output.size)
     if not prev_passes:  # a first (or forced) bake: an unusable texture fails before any pass writes
         _preload_textures(session, config, plan)
     written = False
@@ -642,6 +647,8 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
                 reports.append(PassReport(p.name, "cached", 0.0, pp.reason, [o.name for o in outputs]))
                 overall.advance()
                 continue
+            if p.memory_bytes_per_texel:  # before the pass allocates, not part-way (pipeline.memory)
+                check_fits(p.name, p.memory_bytes_per_texel, *config.output.size)
             ctx = BakeContext(session, p, params)
             t0 = time.perf_counter()
             try:
