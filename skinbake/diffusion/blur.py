@@ -58,7 +58,7 @@ gets a coarse sigma below the level's minimum (less accurate, and variance
 and the pass's manifest). Charts with zero stretch
 take the order-5 recursive filter.
 
-On the scanned head's own stretch map this stack takes 2.4-2.8x the time of a
+On the scanned head's own stretch map this stack takes 2.2-2.8x the time of a
 uniform one on the same mask (README.md, Dec 24 and 25 2026 runs; the smooth stretch field of
 ``skinbake bench blur`` 1.8-2.1x, run to run): a fifth of its texels have axes
 more than 2x apart, so Gaussians 3-6 keep 13.5, 5.3, 1.1 and 0.2 M texels at
