@@ -7,17 +7,17 @@ and the sample character at 4096^2 and a whole bake at 8192^2 (Dec 25 2026, the 
 
 ===============  ==================  ==================  ======================
 pass             peak at 4096^2      per texel above      declared (margin for
-                 (process, GB)       the 0.6 GB base      growth and layouts)
+                 (process, GiB)      the 0.6 GB base      growth and layouts)
 ===============  ==================  ==================  ======================
-blurred_normals  4.00                202 B                240 B
-diffuse_blur     3.24                157 B                190 B
-detail_normals   1.65                 62 B                 75 B
-thickness        1.19                 35 B                 45 B
-curvature_map    1.08                 29 B                 35 B
-stretch          1.10                 30 B                 35 B
+blurred_normals  3.81                208 B                240 B
+diffuse_blur     3.09                162 B                190 B
+detail_normals   1.57                 65 B                 75 B
+thickness        1.13                 37 B                 45 B
+curvature_map    1.03                 30 B                 35 B
+stretch          1.04                 31 B                 35 B
 ===============  ==================  ==================  ======================
 
-The whole bake at 8192^2 peaked at 15.2 GB, 217 B per texel above the base (blurred_normals), within
+The whole bake at 8192^2 peaked at 14.5 GiB, 222 B per texel above the base (blurred_normals), within
 the declared 240. The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate,
 less what the process already holds, exceeds the memory available (``MemAvailable``, and a cgroup v2
 or v1 limit where there is one) fails before it starts with a :class:`~skinbake.errors.PipelineError`

@@ -58,6 +58,7 @@ def test_a_bake_too_big_for_the_machine_fails_before_any_pass(tmp_path, monkeypa
     toml = char / "skinbake.toml"
     toml.write_text(toml.read_text().replace("resolution = 512", "resolution = 64"))
     monkeypatch.setattr(memory, "available_bytes", lambda *a, **k: 1 << 20)  # a machine with 1 MiB to spare
+    monkeypatch.setattr(memory, "resident_bytes", lambda: 0)  # (a test worker may already hold more than the base)
     out = tmp_path / "out"
     with pytest.raises(PipelineError, match=r"pass 'stretch' at output.resolution 64x64 needs about") as info:
         bake(char, out, echo=lambda s: None)
