@@ -41,6 +41,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-CFG-014", W, "displacement scale is zero or implausible"),
     ("SB-CFG-015", I, "plan summary"),
     ("SB-CFG-016", W, "detail normal tiling so high that a repeat spans under 2 output texels (the detail averages out)"),
+    ("SB-CFG-017", W, "the bake's estimated peak memory exceeds what this machine has available (the bake refuses)"),
     # input textures
     ("SB-TEX-001", E, "texture cannot be opened or decoded (missing, empty, truncated, corrupt)"),
     ("SB-TEX-002", E, "texture has the wrong number of channels for its role"),

@@ -189,7 +189,22 @@ def check_plan(v: Validation) -> None:
         v.add("SB-CFG-012", "no lights, no effects, no environment: nothing would be baked",
               file=CONFIG_NAME, location=at_key("scene"))
     elif v.plan.passes:
-        v.add("SB-CFG-015", f"{len(v.plan.passes)} pass(es): {', '.join(v.plan.names)}", file=CONFIG_NAME)
+        from skinbake.pipeline import memory
+
+        w, h = v.config.output.size
+        peaks = [(memory.estimate_bytes(pp.bake_pass.memory_bytes_per_texel, w, h), pp.name)
+                 for pp in v.plan.passes if pp.bake_pass.memory_bytes_per_texel > 0]
+        summary = f"{len(v.plan.passes)} pass(es): {', '.join(v.plan.names)}"
+        peak = max(peaks) if peaks else None
+        if peak is not None:
+            summary += f"; estimated peak memory {peak[0] / memory.GIB:.1f} GiB ({peak[1]} at {w}x{h})"
+        v.add("SB-CFG-015", summary, file=CONFIG_NAME)
+        avail = memory.available_bytes() if peak is not None else None
+        if peak is not None and avail is not None and peak[0] > avail:
+            v.add("SB-CFG-017", f"pass {peak[1]!r} at output.resolution {w}x{h} needs about {peak[0] / memory.GIB:.1f} "
+                  f"GiB of memory and this machine has {avail / memory.GIB:.1f} GiB available: a bake here fails "
+                  "before that pass starts (lower output.resolution, or bake on a machine with more memory)",
+                  file=CONFIG_NAME, location=at_key("output.resolution"))
 
 
 def check_config(v: Validation) -> None:
