@@ -61,9 +61,9 @@ def test_a_bake_too_big_for_the_machine_fails_before_any_pass(tmp_path, monkeypa
     monkeypatch.setattr(memory, "resident_bytes", lambda: 0)  # (a test worker may already hold more than the base)
     out = tmp_path / "out"
     with pytest.raises(PipelineError, match=r"pass 'stretch' at output.resolution 64x64 needs about") as info:
-        bake(char, out, echo=lambda s: None)
+        bake(char, out, only=["diffuse_blur"], echo=lambda s: None)
     assert info.value.key == "output.resolution"
     assert not any(out.rglob("*.exr")) and not (out / "manifest.json").exists()  # nothing baked
     monkeypatch.setenv("SKINBAKE_MEMORY_CHECK", "off")
-    res = bake(char, out, echo=lambda s: None)
+    res = bake(char, out, only=["diffuse_blur"], echo=lambda s: None)
     assert "diffuse_blur" in res.baked and json.loads((out / "manifest.json").read_text())["outputs"]
