@@ -172,9 +172,10 @@ class BakeContext:
 
     def write_image(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
         from skinbake.io.images import clamped, image_format_extension, write_image
+        from skinbake.pipeline.pass_api import image_format
 
         out = self._declared(name)
-        fmt = out.format or (self.config.output.data_format if out.encoding != "srgb" else self.config.output.color_format)
+        fmt = image_format(out, self.config)
         final = self.out_dir / (out.filename + image_format_extension(fmt))
         tmp = self._stage(out, final, fmt, data)
         meta = {
