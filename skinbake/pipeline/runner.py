@@ -37,7 +37,7 @@ from skinbake.errors import InputError, OutputError, PipelineError, SkinbakeErro
 from skinbake.io.atomic import file_hash, folder_lock, make_folder, remove_stale_temps, temp_path_for
 from skinbake.pipeline import manifest as mf
 from skinbake.pipeline.config import CharacterConfig, load_config
-from skinbake.pipeline.pass_api import BakePass, Output, Registry, config_for_pass
+from skinbake.pipeline.pass_api import BakePass, Output, Registry, config_for_pass, image_format
 from skinbake.pipeline.planner import Plan, make_plan
 
 
@@ -172,7 +172,6 @@ class BakeContext:
 
     def write_image(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:
         from skinbake.io.images import clamped, image_format_extension, write_image
-        from skinbake.pipeline.pass_api import image_format
 
         out = self._declared(name)
         fmt = image_format(out, self.config)
