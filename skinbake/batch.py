@@ -8,6 +8,7 @@ its one-line error) and never stops the others.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -32,13 +33,35 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
     """Bake one character and return a JSON-able result (never raises for a user error).
 
     Picklable top-level function: this is the unit of work sent to a process
-    pool or a dask worker.
+    pool or a dask worker. Bakes in one process run one at a time (:data:`_BAKE_LOCK`): a dask
+    worker with several threads runs several tasks at once, and two bakes in threads of one
+    process broke (pymeshlab's subdivision failed with ``std::bad_alloc`` in both, and the image
+    readers' stderr redirection left the process's stderr on /dev/null; Dec 25 2026). A bake uses
+    every core anyway. ``queued_seconds`` in the result: the wait for another bake of the process.
     """
     from skinbake.pipeline.runner import bake, write_depfile
 
     t0 = time.perf_counter()
     result: dict[str, Any] = {"character": str(character), "output_dir": str(out_dir)}
     report_notes: list[str] = []
+    with _BAKE_LOCK:
+        result["queued_seconds"] = round(time.perf_counter() - t0, 3)
+        _bake_one(result, character, out_dir, force, report, depfile, report_notes, bake, write_depfile)
+    result["seconds"] = round(time.perf_counter() - t0, 3)
+    result["host"] = os.uname().nodename
+    from skinbake.runtime import memory_state
+
+    result["memory"] = memory_state()["mode"]  # tuned in skinbake's own workers; a dask worker's is its own
+    return result
+
+
+#: One bake at a time per process (:func:`bake_character`).
+_BAKE_LOCK = threading.Lock()
+
+
+def _bake_one(result: dict[str, Any], character: str, out_dir: str, force: bool, report: bool,
+              depfile: str | None, report_notes: list[str], bake, write_depfile) -> None:
+    """:func:`bake_character`'s bake, its report and depfile, into ``result``."""
     try:
         def finish(res) -> None:  # (with the output folder still locked)
             if report:
@@ -57,12 +80,6 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
         result.update(status="failed", error=str(exc), exit_status=exc.exit_code, **located(exc))
     except Exception as exc:  # noqa: BLE001 - a bug in one character must not stop the batch
         result.update(status="failed", error=f"internal error: {type(exc).__name__}: {exc}", exit_status=3)
-    result["seconds"] = round(time.perf_counter() - t0, 3)
-    result["host"] = os.uname().nodename
-    from skinbake.runtime import memory_state
-
-    result["memory"] = memory_state()["mode"]  # tuned in skinbake's own workers; a dask worker's is its own
-    return result
 
 
 def _jobs(root: Path, out_root: Path) -> tuple[list[tuple[str, str]], list[dict[str, Any]]]:

@@ -132,3 +132,69 @@ def test_a_dead_worker_fails_its_character_only(characters, tmp_path, monkeypatc
 def test_a_malformed_scheduler_address_names_the_option(characters, tmp_path, address):
     with pytest.raises(ParameterError, match=f"--scheduler '{address}': not a dask scheduler address"):
         batch.run_dask(characters, tmp_path / "out", address)
+
+
+def test_bakes_in_threads_of_one_process_take_turns(characters, tmp_path):
+    # a dask worker with several threads runs several tasks at once: two bakes in threads of one
+    # process broke each other (pymeshlab's subdivision failed in both), so a process bakes one at a time
+    import os
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    before = os.fstat(2)
+    inside, most = [0], [0]
+    lock = threading.Lock()
+    real = batch._bake_one
+
+    def counted(*args, **kwargs):
+        with lock:
+            inside[0] += 1
+            most[0] = max(most[0], inside[0])
+        try:
+            return real(*args, **kwargs)
+        finally:
+            with lock:
+                inside[0] -= 1
+
+    batch._bake_one, saved = counted, real
+    try:
+        with ThreadPoolExecutor(2) as pool:
+            results = list(pool.map(lambda n: batch.bake_character(str(characters / n), str(tmp_path / n)), "ab"))
+    finally:
+        batch._bake_one = saved
+    assert [r["status"] for r in results] == ["ok", "ok"] and most[0] == 1
+    assert max(r["queued_seconds"] for r in results) > 0.0  # the second waited for the first
+    after = os.fstat(2)
+    assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)  # stderr is still stderr
+
+
+def test_overlapping_library_stderr_blocks_restore_stderr():
+    # each block swapping fd 2 on its own left it on /dev/null when two threads overlapped and the
+    # first one in left first (the second restored the /dev/null it had saved)
+    import os
+    import threading
+
+    from skinbake.io.images import _library_stderr
+
+    before = os.fstat(2)
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+
+    def first():
+        with _library_stderr():
+            a_in.set()
+            b_in.wait(5)
+        a_out.set()
+
+    def second():
+        a_in.wait(5)
+        with _library_stderr():
+            b_in.set()
+            a_out.wait(5)
+
+    threads = [threading.Thread(target=first), threading.Thread(target=second)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(10)
+    after = os.fstat(2)
+    assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)

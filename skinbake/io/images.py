@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import sys
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -197,26 +198,43 @@ def _first_line(text: str) -> str:
     return lines[0] if lines else ""
 
 
+#: :func:`_library_stderr`'s state: how many readers are inside it, and the saved descriptor.
+_STDERR_LOCK = threading.Lock()
+_stderr_state: dict[str, Any] = {"depth": 0, "saved": None}
+
+
 @contextlib.contextmanager
 def _library_stderr() -> Iterator[None]:
     """Swallow what the image libraries print on file descriptor 2 inside the block: libpng's
     "libpng error: ..." lines precede OpenImageIO's own error, which the caller reports, so an error
     is one line on stderr. What a read that worked prints is dropped too (libpng's warnings about a
-    file's ICC profile, say): skinbake's own checks report what matters. Not thread-safe with other
-    writers to stderr (it swaps the descriptor)."""
+    file's ICC profile, say): skinbake's own checks report what matters. Blocks of several threads
+    share one redirection, counted, so the last one out restores the descriptor (each swapping it on
+    its own left stderr on /dev/null when two overlapped). Other writers to stderr while any block
+    is open are swallowed too."""
+    with _STDERR_LOCK:
+        if _stderr_state["depth"] == 0:
+            try:
+                saved = os.dup(2)
+            except OSError:  # no stderr at all
+                saved = None
+            if saved is not None:
+                sys.stderr.flush()
+                null = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(null, 2)
+                os.close(null)
+            _stderr_state["saved"] = saved
+        _stderr_state["depth"] += 1
     try:
-        saved = os.dup(2)
-    except OSError:  # no stderr at all
         yield
-        return
-    sys.stderr.flush()
-    with open(os.devnull, "wb") as null:
-        os.dup2(null.fileno(), 2)
-        try:
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
+    finally:
+        with _STDERR_LOCK:
+            _stderr_state["depth"] -= 1
+            saved = _stderr_state["saved"]
+            if _stderr_state["depth"] == 0 and saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+                _stderr_state["saved"] = None
 
 
 #: EXR compression names of :func:`write_image` -> OpenImageIO's ``compression`` attribute. Measured
