@@ -187,6 +187,7 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
             except (OSError, TimeoutError) as exc:
                 raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
         with client:
+            client.register_plugin(_worker_plugin())  # (on every worker's main thread, before its tasks)
             futures = {client.submit(bake_character, c, o, force, key=f"skinbake-{i}-{Path(c).name}", pure=False):
                        (c, o) for i, (c, o) in enumerate(jobs)}
             for fut in dask_completed(futures):
@@ -200,6 +201,31 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def main_thread_setup() -> None:
+    """What a process must do on its main thread before a bake runs in another thread: import pymeshlab
+    and make one MeshSet. A dask worker runs its tasks in threads, and a process that first imported
+    pymeshlab in a thread other than its main one, after numba or scipy, aborted at exit ("malloc_consolidate():
+    unaligned fastbin chunk detected", SIGABRT) once a subdivision had run (pymeshlab 2025.7; 3 runs of 3,
+    none with this first; Dec 25 2026)."""
+    import pymeshlab
+
+    pymeshlab.MeshSet()
+
+
+def _worker_plugin():
+    """A dask WorkerPlugin running :func:`main_thread_setup` (a plugin's setup runs on the worker's main
+    thread, its tasks in a thread pool)."""
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class MainThreadSetup(WorkerPlugin):
+        name = "skinbake-main-thread-setup"
+
+        def setup(self, worker) -> None:
+            main_thread_setup()
+
+    return MainThreadSetup()
 
 
 def _check_address(scheduler: str) -> None:

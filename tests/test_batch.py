@@ -5,12 +5,15 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from skinbake import batch
 from skinbake.errors import ParameterError
 from tests.pipeline.fake_passes import make_character
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture()
@@ -55,6 +58,12 @@ def test_dask_local_cluster_batch(characters, tmp_path):
         r = subprocess.run([sys.executable, "-m", "skinbake", "batch", str(characters), "-o", str(tmp_path / "out"),
                             "--scheduler", cluster.scheduler_address, "--json"],
                            capture_output=True, text=True, timeout=600)
+        from distributed import Client
+
+        with Client(cluster.scheduler_address) as client:  # the batch set its workers up on their main thread
+            seen = client.run(lambda dask_worker: ("skinbake-main-thread-setup" in dask_worker.plugins,
+                                                   "pymeshlab" in sys.modules))
+        assert seen and all(v == (True, True) for v in seen.values()), seen
     assert r.returncode == 1, r.stderr  # one character is broken
     summary = json.loads(r.stdout)
     assert summary["characters"] == 3 and summary["ok"] == 2 and summary["failed"] == 1
@@ -198,3 +207,26 @@ def test_overlapping_library_stderr_blocks_restore_stderr():
         t.join(10)
     after = os.fstat(2)
     assert (after.st_dev, after.st_ino) == (before.st_dev, before.st_ino)
+
+
+def test_a_subdivision_in_a_thread_after_the_main_thread_setup_exits_cleanly(tmp_path):
+    # a process that first imported pymeshlab in a non-main thread aborted at exit (SIGABRT) after a
+    # subdivision there; batch.main_thread_setup, run first on the main thread, prevents it
+    script = tmp_path / "thread_subdivision.py"
+    script.write_text(
+        "import threading\n"
+        "from pathlib import Path\n"
+        "from skinbake.batch import main_thread_setup\n"
+        "main_thread_setup()\n"
+        "def work():\n"
+        "    from skinbake.geometry.seams import drop_zero_area_faces, weld_skinmesh\n"
+        "    from skinbake.geometry.subdivision import subdivide\n"
+        "    from skinbake.io.meshes import load_mesh\n"
+        f"    m = load_mesh(Path({str(REPO / 'sample_assets' / 'sample_head' / 'head.obj')!r}), 10.0)\n"
+        "    w = drop_zero_area_faces(weld_skinmesh(m, 0.001))\n"
+        "    print(len(subdivide(w.positions_mm, w.faces, iterations=2, corner_uv=w.corner_uv).faces))\n"
+        "t = threading.Thread(target=work)\n"
+        "t.start()\n"
+        "t.join()\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "327680", (r.returncode, r.stderr[-500:])
