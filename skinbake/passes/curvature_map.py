@@ -65,7 +65,7 @@ def _run(ctx) -> None:
     pad = ChartPadding.of(mask, padding)
     k_map = pad.apply(k_map, fill=0.0)
     v_map = map_to_lut_axis(k_map, (lo, hi), s.lut_mapping).astype(np.float32)
-    covered = pad.apply(mask.astype(np.float32), fill=0.0) > 0.5
+    covered = pad.covered()
     v_map[~covered] = 0.0
     inside = np.abs(k_map[mask]) if s.lut_mapping == "magnitude" else np.maximum(k_map[mask], 0.0)
     common = {**describe(s), "median_radius_mm": ctx.output_data("curvature_vertex").get("median_radius_mm")}

@@ -223,7 +223,7 @@ def _run(ctx) -> None:
             "anisotropic_texels_capped": int(sum(g[3] for g in level_stats[i - 1])),
         }
 
-    pad = ChartPadding.of(mask, ctx.config.output.padding_px)  # (one distance transform for every map)
+    pad = ChartPadding.of(mask, ctx.config.output.padding_px)  # (one source search for every map)
     if s.pack == "rgba":
         from skinbake.diffusion import packing
 

@@ -22,9 +22,9 @@ from skinbake.errors import ParameterError
 @dataclass(frozen=True)
 class ChartPadding:
     """Where padding takes each texel's value from, for one mask and margin (:meth:`of`), applied to
-    any number of images of that mask (:meth:`apply`): the distance transform is nearly all of
-    padding's cost (0.27 s at 2048^2), and a bake pads several maps of one mask (diffuse_blur six,
-    curvature_map two; the head's six blurred maps at 2048^2 took 2.6 s to pad, Dec 25 2026).
+    any number of images of that mask (:meth:`apply`): finding the sources is nearly all of
+    padding's cost, and a bake pads several maps of one mask (diffuse_blur six; the head's six
+    blurred maps at 2048^2 took 2.6 s to pad with one distance transform each, Dec 25 2026).
 
     shape : (H, W); target, source : flat indices (texel outside the mask within the margin, its
     nearest chart texel); far : (H W,) bool, the texels outside beyond the margin (None where there
@@ -74,6 +74,14 @@ class ChartPadding:
             flat[self.far] = fill
         return out
 
+    def covered(self) -> np.ndarray:
+        """(H, W) bool: the texels :meth:`apply` gives a chart value (the mask and its padded texels)."""
+        if self.empty:
+            return np.zeros(self.shape, dtype=bool)
+        if self.far is None:
+            return np.ones(self.shape, dtype=bool)
+        return ~self.far.reshape(self.shape)
+
 
 #: Margins up to this many texels find each padded texel's nearest chart texel by a search over the
 #: offsets within the margin, nearest first; wider ones take the distance transform of the whole image.
@@ -86,23 +94,29 @@ WINDOW_MAX_MARGIN: int = 32
 def _window_nearest(mask: np.ndarray, margin: int) -> tuple[np.ndarray, np.ndarray]:
     """(target, source) flat indices: every texel outside ``mask`` within ``margin`` (Euclidean, in
     texels) of it, and its nearest texel of ``mask``. Only the texels within the margin's square
-    around the mask are searched (:func:`_search_kernel`'s ``near_rows``; scipy's separable maximum
-    filter took 0.33 s of the 0.49 s at 4096^2, Dec 25 2026)."""
-    h, w = mask.shape
+    around the mask are searched (:func:`square_dilation`)."""
     r = int(margin)
     dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
     d2 = dy * dy + dx * dx
     keep = (d2 <= r * r) & (d2 > 0)
     order = np.lexsort((dx[keep], dy[keep], d2[keep]))  # nearest first; ties in a fixed order
     offs = np.stack([dy[keep][order], dx[keep][order]], axis=1).astype(np.int64)
-    search, near_rows = _search_kernel()
-    box = np.empty(mask.shape, dtype=np.bool_)
-    near_rows(np.ascontiguousarray(mask), r, box)
-    cand = np.flatnonzero(box & ~mask)
+    cand = np.flatnonzero(square_dilation(mask, r) & ~mask)
     src = np.empty(len(cand), dtype=np.int64)
-    search(mask, cand, offs, src)
+    _search_kernel()(mask, cand, offs, src)
     hit = src >= 0
     return cand[hit], src[hit]
+
+
+def square_dilation(mask: np.ndarray, r: int) -> np.ndarray:
+    """(H, W) bool: the texels within chessboard distance ``r`` of ``mask`` (its dilation by a
+    ``2r + 1`` square), from :func:`skinbake.diffusion.chart_borders.chessboard_distance` of the
+    complement: 0.047-0.055 s at 4096^2 on the scanned head's mask, where scipy's separable maximum
+    filter took 0.30-0.40 s and a row-and-column sweep of this module's own 0.067-0.071 s (Dec 25 2026)."""
+    from skinbake.diffusion.chart_borders import chessboard_distance
+
+    m = np.asarray(mask, dtype=bool)
+    return m | (chessboard_distance(~m) <= r)
 
 
 @functools.cache
@@ -124,39 +138,7 @@ def _search_kernel():
                     break
             src[i] = found
 
-    @numba.njit(cache=True, nogil=True, parallel=True)
-    def near_rows(mask, r, out):
-        """``out``: the texels within Chebyshev distance ``r`` of ``mask`` (the square dilation), as
-        the rows within ``r`` of a row-run dilation: along each row the distance to the nearest mask
-        texel (two sweeps), then down the columns in blocks of 64 (two sweeps over the rows)."""
-        h, w = mask.shape
-        far = h + w + 1
-        horiz = np.empty((h, w), dtype=np.bool_)
-        for y in numba.prange(h):
-            d = far
-            for x in range(w):
-                d = 0 if mask[y, x] else min(d + 1, far)
-                horiz[y, x] = d <= r
-            d = far
-            for x in range(w - 1, -1, -1):
-                d = 0 if mask[y, x] else min(d + 1, far)
-                horiz[y, x] = horiz[y, x] or d <= r
-        nb = (w + 63) // 64
-        for b in numba.prange(nb):
-            x0 = b * 64
-            x1 = min(w, x0 + 64)
-            dist = np.full(x1 - x0, far, dtype=np.int64)
-            for y in range(h):
-                for x in range(x0, x1):
-                    dist[x - x0] = 0 if horiz[y, x] else min(dist[x - x0] + 1, far)
-                    out[y, x] = dist[x - x0] <= r
-            dist[:] = far
-            for y in range(h - 1, -1, -1):
-                for x in range(x0, x1):
-                    dist[x - x0] = 0 if horiz[y, x] else min(dist[x - x0] + 1, far)
-                    out[y, x] = out[y, x] or dist[x - x0] <= r
-
-    return search, near_rows
+    return search
 
 
 def pad_charts(image: np.ndarray, mask: np.ndarray, margin_px: int, *, fill: float = 0.0) -> np.ndarray:

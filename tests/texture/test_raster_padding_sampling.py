@@ -135,11 +135,10 @@ def test_the_windowed_search_pads_the_texels_the_distance_transform_does(monkeyp
 def test_the_search_region_is_the_square_dilation_of_the_mask(shape, r, density):
     from scipy import ndimage
 
-    from skinbake.texture.padding import _search_kernel
+    from skinbake.texture.padding import square_dilation
 
     mask = np.random.default_rng(r).random(shape) < density
-    out = np.empty(shape, dtype=bool)
-    _search_kernel()[1](mask, r, out)
+    out = square_dilation(mask, r)
     ref = ndimage.maximum_filter1d(ndimage.maximum_filter1d(mask.view(np.uint8), 2 * r + 1, axis=0),
                                    2 * r + 1, axis=1).view(bool)
     assert np.array_equal(out, ref)
