@@ -70,6 +70,7 @@ class UVRaster:
         return out[..., 0] if squeeze else out
 
 
+@functools.cache
 def _kernel():
     import numba
 
@@ -111,9 +112,6 @@ def _kernel():
     return raster
 
 
-_RASTER = None
-
-
 @functools.cache
 def _interp_kernel():
     """The per-texel barycentric interpolation of :meth:`UVRaster.interpolate`, compiled on first use."""
@@ -145,17 +143,14 @@ def rasterize_uv(corner_uv: np.ndarray, width: int, height: int) -> UVRaster:
     UVs outside [0, 1] are clipped to the texture (no wrapping). Non-finite UVs
     make that triangle cover nothing.
     """
-    global _RASTER
     if width <= 0 or height <= 0:
         raise ParameterError(f"raster size must be positive; got {width}x{height}")
     cuv = np.ascontiguousarray(corner_uv, dtype=np.float64)
     if cuv.ndim != 3 or cuv.shape[1:] != (3, 2):
         raise ParameterError(f"corner_uv must have shape (F, 3, 2); got {cuv.shape}")
     cuv = np.where(np.isfinite(cuv), cuv, np.nan)
-    if _RASTER is None:
-        _RASTER = _kernel()
     face = np.full((height, width), -1, dtype=np.int32)
     bary = np.zeros((height, width, 3), dtype=np.float32)
     # Triangles with a NaN corner have a NaN area and are skipped by the kernel.
-    _RASTER(cuv, int(width), int(height), face, bary)
+    _kernel()(cuv, int(width), int(height), face, bary)
     return UVRaster(face=face, bary=bary)
