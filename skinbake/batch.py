@@ -207,8 +207,9 @@ def main_thread_setup() -> None:
     """What a process must do on its main thread before a bake runs in another thread: import pymeshlab
     and make one MeshSet. A dask worker runs its tasks in threads, and a process that first imported
     pymeshlab in a thread other than its main one, after numba or scipy, aborted at exit ("malloc_consolidate():
-    unaligned fastbin chunk detected", SIGABRT) once a subdivision had run (pymeshlab 2025.7; 3 runs of 3,
-    none with this first; Dec 25 2026)."""
+    unaligned fastbin chunk detected", SIGABRT) once a subdivision had run (pymeshlab 2025.7.post1; in a
+    plain thread 3 runs of 3, none of 2 with this first; a dask LocalCluster worker printed the same at exit
+    without it, nothing with it; Dec 25 2026)."""
     import pymeshlab
 
     pymeshlab.MeshSet()

@@ -238,9 +238,10 @@ def _library_stderr() -> Iterator[None]:
 
 
 #: EXR compression names of :func:`write_image` -> OpenImageIO's ``compression`` attribute. Measured
-#: on a 4096^2 RGB half map of the scanned head's blurred albedo (Dec 25 2026, 2-core machine, best of
-#: 3 and of 2 runs): zip 0.84-0.96 s and 22.1 MB, zip-fast 0.58-0.65 s and 23.2 MB (no compression:
-#: 0.41-0.52 s, 100.7 MB; piz 0.80 s, 25.4 MB; zlib level 9 2.9 s, 21.0 MB).
+#: on a 4096^2 RGB exr-half map of the scanned head's blurred albedo, float32 in as write_image passes
+#: it (Dec 25 2026, 2-core machine, two runs, best of 2-3 each): zip 0.96-1.08 s and 22.1 MB, zip-fast
+#: 0.58-0.82 s and 23.2 MB (no compression 0.51-0.52 s and 100.7 MB; piz 0.80 s, 25.4 MB; zlib level
+#: 9 2.9 s, 21.0 MB; one run each).
 EXR_COMPRESSIONS: dict[str, str] = {"zip": "zip", "zip-fast": "zip:1"}
 
 #: Values stored by each format (the rest are clamped by :func:`write_image`); EXR float stores all.

@@ -68,7 +68,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
-    memory_bytes_per_texel=240,  # measured at 4096^2 (skinbake.pipeline.memory)
+    memory_bytes_per_texel=240,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
     version=5,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart

@@ -187,7 +187,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
-    memory_bytes_per_texel=75,  # measured at 4096^2 (skinbake.pipeline.memory)
+    memory_bytes_per_texel=75,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution"}),
     name="detail_normals",
     version=2,  # 2: base and detail maps prefiltered along each axis by its own ratio; the mask resized

@@ -258,7 +258,7 @@ def _check(config) -> None:
 
 
 PASS = BakePass(
-    memory_bytes_per_texel=190,  # measured at 4096^2 (skinbake.pipeline.memory)
+    memory_bytes_per_texel=190,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
     version=9,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);

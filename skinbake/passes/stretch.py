@@ -104,7 +104,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
-    memory_bytes_per_texel=35,  # measured at 4096^2 (skinbake.pipeline.memory)
+    memory_bytes_per_texel=35,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution"}),
     name="stretch",
     version=1,

@@ -2,8 +2,9 @@
 
 A texture pass's peak memory grows with the output's texel count. Each pass that matters declares
 its peak per output texel (:attr:`skinbake.pipeline.pass_api.BakePass.memory_bytes_per_texel`),
-measured with ``/usr/bin/time -v`` (maximum resident set size) on the scanned Lee Perry-Smith head
-and the sample character at 4096^2 and a whole bake at 8192^2 (Dec 25 2026, the 2-core machine):
+measured with ``/usr/bin/time -v`` (maximum resident set size of ``skinbake bake --only PASS --force``,
+so the peak over the pass and the passes it needs) on the scanned Lee Perry-Smith head (detail_normals:
+the sample character) at 4096^2, and of a whole bake at 8192^2 (Dec 25 2026, the 2-core machine):
 
 ===============  ==================  ==================  ======================
 pass             peak at 4096^2      per texel above      declared (margin for

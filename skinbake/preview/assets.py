@@ -206,9 +206,9 @@ def decoded_normal_map(pixels: np.ndarray, green: str) -> NormalMap:
     px = np.asarray(pixels, dtype=np.float32)
     if px.ndim != 3 or px.shape[2] not in PACKED_CHANNELS:
         return NormalMap(px, packed=True, green=green)  # (the renderer's own reading)
-    # Decoded at the texels a lookup gathers, not over the whole map (a 4096^2 map took 0.2-0.3 s
-    # to decode for a preview that reads some 10^5 of its texels); the same values, since the
-    # decoding is per texel once the map-wide choice to rebuild z is made here.
+    # Decoded at the texels a lookup gathers, not over the whole map (the scanned head's report at
+    # 2048^2 spent 0.73 s, under cProfile, decoding four whole maps for its 320-pixel preview); the
+    # same values, since the decoding is per texel once the map-wide choice to rebuild z is made here.
     rebuild = rebuilds_z(px)
 
     def decode_taps(taps: np.ndarray) -> np.ndarray:

@@ -170,9 +170,9 @@ def _display_thumbnail(arr: np.ndarray, colour: bool) -> tuple[np.ndarray, str]:
     outputs); others are normalised to their 0.5-99.5 percentiles over the image's channels.
     Non-finite values are shown as 0. The normalised, clipped image is box-filtered to at most
     :data:`THUMB_PX` (each thumbnail texel the mean of a ``step x step`` block). One channel is
-    shown grey, two with a zero blue channel. float32 throughout: the float64 copies of the
-    earlier version took 0.2 s of a 2048^2 RGB output's 0.3 s card (the report of the scanned
-    head at 2048^2: 4.2 s for its 19 image cards, Dec 25 2026).
+    shown grey, two with a zero blue channel. float32 throughout: the float64 version took
+    1.5-1.9 s for the 19 image cards of the scanned head's 2048^2 bake, this one 0.31-0.33 s (one
+    process, alternating, three rounds, Dec 25 2026).
     """
     a = np.asarray(arr, dtype=np.float32)
     if not np.isfinite(a).all():
