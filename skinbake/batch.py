@@ -39,14 +39,11 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
     readers' stderr redirection left the process's stderr on /dev/null; Dec 25 2026). A bake uses
     every core anyway. ``queued_seconds`` in the result: the wait for another bake of the process.
     """
-    from skinbake.pipeline.runner import bake, write_depfile
-
     t0 = time.perf_counter()
     result: dict[str, Any] = {"character": str(character), "output_dir": str(out_dir)}
-    report_notes: list[str] = []
     with _BAKE_LOCK:
         result["queued_seconds"] = round(time.perf_counter() - t0, 3)
-        _bake_one(result, character, out_dir, force, report, depfile, report_notes, bake, write_depfile)
+        _bake_one(result, character, out_dir, force, report, depfile)
     result["seconds"] = round(time.perf_counter() - t0, 3)
     result["host"] = os.uname().nodename
     from skinbake.runtime import memory_state
@@ -60,8 +57,11 @@ _BAKE_LOCK = threading.Lock()
 
 
 def _bake_one(result: dict[str, Any], character: str, out_dir: str, force: bool, report: bool,
-              depfile: str | None, report_notes: list[str], bake, write_depfile) -> None:
+              depfile: str | None) -> None:
     """:func:`bake_character`'s bake, its report and depfile, into ``result``."""
+    from skinbake.pipeline.runner import bake, write_depfile
+
+    report_notes: list[str] = []
     try:
         def finish(res) -> None:  # (with the output folder still locked)
             if report:

@@ -6,8 +6,12 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from skinbake.errors import UsageError, check_number
+
+if TYPE_CHECKING:
+    from skinbake.report.bake_folder import BakeFolder
 
 NAME = "preview"
 HELP = "render the bake (skin shading with the baked assets) beside plain Lambert, to a PNG"
@@ -107,7 +111,7 @@ def check_options(*, size: int, light: Sequence[float] | None, back_light: Seque
     check_number("--ambient", ambient, minimum=0.0)
 
 
-def render_to_file(out_dir, output: Path, *, size: int = 512, light=None, back_light=None,
+def render_to_file(out_dir: Path | BakeFolder, output: Path, *, size: int = 512, light=None, back_light=None,
                    light_intensity: float | None = None, back_intensity: float | None = None,
                    camera=(0.0, 0.0, 1.0),
                    up=(0.0, 1.0, 0.0), fov: float = 30.0, zoom: float = 1.0, exposure: float = 1.0,
