@@ -666,12 +666,7 @@ def _per_texel_levels(full_res, cmin: float, smax: float, img, sigma_mm, spacing
         plans.append((s, chans, np.concatenate([[-1], np.where(keep, lc, -1)])))
     if all((force[1:] >= 0).all() for _, _, force in plans):
         return _per_chart_levels(full_res, cmin, img, sigma_mm, spacing, mask)
-    if spacing.mask_full:
-        out = np.empty_like(img)
-    else:  # every texel in the mask is written below (level 0's FIR or a level's upsampling)
-        from skinbake.diffusion.checks import outside_copied
-
-        out = outside_copied(img, mask)
+    out = _outside_kept(img, spacing, mask)  # (every texel in the mask: level 0's FIR or a level's upsampling)
     if not usable.all():  # (the FIR takes zero spacing for no blur: full_res's own fallback decides)
         bad = spacing.submask(mask, labels, np.flatnonzero(~usable) + 1)
         out[bad] = full_res(img, sigma_mm, spacing, bad)[bad]
