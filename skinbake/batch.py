@@ -11,7 +11,7 @@ import os
 import threading
 import time
 from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -39,15 +39,20 @@ def bake_character(character: str, out_dir: str, force: bool = False, report: bo
     readers' stderr redirection left the process's stderr on /dev/null; Dec 25 2026). A bake uses
     every core anyway. ``queued_seconds`` in the result: the wait for another bake of the process.
     """
+    from skinbake.runtime import memory_state, release_free_memory
+
     t0 = time.perf_counter()
     result: dict[str, Any] = {"character": str(character), "output_dir": str(out_dir)}
     with _BAKE_LOCK:
         result["queued_seconds"] = round(time.perf_counter() - t0, 3)
+        result["started_at"] = round(time.time(), 3)
         _bake_one(result, character, out_dir, force, report, depfile)
+        # an idle worker holds its base, not the bake's freed peak (the scanned head's blur stack at
+        # 4096^2: 3.00 -> 0.59 GiB resident, in 0.31 s), which the batch's memory admission counts on
+        release_free_memory()
+        result["finished_at"] = round(time.time(), 3)
     result["seconds"] = round(time.perf_counter() - t0, 3)
     result["host"] = os.uname().nodename
-    from skinbake.runtime import memory_state
-
     result["memory"] = memory_state()["mode"]  # tuned in skinbake's own workers; a dask worker's is its own
     return result
 
@@ -129,35 +134,106 @@ def _failed(character: str, out_dir: str, exc: BaseException, where: str) -> dic
             "error": f"{where}: {type(exc).__name__}: {exc}", "exit_status": 3}
 
 
+class MemoryAdmission:
+    """Which bakes of a local batch may run together: the sum of the running bakes' estimated peaks
+    (:func:`skinbake.pipeline.memory.character_peak_bytes`), the new one's, and each idle worker's
+    base (:data:`~skinbake.pipeline.memory.BASE_BYTES`: a worker gives a bake's freed memory back when
+    it ends, :func:`bake_character`) must fit in ``budget`` bytes (the memory available when the batch
+    started). A bake admitted alone always runs: too big for the machine, its own memory check fails it
+    with the reason. ``budget`` None: no limit but the worker count.
+    """
+
+    def __init__(self, budget: int | None, workers: int):
+        self.budget, self.workers = budget, workers
+        self.running: dict[Any, int] = {}
+
+    def admits(self, estimate: int) -> bool:
+        from skinbake.pipeline.memory import BASE_BYTES
+
+        if len(self.running) >= self.workers:
+            return False
+        if self.budget is None or not self.running:
+            return True
+        idle = self.workers - len(self.running) - 1
+        return sum(self.running.values()) + estimate + idle * BASE_BYTES <= self.budget
+
+    def start(self, key: Any, estimate: int) -> None:
+        self.running[key] = estimate
+
+    def finish(self, key: Any) -> None:
+        del self.running[key]
+
+
 def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: bool = False,
-              on_result: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+              on_result: Callable[[dict[str, Any]], None] | None = None,
+              memory_budget: int | None = None) -> list[dict[str, Any]]:
     """Bake every character under ``root`` in parallel worker processes (each tuned by
-    :func:`skinbake.runtime.tune_memory`)."""
+    :func:`skinbake.runtime.tune_memory`), as many at once as :class:`MemoryAdmission` lets fit in
+    ``memory_budget`` bytes (default: the memory available now; no limit with
+    ``SKINBAKE_MEMORY_CHECK=off``). Each result gains ``estimated_peak_gib`` and
+    ``memory_wait_seconds`` (how long it waited for memory with a worker free)."""
+    from skinbake.pipeline import memory
     from skinbake.runtime import memory_mode
 
     memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
     jobs, clashes = _jobs(root, out_root)
     results = _Results(on_result, clashes)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
+    estimates = {c: memory.character_peak_bytes(Path(c)) for c, _ in jobs}
+
+    def add(r: dict[str, Any], waited: float = 0.0) -> None:
+        r["estimated_peak_gib"] = round(estimates[r["character"]] / memory.GIB, 2)
+        r["memory_wait_seconds"] = round(waited, 3)
+        results.add(r)
+
     if workers == 1:
         for c, o in jobs:
-            results.add(bake_character(c, o, force))
+            add(bake_character(c, o, force))
         return results.sorted()
+    if memory_budget is None and not memory.check_disabled():
+        memory_budget = memory.available_bytes()
+    admission = MemoryAdmission(memory_budget, workers)
     # "spawn", not fork: forking a process whose numba/OpenMP worker threads hold
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     from skinbake.runtime import tune_memory
 
+    pending = list(jobs)
+    held: dict[str, float] = {}  # character -> when it first waited for memory with a worker free
+    running: dict[Any, tuple[str, str]] = {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=tune_memory) as pool:
-        futures = {pool.submit(bake_character, c, o, force): (c, o) for c, o in jobs}
-        for fut in as_completed(futures):
-            try:
-                r = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool) fails its tasks only
-                r = _failed(*futures[fut], exc, "worker process failed")
-            results.add(r)
+        while pending or running:
+            for job in list(pending):  # in order; a smaller bake behind a held one may start first
+                c, o = job
+                if len(running) >= workers:
+                    break
+                if not admission.admits(estimates[c]):
+                    held.setdefault(c, time.perf_counter())
+                    continue
+                pending.remove(job)
+                waited = time.perf_counter() - held[c] if c in held else 0.0
+                held[c] = waited
+                try:
+                    fut = pool.submit(bake_character, c, o, force)
+                except Exception as exc:  # noqa: BLE001 - the pool broke (a killed worker): the rest fail too
+                    add(_failed(c, o, exc, "worker process failed"), waited)
+                    continue
+                running[fut] = job
+                admission.start(fut, estimates[c])
+            if not running:
+                continue
+            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+            for fut in done:
+                c, o = running.pop(fut)
+                admission.finish(fut)
+                try:
+                    r = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool) fails its tasks only
+                    r = _failed(c, o, exc, "worker process failed")
+                add(r, held.get(c, 0.0))
     return results.sorted()
 
 
@@ -257,4 +333,9 @@ def iter_summary_lines(summary: dict[str, Any]) -> Iterator[str]:
         else:
             what = r["error"]
         yield f"{r['status']:6s} {secs}  {r['character']}: {what}"
+    waited = [r for r in summary["results"] if r.get("memory_wait_seconds")]
+    if waited:
+        peaks = ", ".join(f"{r['estimated_peak_gib']:g}" for r in waited)
+        total = sum(r["memory_wait_seconds"] for r in waited)
+        yield f"memory: {len(waited)} bake(s) waited {total:.1f} s in all for memory to start (estimated peaks {peaks} GiB)"
     yield f"{summary['ok']} ok, {summary['failed']} failed, of {summary['characters']} character(s)"

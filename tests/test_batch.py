@@ -230,3 +230,69 @@ def test_a_subdivision_in_a_thread_after_the_main_thread_setup_exits_cleanly(tmp
         "t.join()\n")
     r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and r.stdout.strip() == "327680", (r.returncode, r.stderr[-500:])
+
+
+def test_memory_admission_counts_running_peaks_and_idle_workers():
+    from skinbake.pipeline.memory import BASE_BYTES
+
+    gib = 1 << 30
+    adm = batch.MemoryAdmission(10 * gib, workers=3)
+    assert adm.admits(40 * gib)  # nothing runs: a bake too big for the budget runs alone (its check says why)
+    adm.start("a", 6 * gib)
+    # 6 running + 3 new + one idle worker's base
+    assert adm.admits(10 * gib - 6 * gib - BASE_BYTES) and not adm.admits(10 * gib - 6 * gib - BASE_BYTES + 1)
+    adm.start("b", 2 * gib)
+    assert adm.admits(2 * gib) and not adm.admits(2 * gib + 1)  # no idle worker left to count
+    adm.start("c", 1)
+    assert not adm.admits(0)  # every worker busy
+    adm.finish("a")
+    assert adm.admits(6 * gib)
+    assert batch.MemoryAdmission(None, workers=2).admits(1 << 60)  # no budget: only the worker count
+
+
+def test_a_batch_runs_its_bakes_one_at_a_time_when_two_do_not_fit(characters, tmp_path):
+    """``-j 2`` started every bake at once: two large characters on one machine passed their own
+    memory checks and then ran out of memory together. Now a bake starts only when its estimated
+    peak fits beside the running ones'."""
+    results = batch.run_local(characters, tmp_path / "out", workers=2, memory_budget=1)
+    ok = sorted((r for r in results if r["status"] == "ok"), key=lambda r: r["started_at"])
+    assert len(ok) == 2
+    assert ok[0]["finished_at"] <= ok[1]["started_at"]  # never both at once
+    assert sum(r["memory_wait_seconds"] > 0 for r in results) >= 1
+    assert all(r["estimated_peak_gib"] > 0 for r in results)
+    lines = list(batch.iter_summary_lines(batch.summarise(results)))
+    assert lines[-2].startswith("memory: 2 bake(s) waited") and "estimated peaks" in lines[-2], lines
+    assert lines[-1] == "2 ok, 1 failed, of 3 character(s)"
+    # with room for all, none waits
+    results = batch.run_local(characters, tmp_path / "out2", workers=2, memory_budget=1 << 50)
+    assert [r["memory_wait_seconds"] for r in results] == [0.0, 0.0, 0.0]
+    assert not any(ln.startswith("memory: ") for ln in batch.iter_summary_lines(batch.summarise(results)))
+
+
+def test_character_peak_is_the_largest_planned_pass_at_the_output_resolution(tmp_path):
+    from skinbake.passes import default_registry
+    from skinbake.pipeline.config import load_config
+    from skinbake.pipeline.memory import BASE_BYTES, character_peak_bytes
+    from skinbake.pipeline.planner import make_plan
+
+    sample = REPO / "sample_assets" / "sample_head"
+    registry = default_registry()
+    config = load_config(sample, registry)
+    w, h = config.output.size
+    declared = {"blurred_normals": 240, "diffuse_blur": 190, "detail_normals": 75, "thickness": 45,
+                "curvature_map": 35, "stretch": 35}  # the table of skinbake.pipeline.memory
+    planned = [pp.name for pp in make_plan(config, registry).passes]
+    expected = BASE_BYTES + max(declared[n] for n in planned if n in declared) * w * h
+    assert character_peak_bytes(sample) == expected
+    broken = make_character(tmp_path / "broken")
+    (broken / "skinbake.toml").write_text("not toml = = =")
+    assert character_peak_bytes(broken) == BASE_BYTES  # the bake reports the config error itself
+
+
+def test_a_bake_gives_its_freed_memory_back(characters, tmp_path, monkeypatch):
+    import skinbake.runtime
+
+    calls = []
+    monkeypatch.setattr(skinbake.runtime, "release_free_memory", lambda: calls.append(1) or True)
+    r = batch.bake_character(str(characters / "a"), str(tmp_path / "a"))
+    assert r["status"] == "ok" and calls == [1] and r["started_at"] <= r["finished_at"]

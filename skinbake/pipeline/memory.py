@@ -48,6 +48,38 @@ def estimate_bytes(bytes_per_texel: float, width: int, height: int) -> int:
     return int(BASE_BYTES + bytes_per_texel * width * height)
 
 
+def plan_peak(passes, width: int, height: int) -> tuple[int, str] | None:
+    """The largest estimated peak (bytes, pass name) among ``passes`` (planned passes, each with its
+    ``bake_pass``) at a ``width x height`` output; None when none declares a figure."""
+    peaks = [(estimate_bytes(pp.bake_pass.memory_bytes_per_texel, width, height), pp.name)
+             for pp in passes if pp.bake_pass.memory_bytes_per_texel > 0]
+    return max(peaks) if peaks else None
+
+
+def character_peak_bytes(folder: Path) -> int:
+    """The estimated peak of a whole bake of the character in ``folder`` (bytes): its plan's largest
+    pass (:func:`plan_peak`), :data:`BASE_BYTES` when no pass declares a figure or the config or plan
+    is unusable (the bake itself then fails with the error, in a moment). Reads only the config."""
+    from skinbake.errors import SkinbakeError
+    from skinbake.passes import default_registry
+    from skinbake.pipeline.config import load_config
+    from skinbake.pipeline.planner import make_plan
+
+    registry = default_registry()
+    try:
+        config = load_config(Path(folder), registry)
+        peak = plan_peak(make_plan(config, registry).passes, *config.output.size)
+    except SkinbakeError:
+        return BASE_BYTES
+    return BASE_BYTES if peak is None else peak[0]
+
+
+def check_disabled(environ: Mapping[str, str] | None = None) -> bool:
+    """True where ``SKINBAKE_MEMORY_CHECK`` turns the check off."""
+    env = os.environ if environ is None else environ
+    return env.get(ENV, "").strip().lower() in ("off", "0", "no", "false")
+
+
 def _meminfo_available(text: str) -> int | None:
     for line in text.splitlines():
         if line.startswith("MemAvailable:"):
@@ -114,8 +146,7 @@ def check_fits(pass_name: str, bytes_per_texel: float, width: int, height: int, 
                environ: Mapping[str, str] | None = None, available: int | None = None,
                resident: int | None = None) -> None:
     """Raise :class:`PipelineError` when the pass's estimated peak will not fit (module docstring)."""
-    env = os.environ if environ is None else environ
-    if bytes_per_texel <= 0 or env.get(ENV, "").strip().lower() in ("off", "0", "no", "false"):
+    if bytes_per_texel <= 0 or check_disabled(environ):
         return
     avail = available_bytes() if available is None else available
     if avail is None:

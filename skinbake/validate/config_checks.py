@@ -192,10 +192,8 @@ def check_plan(v: Validation) -> None:
         from skinbake.pipeline import memory
 
         w, h = v.config.output.size
-        peaks = [(memory.estimate_bytes(pp.bake_pass.memory_bytes_per_texel, w, h), pp.name)
-                 for pp in v.plan.passes if pp.bake_pass.memory_bytes_per_texel > 0]
         summary = f"{len(v.plan.passes)} pass(es): {', '.join(v.plan.names)}"
-        peak = max(peaks) if peaks else None
+        peak = memory.plan_peak(v.plan.passes, w, h)
         if peak is not None:
             summary += f"; estimated peak memory {peak[0] / memory.GIB:.1f} GiB ({peak[1]} at {w}x{h})"
         v.add("SB-CFG-015", summary, file=CONFIG_NAME)
