@@ -17,9 +17,11 @@ uses the measured rays per second and the head's chart coverage.
 
 On the head (not with ``--quick``), a last table runs the pass's texel bake
 (:func:`skinbake.passes.thickness.texel_thickness`) at ``--texel-size`` with
-``texel_step`` 1, 2, 4, 8 and 16 at the default rays, against every texel at
+``texel_step`` 1, 2, 4, 8 and 16 and the auto step with its refinement of
+stretched charts (``N+ref``) at the default rays, against every texel at
 ``--texel-reference-rays``: spacing on the surface at the median texel, texels
-given rays, mean / p95 / p99 absolute error (mm), time and speed-up over step 1.
+given rays, mean / p95 / p99 absolute error (mm), the p95 / p99 over the texels
+the refinement takes ("far"), time and speed-up over step 1.
 """
 
 from __future__ import annotations
@@ -143,8 +145,9 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
     from skinbake.geometry.curvature import vertex_normals
     from skinbake.geometry.thickness import RayScene
     from skinbake.io.meshes import load_mesh
-    from skinbake.passes.thickness import texel_spacing_mm, texel_thickness
+    from skinbake.passes.thickness import REFINE_SLACK, texel_spacing_mm, texel_thickness
     from skinbake.texture.raster import rasterize_uv
+    from skinbake.texture.subgrid import auto_step, face_spacing_max
 
     glb = args.head / "LeePerrySmith.glb"
     if args.quick or not glb.is_file():
@@ -160,22 +163,30 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
     mask = raster.mask
     spacing = texel_spacing_mm(mesh, raster)
 
-    def run(step: int, n_rays: int, seed: int):
+    def run(step: int, n_rays: int, seed: int, refine_mm: float | None = None):
         t0 = time.perf_counter()
-        t, samples, _ = texel_thickness(welded, scene, normals, raster, step, rays=n_rays, max_distance_mm=d_mm,
-                                        seed=seed, mesh=mesh)
-        return time.perf_counter() - t0, t, samples
+        t, samples, _, refined = texel_thickness(welded, scene, normals, raster, step, rays=n_rays,
+                                                 max_distance_mm=d_mm, seed=seed, mesh=mesh, refine_mm=refine_mm)
+        return time.perf_counter() - t0, t, samples, refined
 
-    ref_s, ref, _ = run(1, args.texel_reference_rays, 12345)
+    ref_s, ref, _, _ = run(1, args.texel_reference_rays, 12345)
+    auto = auto_step(spacing, 1.0)
+    widest = face_spacing_max(mesh.positions_mm[mesh.faces], mesh.corner_uv, n, n)[raster.face[mask]]
+    far = auto * widest > REFINE_SLACK  # the texels the auto step's refinement takes (1 mm spacing)
     print()
     print(f"texel_step at {n} x {n} ({int(mask.sum()):,} covered texels, median {spacing:.3f} mm per texel), "
-          f"{rays} rays; reference every texel at {args.texel_reference_rays} rays ({ref_s:.1f} s)")
-    print(f"{'step':>5}{'spacing mm':>12}{'texels w/ rays':>16}{'mean |err| mm':>15}{'p95':>8}{'p99':>8}"
-          f"{'seconds':>9}{'speed-up':>10}")
+          f"{rays} rays; reference every texel at {args.texel_reference_rays} rays ({ref_s:.1f} s); "
+          f"'far': the {int(far.sum()):,} texels ({100 * far.mean():.1f} %) whose step-{auto} samples lie over "
+          f"{REFINE_SLACK:g} mm apart (widest axis), which auto refines")
+    print(f"{'step':>9}{'spacing mm':>12}{'texels w/ rays':>16}{'mean |err| mm':>15}{'p95':>8}{'p99':>8}"
+          f"{'far p95':>9}{'far p99':>9}{'seconds':>9}{'speed-up':>10}")
     base = None
-    for step in (1, 2, 4, 8, 16):
-        sec, t, samples = run(step, rays, 0)
+    rows = [(str(step), step, None) for step in (1, 2, 4, 8, 16)] + [(f"{auto}+ref", auto, REFINE_SLACK)]
+    for label, step, refine in rows:
+        sec, t, samples, _ = run(step, rays, 0, refine)
         base = sec if base is None else base
         err = np.abs(t[mask] - ref[mask])
-        print(f"{step:>5}{step * spacing:>12.2f}{samples:>16,}{err.mean():>15.3f}{np.percentile(err, 95):>8.3f}"
-              f"{np.percentile(err, 99):>8.3f}{sec:>9.2f}{base / sec:>9.1f}x")
+        fe = err[far] if far.any() else np.zeros(1)
+        print(f"{label:>9}{step * spacing:>12.2f}{samples:>16,}{err.mean():>15.3f}{np.percentile(err, 95):>8.3f}"
+              f"{np.percentile(err, 99):>8.3f}{np.percentile(fe, 95):>9.3f}{np.percentile(fe, 99):>9.3f}"
+              f"{sec:>9.2f}{base / sec:>9.1f}x")

@@ -25,7 +25,15 @@ interpolates the texels between them bilinearly from the samples of their own
 chart (:mod:`skinbake.texture.subgrid`; a chart part narrower than the step gets
 its own rays). ``texel_step = "auto"`` (default) takes the largest power of two
 up to 16 whose step on the surface, at the median texel, stays within
-``sample_spacing_mm`` (default 1 mm). The 64-ray estimate is noisy and the
+``sample_spacing_mm`` (default 1 mm); where that step's samples would lie more than
+``REFINE_SLACK`` (4) times ``sample_spacing_mm`` apart on the surface (the step times the texel's
+widest mm per texel: a stretched chart), the texels take a finer lattice, step / 2 down to 1, that
+keeps within it, with rays at its texels around them (:func:`texel_thickness`). The scanned head at
+2048^2 takes step 4 (0.98 mm at the median texel) and refines 2.3 % of its texels (90,081): 275,078
+texels with rays instead of 240,356, the pass's bake 6.7 -> 7.0-7.5 s. At 1024^2 the refined texels'
+mean / p95 / p99 error went 0.229 / 0.612 / 2.43 -> 0.187 / 0.523 / 0.83 mm, all texels' p99 0.998 ->
+0.974 mm, in 1.06-1.10x the time (:data:`REFINE_SLACK`; ``skinbake bench thickness``'s ``2+ref`` row: 4.10 s against 3.85).
+The 64-ray estimate is noisy and the
 interpolation averages that noise: on the scanned head (``skinbake bench thickness``, against every texel at 256
 rays, Dec 25 2026), at 1024^2 (0.49 mm per texel) every texel at 64 rays had
 mean / p95 / p99 error 0.25 / 0.73 / 1.10 mm in 13.1 s, every 2nd (0.98 mm)
@@ -49,6 +57,14 @@ from skinbake.pipeline.pass_api import BakePass, Output
 
 Quality = Literal["draft", "default", "high", "reference"]
 
+#: Auto texel_step: a texel whose step's samples lie further apart on the surface (its widest axis) than
+#: this many times sample_spacing_mm takes a finer lattice (module docstring). On the head at 1024^2
+#: (1 mm), refining beyond 2 / 3 / 4 mm took 16.6 / 6.8 / 2.4 % of the texels and 1.62 / 1.26 / 1.10x
+#: the time; those texels' mean error went 0.194 -> 0.213, 0.200 -> 0.204, 0.229 -> 0.187 mm and
+#: their p99 1.19 -> 0.98, 1.44 -> 0.80, 2.43 -> 0.83 mm: below about 3 mm the interpolation averages
+#: the rays' noise more than it loses, so only 4 pays on every figure (Dec 25 2026).
+REFINE_SLACK: float = 4.0
+
 #: Above this fraction of texels at max_distance_mm (no back surface found), the pass warns.
 SATURATED_WARN_FRACTION = 0.5
 
@@ -68,7 +84,8 @@ class ThicknessSettings(BaseModel):
     texel_step: int | Literal["auto"] = Field(
         "auto", description="texel sampling: rays from every n-th texel along U and V, the texels between "
                             "interpolated within their chart (1 = every texel); auto: the largest power of two "
-                            "up to 16 whose step on the surface stays within sample_spacing_mm")
+                            "up to 16 whose step on the surface stays within sample_spacing_mm at the median "
+                            "texel, refined where a stretched chart's samples would lie more than 4 times that apart")
     sample_spacing_mm: float = Field(1.0, gt=0.0, le=100.0,
                                      description="auto texel_step: the largest sample spacing on the surface (mm)")
     seed: int = Field(0, ge=0, description="rotation of the ray pattern per sample (deterministic)")
@@ -155,16 +172,21 @@ def texel_charts(mesh, welded, raster) -> np.ndarray:
 
 
 def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, rays: int, max_distance_mm: float,
-                    seed: int, mesh, progress=None) -> tuple[np.ndarray, int, int]:
+                    seed: int, mesh, progress=None, refine_mm: float | None = None) -> tuple[np.ndarray, int, int, int]:
     """Thickness (mm) of every covered texel of ``raster``: rays from each one (``step`` 1) or from
     the texels of a ``step`` grid, the others interpolated within their chart
     (:mod:`skinbake.texture.subgrid`, with its surface-distance test; a texel with no grid sample
     in its chart gets its own rays).
+    ``refine_mm``: where the grid's samples around a texel lie more than this far apart on the
+    surface (``step`` times the texel's widest mm per texel), the texel takes the finest lattice
+    ``step / 2, step / 4, .., 1`` that keeps within it (:func:`~skinbake.texture.subgrid.refinement_steps`),
+    with rays at that lattice's texels of their charts within one of its steps of them.
     ``progress``: ``ctx.progress`` (total, description) -> a bar with ``advance``, or None.
     Returns ((H, W) float64, ``max_distance_mm`` outside the charts; texels with rays; texels
-    interpolated)."""
+    interpolated; texels refined)."""
     from skinbake.geometry.thickness import local_thickness_mm, raster_surface_points
-    from skinbake.texture.subgrid import face_spacing_max, fill_from_grid, grid_mask
+    from skinbake.texture.padding import square_dilation
+    from skinbake.texture.subgrid import face_spacing_max, fill_from_grid, grid_mask, lattice, refinement_steps
 
     mask = raster.mask
     raster_uv = mesh.corner_uv
@@ -183,16 +205,42 @@ def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, 
     todo = mask if labels is None else grid_mask(labels, step)
     out = np.full(mask.shape, float(max_distance_mm))
     out[todo] = cast(todo, "thickness (texels)" if step == 1 else f"thickness (every {step}th texel)")
-    samples = int(todo.sum())
     if labels is None:
-        return out, samples, 0
+        return out, int(todo.sum()), 0, 0
+    sampled = todo
     smax = face_spacing_max(corner_pos, raster_uv, *mask.shape[::-1])
-    filled, need = fill_from_grid(out, labels, step, surface=(raster.face, raster.bary, corner_pos, smax))
-    if need.any():  # (a sliver narrower than the step)
-        filled[need] = cast(need, "thickness (narrow chart parts)")
-        samples += int(need.sum())
-    out[mask] = filled[mask]
-    return out, samples, int(mask.sum()) - samples
+    surface = (raster.face, raster.bary, corner_pos, smax)
+
+    def fill(level: int, region: np.ndarray) -> None:
+        """``out`` at the texels of ``region`` from the samples of the ``level`` lattice."""
+        nonlocal sampled
+        filled, need = fill_from_grid(out, labels, level, surface=surface)
+        need &= region & ~sampled
+        if need.any():  # (a sliver narrower than the step)
+            filled[need] = cast(need, "thickness (narrow chart parts)")
+            sampled = sampled | need
+        keep = region & ~sampled
+        out[keep] = filled[keep]
+
+    fill(step, mask)
+    refined = 0
+    if refine_mm is not None:
+        levels = refinement_steps(np.where(mask, smax[np.maximum(raster.face, 0)], np.inf), mask, step, refine_mm)
+        level = step // 2
+        while level >= 1:
+            region = mask & (levels <= level) & (levels > 0)
+            if region.any():
+                charts = np.isin(labels, np.unique(labels[region]))  # (not the lattice of a chart beside them)
+                corners = lattice(mask.shape, level) & charts & square_dilation(region, level) & ~sampled
+                if corners.any():
+                    out[corners] = cast(corners, f"thickness (every {level}th texel, stretched charts)")
+                    sampled = sampled | corners
+                fill(level, region)
+                if level == step // 2:
+                    refined = int(region.sum())
+            level //= 2
+    samples = int(sampled.sum())
+    return out, samples, int(mask.sum()) - samples, refined
 
 
 def _run(ctx) -> None:
@@ -227,9 +275,10 @@ def _run(ctx) -> None:
         samples = len(t_pos)
     else:
         step = texel_step(s, mesh, raster)
-        t_full, samples, interpolated = texel_thickness(welded, scene, normals_p, raster, step, rays=rays,
-                                                        max_distance_mm=d_mm, seed=s.seed, mesh=mesh,
-                                                        progress=ctx.progress)
+        refine = REFINE_SLACK * s.sample_spacing_mm if s.texel_step == "auto" else None
+        t_full, samples, interpolated, refined = texel_thickness(
+            welded, scene, normals_p, raster, step, rays=rays, max_distance_mm=d_mm, seed=s.seed, mesh=mesh,
+            progress=ctx.progress, refine_mm=refine)
         t_map = t_full.astype(np.float32)
     t_map = pad_charts(t_map, mask, ctx.config.output.padding_px, fill=d_mm)
     n_map = normalise(t_map, d_mm, s.polarity).astype(np.float32)
@@ -241,7 +290,8 @@ def _run(ctx) -> None:
         "quality": s.quality if s.rays is None else "custom",
         "sampling": s.sampling,
         "samples": int(samples),
-        **({"texel_step": step, "texels_interpolated": interpolated,
+        **({"texel_step": step, "texels_interpolated": interpolated, "texels_refined": refined,
+            "refined_beyond_mm": refine,
             "interpolation": "bilinear from the step grid's samples of the texel's own chart (renormalised); "
                              "texels with no such sample have their own rays"} if s.sampling == "texel" else {}),
         "max_distance_mm": d_mm,
@@ -267,9 +317,10 @@ PASS = BakePass(
     memory_bytes_per_texel=45,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
-    version=4,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    version=5,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
     # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage);
-    # 4: texel sampling from a texel_step grid, auto by default (texture.subgrid)
+    # 4: texel sampling from a texel_step grid, auto by default (texture.subgrid);
+    # 5: auto refines the grid where a stretched chart's samples lie over 4 sample_spacing_mm apart
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",
     run=_run,
     outputs=OUTPUTS,

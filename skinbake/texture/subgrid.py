@@ -17,7 +17,10 @@ the texel distance between them and ``s`` the larger of the two faces' widest mm
 (a chord is no longer than its arc), the two arms of a U much further.
 
 :func:`auto_step` picks the step from the texel spacing on the surface and the sample spacing
-the quantity needs.
+the quantity needs; where a chart is stretched so that the step's samples lie further apart than a
+limit, :func:`refinement_steps` gives its texels a finer lattice (nested: every coarser lattice
+texel is on it), whose value comes from that lattice's samples in the same way (the caller casts the
+rays at its corners, :func:`lattice`).
 """
 
 from __future__ import annotations
@@ -48,12 +51,37 @@ def auto_step(texel_mm: float, sample_spacing_mm: float, max_step: int = MAX_STE
     return step
 
 
+def refinement_steps(spacing_mm: np.ndarray, covered: np.ndarray, step: int, limit_mm: float) -> np.ndarray:
+    """(H, W) int32: per covered texel, the lattice step its value is interpolated from: ``step``, or
+    where ``step * spacing_mm`` exceeds ``limit_mm`` the largest power of two ``l < step`` with
+    ``l * spacing_mm <= limit_mm`` (1 at least); 0 where not covered. ``spacing_mm`` (H, W): each
+    texel's widest mm per texel (:func:`face_spacing_max` of its face); a non-finite one keeps ``step``.
+    ``step`` a power of two."""
+    if step < 1 or step & (step - 1):
+        raise ParameterError(f"step must be a power of two >= 1; got {step!r}")
+    if spacing_mm.shape != covered.shape:
+        raise ParameterError(f"spacing {spacing_mm.shape} and covered {covered.shape} must have one shape")
+    out = np.where(covered, step, 0).astype(np.int32)
+    sp = np.where(covered & np.isfinite(spacing_mm), spacing_mm, 0.0)
+    level = step
+    while level > 1:
+        wide = sp * level > limit_mm  # (wide at this level: wide at every coarser one too)
+        level //= 2
+        out[wide] = level
+    return out
+
+
+def lattice(shape: tuple[int, int], step: int) -> np.ndarray:
+    """(H, W) bool: the texels on rows and columns that are multiples of ``step``."""
+    out = np.zeros(shape, dtype=bool)
+    out[::step, ::step] = True
+    return out
+
+
 def grid_mask(labels: np.ndarray, step: int) -> np.ndarray:
     """(H, W) bool: the texels with a label (>= 0) on rows and columns that are multiples of ``step``."""
     _check(labels, step)
-    out = np.zeros(labels.shape, dtype=bool)
-    out[::step, ::step] = labels[::step, ::step] >= 0
-    return out
+    return lattice(labels.shape, step) & (labels >= 0)
 
 
 def face_spacing_max(corner_positions_mm: np.ndarray, corner_uv: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -43,4 +43,7 @@ def test_thickness_bench_on_the_head_reports_the_texel_step_table(capsys, lee_pe
     assert [int(r[0]) for r in rows] == [1, 2, 4, 8, 16]
     texels = [int(r[2].replace(",", "")) for r in rows]
     assert texels[0] > 3.5 * texels[1] > 3.5 * 3.5 * texels[2]
-    assert all(0 <= float(r[3]) < 50 for r in rows) and rows[0][7] == "1.0x"
+    assert all(0 <= float(r[3]) < 50 for r in rows) and rows[0][9] == "1.0x"
+    auto = lines[start + 6].split()  # the auto step with the refinement of stretched charts
+    step = int(auto[0].removesuffix("+ref"))
+    assert auto[0].endswith("+ref") and int(auto[2].replace(",", "")) >= texels[[1, 2, 4, 8, 16].index(step)]

@@ -226,6 +226,7 @@ def test_thickness_from_a_texel_subgrid_reads_the_sphere_radius_everywhere(tmp_p
     np.testing.assert_allclose(t[mask], RADIUS_MM, rtol=0.02)
     data = entry["data"]
     assert data["texel_step"] == 4 and data["sampling"] == "texel"
+    assert data["refined_beyond_mm"] is None and data["texels_refined"] == 0  # an explicit step is kept as set
     assert mask.sum() / 20 < data["samples"] < mask.sum() / 8  # about one texel in 16, plus slivers
     assert data["texels_interpolated"] == mask.sum() - data["samples"]
 
@@ -242,7 +243,9 @@ def test_auto_texel_step_follows_the_sample_spacing_on_the_surface(tmp_path):
     assert texel_spacing_mm(mesh, rasterize_uv(mesh.corner_uv, 64, 64)) == pytest.approx(1.182, abs=1e-3)
     out = tmp_path / "out"
     bake(root, out, only=["thickness"], echo=lambda line: None)
-    assert _output(_manifest(out), "thickness_mm")["data"]["texel_step"] == 8
+    data = _output(_manifest(out), "thickness_mm")["data"]
+    # the widest axis at the equator is 1.96 mm per texel: 8 of them, 15.7 mm, within 4 times the spacing
+    assert data["texel_step"] == 8 and data["refined_beyond_mm"] == 40.0 and data["texels_refined"] == 0
     bake(make_character(tmp_path / "c1", '[thickness]\nquality = "draft"\n'), tmp_path / "o1", only=["thickness"],
          echo=lambda line: None)
     assert _output(_manifest(tmp_path / "o1"), "thickness_mm")["data"]["texel_step"] == 1
@@ -272,3 +275,63 @@ def test_a_bad_texel_step_is_a_config_error_naming_the_key(tmp_path, value, mess
     with pytest.raises(ConfigError, match=f"key 'thickness.texel_step': {message}"):
         bake(root, tmp_path / "out", only=["thickness"], echo=lambda line: None)
     assert not (tmp_path / "out" / "manifest.json").exists()
+
+
+def _two_chart_obj(path: Path) -> None:
+    """Two flat charts in one texture: A, 20 x 15 mm on UV [0, 1] x [0, 0.75] (0.3125 mm per texel at
+    64^2), and B, 80 x 40 mm on UV [0, 0.5] x [0.75, 1] (2.5 mm per texel: 8x stretched)."""
+    path.write_text(
+        "v 0 0 0\nv 20 0 0\nv 20 15 0\nv 0 15 0\n"
+        "v 30 0 0\nv 110 0 0\nv 110 40 0\nv 30 40 0\n"
+        "vt 0 0\nvt 1 0\nvt 1 0.75\nvt 0 0.75\n"
+        "vt 0 0.75\nvt 0.5 0.75\nvt 0.5 1\nvt 0 1\n"
+        "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 5/5 6/6 7/7\nf 5/5 7/7 8/8\n")
+
+
+def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
+    """The auto step follows the median texel (chart A: step 4 at 1.3 mm); chart B's step-4 samples
+    would lie 10 mm apart, over REFINE_SLACK (4) times the spacing, so B takes the step-2 lattice
+    (5 mm). With a known thickness field f(x) = 10 + 3 sin(x / 4 mm) as the ray result, bilinear
+    interpolation's error is at most h^2 max|f''| / 8 (h the sample spacing): 0.59 mm at 5 mm."""
+    import skinbake.geometry.thickness as gt
+    from skinbake.geometry.curvature import vertex_normals
+    from skinbake.io.meshes import load_mesh
+    from skinbake.passes.thickness import REFINE_SLACK, texel_spacing_mm, texel_thickness
+    from skinbake.texture.raster import rasterize_uv
+    from skinbake.texture.subgrid import auto_step
+
+    def field(points):
+        return 10.0 + 3.0 * np.sin(points[:, 0] / 4.0)
+
+    monkeypatch.setattr(gt, "local_thickness_mm", lambda pos, faces, points, normals, **kw: field(points))
+    _two_chart_obj(tmp_path / "two.obj")
+    mesh = load_mesh(tmp_path / "two.obj", 1.0)
+    welded = mesh.weld(1e-3)
+    raster = rasterize_uv(mesh.corner_uv, 64, 64)
+    step = auto_step(texel_spacing_mm(mesh, raster), 1.3)
+    assert step == 4
+    normals = vertex_normals(welded.positions_mm, welded.faces)
+    args = dict(rays=1, max_distance_mm=50.0, seed=0, mesh=mesh)
+    plain, n_plain, _, r_plain = texel_thickness(welded, None, normals, raster, step, **args)
+    fine, n_fine, interp, r_fine = texel_thickness(welded, None, normals, raster, step, refine_mm=REFINE_SLACK * 1.3,
+                                                   **args)
+    mask = raster.mask
+    b = mask & (raster.face >= 2)
+    a = mask & ~b
+    from skinbake.geometry.thickness import raster_surface_points
+
+    points, _ = raster_surface_points(raster.face, raster.bary, welded.positions_mm[welded.faces],
+                                      normals[welded.faces])
+    truth = np.zeros(mask.shape)
+    truth[mask] = field(points)
+    err_plain, err_fine = np.abs(plain - truth), np.abs(fine - truth)
+    # between lattice lines (beyond B's last step-4 row and column its texels take the nearest line's values)
+    ys, xs = np.nonzero(b & (np.arange(64)[:, None] % 4 == 0) & (np.arange(64)[None, :] % 4 == 0))
+    inner = b & (np.arange(64)[:, None] <= ys.max()) & (np.arange(64)[None, :] <= xs.max())
+    assert inner.sum() > 0.6 * b.sum()
+    assert err_fine[inner].max() <= 5.0 ** 2 * (3.0 / 16) / 8 + 1e-9 < 1.0 < err_plain[inner].max()
+    assert err_fine[b].mean() < 0.5 * err_plain[b].mean()
+    assert (fine[a] == plain[a]).all()  # chart A keeps its step-4 samples and values
+    assert r_plain == 0 and r_fine == b.sum()
+    assert n_fine - n_plain == 16 * 8 - 8 * 4  # B's step-2 lattice, less its step-4 texels
+    assert interp == mask.sum() - n_fine

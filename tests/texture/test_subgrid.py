@@ -116,3 +116,29 @@ def test_the_surface_test_keeps_the_two_arms_of_a_u_shaped_chart_apart():
     assert done.any() and np.allclose(safe[done], 7.0)
     arm_a = (labels == 0) & (y <= 3)
     assert np.allclose(safe[arm_a & ~need], 3.0) and not need[arm_a & (x % step == 0) & (y % step == 0)].any()
+
+
+def test_refinement_steps_keep_each_texels_samples_within_the_limit():
+    from skinbake.texture.subgrid import refinement_steps
+
+    spacing = np.array([[0.2, 0.3, 0.6, 1.3, 2.1, np.inf]])
+    covered = np.array([[True, True, True, True, True, True]])
+    steps = refinement_steps(spacing, covered, 8, 2.0)
+    # 8 * 0.2 = 1.6 fits; 0.3: 8 * 0.3 = 2.4 > 2, 4 * 0.3 = 1.2 fits; 0.6 -> 2; 1.3 -> 1; 2.1 -> 1 (the finest);
+    # a non-finite spacing (a face with no UV area) keeps the step
+    assert steps.tolist() == [[8, 4, 2, 1, 1, 8]]
+    covered[0, 2] = False
+    assert refinement_steps(spacing, covered, 8, 2.0)[0, 2] == 0
+    assert (refinement_steps(spacing, covered, 1, 0.01)[covered] == 1).all()
+    with pytest.raises(ParameterError, match="power of two"):
+        refinement_steps(spacing, covered, 6, 2.0)
+
+
+def test_the_lattice_nests_and_grid_mask_is_its_labelled_texels():
+    from skinbake.texture.subgrid import lattice
+
+    coarse, fine = lattice((9, 13), 4), lattice((9, 13), 2)
+    assert coarse.sum() == 3 * 4 and fine.sum() == 5 * 7 and not (coarse & ~fine).any()
+    labels = np.full((9, 13), -1)
+    labels[:, 5:] = 0
+    assert (grid_mask(labels, 4) == (coarse & (labels >= 0))).all()
