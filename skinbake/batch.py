@@ -285,10 +285,11 @@ def main_thread_setup() -> None:
     pymeshlab in a thread other than its main one, after numba or scipy, aborted at exit ("malloc_consolidate():
     unaligned fastbin chunk detected", SIGABRT) once a subdivision had run (pymeshlab 2025.7.post1; in a
     plain thread 3 runs of 3, none of 2 with this first; a dask LocalCluster worker printed the same at exit
-    without it, nothing with it; Dec 25 2026)."""
-    import pymeshlab
+    without it, nothing with it; Dec 25 2026). Without it, :mod:`skinbake.geometry.meshlab` refuses that
+    first import off the main thread with this remedy."""
+    from skinbake.geometry.meshlab import pymeshlab_module
 
-    pymeshlab.MeshSet()
+    pymeshlab_module().MeshSet()
 
 
 def _worker_plugin():

@@ -150,6 +150,7 @@ def test_bakes_in_threads_of_one_process_take_turns(characters, tmp_path):
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
+    batch.main_thread_setup()  # (as a dask worker's plugin does: pymeshlab first imported here, not in a thread)
     before = os.fstat(2)
     inside, most = [0], [0]
     lock = threading.Lock()
@@ -296,3 +297,32 @@ def test_a_bake_gives_its_freed_memory_back(characters, tmp_path, monkeypatch):
     monkeypatch.setattr(skinbake.runtime, "release_free_memory", lambda: calls.append(1) or True)
     r = batch.bake_character(str(characters / "a"), str(tmp_path / "a"))
     assert r["status"] == "ok" and calls == [1] and r["started_at"] <= r["finished_at"]
+
+
+def test_pymeshlab_first_needed_off_the_main_thread_is_a_clear_error_not_an_abort_at_exit(tmp_path):
+    # the test above's script without batch.main_thread_setup exited 134 (SIGABRT at exit) in 3 runs of 3
+    # (Dec 25 2026); that first import off the main thread is now refused, naming the remedy
+    script = tmp_path / "thread_no_setup.py"
+    script.write_text(
+        "import threading\n"
+        "import numpy as np\n"
+        "import scipy.ndimage, numba\n"
+        "from skinbake.errors import PipelineError\n"
+        "def work():\n"
+        "    from skinbake.geometry.subdivision import subdivide\n"
+        "    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)\n"
+        "    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])\n"
+        "    try:\n"
+        "        subdivide(pos, faces, iterations=1)\n"
+        "    except PipelineError as exc:\n"
+        "        print('refused:', exc)\n"
+        "t = threading.Thread(target=work, name='baker')\n"
+        "t.start()\n"
+        "t.join()\n"
+        "import sys\n"
+        "print('pymeshlab' in sys.modules)\n")
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, (r.returncode, r.stderr[-500:])
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("refused: pymeshlab is first needed in thread 'baker', not the main thread")
+    assert "skinbake.batch.main_thread_setup()" in lines[0] and lines[1] == "False"

@@ -29,7 +29,9 @@ def _run(pos: np.ndarray, fac: np.ndarray, apply) -> np.ndarray:
     faces with three distinct corners and only the vertices they reference;
     the others get 0.
     """
-    import pymeshlab
+    from skinbake.geometry.meshlab import pymeshlab_module
+
+    pymeshlab = pymeshlab_module()
 
     out = np.zeros(len(pos))
     good = fac[(fac[:, 0] != fac[:, 1]) & (fac[:, 1] != fac[:, 2]) & (fac[:, 2] != fac[:, 0])]

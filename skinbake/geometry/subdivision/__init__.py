@@ -106,7 +106,9 @@ def edge_parents(faces_out: np.ndarray, n_old: int, n_out: int) -> np.ndarray:
 
 
 def _to_pymeshlab(positions_mm: np.ndarray, faces: np.ndarray, corner_uv: np.ndarray | None):
-    import pymeshlab
+    from skinbake.geometry.meshlab import pymeshlab_module
+
+    pymeshlab = pymeshlab_module()
 
     kwargs = {"vertex_matrix": np.ascontiguousarray(positions_mm, dtype=np.float64),
               "face_matrix": np.ascontiguousarray(faces, dtype=np.int32)}
@@ -161,8 +163,9 @@ def subdivide(
         return SubdividedMesh(pos.copy(), f.copy(), None if uv is None else uv.copy(),
                               None if vals is None else vals.copy(), scheme, 0, len(pos), len(f))
 
-    import pymeshlab
+    from skinbake.geometry.meshlab import pymeshlab_module
 
+    pymeshlab = pymeshlab_module()
     ms = pymeshlab.MeshSet()
     ms.add_mesh(_to_pymeshlab(pos, f, uv))
     filt = getattr(ms, sch.filter_name)
