@@ -172,27 +172,17 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
     ``memory_budget`` bytes (default: the memory available now; no limit with
     ``SKINBAKE_MEMORY_CHECK=off``). Each result gains ``estimated_peak_gib`` and
     ``memory_wait_seconds`` (how long it waited for memory with a worker free)."""
-    from skinbake.pipeline import memory
     from skinbake.runtime import memory_mode
 
     memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here, not a broken pool
     jobs, clashes = _jobs(root, out_root)
     results = _Results(on_result, clashes)
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    estimates = {c: memory.character_peak_bytes(Path(c)) for c, _ in jobs}
-
-    def add(r: dict[str, Any], waited: float = 0.0) -> None:
-        r["estimated_peak_gib"] = round(estimates[r["character"]] / memory.GIB, 2)
-        r["memory_wait_seconds"] = round(waited, 3)
-        results.add(r)
-
+    estimates, add = _estimates(jobs, results)
     if workers == 1:
         for c, o in jobs:
             add(bake_character(c, o, force))
         return results.sorted()
-    if memory_budget is None and not memory.check_disabled():
-        memory_budget = memory.available_bytes()
-    admission = MemoryAdmission(memory_budget, workers)
     # "spawn", not fork: forking a process whose numba/OpenMP worker threads hold
     # locks can deadlock the child (seen when a batch runs after a bake in-process).
     import multiprocessing
@@ -200,83 +190,154 @@ def run_local(root: Path, out_root: Path, *, workers: int | None = None, force: 
 
     from skinbake.runtime import tune_memory
 
-    pending = list(jobs)
-    held: dict[str, float] = {}  # character -> when it first waited for memory with a worker free
-    running: dict[Any, tuple[str, str]] = {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=tune_memory) as pool:
-        while pending or running:
-            for job in list(pending):  # in order; a smaller bake behind a held one may start first
-                c, o = job
-                if len(running) >= workers:
-                    break
-                if not admission.admits(estimates[c]):
-                    held.setdefault(c, time.perf_counter())
-                    continue
-                pending.remove(job)
-                waited = time.perf_counter() - held[c] if c in held else 0.0
-                held[c] = waited
-                try:
-                    fut = pool.submit(bake_character, c, o, force)
-                except Exception as exc:  # noqa: BLE001 - the pool broke (a killed worker): the rest fail too
-                    add(_failed(c, o, exc, "worker process failed"), waited)
-                    continue
-                running[fut] = job
-                admission.start(fut, estimates[c])
-            if not running:
-                continue
-            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            for fut in done:
-                c, o = running.pop(fut)
-                admission.finish(fut)
-                try:
-                    r = fut.result()
-                except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool) fails its tasks only
-                    r = _failed(c, o, exc, "worker process failed")
-                add(r, held.get(c, 0.0))
+        _run_admitted(jobs, estimates, MemoryAdmission(_local_budget(memory_budget), workers),
+                      lambda c, o: pool.submit(bake_character, c, o, force),
+                      lambda fs: wait(fs, return_when=FIRST_COMPLETED)[0], add, "worker process failed")
     return results.sorted()
 
 
+def _estimates(jobs: list[tuple[str, str]], results: _Results) -> tuple[dict[str, int], Callable[..., None]]:
+    """Each job's estimated peak (bytes), and the function adding a result with its memory fields."""
+    from skinbake.pipeline import memory
+
+    estimates = {c: memory.character_peak_bytes(Path(c)) for c, _ in jobs}
+
+    def add(r: dict[str, Any], waited: float = 0.0) -> None:
+        r["estimated_peak_gib"] = round(estimates[r["character"]] / memory.GIB, 2)
+        r["memory_wait_seconds"] = round(waited, 3)
+        results.add(r)
+
+    return estimates, add
+
+
+def _local_budget(memory_budget: int | None) -> int | None:
+    """The memory bakes on this machine may take together: ``memory_budget``, else what is available
+    now (None, no limit, with ``SKINBAKE_MEMORY_CHECK=off`` or where it is not known)."""
+    from skinbake.pipeline import memory
+
+    if memory_budget is None and not memory.check_disabled():
+        memory_budget = memory.available_bytes()
+    return memory_budget
+
+
+def _run_admitted(jobs: list[tuple[str, str]], estimates: dict[str, int], admission: MemoryAdmission,
+                  submit: Callable[[str, str], Any], wait_first: Callable[[list], Any],
+                  add: Callable[..., None], where: str) -> None:
+    """Submit ``jobs`` in order as ``admission`` lets them start (a smaller bake behind a held one may
+    start first), and ``add`` each result as it ends, with how long it waited for memory with a
+    worker free; a submission or task that raises fails its character (``where``: by what)."""
+    pending = list(jobs)
+    held: dict[str, float] = {}  # character -> when it first waited for memory with a worker free
+    running: dict[Any, tuple[str, str]] = {}
+    while pending or running:
+        for job in list(pending):
+            c, o = job
+            if len(admission.running) >= admission.workers:
+                break
+            if not admission.admits(estimates[c]):
+                held.setdefault(c, time.perf_counter())
+                continue
+            pending.remove(job)
+            waited = time.perf_counter() - held[c] if c in held else 0.0
+            held[c] = waited
+            try:
+                fut = submit(c, o)
+            except Exception as exc:  # noqa: BLE001 - the pool broke (a killed worker): the rest fail too
+                add(_failed(c, o, exc, where), waited)
+                continue
+            running[fut] = job
+            admission.start(fut, estimates[c])
+        if not running:
+            continue
+        for fut in wait_first(list(running)):
+            c, o = running.pop(fut)
+            admission.finish(fut)
+            try:
+                r = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool, a dead dask worker)
+                r = _failed(c, o, exc, where)
+            add(r, held.get(c, 0.0))
+
+
 def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
-             on_result: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+             on_result: Callable[[dict[str, Any]], None] | None = None,
+             memory_budget: int | None = None) -> list[dict[str, Any]]:
     """Submit one task per character to the dask.distributed scheduler at ``scheduler``.
 
-    ``scheduler="local"`` starts a LocalCluster on this machine for the batch.
+    ``scheduler="local"`` starts a LocalCluster on this machine for the batch, its workers without
+    dask's per-worker memory limit (the machine's memory divided by the workers: its nanny restarted
+    a worker baking an 8192^2 head at 95 % of 11.8 GiB and the task was retried until it failed) and
+    its tasks submitted as :class:`MemoryAdmission` lets them fit in ``memory_budget`` (as
+    :func:`run_local`). On another cluster, a character whose estimated peak is over every worker's
+    dask memory limit (times its ``terminate`` fraction) fails at once, naming the limit.
     Results stream back as tasks finish; a worker that dies fails only its task.
     """
-    from distributed import Client, LocalCluster, as_completed as dask_completed
+    from distributed import Client, LocalCluster, wait
 
     jobs, clashes = _jobs(root, out_root)
     results = _Results(on_result, clashes)
     if not jobs:
         return results.sorted()
+    estimates, add = _estimates(jobs, results)
     cluster = None
     try:
         if scheduler == "local":
-            cluster = LocalCluster(n_workers=min(len(jobs), os.cpu_count() or 1), threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+            n = min(len(jobs), os.cpu_count() or 1)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   memory_limit=0)
             client = Client(cluster)
+            admission = MemoryAdmission(_local_budget(memory_budget), n)
         else:
             _check_address(scheduler)
             try:
                 client = Client(scheduler, timeout=30)
             except (OSError, TimeoutError) as exc:
                 raise ParameterError(f"cannot reach dask scheduler {scheduler!r}: {exc}") from None
+            admission = MemoryAdmission(None, len(jobs))
         with client:
-            client.register_plugin(_worker_plugin())  # (on every worker's main thread, before its tasks)
-            futures = {client.submit(bake_character, c, o, force, key=f"skinbake-{i}-{Path(c).name}", pure=False):
-                       (c, o) for i, (c, o) in enumerate(jobs)}
-            for fut in dask_completed(futures):
-                c, o = futures[fut]
-                try:
-                    r = fut.result()
-                except Exception as exc:  # noqa: BLE001 - e.g. a worker died
-                    r = _failed(c, o, exc, "task failed on the cluster")
-                results.add(r)
+            if scheduler != "local":
+                jobs = _fitting_workers(client, scheduler, jobs, estimates, add)
+            if jobs:
+                client.register_plugin(_worker_plugin())  # (on every worker's main thread, before its tasks)
+            keys = {c: f"skinbake-{i}-{Path(c).name}" for i, (c, _) in enumerate(jobs)}
+            _run_admitted(jobs, estimates, admission,
+                          lambda c, o: client.submit(bake_character, c, o, force, key=keys[c], pure=False),
+                          lambda fs: wait(fs, return_when="FIRST_COMPLETED").done, add,
+                          "task failed on the cluster")
         return results.sorted()
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _fitting_workers(client, scheduler: str, jobs: list[tuple[str, str]], estimates: dict[str, int],
+                     add: Callable[..., None]) -> list[tuple[str, str]]:
+    """The jobs some worker of the cluster can hold; each other one is added as failed (its estimated
+    peak over every worker's dask memory limit times ``distributed.worker.memory.terminate``, where
+    the nanny restarts the worker and the task is retried). Workers without a limit hold any."""
+    import dask
+
+    from skinbake.pipeline import memory
+
+    limits = [w.get("memory_limit") or 0 for w in client.scheduler_info().get("workers", {}).values()]
+    if not limits or any(lim <= 0 for lim in limits):
+        return jobs
+    frac = dask.config.get("distributed.worker.memory.terminate", 0.95) or 1.0
+    room = max(limits) * float(frac)
+    keep = []
+    for c, o in jobs:
+        if estimates[c] <= room:
+            keep.append((c, o))
+            continue
+        add({"character": c, "output_dir": o, "status": "failed", "seconds": None, "exit_status": 1,
+             "key": "output.resolution", "file": str(Path(c) / CONFIG_NAME),
+             "error": f"{c}: its bake needs about {estimates[c] / memory.GIB:.1f} GiB and the largest worker of "
+                      f"{scheduler} may take {room / memory.GIB:.1f} GiB (dask memory_limit "
+                      f"{max(limits) / memory.GIB:.1f} GiB x terminate {frac:g}), past which its nanny restarts "
+                      "it: start workers with a larger --memory-limit (or 0), or lower output.resolution"})
+    return keep
 
 
 def main_thread_setup() -> None:

@@ -326,3 +326,39 @@ def test_pymeshlab_first_needed_off_the_main_thread_is_a_clear_error_not_an_abor
     lines = r.stdout.splitlines()
     assert lines[0].startswith("refused: pymeshlab is first needed in thread 'baker', not the main thread")
     assert "skinbake.batch.main_thread_setup()" in lines[0] and lines[1] == "False"
+
+
+def test_a_local_dask_batch_has_no_per_worker_memory_limit_and_admits_by_memory(characters, tmp_path, monkeypatch):
+    """LocalCluster's default gives each worker the machine's memory / workers: its nanny restarted the
+    worker baking an 8192^2 head at 95 % of 11.8 GiB, again on each retry, until the task failed. Now
+    the local cluster's workers have no dask limit and the batch admits bakes by memory, as -j N."""
+    import distributed
+
+    made = []
+
+    class Recording(distributed.LocalCluster):
+        def __init__(self, *args, **kwargs):
+            made.append(kwargs)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(distributed, "LocalCluster", Recording)
+    results = batch.run_dask(characters, tmp_path / "out", "local", memory_budget=1)
+    assert made and made[0]["memory_limit"] == 0
+    ok = sorted((r for r in results if r["status"] == "ok"), key=lambda r: r["started_at"])
+    assert len(ok) == 2 and ok[0]["finished_at"] <= ok[1]["started_at"]
+    assert sum(r["memory_wait_seconds"] > 0 for r in results) >= 1
+    assert {r["status"] for r in results if r["character"].endswith("broken")} == {"failed"}
+
+
+def test_a_character_too_large_for_every_cluster_worker_fails_at_once_naming_the_limit(characters, tmp_path):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      memory_limit="300MiB") as cluster:
+        results = batch.run_dask(characters, tmp_path / "out", cluster.scheduler_address)
+    assert [r["status"] for r in results] == ["failed"] * 3
+    a = next(r for r in results if r["character"].endswith("/a"))
+    assert "its bake needs about 0.6 GiB and the largest worker of tcp://" in a["error"]
+    assert "dask memory_limit 0.3 GiB x terminate 0.95" in a["error"] and "--memory-limit" in a["error"]
+    assert a["key"] == "output.resolution" and a["exit_status"] == 1 and a["estimated_peak_gib"] == 0.56
+    assert not (tmp_path / "out").exists()  # nothing was submitted
