@@ -282,11 +282,15 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
         return results.sorted()
     estimates, add = _estimates(jobs, results)
     cluster = None
+    saved_env = dict(os.environ)  # (a dask Nanny sets MALLOC_TRIM_THRESHOLD_ in this process's environment too)
     try:
         if scheduler == "local":
             n = min(len(jobs), os.cpu_count() or 1)
+            from skinbake.runtime import memory_mode, worker_environment
+
+            memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   memory_limit=0)
+                                   memory_limit=0, env=worker_environment(os.environ))
             client = Client(cluster)
             admission = MemoryAdmission(_local_budget(memory_budget), n)
         else:
@@ -300,7 +304,8 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
             if scheduler != "local":
                 jobs = _fitting_workers(client, scheduler, jobs, estimates, add)
             if jobs:
-                client.register_plugin(_worker_plugin())  # (on every worker's main thread, before its tasks)
+                # (on every worker's main thread, before its tasks; the local cluster's workers are ours to tune)
+                client.register_plugin(_worker_plugin(tune=scheduler == "local"))
             keys = {c: f"skinbake-{i}-{Path(c).name}" for i, (c, _) in enumerate(jobs)}
             _run_admitted(jobs, estimates, admission,
                           lambda c, o: client.submit(bake_character, c, o, force, key=keys[c], pure=False),
@@ -310,6 +315,9 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     finally:
         if cluster is not None:
             cluster.close()
+        for k in set(os.environ) - set(saved_env):
+            del os.environ[k]
+        os.environ.update(saved_env)
 
 
 def _fitting_workers(client, scheduler: str, jobs: list[tuple[str, str]], estimates: dict[str, int],
@@ -353,9 +361,9 @@ def main_thread_setup() -> None:
     pymeshlab_module().MeshSet()
 
 
-def _worker_plugin():
+def _worker_plugin(tune: bool = False):
     """A dask WorkerPlugin running :func:`main_thread_setup` (a plugin's setup runs on the worker's main
-    thread, its tasks in a thread pool)."""
+    thread, its tasks in a thread pool), and with ``tune`` :func:`skinbake.runtime.tune_memory`."""
     from distributed.diagnostics.plugin import WorkerPlugin
 
     class MainThreadSetup(WorkerPlugin):
@@ -363,6 +371,10 @@ def _worker_plugin():
 
         def setup(self, worker) -> None:
             main_thread_setup()
+            if tune:
+                from skinbake.runtime import tune_memory
+
+                tune_memory()
 
     return MainThreadSetup()
 

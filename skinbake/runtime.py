@@ -54,15 +54,25 @@ stack of a process takes no page faults at all once freed memory is kept.
 
 - keeps freed memory in the process (``mallopt(M_MMAP_THRESHOLD, 1 GiB)`` and
   ``mallopt(M_TRIM_THRESHOLD, 2 GiB - 1)``; glibc only, and not when the user
-  set ``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_`` or glibc's malloc
-  tunables). The process's memory stays at its peak until it exits;
+  set ``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``, ``MALLOC_ARENA_MAX``
+  or glibc's malloc tunables). The process's memory stays at its peak until it
+  exits, or until :func:`release_free_memory` (a batch worker after each bake);
+- serves every thread from the main arena (``mallopt(M_ARENA_MAX, 1)``): a
+  thread other than the main one gets an arena of its own, made of 64 MiB heaps,
+  and a request larger than that is mapped afresh and unmapped on free whatever
+  ``M_MMAP_THRESHOLD`` says, so a bake in a thread (a dask task) paid fresh page
+  faults for every large array again: the scanned head at 4096^2 in one process
+  took 49.6-58.2 s in a thread against 36.4-40.7 s on the main thread, and
+  36.9-38.6 s in a thread with one arena (Dec 25 2026);
 - turns NumPy's huge-page advice off (not when the user set
   ``NUMPY_MADVISE_HUGEPAGE``).
 
 Results do not change (the same arithmetic on the same values). Library users
 keep their process's settings unless they call :func:`tune_memory`; a
 dask.distributed worker belongs to its cluster and is not tuned (set the
-variables above in the workers' environment instead).
+variables above in the workers' environment instead), except the workers of
+the LocalCluster ``skinbake batch --scheduler local`` starts
+(:func:`worker_environment`, and :func:`tune_memory` on each worker's main thread).
 """
 
 from __future__ import annotations
@@ -84,13 +94,15 @@ MODES = ("tuned", "system")
 #: glibc's mallopt parameters (malloc.h).
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
+_M_ARENA_MAX = -8
 
 #: Requests below this come from the heap and are reused after free (arrays of 1 GiB and more are still mapped).
 MMAP_THRESHOLD = 1 << 30
 #: Free memory at the top of the heap is given back above this (an int: mallopt takes one).
 TRIM_THRESHOLD = (1 << 31) - 1
 
-_USER_MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "MALLOC_MMAP_MAX_")
+_USER_MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_TOP_PAD_", "MALLOC_MMAP_MAX_",
+                     "MALLOC_ARENA_MAX")
 
 _state: dict | None = None
 
@@ -108,6 +120,17 @@ def user_set_malloc(environ: Mapping[str, str]) -> bool:
     if any(v in environ for v in _USER_MALLOC_VARS):
         return True
     return "glibc.malloc." in environ.get("GLIBC_TUNABLES", "")
+
+
+def worker_environment(environ: Mapping[str, str]) -> dict[str, str]:
+    """The environment a worker process that skinbake starts needs for :func:`tune_memory`'s allocator
+    settings when its launcher sets glibc's own (dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536``,
+    which :func:`tune_memory` then leaves as set): the two thresholds and the one arena, set as glibc
+    reads them at start; empty with ``SKINBAKE_MEMORY=system`` or where ``environ`` configures the allocator itself."""
+    if memory_mode(environ) != "tuned" or user_set_malloc(environ):
+        return {}
+    return {"MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD), "MALLOC_TRIM_THRESHOLD_": str(TRIM_THRESHOLD),
+            "MALLOC_ARENA_MAX": "1"}
 
 
 @functools.cache
@@ -165,7 +188,8 @@ def tune_memory(environ: Mapping[str, str] | None = None) -> dict:
             else:
                 ok_mmap = libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
                 ok_trim = libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
-                retained = ok_mmap and ok_trim
+                ok_arena = libc.mallopt(_M_ARENA_MAX, 1) == 1
+                retained = ok_mmap and ok_trim and ok_arena
                 if not retained:
                     notes.append("mallopt refused the thresholds")
         if "NUMPY_MADVISE_HUGEPAGE" in env:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -342,8 +343,12 @@ def test_a_local_dask_batch_has_no_per_worker_memory_limit_and_admits_by_memory(
             super().__init__(*args, **kwargs)
 
     monkeypatch.setattr(distributed, "LocalCluster", Recording)
+    before = dict(os.environ)
     results = batch.run_dask(characters, tmp_path / "out", "local", memory_budget=1)
-    assert made and made[0]["memory_limit"] == 0
+    assert dict(os.environ) == before  # (a Nanny sets MALLOC_TRIM_THRESHOLD_ in its parent's environment)
+    from skinbake.runtime import worker_environment
+
+    assert made and made[0]["memory_limit"] == 0 and made[0]["env"] == worker_environment(before)
     ok = sorted((r for r in results if r["status"] == "ok"), key=lambda r: r["started_at"])
     assert len(ok) == 2 and ok[0]["finished_at"] <= ok[1]["started_at"]
     assert sum(r["memory_wait_seconds"] > 0 for r in results) >= 1

@@ -146,3 +146,46 @@ def test_kernels_cached_does_not_import_numba():
             "print('skinbake.diffusion.fir_fused' in sys.modules, 'numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
+
+
+# The same, in a thread other than the main one: glibc gives it an arena of 64 MiB heaps, where a
+# 200 MB request was mapped afresh (and unmapped on free) whatever M_MMAP_THRESHOLD said.
+_THREAD_PROBE = """
+import json, resource, threading
+import numpy as np
+from skinbake.runtime import tune_memory
+state = tune_memory()
+faults = []
+def work():
+    for _ in range(2):
+        f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        a = np.empty(50_000_000, np.float32); a.fill(1.0); del a
+        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
+t = threading.Thread(target=work); t.start(); t.join()
+print(json.dumps({"state": state, "faults": faults}))
+"""
+
+
+@pytest.mark.skipif(not GLIBC, reason="the allocator's arenas are glibc's (mallopt); this is not glibc")
+@pytest.mark.parametrize("mode", ["tuned", "system"])
+def test_a_thread_reuses_freed_arrays_only_when_tuned(mode):
+    base = {k: v for k, v in os.environ.items()
+            if k not in ("SKINBAKE_MEMORY", "NUMPY_MADVISE_HUGEPAGE", "GLIBC_TUNABLES") and not k.startswith("MALLOC_")}
+    proc = subprocess.run([sys.executable, "-c", _THREAD_PROBE], capture_output=True, text=True,
+                          env={**base, "SKINBAKE_MEMORY": mode})
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert r["faults"][0] >= 90  # new memory the first time
+    if mode == "tuned":
+        assert r["state"]["retain_freed"] is True and r["faults"][1] < 50  # one arena: the freed 200 MB reused
+    else:
+        assert r["faults"][1] >= 90  # the thread's own arena mapped it afresh
+
+
+def test_a_worker_environment_carries_the_tuned_allocator_settings():
+    from skinbake.runtime import MMAP_THRESHOLD, TRIM_THRESHOLD, worker_environment
+
+    assert worker_environment({}) == {"MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD),
+                                      "MALLOC_TRIM_THRESHOLD_": str(TRIM_THRESHOLD), "MALLOC_ARENA_MAX": "1"}
+    assert worker_environment({"SKINBAKE_MEMORY": "system"}) == {}
+    assert worker_environment({"MALLOC_ARENA_MAX": "4"}) == {}  # the user's own allocator settings win

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 
 from skinbake.bench import memory
 
 
-def test_memory_bench_quick_times_both_settings_in_fresh_processes(capsys):
+def test_memory_bench_quick_times_both_settings_in_fresh_processes(capsys, monkeypatch):
+    for k in [k for k in os.environ if k.startswith("MALLOC_")]:  # (a dask Nanny in this process sets one)
+        monkeypatch.delenv(k)
     parser = argparse.ArgumentParser()
     memory.add_arguments(parser)
     assert memory.run(parser.parse_args(["--quick", "--no-head"])) == 0
