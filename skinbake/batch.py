@@ -147,10 +147,14 @@ class MemoryAdmission:
         self.budget, self.workers = budget, workers
         self.running: dict[Any, int] = {}
 
+    def full(self) -> bool:
+        """Every worker has a bake."""
+        return len(self.running) >= self.workers
+
     def admits(self, estimate: int) -> bool:
         from skinbake.pipeline.memory import BASE_BYTES
 
-        if len(self.running) >= self.workers:
+        if self.full():
             return False
         if self.budget is None or not self.running:
             return True
@@ -234,7 +238,7 @@ def _run_admitted(jobs: list[tuple[str, str]], estimates: dict[str, int], admiss
     while pending or running:
         for job in list(pending):
             c, o = job
-            if len(admission.running) >= admission.workers:
+            if admission.full():
                 break
             if not admission.admits(estimates[c]):
                 held.setdefault(c, time.perf_counter())

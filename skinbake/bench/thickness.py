@@ -147,7 +147,7 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
     from skinbake.io.meshes import load_mesh
     from skinbake.passes.thickness import REFINE_SLACK, texel_spacing_mm, texel_thickness
     from skinbake.texture.raster import rasterize_uv
-    from skinbake.texture.subgrid import auto_step, face_spacing_max
+    from skinbake.texture.subgrid import auto_step, face_spacing_max, refinement_steps
 
     glb = args.head / "LeePerrySmith.glb"
     if args.quick or not glb.is_file():
@@ -171,8 +171,8 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
 
     ref_s, ref, _, _ = run(1, args.texel_reference_rays, 12345)
     auto = auto_step(spacing, 1.0)
-    widest = face_spacing_max(mesh.positions_mm[mesh.faces], mesh.corner_uv, n, n)[raster.face[mask]]
-    far = auto * widest > REFINE_SLACK  # the texels the auto step's refinement takes (1 mm spacing)
+    widest = face_spacing_max(mesh.positions_mm[mesh.faces], mesh.corner_uv, n, n)[np.maximum(raster.face, 0)]
+    far = (refinement_steps(widest, mask, auto, REFINE_SLACK) < auto)[mask]  # what the auto step refines (1 mm)
     print()
     print(f"texel_step at {n} x {n} ({int(mask.sum()):,} covered texels, median {spacing:.3f} mm per texel), "
           f"{rays} rays; reference every texel at {args.texel_reference_rays} rays ({ref_s:.1f} s); "

@@ -225,7 +225,7 @@ def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, 
     fill(step, mask)
     refined = 0
     if refine_mm is not None:
-        levels = refinement_steps(np.where(mask, smax[np.maximum(raster.face, 0)], np.inf), mask, step, refine_mm)
+        levels = refinement_steps(smax[np.maximum(raster.face, 0)], mask, step, refine_mm)
         level = step // 2
         while level >= 1:
             region = mask & (levels <= level) & (levels > 0)
