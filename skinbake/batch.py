@@ -271,8 +271,9 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     """Submit one task per character to the dask.distributed scheduler at ``scheduler``.
 
     ``scheduler="local"`` starts a LocalCluster on this machine for the batch, its workers without
-    dask's per-worker memory limit (the machine's memory divided by the workers: its nanny restarted
-    a worker baking an 8192^2 head at 95 % of 11.8 GiB and the task was retried until it failed) and
+    dask's per-worker memory limit (the machine's memory divided by the workers: with two 8192^2 heads
+    its nanny restarted the workers at 95 % of 11.8 GiB on every retry; one bake failed, the other was
+    still restarting after 3 minutes) and
     its tasks submitted as :class:`MemoryAdmission` lets them fit in ``memory_budget`` (as
     :func:`run_local`). On another cluster, a character whose estimated peak is over every worker's
     dask memory limit (times its ``terminate`` fraction) fails at once, naming the limit.

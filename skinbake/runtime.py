@@ -61,9 +61,10 @@ stack of a process takes no page faults at all once freed memory is kept.
   thread other than the main one gets an arena of its own, made of 64 MiB heaps,
   and a request larger than that is mapped afresh and unmapped on free whatever
   ``M_MMAP_THRESHOLD`` says, so a bake in a thread (a dask task) paid fresh page
-  faults for every large array again: the scanned head at 4096^2 in one process
-  took 49.6-58.2 s in a thread against 36.4-40.7 s on the main thread, and
-  36.9-38.6 s in a thread with one arena (Dec 25 2026);
+  faults for every large array again: the scanned head at 4096^2 through
+  ``batch.bake_character``, three rounds of fresh processes alternating, took
+  52.2-65.0 s in a thread with an arena per thread, 38.1-45.7 s in a thread with
+  one arena and 42.0-47.3 s on the main thread (Dec 25 2026);
 - turns NumPy's huge-page advice off (not when the user set
   ``NUMPY_MADVISE_HUGEPAGE``).
 

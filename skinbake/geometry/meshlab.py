@@ -4,7 +4,9 @@ A process that first imports pymeshlab (2025.7.post1) in a thread other than its
 numba or scipy, aborts at exit ("malloc_consolidate(): unaligned fastbin chunk detected", SIGABRT)
 once a subdivision has run there: 3 runs of 3 in a plain thread, and a dask worker (whose tasks run
 in threads) printed the same at exit (Dec 25 2026). The outputs were written, but the process exits
-134. So such a first import is refused here with the remedy, before anything is baked:
+134. (A tetrahedron subdivided in a thread did not abort, 3 runs of 3: the repro needs the scanned
+mesh and skinbake's import chain. The guard does not try to tell the cases apart.) So such a first
+import is refused here with the remedy, before anything is baked:
 :func:`skinbake.batch.main_thread_setup` on the main thread first (``skinbake batch --scheduler``
 does so on every dask worker).
 """

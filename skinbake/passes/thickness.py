@@ -30,7 +30,8 @@ up to 16 whose step on the surface, at the median texel, stays within
 widest mm per texel: a stretched chart), the texels take a finer lattice, step / 2 down to 1, that
 keeps within it, with rays at its texels around them (:func:`texel_thickness`). The scanned head at
 2048^2 takes step 4 (0.98 mm at the median texel) and refines 2.3 % of its texels (90,081): 275,078
-texels with rays instead of 240,356, the pass's bake 6.7 -> 7.0-7.5 s. At 1024^2 the refined texels'
+texels with rays instead of 240,356; ``skinbake bake --only thickness --force`` took 7.0 and 7.5 s
+against 6.7 s before (one run; the pass alone not timed). At 1024^2 the refined texels'
 mean / p95 / p99 error went 0.229 / 0.612 / 2.43 -> 0.187 / 0.523 / 0.83 mm, all texels' p99 0.998 ->
 0.974 mm, in 1.06-1.10x the time (:data:`REFINE_SLACK`; ``skinbake bench thickness``'s ``2+ref`` row: 4.10 s against 3.85).
 The 64-ray estimate is noisy and the
