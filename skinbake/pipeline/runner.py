@@ -597,11 +597,13 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
             "warnings": warnings_now(),
         }
 
-    from skinbake.pipeline.memory import check_fits
+    from skinbake.pipeline.memory import check_fits, plan_peak
 
-    for pp in plan.passes:  # a pass sure to run (not baked before) that will not fit fails before any pass runs
-        if pp.bake_pass.memory_bytes_per_texel and pp.name not in prev_passes:
-            check_fits(pp.name, pp.bake_pass.memory_bytes_per_texel, *config.output.size)
+    # the largest of the passes sure to run (not baked before) fails before any pass runs if it will not fit
+    todo = {pp.name: pp for pp in plan.passes if pp.name not in prev_passes}
+    peak = plan_peak(todo.values(), *config.output.size)
+    if peak is not None:
+        check_fits(peak[1], todo[peak[1]].bake_pass.memory_bytes_per_texel, *config.output.size)
     if not prev_passes:  # a first (or forced) bake: an unusable texture fails before any pass writes
         _preload_textures(session, config, plan)
     written = False

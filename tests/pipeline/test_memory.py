@@ -60,7 +60,8 @@ def test_a_bake_too_big_for_the_machine_fails_before_any_pass(tmp_path, monkeypa
     monkeypatch.setattr(memory, "available_bytes", lambda *a, **k: 1 << 20)  # a machine with 1 MiB to spare
     monkeypatch.setattr(memory, "resident_bytes", lambda: 0)  # (a test worker may already hold more than the base)
     out = tmp_path / "out"
-    with pytest.raises(PipelineError, match=r"pass 'stretch' at output.resolution 64x64 needs about") as info:
+    # the plan's largest pass is named (diffuse_blur's 190 B per texel, not stretch's 35, which runs first)
+    with pytest.raises(PipelineError, match=r"pass 'diffuse_blur' at output.resolution 64x64 needs about") as info:
         bake(char, out, only=["diffuse_blur"], echo=lambda s: None)
     assert info.value.key == "output.resolution"
     assert not any(out.rglob("*.exr")) and not (out / "manifest.json").exists()  # nothing baked
