@@ -21,7 +21,9 @@ On the head (not with ``--quick``), a last table runs the pass's texel bake
 stretched charts (``N+ref``) at the default rays, against every texel at
 ``--texel-reference-rays``: spacing on the surface at the median texel, texels
 given rays, mean / p95 / p99 absolute error (mm), the p95 / p99 over the texels
-the refinement takes ("far"), time and speed-up over step 1.
+the refinement takes ("far") and over those short of some of their step's grid
+corners ("edge": chart edges, completed from finer grids), time and speed-up
+over step 1.
 """
 
 from __future__ import annotations
@@ -165,11 +167,12 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
 
     def run(step: int, n_rays: int, seed: int, refine_mm: float | None = None):
         t0 = time.perf_counter()
-        t, samples, _, refined = texel_thickness(welded, scene, normals, raster, step, rays=n_rays,
-                                                 max_distance_mm=d_mm, seed=seed, mesh=mesh, refine_mm=refine_mm)
-        return time.perf_counter() - t0, t, samples, refined
+        made = texel_thickness(welded, scene, normals, raster, step, rays=n_rays, max_distance_mm=d_mm, seed=seed,
+                               mesh=mesh, refine_mm=refine_mm)
+        return time.perf_counter() - t0, made
 
-    ref_s, ref, _, _ = run(1, args.texel_reference_rays, 12345)
+    ref_s, ref = run(1, args.texel_reference_rays, 12345)
+    ref = ref.values
     auto = auto_step(spacing, 1.0)
     widest = face_spacing_max(mesh.positions_mm[mesh.faces], mesh.corner_uv, n, n)[np.maximum(raster.face, 0)]
     far = (refinement_steps(widest, mask, auto, REFINE_SLACK) < auto)[mask]  # what the auto step refines (1 mm)
@@ -179,14 +182,17 @@ def _texel_steps(args, d_mm: float, rays: int) -> None:
           f"'far': the {int(far.sum()):,} texels ({100 * far.mean():.1f} %) whose step-{auto} samples lie over "
           f"{REFINE_SLACK:g} mm apart (widest axis), which auto refines")
     print(f"{'step':>9}{'spacing mm':>12}{'texels w/ rays':>16}{'mean |err| mm':>15}{'p95':>8}{'p99':>8}"
-          f"{'far p95':>9}{'far p99':>9}{'seconds':>9}{'speed-up':>10}")
+          f"{'far p95':>9}{'far p99':>9}{'edge %':>8}{'edge p95':>9}{'edge p99':>9}{'seconds':>9}{'speed-up':>10}")
     base = None
     rows = [(str(step), step, None) for step in (1, 2, 4, 8, 16)] + [(f"{auto}+ref", auto, REFINE_SLACK)]
     for label, step, refine in rows:
-        sec, t, samples, _ = run(step, rays, 0, refine)
+        sec, made = run(step, rays, 0, refine)
         base = sec if base is None else base
-        err = np.abs(t[mask] - ref[mask])
+        err = np.abs(made.values[mask] - ref[mask])
         fe = err[far] if far.any() else np.zeros(1)
-        print(f"{label:>9}{step * spacing:>12.2f}{samples:>16,}{err.mean():>15.3f}{np.percentile(err, 95):>8.3f}"
-              f"{np.percentile(err, 99):>8.3f}{np.percentile(fe, 95):>9.3f}{np.percentile(fe, 99):>9.3f}"
-              f"{sec:>9.2f}{base / sec:>9.1f}x")
+        edge = made.edge[mask]
+        ee = err[edge] if edge.any() else np.zeros(1)
+        print(f"{label:>9}{step * spacing:>12.2f}{made.samples:>16,}{err.mean():>15.3f}"
+              f"{np.percentile(err, 95):>8.3f}{np.percentile(err, 99):>8.3f}{np.percentile(fe, 95):>9.3f}"
+              f"{np.percentile(fe, 99):>9.3f}{100 * edge.mean():>8.2f}{np.percentile(ee, 95):>9.3f}"
+              f"{np.percentile(ee, 99):>9.3f}{sec:>9.2f}{base / sec:>9.1f}x")

@@ -34,6 +34,14 @@ texels with rays instead of 240,356; ``skinbake bake --only thickness --force`` 
 against 6.7 s before (one run; the pass alone not timed). At 1024^2 the refined texels'
 mean / p95 / p99 error went 0.229 / 0.612 / 2.43 -> 0.187 / 0.523 / 0.83 mm, all texels' p99 0.998 ->
 0.974 mm, in 1.06-1.10x the time (:data:`REFINE_SLACK`; ``skinbake bench thickness``'s ``2+ref`` row: 4.10 s against 3.85).
+A texel short of some of its step's corners in its chart (between a chart's last lattice line and its
+edge: at a UV seam, where both sides would otherwise extrapolate, each its own way) takes the finer
+lattices too, down to its own rays. On the head at 1024^2 (64 rays, against every texel at 256; the
+same seeds; the texels short of a corner of another chart or past the image) those texels' p95 / p99
+error went 1.41 / 4.51 -> 0.62 / 0.90 mm at step 2 (0.4 % of the texels), 2.17 / 7.14 -> 0.59 / 1.14
+mm at step 4 (1.0 %), 2.96 / 9.56 -> 0.69 / 4.00 mm at step 8 (2.2 %); rays from 2.5 % more texels at 2048^2 (281,953 against 275,078), 10.7 % more at 4096^2
+(307,893 against 278,037; ``skinbake bake --only thickness --force`` 11.1 and 11.2 s against 9.7 and
+10.3 s, alternating; Dec 25 2026).
 The 64-ray estimate is noisy and the
 interpolation averages that noise: on the scanned head (``skinbake bench thickness``, against every texel at 256
 rays, Dec 25 2026), at 1024^2 (0.49 mm per texel) every texel at 64 rays had
@@ -48,7 +56,7 @@ head at 2048^2 took 57 s of thickness with every texel.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -172,22 +180,34 @@ def texel_charts(mesh, welded, raster) -> np.ndarray:
     return out
 
 
+class TexelThickness(NamedTuple):
+    """What :func:`texel_thickness` made."""
+
+    values: np.ndarray  #: (H, W) float64 mm, ``max_distance_mm`` outside the charts
+    samples: int  #: texels with their own rays
+    interpolated: int  #: texels interpolated from lattice samples
+    refined: int  #: texels of stretched charts given a finer lattice (``refine_mm``)
+    edge: np.ndarray  #: (H, W) bool: texels short of some corners of the ``step`` lattice, completed from finer ones
+
+
 def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, rays: int, max_distance_mm: float,
-                    seed: int, mesh, progress=None, refine_mm: float | None = None) -> tuple[np.ndarray, int, int, int]:
+                    seed: int, mesh, progress=None, refine_mm: float | None = None) -> TexelThickness:
     """Thickness (mm) of every covered texel of ``raster``: rays from each one (``step`` 1) or from
     the texels of a ``step`` grid, the others interpolated within their chart
     (:mod:`skinbake.texture.subgrid`, with its surface-distance test; a texel with no grid sample
     in its chart gets its own rays).
+    A texel that lacks some of its lattice corners in its chart (between a chart's last lattice
+    line and its edge, or across a gap the surface test rejects) would take the corners it has,
+    extrapolating; instead it takes the next finer lattice ``step / 2`` (rays at the corners it
+    weighs there, :func:`~skinbake.texture.subgrid.lattice_corners`), and so on down to its own
+    rays at step 1.
     ``refine_mm``: where the grid's samples around a texel lie more than this far apart on the
     surface (``step`` times the texel's widest mm per texel), the texel takes the finest lattice
     ``step / 2, step / 4, .., 1`` that keeps within it (:func:`~skinbake.texture.subgrid.refinement_steps`),
-    with rays at that lattice's texels of their charts within one of its steps of them.
-    ``progress``: ``ctx.progress`` (total, description) -> a bar with ``advance``, or None.
-    Returns ((H, W) float64, ``max_distance_mm`` outside the charts; texels with rays; texels
-    interpolated; texels refined)."""
+    with rays at the corners they weigh on that lattice.
+    ``progress``: ``ctx.progress`` (total, description) -> a bar with ``advance``, or None."""
     from skinbake.geometry.thickness import local_thickness_mm, raster_surface_points
-    from skinbake.texture.padding import square_dilation
-    from skinbake.texture.subgrid import face_spacing_max, fill_from_grid, grid_mask, lattice, refinement_steps
+    from skinbake.texture.subgrid import face_spacing_max, fill_from_grid, grid_mask, lattice_corners, refinement_steps
 
     mask = raster.mask
     raster_uv = mesh.corner_uv
@@ -207,41 +227,44 @@ def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, 
     out = np.full(mask.shape, float(max_distance_mm))
     out[todo] = cast(todo, "thickness (texels)" if step == 1 else f"thickness (every {step}th texel)")
     if labels is None:
-        return out, int(todo.sum()), 0, 0
+        return TexelThickness(out, int(todo.sum()), 0, 0, np.zeros_like(mask))
     sampled = todo
     smax = face_spacing_max(corner_pos, raster_uv, *mask.shape[::-1])
     surface = (raster.face, raster.bary, corner_pos, smax)
 
-    def fill(level: int, region: np.ndarray) -> None:
-        """``out`` at the texels of ``region`` from the samples of the ``level`` lattice."""
+    def fill(level: int, region: np.ndarray) -> np.ndarray:
+        """``out`` at the texels of ``region`` from the samples of the ``level`` lattice; returns
+        those of them short of some corners (extrapolated, for the next finer lattice)."""
         nonlocal sampled
-        filled, need = fill_from_grid(out, labels, level, surface=surface)
+        filled, need, partial = fill_from_grid(out, labels, level, surface=surface)
         need &= region & ~sampled
         if need.any():  # (a sliver narrower than the step)
             filled[need] = cast(need, "thickness (narrow chart parts)")
             sampled = sampled | need
         keep = region & ~sampled
         out[keep] = filled[keep]
+        return partial & keep
 
-    fill(step, mask)
+    pending = fill(step, mask)
+    edge = pending.copy()
+    levels = refinement_steps(smax[np.maximum(raster.face, 0)], mask, step, refine_mm) if refine_mm is not None \
+        else None
     refined = 0
-    if refine_mm is not None:
-        levels = refinement_steps(smax[np.maximum(raster.face, 0)], mask, step, refine_mm)
-        level = step // 2
-        while level >= 1:
-            region = mask & (levels <= level) & (levels > 0)
-            if region.any():
-                charts = np.isin(labels, np.unique(labels[region]))  # (not the lattice of a chart beside them)
-                corners = lattice(mask.shape, level) & charts & square_dilation(region, level) & ~sampled
-                if corners.any():
-                    out[corners] = cast(corners, f"thickness (every {level}th texel, stretched charts)")
-                    sampled = sampled | corners
-                fill(level, region)
-                if level == step // 2:
-                    refined = int(region.sum())
-            level //= 2
+    level = step // 2
+    while level >= 1:
+        stretched = mask & (levels <= level) & (levels > 0) if levels is not None else np.zeros_like(mask)
+        if level == step // 2:
+            refined = int(stretched.sum())
+        region = stretched | pending
+        if region.any():
+            corners = lattice_corners(region, labels, level) & ~sampled
+            if corners.any():
+                out[corners] = cast(corners, f"thickness (every {level}th texel, stretched charts and chart edges)")
+                sampled = sampled | corners
+            pending = fill(level, region)
+        level //= 2
     samples = int(sampled.sum())
-    return out, samples, int(mask.sum()) - samples, refined
+    return TexelThickness(out, samples, int(mask.sum()) - samples, refined, edge)
 
 
 def _run(ctx) -> None:
@@ -277,10 +300,10 @@ def _run(ctx) -> None:
     else:
         step = texel_step(s, mesh, raster)
         refine = REFINE_SLACK * s.sample_spacing_mm if s.texel_step == "auto" else None
-        t_full, samples, interpolated, refined = texel_thickness(
-            welded, scene, normals_p, raster, step, rays=rays, max_distance_mm=d_mm, seed=s.seed, mesh=mesh,
-            progress=ctx.progress, refine_mm=refine)
-        t_map = t_full.astype(np.float32)
+        made = texel_thickness(welded, scene, normals_p, raster, step, rays=rays, max_distance_mm=d_mm,
+                               seed=s.seed, mesh=mesh, progress=ctx.progress, refine_mm=refine)
+        t_map = made.values.astype(np.float32)
+        samples, interpolated, refined, edge = made.samples, made.interpolated, made.refined, int(made.edge.sum())
     t_map = pad_charts(t_map, mask, ctx.config.output.padding_px, fill=d_mm)
     n_map = normalise(t_map, d_mm, s.polarity).astype(np.float32)
     inside = t_map[mask]
@@ -292,9 +315,11 @@ def _run(ctx) -> None:
         "sampling": s.sampling,
         "samples": int(samples),
         **({"texel_step": step, "texels_interpolated": interpolated, "texels_refined": refined,
-            "refined_beyond_mm": refine,
+            "refined_beyond_mm": refine, "texels_at_chart_edges": edge,
             "interpolation": "bilinear from the step grid's samples of the texel's own chart (renormalised); "
-                             "texels with no such sample have their own rays"} if s.sampling == "texel" else {}),
+                             "texels short of some of their grid corners (chart edges) from finer grids, "
+                             "down to their own rays; texels with no such sample have their own rays"}
+           if s.sampling == "texel" else {}),
         "max_distance_mm": d_mm,
         "padding_px": ctx.config.output.padding_px,
         "median_mm": float(np.median(inside)),
@@ -318,10 +343,11 @@ PASS = BakePass(
     memory_bytes_per_texel=45,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
-    version=5,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    version=6,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
     # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage);
     # 4: texel sampling from a texel_step grid, auto by default (texture.subgrid);
-    # 5: auto refines the grid where a stretched chart's samples lie over 4 sample_spacing_mm apart
+    # 5: auto refines the grid where a stretched chart's samples lie over 4 sample_spacing_mm apart;
+    # 6: texels short of some grid corners (chart edges) take finer grids instead of extrapolating
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",
     run=_run,
     outputs=OUTPUTS,

@@ -9,6 +9,12 @@ convolution", CVPR), so that nothing from across a seam or another chart leaks i
 keeps its own sample exactly; a texel none of whose four grid corners is in its chart (a chart
 narrower than the step there) is returned in ``need`` for the caller to compute directly.
 
+A texel that lacks some of its corners (between a chart's last lattice line and its edge, up to
+``step - 1`` texels) gets the renormalised mean of the corners it has: constant extrapolation
+across the missing ones, which is where the two sides of a UV seam disagree (on the scanned head at
+1024^2, step 4: those 1 % of the texels had a p99 error of 7.1 mm against 1.4 mm elsewhere). They
+are returned in ``partial``, for the caller to complete from a finer lattice.
+
 One chart can come back close to itself in UV (the two arms of a U-shaped island, a few texels
 apart across a gap, far apart on the surface). With the texels' surface points (``surface``),
 a corner also counts only where its point is within ``KAPPA d s`` of the texel's point, ``d``
@@ -20,7 +26,7 @@ the texel distance between them and ``s`` the larger of the two faces' widest mm
 the quantity needs; where a chart is stretched so that the step's samples lie further apart than a
 limit, :func:`refinement_steps` gives its texels a finer lattice (nested: every coarser lattice
 texel is on it), whose value comes from that lattice's samples in the same way (the caller casts the
-rays at its corners, :func:`lattice`).
+rays at the corners they weigh, :func:`lattice_corners`).
 """
 
 from __future__ import annotations
@@ -78,6 +84,28 @@ def lattice(shape: tuple[int, int], step: int) -> np.ndarray:
     return out
 
 
+def lattice_corners(region: np.ndarray, labels: np.ndarray, step: int) -> np.ndarray:
+    """(H, W) bool: the ``step`` lattice's texels that :func:`fill_from_grid` weighs for some texel of
+    ``region`` (H, W) bool: the corners of its lattice cell with a nonzero bilinear weight (itself
+    alone on a lattice texel; one line on a lattice line), inside the image and in its chart."""
+    _check(labels, step)
+    if region.shape != labels.shape:
+        raise ParameterError(f"region {region.shape} and labels {labels.shape} must have one shape")
+    h, w = labels.shape
+    ys, xs = np.nonzero(region & (labels >= 0))
+    lab = labels[ys, xs]
+    y0, x0 = ys - ys % step, xs - xs % step
+    rows = (y0, np.where(ys % step > 0, y0 + step, y0))
+    cols = (x0, np.where(xs % step > 0, x0 + step, x0))
+    out = np.zeros((h, w), dtype=bool)
+    for yy in rows:
+        for xx in cols:
+            ok = (yy < h) & (xx < w)
+            ok[ok] = labels[yy[ok], xx[ok]] == lab[ok]
+            out[yy[ok], xx[ok]] = True
+    return out
+
+
 def grid_mask(labels: np.ndarray, step: int) -> np.ndarray:
     """(H, W) bool: the texels with a label (>= 0) on rows and columns that are multiples of ``step``."""
     _check(labels, step)
@@ -100,7 +128,7 @@ def face_spacing_max(corner_positions_mm: np.ndarray, corner_uv: np.ndarray, wid
 
 
 def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
-                   surface: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   surface: tuple | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Interpolate the grid samples of ``values`` (H, W) (read at :func:`grid_mask`'s texels only) to
     every labelled texel, within its label (module docstring).
 
@@ -108,13 +136,16 @@ def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
     surface : optional (face (H, W) int, bary (H, W, 3), corner_positions_mm (F, 3, 3), widest
         mm per texel per face (F,), :func:`face_spacing_max`): the surface-distance test too.
     Returns (out (H, W) float64: the interpolated values, NaN where none could be made or the texel
-    has no label; need (H, W) bool: labelled texels with no grid corner in their chart).
+    has no label; need (H, W) bool: labelled texels with no grid corner in their chart; partial
+    (H, W) bool: labelled texels with some but not all of their weighted corners, which ``out``
+    extrapolates, module docstring).
     """
     _check(labels, step)
     if values.shape != labels.shape:
         raise ParameterError(f"values {values.shape} and labels {labels.shape} must have one shape")
     out = np.full(labels.shape, np.nan)
     need = np.zeros(labels.shape, dtype=bool)
+    partial = np.zeros(labels.shape, dtype=bool)
     if surface is None:
         face = np.zeros((1, 1), np.int32)
         bary = np.zeros((1, 1, 3), np.float32)
@@ -127,8 +158,8 @@ def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
     _fill(np.ascontiguousarray(values, dtype=np.float64), np.ascontiguousarray(labels, dtype=np.int64), int(step),
           surface is not None, np.ascontiguousarray(face, dtype=np.int32), np.ascontiguousarray(bary),
           np.ascontiguousarray(corners, dtype=np.float64), np.ascontiguousarray(smax, dtype=np.float64),
-          float(KAPPA), out, need)
-    return out, need
+          float(KAPPA), out, need, partial)
+    return out, need, partial
 
 
 def _check(labels: np.ndarray, step: int) -> None:
@@ -149,7 +180,7 @@ def _point(face, bary, corners, y: int, x: int):
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, out, need) -> None:
+def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, out, need, partial) -> None:
     h, w = labels.shape
     inv = 1.0 / step
     for y in numba.prange(h):
@@ -166,15 +197,19 @@ def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, o
                 px, py, pz = _point(face, bary, corners, y, x)
             acc = 0.0
             wsum = 0.0
+            missing = False
             for dy in range(2):
                 wy = fy if dy else 1.0 - fy
-                yy = (gy + dy) * step
-                if wy == 0.0 or yy >= h:
+                if wy == 0.0:
                     continue
+                yy = (gy + dy) * step
                 for dx in range(2):
                     wx = fx if dx else 1.0 - fx
+                    if wx == 0.0:
+                        continue
                     xx = (gx + dx) * step
-                    if wx == 0.0 or xx >= w or labels[yy, xx] != lab:
+                    if yy >= h or xx >= w or labels[yy, xx] != lab:
+                        missing = True
                         continue
                     if use_surface and (yy != y or xx != x):
                         qx, qy, qz = _point(face, bary, corners, yy, xx)
@@ -182,10 +217,12 @@ def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, o
                         reach = kappa * math.sqrt((yy - y) ** 2 + (xx - x) ** 2) * max(smax[face[y, x]],
                                                                                        smax[face[yy, xx]])
                         if not dist2 <= reach * reach:
+                            missing = True
                             continue
                     acc += wy * wx * values[yy, xx]
                     wsum += wy * wx
             if wsum > 0.0:
                 out[y, x] = acc / wsum
+                partial[y, x] = missing
             else:
                 need[y, x] = True

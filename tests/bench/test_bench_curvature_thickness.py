@@ -31,8 +31,9 @@ def test_thickness_bench_quick_reports_levels_and_raw_embree(capsys):
 
 
 def test_thickness_bench_on_the_head_reports_the_texel_step_table(capsys, lee_perry_smith):
-    """The texel_step table: steps 1..16, the texels given rays falling about 4x per step, finite
-    errors, step 1's speed-up 1.0x (small sizes: a smoke run of the real table)."""
+    """The texel_step table: steps 1..16, the texels given rays falling with the step (at 128^2 less than
+    4x per step: the texels at chart edges, more of them the coarser the step, take finer grids),
+    finite errors, step 1's speed-up 1.0x (small sizes: a smoke run of the real table)."""
     assert _run(thickness, ["--head", str(lee_perry_smith), "--reference-rays", "64", "--texel-size", "128",
                             "--texel-reference-rays", "32"]) == 0
     text = capsys.readouterr().out
@@ -42,8 +43,10 @@ def test_thickness_bench_on_the_head_reports_the_texel_step_table(capsys, lee_pe
     rows = [line.split() for line in lines[start + 1:start + 6]]
     assert [int(r[0]) for r in rows] == [1, 2, 4, 8, 16]
     texels = [int(r[2].replace(",", "")) for r in rows]
-    assert texels[0] > 3.5 * texels[1] > 3.5 * 3.5 * texels[2]
-    assert all(0 <= float(r[3]) < 50 for r in rows) and rows[0][9] == "1.0x"
+    assert texels[0] > 3 * texels[1] > 6 * texels[2]
+    edge = [float(r[8]) for r in rows]
+    assert edge[0] == 0 < edge[1] < edge[2] < edge[3] < edge[4] < 100
+    assert all(0 <= float(r[3]) < 50 and 0 <= float(r[10]) < 50 for r in rows) and rows[0][12] == "1.0x"
     auto = lines[start + 6].split()  # the auto step with the refinement of stretched charts
     step = int(auto[0].removesuffix("+ref"))
     assert auto[0].endswith("+ref") and int(auto[2].replace(",", "")) >= texels[[1, 2, 4, 8, 16].index(step)]

@@ -227,7 +227,9 @@ def test_thickness_from_a_texel_subgrid_reads_the_sphere_radius_everywhere(tmp_p
     data = entry["data"]
     assert data["texel_step"] == 4 and data["sampling"] == "texel"
     assert data["refined_beyond_mm"] is None and data["texels_refined"] == 0  # an explicit step is kept as set
-    assert mask.sum() / 20 < data["samples"] < mask.sum() / 8  # about one texel in 16, plus slivers
+    # one texel in 16, plus slivers and the finer grids of the chart edges' texels (11 % of them at 64^2)
+    assert 0.05 * mask.sum() < data["texels_at_chart_edges"] < 0.2 * mask.sum()
+    assert mask.sum() / 20 < data["samples"] < mask.sum() / 6
     assert data["texels_interpolated"] == mask.sum() - data["samples"]
 
 
@@ -288,6 +290,55 @@ def _two_chart_obj(path: Path) -> None:
         "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 5/5 6/6 7/7\nf 5/5 7/7 8/8\n")
 
 
+def test_chart_edges_take_finer_lattices_instead_of_extrapolating(tmp_path, monkeypatch):
+    """The two-chart mesh at step 4 with the known field f = 10 + 3 sin((x - 20 mm) / 4 mm) +
+    3 sin(y / 4 mm) as the ray result (steepest at chart A's far edges).
+    Chart A (texel rows 16..63, columns 0..63, 0.3125 mm per texel) has lattice lines up to row and
+    column 60: its 327 texels beyond them (rows 61..63; columns 61..63 of rows 16..60) lack corners.
+    Extrapolated from the corners they have, they were off by up to 0.73 mm; now every texel of A is
+    within the bilinear bound h^2 (max|f_xx| + max|f_yy|) / 8 of its 1.25 mm lattice (0.073 mm). The rays this costs,
+    counted by hand: on the step-2 lattice, rows 60 and 62 (64 texels) and columns 60 and 62 of the
+    even rows 16..60 (46), less the 2 shared and the 27 on the step-4 lattice: 81; then their own rays
+    for the 111 still short (row 63, column 63 of rows 16..62). Chart B (rows 0..15, columns 0..31):
+    44 - 11 and 47 the same way."""
+    import skinbake.geometry.thickness as gt
+    from skinbake.geometry.curvature import vertex_normals
+    from skinbake.geometry.thickness import raster_surface_points
+    from skinbake.io.meshes import load_mesh
+    from skinbake.passes.thickness import texel_charts, texel_thickness
+    from skinbake.texture.raster import rasterize_uv
+    from skinbake.texture.subgrid import fill_from_grid, grid_mask
+
+    def field(points):
+        return 10.0 + 3.0 * np.sin((points[:, 0] - 20.0) / 4.0) + 3.0 * np.sin(points[:, 1] / 4.0)
+
+    monkeypatch.setattr(gt, "local_thickness_mm", lambda pos, faces, points, normals, **kw: field(points))
+    _two_chart_obj(tmp_path / "two.obj")
+    mesh = load_mesh(tmp_path / "two.obj", 1.0)
+    welded = mesh.weld(1e-3)
+    raster = rasterize_uv(mesh.corner_uv, 64, 64)
+    normals = vertex_normals(welded.positions_mm, welded.faces)
+    made = texel_thickness(welded, None, normals, raster, 4, rays=1, max_distance_mm=50.0, seed=0, mesh=mesh)
+    mask = raster.mask
+    a = mask & (raster.face < 2)
+    points, _ = raster_surface_points(raster.face, raster.bary, welded.positions_mm[welded.faces],
+                                      normals[welded.faces])
+    truth = np.zeros(mask.shape)
+    truth[mask] = field(points)
+    y, x = np.mgrid[0:64, 0:64]
+    assert np.array_equal(made.edge & a, a & ((y > 60) | (x > 60)))
+    assert int(made.edge.sum()) == 327 + 135
+    bound = 1.25 ** 2 * (3.0 / 16 + 3.0 / 16) / 8
+    assert np.abs(made.values - truth)[a].max() <= bound + 1e-9
+    labels = texel_charts(mesh, welded, raster)
+    lattice_only, _, _ = fill_from_grid(np.where(grid_mask(labels, 4), truth, np.nan), labels, 4)
+    assert np.abs(lattice_only - truth)[made.edge & a].max() > 5 * bound  # (what extrapolating cost: 0.73 mm)
+    lattice_texels = int(grid_mask(labels, 4).sum())
+    assert lattice_texels == 16 * 12 + 8 * 4
+    assert made.samples == lattice_texels + (81 + 111) + (44 - 11 + 47)
+    assert made.interpolated == mask.sum() - made.samples and made.refined == 0
+
+
 def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
     """The auto step follows the median texel (chart A: step 4 at 1.3 mm); chart B's step-4 samples
     would lie 10 mm apart, over REFINE_SLACK (4) times the spacing, so B takes the step-2 lattice
@@ -312,9 +363,9 @@ def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
     assert step == 4
     normals = vertex_normals(welded.positions_mm, welded.faces)
     args = dict(rays=1, max_distance_mm=50.0, seed=0, mesh=mesh)
-    plain, n_plain, _, r_plain = texel_thickness(welded, None, normals, raster, step, **args)
-    fine, n_fine, interp, r_fine = texel_thickness(welded, None, normals, raster, step, refine_mm=REFINE_SLACK * 1.3,
-                                                   **args)
+    plain, n_plain, _, r_plain, _ = texel_thickness(welded, None, normals, raster, step, **args)
+    fine, n_fine, interp, r_fine, _ = texel_thickness(welded, None, normals, raster, step,
+                                                      refine_mm=REFINE_SLACK * 1.3, **args)
     mask = raster.mask
     b = mask & (raster.face >= 2)
     a = mask & ~b
@@ -325,7 +376,7 @@ def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
     truth = np.zeros(mask.shape)
     truth[mask] = field(points)
     err_plain, err_fine = np.abs(plain - truth), np.abs(fine - truth)
-    # between lattice lines (beyond B's last step-4 row and column its texels take the nearest line's values)
+    # between lattice lines (beyond B's last step-4 row and column its texels take finer lattices in both)
     ys, xs = np.nonzero(b & (np.arange(64)[:, None] % 4 == 0) & (np.arange(64)[None, :] % 4 == 0))
     inner = b & (np.arange(64)[:, None] <= ys.max()) & (np.arange(64)[None, :] <= xs.max())
     assert inner.sum() > 0.6 * b.sum()
@@ -333,5 +384,7 @@ def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
     assert err_fine[b].mean() < 0.5 * err_plain[b].mean()
     assert (fine[a] == plain[a]).all()  # chart A keeps its step-4 samples and values
     assert r_plain == 0 and r_fine == b.sum()
-    assert n_fine - n_plain == 16 * 8 - 8 * 4  # B's step-2 lattice, less its step-4 texels
+    # B's step-2 lattice (16 x 8) less its step-4 texels (8 x 4), less the 44 - 11 of them that the
+    # plain bake's completion of B's edge texels takes too (test_chart_edges_take_finer_lattices...)
+    assert n_fine - n_plain == 16 * 8 - 8 * 4 - (44 - 11)
     assert interp == mask.sum() - n_fine

@@ -20,7 +20,7 @@ def test_an_affine_function_is_reproduced_exactly_where_a_chart_holds_all_four_c
     h, w, step = 33, 41, 4
     labels = np.zeros((h, w), np.int64)
     truth = _plane(h, w)
-    out, need = fill_from_grid(np.where(grid_mask(labels, step), truth, -1e9), labels, step)
+    out, need, _ = fill_from_grid(np.where(grid_mask(labels, step), truth, -1e9), labels, step)
     inside = np.zeros((h, w), bool)
     inside[: (h - 1) // step * step + 1, : (w - 1) // step * step + 1] = True  # cells with all four corners
     np.testing.assert_allclose(out[inside], truth[inside], rtol=0, atol=1e-9)
@@ -36,7 +36,7 @@ def test_grid_texels_keep_their_sample_and_nothing_crosses_into_another_chart():
     labels[20:, :] = 2
     vals = np.select([labels == 0, labels == 1], [1.0, 1000.0], 5.0) + 1e-3 * np.random.default_rng(0).random((h, w))
     g = grid_mask(labels, step)
-    out, need = fill_from_grid(np.where(g, vals, np.nan), labels, step)
+    out, need, _ = fill_from_grid(np.where(g, vals, np.nan), labels, step)
     assert np.array_equal(out[g], vals[g])
     ok = ~need
     for lab, lo, hi in ((0, 1.0, 1.001), (1, 1000.0, 1000.001)):
@@ -47,10 +47,30 @@ def test_grid_texels_keep_their_sample_and_nothing_crosses_into_another_chart():
     assert np.isnan(out[need]).all()
 
 
+def test_texels_short_of_a_corner_are_flagged_partial():
+    """Two charts side by side (columns 0..9 and 10..26) in a 30 x 27 texture, step 4: lattice rows
+    0..28 and columns 0..24. A texel is partial exactly where one of its weighted corners lies outside
+    the image (row 29, columns 25, 26) or in the other chart (column 9: its corner column 12; columns
+    10, 11: their corner column 8); its value is then the renormalised mean of the corners it has (the
+    constant extrapolation the caller completes). Everywhere else the plane is exact."""
+    h, w, step = 30, 27, 4
+    labels = np.zeros((h, w), np.int64)
+    labels[:, 10:] = 1
+    truth = _plane(h, w)
+    out, need, partial = fill_from_grid(np.where(grid_mask(labels, step), truth, np.nan), labels, step)
+    y, x = np.mgrid[0:h, 0:w]
+    expect = (y > 28) | (x == 9) | (x == 10) | (x == 11) | (x > 24)
+    assert np.array_equal(partial, expect) and not need.any()
+    np.testing.assert_allclose(out[~partial], truth[~partial], rtol=0, atol=1e-9)
+    # column 9, row 2: only its left corners (rows 0, 4 at column 8) count: the plane at column 8
+    assert out[2, 9] == pytest.approx(truth[2, 8])
+    assert np.abs(out[partial] - truth[partial]).max() > 1.0  # (what extrapolation costs here)
+
+
 def test_texels_without_a_label_are_nan_and_not_needed():
     labels = np.full((9, 9), -1, np.int64)
     labels[:5, :5] = 3
-    out, need = fill_from_grid(np.ones((9, 9)), labels, 4)
+    out, need, _ = fill_from_grid(np.ones((9, 9)), labels, 4)
     assert np.isnan(out[labels < 0]).all() and not need[labels < 0].any()
     assert np.allclose(out[labels >= 0], 1.0)
 
@@ -108,12 +128,17 @@ def test_the_surface_test_keeps_the_two_arms_of_a_u_shaped_chart_apart():
     smax = np.ones(h * w)  # 1 mm per texel
     vals = np.where(y >= 5, 7.0, 3.0)
     g = grid_mask(labels, step)
-    plain, _ = fill_from_grid(np.where(g, vals, np.nan), labels, step)
+    plain, _, _ = fill_from_grid(np.where(g, vals, np.nan), labels, step)
     arm_b = (labels == 0) & (y >= 5) & (x >= 2)
     assert (plain[arm_b] < 7.0 - 1e-9).any()  # leaked from arm A (row 4 is a grid row in neither arm)
-    safe, need = fill_from_grid(np.where(g, vals, np.nan), labels, step, surface=(face, bary, corners, smax))
+    safe, need, partial = fill_from_grid(np.where(g, vals, np.nan), labels, step, surface=(face, bary, corners, smax))
     done = arm_b & ~need
     assert done.any() and np.allclose(safe[done], 7.0)
+    # a corner the surface test rejects is missing too: arm B's rows 5..7 are all short of their row-4
+    # corners (empty, or arm A's join 100 mm away); on grid row 8 only the columns past the last
+    # lattice column 12 are
+    assert (partial | need)[5:8, 2:].all()
+    assert partial[8, 13:].all() and not partial[8, :13].any()
     arm_a = (labels == 0) & (y <= 3)
     assert np.allclose(safe[arm_a & ~need], 3.0) and not need[arm_a & (x % step == 0) & (y % step == 0)].any()
 
@@ -142,3 +167,28 @@ def test_the_lattice_nests_and_grid_mask_is_its_labelled_texels():
     labels = np.full((9, 13), -1)
     labels[:, 5:] = 0
     assert (grid_mask(labels, 4) == (coarse & (labels >= 0))).all()
+
+
+def test_lattice_corners_are_the_samples_fill_from_grid_reads_for_the_region():
+    """Independent check through fill_from_grid itself: a lattice texel is returned exactly when
+    changing its sample changes the interpolated value of some texel of the region (three charts
+    of irregular shape, a random region, steps 2 and 4)."""
+    from skinbake.texture.subgrid import lattice_corners
+
+    rng = np.random.default_rng(3)
+    h, w = 23, 19
+    y, x = np.mgrid[0:h, 0:w]
+    labels = np.where((x - 6) ** 2 + (y - 8) ** 2 < 40, 0, np.where(x > 11, 1, -1)).astype(np.int64)
+    labels[18:, :9] = 2
+    region = rng.random((h, w)) < 0.15
+    for step in (2, 4):
+        got = lattice_corners(region, labels, step)
+        base = rng.random((h, w))
+        ref, _, _ = fill_from_grid(base, labels, step)
+        read = np.zeros((h, w), bool)
+        for gy, gx in zip(*np.nonzero(grid_mask(labels, step))):
+            moved = base.copy()
+            moved[gy, gx] += 1.0
+            out, _, _ = fill_from_grid(moved, labels, step)
+            read[gy, gx] = bool((np.abs(out - ref)[region & (labels >= 0)] > 1e-12).any())
+        assert read.any() and np.array_equal(got, read), step
