@@ -279,6 +279,7 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
     dask memory limit (times its ``terminate`` fraction) fails at once, naming the limit.
     Results stream back as tasks finish; a worker that dies fails only its task.
     """
+    import dask
     from distributed import Client, LocalCluster, wait
 
     jobs, clashes = _jobs(root, out_root)
@@ -294,8 +295,14 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
             from skinbake.runtime import memory_mode, worker_environment
 
             memory_mode(os.environ)  # a bad SKINBAKE_MEMORY is one clear error here
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   memory_limit=0, env=worker_environment(os.environ))
+            # glibc reads its variables when the process starts: a Nanny's ``env`` is set in the worker
+            # after that (it left the worker with dask's MALLOC_TRIM_THRESHOLD_=65536 and mapping every
+            # large array afresh), its pre-spawn environment before
+            spawn_env = {f"distributed.nanny.pre-spawn-environ.{k}": v
+                         for k, v in worker_environment(os.environ).items()}
+            with dask.config.set(spawn_env):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       memory_limit=0)
             client = Client(cluster)
             admission = MemoryAdmission(_local_budget(memory_budget), n)
         else:

@@ -73,7 +73,12 @@ keep their process's settings unless they call :func:`tune_memory`; a
 dask.distributed worker belongs to its cluster and is not tuned (set the
 variables above in the workers' environment instead), except the workers of
 the LocalCluster ``skinbake batch --scheduler local`` starts
-(:func:`worker_environment`, and :func:`tune_memory` on each worker's main thread).
+(:func:`worker_environment` in dask's ``distributed.nanny.pre-spawn-environ``, the environment the
+worker process starts with, and :func:`tune_memory` on each worker's main thread). glibc reads these
+variables when the process starts: set in a Nanny's ``env``, they reached the worker's ``os.environ``
+after that, so its allocator kept dask's ``MALLOC_TRIM_THRESHOLD_=65536`` and :func:`tune_memory` left
+it as the environment seemed to say (the head at 4096^2 in such a worker took 11.1 M page faults and
+32.6 s of system time, against 1.0 M and 5.0 s in a ``-j 1`` worker; Dec 25 2026).
 """
 
 from __future__ import annotations
@@ -126,8 +131,9 @@ def user_set_malloc(environ: Mapping[str, str]) -> bool:
 def worker_environment(environ: Mapping[str, str]) -> dict[str, str]:
     """The environment a worker process that skinbake starts needs for :func:`tune_memory`'s allocator
     settings when its launcher sets glibc's own (dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536``,
-    which :func:`tune_memory` then leaves as set): the two thresholds and the one arena, set as glibc
-    reads them at start; empty with ``SKINBAKE_MEMORY=system`` or where ``environ`` configures the allocator itself."""
+    which :func:`tune_memory` then leaves as set): the two thresholds and the one arena, for the
+    environment the process starts with (glibc reads them then, not later); empty with
+    ``SKINBAKE_MEMORY=system`` or where ``environ`` configures the allocator itself."""
     if memory_mode(environ) != "tuned" or user_set_malloc(environ):
         return {}
     return {"MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD), "MALLOC_TRIM_THRESHOLD_": str(TRIM_THRESHOLD),

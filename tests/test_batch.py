@@ -17,6 +17,16 @@ from tests.pipeline.fake_passes import make_character
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def _environment_restored():
+    """A dask Nanny started in this process writes its pre-spawn environment (MALLOC_TRIM_THRESHOLD_)
+    into os.environ, where the next test would read it as the user's allocator settings."""
+    saved = dict(os.environ)
+    yield
+    os.environ.clear()
+    os.environ.update(saved)
+
+
 @pytest.fixture()
 def characters(tmp_path):
     root = tmp_path / "chars"
@@ -332,23 +342,51 @@ def test_pymeshlab_first_needed_off_the_main_thread_is_a_clear_error_not_an_abor
 def test_a_local_dask_batch_has_no_per_worker_memory_limit_and_admits_by_memory(characters, tmp_path, monkeypatch):
     """LocalCluster's default gives each worker the machine's memory / workers: its nanny restarted the
     worker baking an 8192^2 head at 95 % of 11.8 GiB, again on each retry, until the task failed. Now
-    the local cluster's workers have no dask limit and the batch admits bakes by memory, as -j N."""
+    the local cluster's workers have no dask limit and the batch admits bakes by memory, as -j N.
+    Its workers start with the tuned allocator variables in their environment at exec (glibc reads
+    them then): a 200 MB array freed and allocated again in a task takes no new page faults. (Passed
+    as the Nanny's ``env``, they reached the worker's os.environ only after it started: it kept dask's
+    MALLOC_TRIM_THRESHOLD_=65536 and took 852 and 868 faults here, 0 now; 146,496 once the batch's
+    plugin had turned NumPy's huge pages off; a bake of the head at 4096^2 took 11.1 M faults and
+    32.6 s of system time against 1.0 M and 5.0 s in a -j 1 worker.)"""
     import distributed
+
+    from skinbake.runtime import worker_environment
 
     made = []
 
+    def start_state():
+        import resource
+
+        import numpy as np
+
+        with open("/proc/self/environ", "rb") as f:
+            env = dict(x.split("=", 1) for x in f.read().decode().split("\0") if "=" in x)
+        a = np.ones(25_000_000)
+        del a
+        f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        for _ in range(3):
+            a = np.ones(25_000_000)
+            del a
+        return {k: v for k, v in env.items() if k.startswith("MALLOC_")}, \
+            resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+
     class Recording(distributed.LocalCluster):
         def __init__(self, *args, **kwargs):
-            made.append(kwargs)
             super().__init__(*args, **kwargs)
+            with distributed.Client(self) as client:
+                workers = list(client.scheduler_info()["workers"])
+                made.append((kwargs, [client.submit(start_state, workers=[w], pure=False).result() for w in workers]))
 
     monkeypatch.setattr(distributed, "LocalCluster", Recording)
+    for k in [k for k in os.environ if k.startswith("MALLOC_") or k == "GLIBC_TUNABLES"]:
+        monkeypatch.delenv(k)  # (the user's own allocator settings would be kept as set)
     before = dict(os.environ)
     results = batch.run_dask(characters, tmp_path / "out", "local", memory_budget=1)
-    assert dict(os.environ) == before  # (a Nanny sets MALLOC_TRIM_THRESHOLD_ in its parent's environment)
-    from skinbake.runtime import worker_environment
-
-    assert made and made[0]["memory_limit"] == 0 and made[0]["env"] == worker_environment(before)
+    assert dict(os.environ) == before  # (a Nanny sets its pre-spawn environment in its parent's too)
+    assert made and made[0][0]["memory_limit"] == 0
+    want = worker_environment(before)
+    assert want and all(env == want and faults < 50 for env, faults in made[0][1]), made[0][1]
     ok = sorted((r for r in results if r["status"] == "ok"), key=lambda r: r["started_at"])
     assert len(ok) == 2 and ok[0]["finished_at"] <= ok[1]["started_at"]
     assert sum(r["memory_wait_seconds"] > 0 for r in results) >= 1
