@@ -233,26 +233,29 @@ def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, 
     surface = (raster.face, raster.bary, corner_pos, smax)
 
     def fill(level: int, region: np.ndarray) -> np.ndarray:
-        """``out`` at the texels of ``region`` from the samples of the ``level`` lattice; returns
-        those of them short of some corners (extrapolated, for the next finer lattice)."""
+        """``out`` at the texels of ``region`` without rays, from the samples of the ``level``
+        lattice (computed there only); returns those of them short of some corners (extrapolated,
+        for the next finer lattice)."""
         nonlocal sampled
-        filled, need, partial = fill_from_grid(out, labels, level, surface=surface)
-        need &= region & ~sampled
+        todo = region & ~sampled
+        if not todo.any():  # (at step 1 every texel of the region has its rays)
+            return todo
+        filled, need, partial = fill_from_grid(out, labels, level, surface=surface, region=todo)
         if need.any():  # (a sliver narrower than the step)
             filled[need] = cast(need, "thickness (narrow chart parts)")
             sampled = sampled | need
-        keep = region & ~sampled
+        keep = todo & ~need
         out[keep] = filled[keep]
         return partial & keep
 
     pending = fill(step, mask)
     edge = pending.copy()
-    levels = refinement_steps(smax[np.maximum(raster.face, 0)], mask, step, refine_mm) if refine_mm is not None \
-        else None
+    levels = refinement_steps(smax[np.maximum(raster.face, 0)], mask, step,
+                              np.inf if refine_mm is None else refine_mm)
     refined = 0
     level = step // 2
     while level >= 1:
-        stretched = mask & (levels <= level) & (levels > 0) if levels is not None else np.zeros_like(mask)
+        stretched = mask & (levels <= level)
         if level == step // 2:
             refined = int(stretched.sum())
         region = stretched | pending

@@ -127,14 +127,15 @@ def face_spacing_max(corner_positions_mm: np.ndarray, corner_uv: np.ndarray, wid
     return np.where(np.isfinite(lam), np.sqrt(lam), np.inf)
 
 
-def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
-                   surface: tuple | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int, surface: tuple | None = None,
+                   region: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Interpolate the grid samples of ``values`` (H, W) (read at :func:`grid_mask`'s texels only) to
     every labelled texel, within its label (module docstring).
 
     labels : (H, W) int64, the chart of each texel, -1 where there is none.
     surface : optional (face (H, W) int, bary (H, W, 3), corner_positions_mm (F, 3, 3), widest
         mm per texel per face (F,), :func:`face_spacing_max`): the surface-distance test too.
+    region : optional (H, W) bool: only these texels are computed (the others as if unlabelled).
     Returns (out (H, W) float64: the interpolated values, NaN where none could be made or the texel
     has no label; need (H, W) bool: labelled texels with no grid corner in their chart; partial
     (H, W) bool: labelled texels with some but not all of their weighted corners, which ``out``
@@ -143,6 +144,8 @@ def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
     _check(labels, step)
     if values.shape != labels.shape:
         raise ParameterError(f"values {values.shape} and labels {labels.shape} must have one shape")
+    if region is not None and region.shape != labels.shape:
+        raise ParameterError(f"region {region.shape} and labels {labels.shape} must have one shape")
     out = np.full(labels.shape, np.nan)
     need = np.zeros(labels.shape, dtype=bool)
     partial = np.zeros(labels.shape, dtype=bool)
@@ -158,7 +161,9 @@ def fill_from_grid(values: np.ndarray, labels: np.ndarray, step: int,
     _fill(np.ascontiguousarray(values, dtype=np.float64), np.ascontiguousarray(labels, dtype=np.int64), int(step),
           surface is not None, np.ascontiguousarray(face, dtype=np.int32), np.ascontiguousarray(bary),
           np.ascontiguousarray(corners, dtype=np.float64), np.ascontiguousarray(smax, dtype=np.float64),
-          float(KAPPA), out, need, partial)
+          float(KAPPA), region is not None,
+          np.ascontiguousarray(region, dtype=np.bool_) if region is not None else np.zeros((1, 1), np.bool_),
+          out, need, partial)
     return out, need, partial
 
 
@@ -180,7 +185,8 @@ def _point(face, bary, corners, y: int, x: int):
 
 
 @numba.njit(cache=True, nogil=True, parallel=True)
-def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, out, need, partial) -> None:
+def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, use_region, region, out, need,
+          partial) -> None:
     h, w = labels.shape
     inv = 1.0 / step
     for y in numba.prange(h):
@@ -188,7 +194,7 @@ def _fill(values, labels, step, use_surface, face, bary, corners, smax, kappa, o
         fy = (y - gy * step) * inv
         for x in range(w):
             lab = labels[y, x]
-            if lab < 0:
+            if lab < 0 or (use_region and not region[y, x]):
                 continue
             gx = x // step
             fx = (x - gx * step) * inv

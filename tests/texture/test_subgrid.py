@@ -192,3 +192,22 @@ def test_lattice_corners_are_the_samples_fill_from_grid_reads_for_the_region():
             out, _, _ = fill_from_grid(moved, labels, step)
             read[gy, gx] = bool((np.abs(out - ref)[region & (labels >= 0)] > 1e-12).any())
         assert read.any() and np.array_equal(got, read), step
+
+
+def test_a_region_computes_only_its_texels_with_the_same_values():
+    """fill_from_grid restricted to a region: inside it, out / need / partial as over the whole image;
+    outside it, NaN and neither needed nor partial (the two-chart layout of the partial test)."""
+    h, w, step = 30, 27, 4
+    labels = np.zeros((h, w), np.int64)
+    labels[:, 10:] = 1
+    labels[25:, 20:] = -1
+    vals = np.where(grid_mask(labels, step), _plane(h, w), np.nan)
+    region = np.random.default_rng(5).random((h, w)) < 0.3
+    full = fill_from_grid(vals, labels, step)
+    part = fill_from_grid(vals, labels, step, region=region)
+    for a, b in zip(full, part):
+        np.testing.assert_array_equal(b[region], a[region])
+    assert np.isnan(part[0][~region]).all() and not part[1][~region].any() and not part[2][~region].any()
+    assert full[2][region].any() and full[2][~region].any()  # (partial texels on both sides)
+    with pytest.raises(ParameterError, match="region"):
+        fill_from_grid(vals, labels, step, region=region[:5])
