@@ -233,7 +233,8 @@ def _run_admitted(jobs: list[tuple[str, str]], estimates: dict[str, int], admiss
     start first), and ``add`` each result as it ends, with how long it waited for memory with a
     worker free; a submission or task that raises fails its character (``where``: by what)."""
     pending = list(jobs)
-    held: dict[str, float] = {}  # character -> when it first waited for memory with a worker free
+    held_since: dict[str, float] = {}  # character -> when it first waited for memory with a worker free
+    waited: dict[str, float] = {}  # character -> how long it waited (s)
     running: dict[Any, tuple[str, str]] = {}
     while pending or running:
         for job in list(pending):
@@ -241,15 +242,14 @@ def _run_admitted(jobs: list[tuple[str, str]], estimates: dict[str, int], admiss
             if admission.full():
                 break
             if not admission.admits(estimates[c]):
-                held.setdefault(c, time.perf_counter())
+                held_since.setdefault(c, time.perf_counter())
                 continue
             pending.remove(job)
-            waited = time.perf_counter() - held[c] if c in held else 0.0
-            held[c] = waited
+            waited[c] = time.perf_counter() - held_since[c] if c in held_since else 0.0
             try:
                 fut = submit(c, o)
             except Exception as exc:  # noqa: BLE001 - the pool broke (a killed worker): the rest fail too
-                add(_failed(c, o, exc, where), waited)
+                add(_failed(c, o, exc, where), waited[c])
                 continue
             running[fut] = job
             admission.start(fut, estimates[c])
@@ -262,7 +262,7 @@ def _run_admitted(jobs: list[tuple[str, str]], estimates: dict[str, int], admiss
                 r = fut.result()
             except Exception as exc:  # noqa: BLE001 - a worker killed (BrokenProcessPool, a dead dask worker)
                 r = _failed(c, o, exc, where)
-            add(r, held.get(c, 0.0))
+            add(r, waited[c])
 
 
 def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
@@ -288,7 +288,7 @@ def run_dask(root: Path, out_root: Path, scheduler: str, *, force: bool = False,
         return results.sorted()
     estimates, add = _estimates(jobs, results)
     cluster = None
-    saved_env = dict(os.environ)  # (a dask Nanny sets MALLOC_TRIM_THRESHOLD_ in this process's environment too)
+    saved_env = dict(os.environ)  # (a dask Nanny sets its pre-spawn environment in this process's too)
     try:
         if scheduler == "local":
             n = min(len(jobs), os.cpu_count() or 1)

@@ -74,11 +74,13 @@ dask.distributed worker belongs to its cluster and is not tuned (set the
 variables above in the workers' environment instead), except the workers of
 the LocalCluster ``skinbake batch --scheduler local`` starts
 (:func:`worker_environment` in dask's ``distributed.nanny.pre-spawn-environ``, the environment the
-worker process starts with, and :func:`tune_memory` on each worker's main thread). glibc reads these
+worker process starts with, for the allocator; :func:`tune_memory` on each worker's main thread then
+finds it configured by the environment and turns NumPy's huge-page advice off). glibc reads these
 variables when the process starts: set in a Nanny's ``env``, they reached the worker's ``os.environ``
 after that, so its allocator kept dask's ``MALLOC_TRIM_THRESHOLD_=65536`` and :func:`tune_memory` left
 it as the environment seemed to say (the head at 4096^2 in such a worker took 11.1 M page faults and
-32.6 s of system time, against 1.0 M and 5.0 s in a ``-j 1`` worker; Dec 25 2026).
+32.6 s of system time, against 1.0 M and 5.0 s in a spawned process-pool worker tuned by
+:func:`tune_memory`, as ``skinbake batch -j N`` starts; Dec 25 2026).
 """
 
 from __future__ import annotations

@@ -348,7 +348,7 @@ def test_a_local_dask_batch_has_no_per_worker_memory_limit_and_admits_by_memory(
     as the Nanny's ``env``, they reached the worker's os.environ only after it started: it kept dask's
     MALLOC_TRIM_THRESHOLD_=65536 and took 852 and 868 faults here, 0 now; 146,496 once the batch's
     plugin had turned NumPy's huge pages off; a bake of the head at 4096^2 took 11.1 M faults and
-    32.6 s of system time against 1.0 M and 5.0 s in a -j 1 worker.)"""
+    32.6 s of system time against 1.0 M and 5.0 s in a tuned process-pool worker, as -j N's.)"""
     import distributed
 
     from skinbake.runtime import worker_environment
