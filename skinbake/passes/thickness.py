@@ -241,8 +241,8 @@ def texel_thickness(welded, scene, normals_p: np.ndarray, raster, step: int, *, 
         if not todo.any():  # (at step 1 every texel of the region has its rays)
             return todo
         filled, need, partial = fill_from_grid(out, labels, level, surface=surface, region=todo)
-        if need.any():  # (a sliver narrower than the step)
-            filled[need] = cast(need, "thickness (narrow chart parts)")
+        if need.any():  # (a sliver narrower than the step: rays of its own)
+            out[need] = cast(need, "thickness (narrow chart parts)")
             sampled = sampled | need
         keep = todo & ~need
         out[keep] = filled[keep]
@@ -346,11 +346,12 @@ PASS = BakePass(
     memory_bytes_per_texel=45,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
-    version=6,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
+    version=7,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;
     # 3: a weld tolerance that makes real faces degenerate is an error (geometry.seams.check_weld_damage);
     # 4: texel sampling from a texel_step grid, auto by default (texture.subgrid);
     # 5: auto refines the grid where a stretched chart's samples lie over 4 sample_spacing_mm apart;
-    # 6: texels short of some grid corners (chart edges) take finer grids instead of extrapolating
+    # 6: texels short of some grid corners (chart edges) take finer grids instead of extrapolating;
+    # 7: chart parts narrower than the grid keep their own rays (5 and 6 cast them, then kept max_distance_mm)
     description="local thickness per texel (mm and normalised) by inverted-normal ray casting",
     run=_run,
     outputs=OUTPUTS,

@@ -388,3 +388,41 @@ def test_auto_texel_sampling_refines_a_stretched_chart(tmp_path, monkeypatch):
     # plain bake's completion of B's edge texels takes too (test_chart_edges_take_finer_lattices...)
     assert n_fine - n_plain == 16 * 8 - 8 * 4 - (44 - 11)
     assert interp == mask.sum() - n_fine
+
+
+def test_chart_parts_narrower_than_the_step_keep_their_own_rays(monkeypatch):
+    """A closed 10 mm cube whose 12 triangles are each a UV sliver one to two texels wide and 32
+    rows tall (64^2 map): at step 4 and 8 no texel of a sliver has its lattice corners in it, so
+    every texel takes rays of its own (at step 2, 12 of the 120 do). With the known field f = 5 + x / 10 mm as the ray result,
+    every texel reads f at its own surface point. (Until Dec 25 2026 those rays were cast and then
+    dropped: every texel of a sliver read max_distance_mm at steps above 1.)"""
+    import skinbake.geometry.thickness as gt
+    from skinbake.geometry.curvature import vertex_normals
+    from skinbake.geometry.skinmesh import SkinMesh
+    from skinbake.geometry.thickness import raster_surface_points
+    from skinbake.passes.thickness import texel_thickness
+    from skinbake.texture.raster import rasterize_uv
+
+    def field(points):
+        return 5.0 + points[:, 0] / 10.0
+
+    monkeypatch.setattr(gt, "local_thickness_mm", lambda pos, faces, points, normals, **kw: field(points))
+    corners = np.array([[x, y, z] for z in (0, 10) for y in (0, 10) for x in (0, 10)], float)
+    faces = np.array([[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7],
+                      [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]])
+    k = np.arange(12)[:, None]
+    uv = np.stack([np.c_[4 * k + 1.4, 0 * k + 8], np.c_[4 * k + 2.6, 0 * k + 8], np.c_[4 * k + 2, 0 * k + 40]], 1)
+    mesh = SkinMesh(corners[faces].reshape(-1, 3), np.arange(36).reshape(12, 3), (uv / 64).reshape(-1, 2))
+    welded = mesh.weld(1e-3)
+    normals = vertex_normals(welded.positions_mm, welded.faces)
+    raster = rasterize_uv(mesh.corner_uv, 64, 64)
+    mask = raster.mask
+    assert mask.sum() > 100 and (mask.sum(axis=1) <= 12 * 2).all()  # (at most 2 texels per sliver and row)
+    points, _ = raster_surface_points(raster.face, raster.bary, welded.positions_mm[welded.faces],
+                                      normals[welded.faces])
+    truth = field(points)
+    for step in (2, 4, 8):
+        made = texel_thickness(welded, None, normals, raster, step, rays=1, max_distance_mm=50.0, seed=0, mesh=mesh)
+        assert np.abs(made.values[mask] - truth).max() < 1e-9, step
+        if step > 2:  # (at step 2, 12 texels lie between two lattice texels of their sliver's column)
+            assert made.samples == mask.sum() and made.interpolated == 0, step
