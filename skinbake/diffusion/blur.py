@@ -784,7 +784,16 @@ def _all_finite(a: np.ndarray) -> bool:
     return all_finite(a)
 
 
+#: Images with a value of magnitude 2^(this - 127) or more (about 1e30) are blurred scaled down by a
+#: power of two (exact) and scaled back: the filters' sums of pairs of taps stay below float32's max.
+_SCALE_ABOVE_EXPONENT = 127 + 100
+
+
 def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.ndarray) -> tuple:
+    """(image float32 (H, W, C) C-contiguous, stretch, mask bool, scale): ``scale`` a power of two
+    (1.0 unless some value is about 1e30 or more) that the image was divided by, for :func:`_unscaled`."""
+    from skinbake.diffusion.checks import top_exponent
+
     img = np.asarray(image)
     if img.ndim == 2:
         img = img[..., None]
@@ -797,17 +806,36 @@ def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.
             f"image dtype {img.dtype} is integer: decode it to linear float first "
             "(skinbake.io.images.read_image does)")
     img = np.ascontiguousarray(img, dtype=np.float32)
-    if not _all_finite(img):
+    top = top_exponent(img)
+    if top == 255:
         bad = np.argwhere(~np.isfinite(img))[0]
         raise ParameterError(f"image has a non-finite value at texel (x={bad[1]}, y={bad[0]}) channel {bad[2]}")
+    scale = 1.0
+    if top >= _SCALE_ABOVE_EXPONENT:
+        scale = float(2.0 ** (top - _SCALE_ABOVE_EXPONENT + 1))
+        img = img / np.float32(scale)
     h, w = img.shape[:2]
     st = np.asarray(stretch_mm_per_texel)
     if st.shape != (h, w, 2):
         raise ParameterError(f"stretch_mm_per_texel must be (H, W, 2) = ({h}, {w}, 2); got {st.shape}")
+    if not np.issubdtype(st.dtype, np.number) or np.issubdtype(st.dtype, np.complexfloating):
+        raise ParameterError(f"stretch_mm_per_texel must be real numbers (mm per texel); got dtype {st.dtype}")
+    if st.dtype not in (np.float32, np.float64):  # (the split kernel reads float32 or float64)
+        st = st.astype(np.float32)
     m = np.asarray(mask)
     if m.shape != (h, w):
         raise ParameterError(f"mask must be (H, W) = ({h}, {w}); got {m.shape}")
-    return img, st, np.ascontiguousarray(m, dtype=bool)
+    return img, st, np.ascontiguousarray(m, dtype=bool), scale
+
+
+def _unscaled(out: np.ndarray, scale: float) -> np.ndarray:
+    """A blur of the image divided by ``scale`` (:func:`_check_inputs`), scaled back in place: each
+    value a weighted mean of the inputs, so within their finite range (clipped at float32's max
+    against rounding)."""
+    if scale != 1.0:
+        big = np.finfo(np.float32).max
+        np.clip(np.multiply(out, np.float32(scale), out=out), -big, big, out=out)
+    return out
 
 
 def _sigmas(sigma_mm: float | Sequence[float] | np.ndarray, channels: int) -> np.ndarray:
@@ -839,10 +867,10 @@ def blur_mm(
     Returns (H, W, C) float32 (or (H, W) for a 2D image), finite.
     """
     squeeze = np.ndim(image) == 2
-    img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
+    img, st, m, scale = _check_inputs(image, stretch_mm_per_texel, mask)
     method = METHODS[method_for(quality)]
     sig = _sigmas(sigma_mm, img.shape[2])
-    out = _blur_checked(img, sig, _spacings(st, m), m, method)
+    out = _unscaled(_blur_checked(img, sig, _spacings(st, m), m, method), scale)
     return out[..., 0] if squeeze else out
 
 
@@ -864,10 +892,30 @@ def _blur_checked(img: np.ndarray, sig: np.ndarray, spacings, m: np.ndarray, met
     """:func:`blur_mm` on validated inputs (``spacings`` from :func:`_spacings`)."""
     if spacings is None or np.all(sig == 0):
         return img.copy()
+    if sig.max() > _SIGMA_CHECKED_MM:
+        sig = _capped(sig, spacings, m)
     out = method.run(img, sig, spacings, m)
     if not _all_finite(out):  # pragma: no cover - guarded by construction
         raise ParameterError("blur produced non-finite values; check the stretch map")
     return out
+
+
+#: Sigmas above this (1 km) are capped where they would be wider than the image everywhere (:func:`_capped`).
+_SIGMA_CHECKED_MM = 1e6
+
+
+def _capped(sig: np.ndarray, spacings: Spacing, m: np.ndarray) -> np.ndarray:
+    """``sig`` (mm) capped at ``2 max(H, W) + 1`` texels of the mask's widest finite spacing: at
+    least the local sigma cap (module docstring) at every texel, so the blur is the same, and
+    small enough that no method's arithmetic (squares of sigma in texels) overflows."""
+    widest = 0.0
+    for sp in (spacings.u, spacings.v):
+        vals = sp if sp.shape == (1, 1) else sp[m]
+        fin = vals[np.isfinite(vals)]
+        widest = max(widest, float(fin.max()) if fin.size else 0.0)
+    if widest <= 0:  # (no finite positive spacing: zero stretch everywhere, the widest blur anyway)
+        widest = 1.0
+    return np.minimum(sig, (2.0 * max(m.shape) + 1.0) * widest)
 
 
 def blur_stack(
@@ -894,7 +942,7 @@ def blur_stack(
         chart; :func:`skinbake.diffusion.pyramid.texel_levels` says what promoted and capped mean)
     Returns M arrays (H, W, C) float32.
     """
-    img, st, m = _check_inputs(image, stretch_mm_per_texel, mask)
+    img, st, m, scale = _check_inputs(image, stretch_mm_per_texel, mask)
     v = np.asarray(variances_mm2, dtype=np.float64)
     if v.ndim == 1:
         v = np.repeat(v[:, None], img.shape[2], axis=1)
@@ -915,7 +963,7 @@ def blur_stack(
             prev, prev_v = res, row
         else:
             res = _blur_checked(img, np.sqrt(row), spacings, m, method)
-        out.append(res)
+        out.append(_unscaled(res.copy() if incremental and scale != 1.0 else res, scale))
         if stats is not None:
             stats.append(list(spacings.level_stats) if spacings is not None else [])
             if spacings is not None:

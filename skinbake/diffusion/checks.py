@@ -15,19 +15,30 @@ from numba import prange
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-def _bad_count(bits, nb: int) -> int:
-    """Number of the ``nb`` segments holding a float32 bit pattern with an all-ones exponent (inf or
-    NaN; IEEE 754): the largest masked exponent per segment, an integer max, so the scan vectorises."""
+def _top_exponent(bits, nb: int) -> int:
+    """The largest exponent field of the float32 bit patterns ``bits`` (IEEE 754: 255 for inf or
+    NaN), over ``nb`` segments in parallel: an integer max per segment, so the scan vectorises."""
     n = bits.shape[0]
     step = (n + nb - 1) // nb
-    bad = 0
+    tops = np.zeros(nb, dtype=np.uint32)
     for b in prange(nb):
         seg = bits[min(n, b * step):min(n, (b + 1) * step)]
         m = np.uint32(0)
         for i in range(seg.shape[0]):
             m = max(m, seg[i] & np.uint32(0x7F800000))
-        bad += 1 if m == np.uint32(0x7F800000) else 0
-    return bad
+        tops[b] = m
+    return int(tops.max() >> np.uint32(23))
+
+
+def top_exponent(a: np.ndarray) -> int:
+    """The largest biased exponent of the float32 array ``a`` (any shape): 0 .. 254 for finite
+    values (every ``|a| < 2^(e - 126)``), 255 if some value is inf or NaN."""
+    flat = np.ascontiguousarray(a, dtype=np.float32).reshape(-1)
+    if flat.size == 0:
+        return 0
+    if flat.size < 1 << 16:
+        return int((flat.view(np.uint32) & np.uint32(0x7F800000)).max() >> np.uint32(23))
+    return _top_exponent(flat.view(np.uint32), 4 * numba.get_num_threads())
 
 
 def all_finite(a: np.ndarray) -> bool:
@@ -35,7 +46,7 @@ def all_finite(a: np.ndarray) -> bool:
     flat = np.ascontiguousarray(a).reshape(-1)
     if flat.size < 1 << 16 or flat.dtype != np.float32:
         return bool(np.isfinite(flat).all())
-    return _bad_count(flat.view(np.uint32), 4 * numba.get_num_threads()) == 0
+    return top_exponent(flat) < 255
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")

@@ -267,6 +267,46 @@ def test_input_types_and_errors():
     assert np.array_equal(empty, _noise(h, w))
 
 
+@pytest.mark.parametrize("quality", LEVELS + ["fft", "iir_vyv5", "iir_vyv5_pyramid"])
+def test_extreme_finite_sigmas_and_values(quality):
+    """A sigma of 1e200 mm blurs as one wider than the image (the local cap, here 2 * 40 + 1 texels
+    of 0.1 mm) where its square overflowed a float (an OverflowError in the pyramid's level choice
+    until Dec 25 2026); an image near float32's maximum blurs as the same image scaled down (a
+    Gaussian is linear), where the filters' pair sums overflowed to inf."""
+    h, w = 40, 32
+    st = _uniform(h, w, 0.1)
+    st[3:6, 3:6] = np.inf  # (no blur there; the cap takes the widest finite spacing)
+    mask = np.zeros((h, w), bool)
+    mask[2:38, 2:24] = True
+    img = _noise(h, w)
+    huge = blur_mm(img, 1e200, st, mask, quality=quality)
+    assert np.array_equal(huge, blur_mm(img, 0.1 * (2 * 40 + 1), st, mask, quality=quality))
+    assert np.isfinite(huge).all()
+    top = np.float32(np.finfo(np.float32).max)
+    big = blur_mm(img * top, 0.3, st, mask, quality=quality)
+    ref = blur_mm(img, 0.3, st, mask, quality=quality).astype(np.float64) * float(top)
+    assert np.isfinite(big).all()
+    assert np.abs(big.astype(np.float64) - ref)[mask].max() <= 1e-6 * float(top)
+    stack = blur_stack(img * top, [0.01, 0.09], st, mask, quality=quality, incremental=True)
+    plain = blur_stack(img, [0.01, 0.09], st, mask, quality=quality, incremental=True)
+    for a, b in zip(stack, plain):
+        assert np.abs(a.astype(np.float64) - b.astype(np.float64) * float(top))[mask].max() <= 1e-6 * float(top)
+
+
+def test_stretch_maps_of_any_real_dtype_and_others_refused():
+    """float16 and integer stretch maps blur as their float32 values (float16 reached a numba
+    kernel that has no float16 and raised NotImplementedError); object arrays are refused."""
+    h, w = 16, 24
+    img, mask = _noise(h, w), np.ones((h, w), bool)
+    st = _uniform(h, w, 0.25)
+    want = blur_mm(img, 0.6, st, mask)
+    for dtype in (np.float16, np.float64, np.int32):
+        got = blur_mm(img, 0.6, (st * 4).astype(dtype) / 4 if dtype is np.int32 else st.astype(dtype), mask)
+        assert np.array_equal(got, want), dtype
+    with pytest.raises(ParameterError, match="stretch_mm_per_texel must be real numbers"):
+        blur_mm(img, 0.6, st.astype(object), mask)
+
+
 def test_stack_stats_report_per_texel_levels_and_anisotropic_texels():
     # A chart with a strip of extreme anisotropy (U spacing 0.004 mm: sigma_u 75 texels for map 3;
     # V spacing 0.1 mm): the strip's narrow axis cannot keep a coarse level's minimum while its wide

@@ -99,3 +99,20 @@ def test_masked_range_matches_numpy_over_the_mask():
     vals = sp[mask]
     assert bad == int((np.isnan(vals) | (vals < 0)).sum()) and bad > 2
     assert (lo, hi) == (float(vals[vals >= 0].min()), float(vals[vals >= 0].max()))
+
+
+@pytest.mark.parametrize("n", [10, 300_001])  # the numpy path and the parallel one
+def test_top_exponent_is_the_largest_exponent_of_frexp(n):
+    """IEEE 754 single: a finite x != 0 has biased exponent e = frexp(x)[1] + 126 (0 for zeros and
+    subnormals), inf and NaN 255."""
+    from skinbake.diffusion.checks import top_exponent
+
+    rng = np.random.default_rng(1)
+    a = (rng.standard_normal(n) * 10.0 ** rng.integers(-30, 30, n)).astype(np.float32)
+    want = int(np.frexp(np.abs(a[np.abs(a) >= np.finfo(np.float32).tiny]).astype(np.float64))[1].max()) + 126
+    assert top_exponent(a) == want
+    a[n // 2] = -np.finfo(np.float32).max
+    assert top_exponent(a) == 254
+    a[n // 3] = np.nan
+    assert top_exponent(a) == 255
+    assert top_exponent(np.zeros(n, np.float32)) == 0
