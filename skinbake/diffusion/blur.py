@@ -323,19 +323,15 @@ class Spacing:
         return self._charts[1:]
 
     def level_parts(self, lev: np.ndarray, chans: np.ndarray) -> tuple:
-        """(mask, whether it is all True, :func:`~skinbake.diffusion.fir_fused.planar` of channels
-        ``chans``, :func:`~skinbake.diffusion.fir_fused.vertical_extents`) of a pyramid level
-        ``lev`` (channel ``chans[-1]`` its weight), once per level and channels: every map blurred
-        on the level shares them."""
-        from skinbake.diffusion.fir_fused import MAX_RADIUS, planar, vertical_extents
+        """(an all-True mask of the level's shape, :func:`~skinbake.diffusion.fir_fused.planar` of
+        channels ``chans``) of a pyramid level ``lev``, once per level and channels: every map
+        blurred on the level shares them."""
+        from skinbake.diffusion.fir_fused import planar
 
         key = (id(lev), tuple(int(c) for c in chans))
         hit = self._level_parts.get(key)
         if hit is None or hit[0] is not lev:
-            cmask = lev[..., int(chans[-1])] > 0.0
-            full = bool(cmask.all())
-            ext = None if full else vertical_extents(cmask, MAX_RADIUS + 1)
-            hit = (lev, (cmask, full, planar(lev, chans), ext))
+            hit = (lev, (np.ones(lev.shape[:2], dtype=np.bool_), planar(lev, chans)))
             self._level_parts[key] = hit
         return hit[1]
 
@@ -540,13 +536,13 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
     cc = img.shape[2]
     coarse = spacing.level(img, k + 1, box, int(np.log2(d)))
     picked = np.asarray(chans + [cc], dtype=np.int64)
-    cmask, cfull, cplanar, cext = spacing.level_parts(coarse, picked)
+    box_mask, cplanar = spacing.level_parts(coarse, picked)
     # the coarse blur adds sqrt((s / spacing)^2 - K) / D coarse texels (pyramid module docstring)
     if spacing.u.shape != (1, 1) or spacing.v.shape != (1, 1):
         n = coarse.shape[0] * coarse.shape[1]
         cu, cv, ranges = pyr.coarse_spacing(coarse, cc, s, d, (spacing.buffer("coarse_u", (n,), np.float32),
                                                                 spacing.buffer("coarse_v", (n,), np.float32)))
-        sub = Spacing(cu, cv, _extremes=(cmask, ranges, cfull))
+        sub = Spacing(cu, cv, _extremes=(box_mask, ranges, True))
     else:
         csp = []
         for sp in (spacing.u[0, 0], spacing.v[0, 0]):
@@ -554,16 +550,18 @@ def _coarse_blur(full_res, img, spacing: Spacing, k: int, box: tuple, d: int, s:
             csp.append(np.array([[s / sig_c]], dtype=np.float32))
         sub = Spacing(*csp)
     sub._planar = (coarse, tuple(int(c) for c in picked), cplanar)
-    if cext is not None:
-        sub._extents = (cmask, cext)
+    # the plain convolution of the planes f m and m over the whole box (zero off the chart), not
+    # over each texel's run of the chart: their ratio is then the 2D normalised convolution with
+    # the pyramid's kernel, also beside a concave border (a column pass reads the row pass at the
+    # texels off the chart; restricted to runs, a ring chart 6 texels wide at sigma 6 texels was
+    # off by up to 3.2e-2 of white noise in [0, 1], Dec 25 2026)
     if need is None:
-        res = full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp, plain=True,
+        res = full_res(coarse, np.full(len(chans) + 1, s), sub, box_mask, chans=picked, clamp=clamp, plain=True,
                        coarse=True)
     else:
         res = spacing.buffer("coarse_res", coarse.shape[:2] + (len(chans) + 1,), np.float32)
-        res.fill(0.0)  # (upsampling reads the needed texels outside the chart too: weight 0)
-        full_res(coarse, np.full(len(chans) + 1, s), sub, cmask, chans=picked, clamp=clamp,
-                 active=need & cmask, out=res, out_chans=np.arange(len(chans) + 1), plain=True, coarse=True)
+        full_res(coarse, np.full(len(chans) + 1, s), sub, box_mask, chans=picked, clamp=clamp,
+                 active=need, out=res, out_chans=np.arange(len(chans) + 1), plain=True, coarse=True)
     pyr.upsample(res, d, code, lab, box[0].start, box[0].stop, box[1].start, box[1].stop,
                  np.asarray(chans, dtype=np.int64), img, out)
 

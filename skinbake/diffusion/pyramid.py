@@ -747,7 +747,11 @@ def coarse_spacing(level, cc: int, sigma_mm: float, factor: int, out: tuple | No
     Per coarse texel the mean inverse squared spacing ``level[..., cc + 1 + a] / level[..., cc]``
     gives the fine variance ``s^2 = sigma_mm^2 mean(1 / spacing^2)`` texels^2; the coarse blur
     must add ``sqrt(s^2 - K(D)) / D`` coarse texels (module docstring), i.e. a coarse spacing of
-    ``sigma_mm D / sqrt(s^2 - K)`` (``s^2 - K`` floored at 1e-6). Texels with no weight get 1.
+    ``sigma_mm D / sqrt(s^2 - K)`` (``s^2 - K`` floored at 1e-6). A texel with no weight takes
+    the spacings of the nearest texel with weight in its row (the coarse blur convolves the whole
+    box: its row pass there sets what the column pass reads beside the chart, as
+    :func:`skinbake.diffusion.chart_borders.chart_input` does at full resolution), in a row with
+    none the largest spacings of the level (the narrowest kernel), so the ranges hold every texel.
     ``out``: two float32 buffers of at least h w values to fill (a stack reuses them).
     """
     h, w = level.shape[:2]
@@ -787,7 +791,38 @@ def _coarse_spacing(level, cc: int, sigma_mm: float, factor: int, out_u, out_v):
     if anyw == 0:  # no texel with weight
         hi_u = hi_v = top
     fb = np.array([lo_u, hi_u, lo_v, hi_v], dtype=np.int32).view(np.float32)
+    if anyw > 0:
+        for y in numba.prange(h):
+            _fill_row(lf, y, w, ukk, cc, bits[y, 4] > 0, fb[1], fb[3], out_u, out_v)
     return (float(fb[0]), float(fb[1])), (float(fb[2]), float(fb[3]))
+
+
+@numba.njit(**_JIT)
+def _fill_row(lf, y: int, w: int, ukk, cc: int, weighted: bool, top_u, top_v, out_u, out_v) -> None:
+    """Row ``y`` of :func:`coarse_spacing`'s texels with no weight: the spacings of the nearest
+    texel with weight in the row (the left one on a tie), or ``top_u``, ``top_v`` if none."""
+    row = uint64(y) * uint64(w)
+    zero = np.float32(0.0)
+    if not weighted:
+        for x in range(w):
+            out_u[y, x] = top_u
+            out_v[y, x] = top_v
+        return
+    last = -1  # the last texel with weight to the left
+    x = 0
+    while x < w:
+        if lf[(row + uint64(x)) * ukk + uint64(cc)] > zero:
+            last = x
+            x += 1
+            continue
+        e = x  # a gap x .. e - 1 of texels with no weight
+        while e < w and not lf[(row + uint64(e)) * ukk + uint64(cc)] > zero:
+            e += 1
+        for g in range(x, e):
+            src = last if last >= 0 and (e >= w or g - last <= e - g) else e
+            out_u[y, g] = out_u[y, src]
+            out_v[y, g] = out_v[y, src]
+        x = e
 
 
 @numba.njit(**_JIT)

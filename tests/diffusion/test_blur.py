@@ -307,6 +307,31 @@ def test_stretch_maps_of_any_real_dtype_and_others_refused():
         blur_mm(img, 0.6, st.astype(object), mask)
 
 
+@pytest.mark.parametrize("quality", ["default", "high"])
+@pytest.mark.parametrize("chart", ["ring", "corner"])
+def test_pyramid_levels_match_brute_force_beside_concave_borders(quality, chart):
+    """A square ring 6 texels wide and an L of two 6-texel arms (uniform 0.1 mm per texel), at sigmas
+    the pyramid takes to D = 2 and 4: every chart texel within 1e-3 of the 2D normalised
+    convolution over the chart (white noise in [0, 1]). The coarse blurs convolve the whole chart
+    box; convolved over runs of the chart they were off by up to 4.5e-2 beside the inner corners,
+    the column pass missing the row pass's values off the chart (Dec 25 2026)."""
+    h = w = 128
+    img = _noise(h, w, 1, seed=1)
+    st = _uniform(h, w, 0.1)
+    mask = np.zeros((h, w), bool)
+    if chart == "ring":
+        mask[30:90, 30:90] = True
+        mask[36:84, 36:84] = False
+    else:
+        mask[30:90, 30:36] = True
+        mask[30:36, 30:90] = True
+    pts = np.argwhere(mask)
+    for sigma in (0.6, 1.0, 2.0):
+        ref = brute_force_at(img, sigma, st, mask, pts, truncate=8)
+        got = blur_mm(img, sigma, st, mask, quality=quality)[pts[:, 0], pts[:, 1]]
+        assert np.abs(got - ref).max() < 1e-3, sigma
+
+
 def test_stack_stats_report_per_texel_levels_and_anisotropic_texels():
     # A chart with a strip of extreme anisotropy (U spacing 0.004 mm: sigma_u 75 texels for map 3;
     # V spacing 0.1 mm): the strip's narrow axis cannot keep a coarse level's minimum while its wide

@@ -236,17 +236,23 @@ def test_coarse_spacing_gives_the_remaining_variance():
     level[..., cc] = m
     level[..., cc + 1] = m * inv_u
     level[..., cc + 2] = m * inv_v
-    level[0, 0, cc] = 0.0  # no weight: spacing 1
+    # no weight (their spacings: the nearest texel with weight in the row): texel (0, 0), whose
+    # nearest is (0, 1); texels 4..6 of row 2: 4 takes 3, 5 is as near 3 as 7 and takes the left
+    # one, 6 takes 7; row 5, with no texel with weight: the largest spacing of the level
+    level[0, 0, cc] = 0.0
+    level[2, 4:7, cc] = 0.0
+    level[5, :, cc] = 0.0
     su, sv, ranges = pyr.coarse_spacing(level, cc, s, d)
     k = pyr.extra_variance(d)
-    weighted = m > 0
-    weighted[0, 0] = False
+    weighted = level[..., cc] > 0
     for got, inv, rng_a in ((su, inv_u, ranges[0]), (sv, inv_v, ranges[1])):
         sig_c = np.sqrt(s * s * inv - k) / d  # coarse texels
-        np.testing.assert_allclose((s / got)[1:, 1:], sig_c[1:, 1:], rtol=1e-5)
-        assert got[0, 0] == 1.0
-        # the ranges cover the texels with weight only (texel (0, 0)'s 1 lies outside them)
-        assert rng_a == (float(got[weighted].min()), float(got[weighted].max())) and rng_a[1] < 1.0
+        np.testing.assert_allclose((s / got)[weighted], sig_c[weighted], rtol=1e-5)
+        assert got[0, 0] == got[0, 1]
+        assert got[2, 4] == got[2, 3] and got[2, 5] == got[2, 3] and got[2, 6] == got[2, 7]
+        # the ranges are the weighted texels' and hold every texel (row 5: their largest)
+        assert rng_a == (float(got[weighted].min()), float(got[weighted].max()))
+        assert (got[5] == rng_a[1]).all() and got.min() >= rng_a[0] and got.max() <= rng_a[1]
     bufs = (np.full(h * w + 5, -3.0, np.float32), np.full(h * w + 5, -3.0, np.float32))
     su2, sv2, ranges2 = pyr.coarse_spacing(level, cc, s, d, bufs)  # into reused buffers: the same
     assert np.array_equal(su2, su) and np.array_equal(sv2, sv) and ranges2 == ranges
