@@ -49,6 +49,16 @@ def test_usage_error_exit_2():
     assert r.returncode == 2 and "Traceback" not in r.stderr
 
 
+@pytest.mark.parametrize("args", [["bake", "{root}", "-o", ""], ["plan", " "], ["lut", "curvature", "-o", ""],
+                                  ["validate", "{root}", "--output", ""]])
+def test_an_empty_path_argument_is_a_usage_error(tmp_path, args):
+    """``Path("")`` is the current folder: ``bake -o ""`` baked every output into it and exited 0."""
+    root = make_character(tmp_path / "c")
+    r = run_cli(*[a.format(root=root) for a in args], cwd=tmp_path)
+    assert r.returncode == 2 and "an empty path" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c"]
+
+
 def test_unknown_benchmark_lists_valid_ones():
     r = run_cli("bench", "nonsense")
     assert r.returncode == 2 and "valid:" in r.stderr

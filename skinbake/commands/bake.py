@@ -7,16 +7,18 @@ import json
 import sys
 from pathlib import Path
 
+from skinbake.commands import path_arg
+
 NAME = "bake"
 HELP = "bake a character folder (only the passes its scene calls for; incremental)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("character", type=Path, help="character folder (holds skinbake.toml)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    p.add_argument("character", type=path_arg, help="character folder (holds skinbake.toml)")
+    p.add_argument("-o", "--output", type=path_arg, required=True, help="output folder")
     p.add_argument("--json", action="store_true", help="print a machine-readable summary on stdout")
-    p.add_argument("--depfile", type=Path, help="write a make/ninja depfile listing every file the bake read")
-    p.add_argument("--depfile-target", type=Path,
+    p.add_argument("--depfile", type=path_arg, help="write a make/ninja depfile listing every file the bake read")
+    p.add_argument("--depfile-target", type=path_arg,
                    help="target named in the depfile (default: OUT/manifest.json, whose modification time a bake "
                         "that rewrites nothing still brings up to its newest input's, so that make and ninja "
                         "see it up to date; a Makefile may use a stamp file it touches itself)")

@@ -7,19 +7,21 @@ import json
 import sys
 from pathlib import Path
 
+from skinbake.commands import path_arg
+
 NAME = "batch"
 HELP = "bake every character folder under DIR (local processes, or a dask.distributed cluster)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("folder", type=Path, help="folder whose sub-folders hold skinbake.toml files")
-    p.add_argument("-o", "--output", type=Path, default=Path("build"), help="output root (default: build/)")
+    p.add_argument("folder", type=path_arg, help="folder whose sub-folders hold skinbake.toml files")
+    p.add_argument("-o", "--output", type=path_arg, default=Path("build"), help="output root (default: build/)")
     p.add_argument("-j", "--jobs", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="dask.distributed scheduler address (tcp://host:8786), or 'local' for a LocalCluster")
     p.add_argument("--force", action="store_true", help="rebake everything")
     p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
-    p.add_argument("--summary", type=Path, help="also write the JSON summary to this file")
+    p.add_argument("--summary", type=path_arg, help="also write the JSON summary to this file")
 
 
 def run(args: argparse.Namespace) -> int:

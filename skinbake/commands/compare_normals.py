@@ -14,6 +14,8 @@ import argparse
 import json
 from pathlib import Path
 
+from skinbake.commands import path_arg
+
 NAME = "compare-normals"
 HELP = "compare the detail normal blending methods against two ground truths (table, JSON, sheet)"
 
@@ -24,10 +26,10 @@ CROP_PX = (16, 1024)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("character", nargs="?", type=Path, help="character folder (default: synthetic height fields)")
+    p.add_argument("character", nargs="?", type=path_arg, help="character folder (default: synthetic height fields)")
     p.add_argument("--size", type=int, default=None,
                    help="texels per side (default: 512 synthetic; the config's output resolution, at most 1024)")
-    p.add_argument("-o", "--output", type=Path, default=Path("."), help="folder for the JSON and the sheet")
+    p.add_argument("-o", "--output", type=path_arg, default=Path("."), help="folder for the JSON and the sheet")
     p.add_argument("--crop", type=int, default=128,
                    help=f"crop size in the sheet, {CROP_PX[0]}..{CROP_PX[1]} texels (as [normals] sheet_crop_px)")
     p.add_argument("--repeats", type=int, default=3, help="timing: best of this many runs per method (>= 1)")

@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from skinbake.commands import path_arg
+
 from skinbake.errors import ParameterError, UsageError
 
 NAME = "lut"
@@ -30,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", default=None, metavar="NAME",
                    help="MODEL or MODEL:PRESET (default sum_of_gaussians, or the --config's [profile]; "
                         "given explicitly, it wins over the config's); one of: " + ", ".join(profile_names()))
-    p.add_argument("--config", type=Path, default=None,
+    p.add_argument("--config", type=path_arg, default=None,
                    help="take [profile] (unless --profile is given) and [lut] / [penumbra] from this skinbake.toml")
     p.add_argument("--kind", choices=("curvature", "penumbra"), default="curvature")
     p.add_argument("--size", nargs=2, type=int, metavar=("W", "H"), default=None, help="texels (default 256 256)")
@@ -47,7 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="file format (default from the extension: exr-half or png16)")
     p.add_argument("--delta", action="store_true",
                    help="curvature only: store the FaceWorks delta encoding clamp(2 (D - sat(N.L)) + 0.5)")
-    p.add_argument("-o", "--output", type=Path, required=True, help="output file (.exr or .png)")
+    p.add_argument("-o", "--output", type=path_arg, required=True, help="output file (.exr or .png)")
 
 
 def _format_for(path: Path, fmt: str | None) -> str:

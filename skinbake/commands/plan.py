@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
+
+from skinbake.commands import path_arg
 
 NAME = "plan"
 HELP = "print the passes a bake would run and the reason for each (runs nothing)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("character", type=Path, help="character folder (holds skinbake.toml)")
+    p.add_argument("character", type=path_arg, help="character folder (holds skinbake.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
 
 

@@ -6,6 +6,8 @@ import argparse
 import math
 from collections.abc import Sequence
 from pathlib import Path
+
+from skinbake.commands import path_arg
 from typing import TYPE_CHECKING
 
 from skinbake.errors import UsageError, check_number
@@ -21,8 +23,8 @@ DEFAULT_KEY_LIGHT = (0.55, 0.35, 0.75)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("out", type=Path, help="bake output folder (holds manifest.json)")
-    p.add_argument("-o", "--output", type=Path, default=None, help="PNG to write (default OUT/preview.png)")
+    p.add_argument("out", type=path_arg, help="bake output folder (holds manifest.json)")
+    p.add_argument("-o", "--output", type=path_arg, default=None, help="PNG to write (default OUT/preview.png)")
     p.add_argument("--light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
                    help="direction towards the key light, world space (default: the config's key light)")
     p.add_argument("--back-light", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,

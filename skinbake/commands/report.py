@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from skinbake.commands import path_arg
 
 NAME = "report"
 HELP = "rebuild the HTML bake report (OUT/report.html) and the generated shader constants"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("out", type=Path, help="bake output folder (holds manifest.json)")
+    p.add_argument("out", type=path_arg, help="bake output folder (holds manifest.json)")
     p.add_argument("--no-preview", action="store_true", help="do not render the preview image into the report")
 
 

@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from skinbake.commands import path_arg
+
 NAME = "validate"
 HELP = "check a character folder (and its bake output) and report findings with stable codes"
 DESCRIPTION = (
@@ -21,11 +23,11 @@ DESCRIPTION = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("character", type=Path, nargs="?", help="character folder (holds skinbake.toml)")
-    p.add_argument("--output", type=Path, default=None, metavar="OUT_DIR", help="bake output folder to check too")
+    p.add_argument("character", type=path_arg, nargs="?", help="character folder (holds skinbake.toml)")
+    p.add_argument("--output", type=path_arg, default=None, metavar="OUT_DIR", help="bake output folder to check too")
     p.add_argument("--format", choices=("text", "json", "junit"), default="text", help="report format")
     p.add_argument("--warnings-as-errors", action="store_true", help="exit 1 on warnings too")
-    p.add_argument("-o", "--report", type=Path, default=None, metavar="REPORT_FILE",
+    p.add_argument("-o", "--report", type=path_arg, default=None, metavar="REPORT_FILE",
                    help="write the report to this file instead of stdout")
     p.add_argument("-v", "--verbose", action="store_true", help="text format: list info findings too")
     p.add_argument("--ignore", action="append", default=[], metavar="CODE[,CODE]",

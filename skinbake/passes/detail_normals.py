@@ -76,25 +76,35 @@ def _outputs(config) -> tuple[Output, ...]:
     return tuple(outs)
 
 
-def read_normal_map(ctx, key: str) -> tuple[np.ndarray, dict]:
-    """Texture ``key`` unpacked to unit OpenGL normals, checked to be a normal map.
+def check_normal_map(packed: np.ndarray, what: str, green: str):
+    """The diagnosis of ``packed`` (a decoded texture) as a normal map
+    (:func:`skinbake.normals.codec.require_normal_map`); InputError for a channel count no normal
+    map has or an image that is clearly not one. The runner calls it before a first bake's first
+    pass too, so such a map fails before any output is written."""
+    from skinbake.normals.codec import PACKED_CHANNELS, require_normal_map
 
-    Returns (normals (h, w, 3), diagnosis as a dict). Raises InputError for an
-    image that is clearly not a normal map; warns for a doubtful one."""
-    from skinbake.normals.codec import PACKED_CHANNELS, require_normal_map, unpack_normals
-
-    tc = ctx.config.texture_config(key)
-    what = f"textures.{key} ({tc.path})"
-    if tc.encoding == "srgb":
-        ctx.warn(f"{what} is declared encoding = 'srgb'; normal maps store vectors and should be 'linear'")
-    packed = ctx.texture(key)
     if packed.shape[2] not in PACKED_CHANNELS:  # (validate: SB-TEX-002, from the same constant)
         from skinbake.errors import InputError
 
         nc = packed.shape[2]
         raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
                          f"this image has {nc}" + (" (a height or bump map?)" if nc == 1 else ""))
-    diag = require_normal_map(packed, what=what, green=tc.green)
+    return require_normal_map(packed, what=what, green=green)
+
+
+def read_normal_map(ctx, key: str) -> tuple[np.ndarray, dict]:
+    """Texture ``key`` unpacked to unit OpenGL normals, checked to be a normal map.
+
+    Returns (normals (h, w, 3), diagnosis as a dict). Raises InputError for an
+    image that is clearly not a normal map; warns for a doubtful one."""
+    from skinbake.normals.codec import unpack_normals
+
+    tc = ctx.config.texture_config(key)
+    what = f"textures.{key} ({tc.path})"
+    if tc.encoding == "srgb":
+        ctx.warn(f"{what} is declared encoding = 'srgb'; normal maps store vectors and should be 'linear'")
+    packed = ctx.texture(key)
+    diag = check_normal_map(packed, what, tc.green)
     if diag.verdict == "suspect":
         ctx.warn(f"{what}: {diag.summary()}")
     elif diag.two_channel and packed.shape[2] > 2:

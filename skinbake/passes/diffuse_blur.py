@@ -133,6 +133,14 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
                      f"{int(out.any(axis=2).sum())} texel(s) outside [0, 1] (first: {float(img[y, x, c]):.4g} at "
                      f"texel (x={x}, y={y}) channel {c}): an albedo reflects at most the light it receives; "
                      "blurred as given (validate: SB-TEX-007)")
+    else:  # light received: >= 0 (HDR allowed)
+        neg = img < -ALBEDO_TOL
+        if neg.any():
+            y, x, c = np.argwhere(neg)[0]
+            ctx.warn(f"{ctx.config.texture_path(key)}: textures.{key} has {int(neg.any(axis=2).sum())} texel(s) "
+                     f"below 0 (first: {float(img[y, x, c]):.4g} at texel (x={x}, y={y}) channel {c}): light "
+                     "received is not negative; blurred as given, so the blurred maps hold negative values "
+                     "too (validate: SB-TEX-007)")
     fmt = ctx.config.output.color_format
     top = float(img.max()) if img.size else 0.0
     if fmt.startswith("png") and top > 1.0 + ALBEDO_TOL:

@@ -36,7 +36,8 @@ class Strict(BaseModel):
 
 class MeshConfig(Strict):
     path: str = Field(description="mesh file (OBJ, glTF/GLB, PLY)")
-    mm_per_unit: float = Field(gt=0, description="millimetres per mesh unit (required)")
+    mm_per_unit: float = Field(gt=0, le=1e6, description="millimetres per mesh unit (required; at most "
+                                                         "1e6: a kilometre per unit)")
     unwrap_if_missing: bool = Field(True, description="xatlas-unwrap a mesh without UVs (with a warning)")
     flip_v: bool = Field(False, description="read the mesh's UVs as v -> 1 - v: for a file whose UVs follow "
                                             "the other origin convention than its format's (a glTF converted "
@@ -373,6 +374,12 @@ def _file_kind(p: Path) -> str:
     return ""
 
 
+#: A light direction's length must lie in this range (it is normalised; a length of 1e-320 or one
+#: that overflows to inf is a typo, and normalising it gives NaN or zero).
+MIN_DIRECTION_LENGTH: float = 1e-6
+MAX_DIRECTION_LENGTH: float = 1e6
+
+
 def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
     """Read and validate a character's ``skinbake.toml``.
 
@@ -416,9 +423,11 @@ def load_config(folder_or_file: Path, registry=None) -> CharacterConfig:
     _check_inside(root, file, "mesh.path", parsed.mesh.path)
     for i, light in enumerate(parsed.scene.lights):
         d = light.direction
-        if not all(math.isfinite(c) for c in d) or math.hypot(*d) == 0.0:
+        length = math.hypot(*d) if all(math.isfinite(c) for c in d) else math.nan
+        if not MIN_DIRECTION_LENGTH <= length <= MAX_DIRECTION_LENGTH:  # (NaN fails both)
             raise ConfigError(f"{file}: key 'scene.lights[{i}].direction': light direction {list(d)} has no "
-                              "direction; give a non-zero vector towards the light",
+                              f"usable direction (length {length:.3g}); give a vector towards the light of length "
+                              f"{MIN_DIRECTION_LENGTH:g} to {MAX_DIRECTION_LENGTH:g}",
                               file=file, key=f"scene.lights[{i}].direction")
     w, h = parsed.output.size
     if parsed.output.power_of_two and not (is_power_of_two(w) and is_power_of_two(h)):

@@ -36,7 +36,7 @@ from skinbake import __version__, signals
 from skinbake.errors import InputError, OutputError, PipelineError, SkinbakeError
 from skinbake.io.atomic import file_hash, folder_lock, make_folder, remove_stale_temps, temp_path_for
 from skinbake.pipeline import manifest as mf
-from skinbake.pipeline.config import CharacterConfig, load_config
+from skinbake.pipeline.config import CharacterConfig, NormalMapConfig, load_config
 from skinbake.pipeline.pass_api import BakePass, Output, Registry, config_for_pass, image_format
 from skinbake.pipeline.planner import Plan, make_plan
 
@@ -469,14 +469,32 @@ def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
     return out
 
 
-def _preload_textures(session: "_Session", config: CharacterConfig, plan: Plan) -> None:
-    """Read every texture the planned passes read (the session keeps them for the passes): a truncated,
-    corrupt or non-finite one is an error before the first pass, not after the earlier passes have
-    written their outputs into a new folder (a tester found profile, stretch and manifest there)."""
+def _preload_inputs(session: "_Session", config: CharacterConfig, plan: Plan) -> None:
+    """Read every texture and the mesh the planned passes read (the session keeps them for the
+    passes): a truncated, corrupt or non-finite texture, a normal map that is not one (its channel
+    count, :func:`skinbake.passes.detail_normals.check_normal_map`) and a mesh that does not load
+    are errors before the first pass, not after the earlier passes have written their outputs into
+    a new folder (testers found profile, stretch, the LUTs and the manifest there)."""
+    from skinbake.passes.detail_normals import check_normal_map
+
+    reads_mesh = False
     for pp in plan.passes:
         for key in _pass_inputs(config, pp.bake_pass):
-            if key != "mesh" and not key.startswith("mesh."):
-                session.texture(key)
+            if key == "mesh" or key.startswith("mesh."):
+                reads_mesh = True
+                continue
+            img = session.texture(key)
+            tc = None if key.endswith(".mask") else config.texture_config(key)
+            if isinstance(tc, NormalMapConfig):
+                try:
+                    check_normal_map(img, f"textures.{key} ({tc.path})", tc.green)
+                except InputError as err:
+                    if tc.encoding != "srgb":
+                        raise
+                    raise InputError(f"{err} (it is declared encoding = 'srgb'; normal maps store vectors and "
+                                     "should be 'linear')", file=err.file, key=err.key) from None
+    if reads_mesh:
+        session.mesh()
 
 
 def _texture_configs(config: CharacterConfig, p: BakePass) -> dict[str, Any]:
@@ -605,7 +623,7 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
     if peak is not None:
         check_fits(peak[1], todo[peak[1]].bake_pass.memory_bytes_per_texel, *config.output.size)
     if not prev_passes:  # a first (or forced) bake: an unusable texture fails before any pass writes
-        _preload_textures(session, config, plan)
+        _preload_inputs(session, config, plan)
     written = False
     with sink:
         overall = sink.task(len(plan.passes), f"{config.name}")

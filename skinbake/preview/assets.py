@@ -197,15 +197,20 @@ def _is_packed(pixels: np.ndarray, data: dict[str, Any]) -> bool:
     return float(np.min(pixels)) >= -1e-3  # signed storage has negative values
 
 
-def decoded_normal_map(pixels: np.ndarray, green: str) -> NormalMap:
+def decoded_normal_map(pixels: np.ndarray, green: str, what: str = "normal map") -> NormalMap:
     """A packed map decoded as the bake decodes it (:func:`skinbake.normals.codec.unpack_normals`: z
     rebuilt for two channels or an empty blue, black texels flat): the preview drew a BC5-in-RGB map's
-    empty blue as z = -1, lit from behind."""
+    empty blue as z = -1, lit from behind. InputError (naming ``what``) for a channel count no
+    normal map has (a one-channel map crashed the renderer: exit 3)."""
+    from skinbake.errors import InputError
     from skinbake.normals.codec import PACKED_CHANNELS, rebuilds_z, unpack_normals
 
     px = np.asarray(pixels, dtype=np.float32)
+    if px.ndim == 2:
+        px = px[..., None]
     if px.ndim != 3 or px.shape[2] not in PACKED_CHANNELS:
-        return NormalMap(px, packed=True, green=green)  # (the renderer's own reading)
+        raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
+                         f"this image has shape {px.shape}")
     # Decoded at the texels a lookup gathers, not over the whole map (the scanned head's report at
     # 2048^2 spent 0.73 s, under cProfile, decoding four whole maps for its 320-pixel preview); the
     # same values, since the decoding is per texel once the map-wide choice to rebuild z is made here.
@@ -286,7 +291,8 @@ def load_preview_assets(out_dir: Path | str | BakeFolder) -> PreviewAssets:
         t = textures["normal"]
         px = read_image(root / t["path"], encoding="linear", what="normal map")
         green = t.get("green", "opengl")
-        assets.base_normal = decoded_normal_map(px, green if green in ("opengl", "directx") else "opengl")
+        assets.base_normal = decoded_normal_map(px, green if green in ("opengl", "directx") else "opengl",
+                                                what=f"{root / t['path']}: textures.normal")
     if "specular" in textures:
         t = textures["specular"]
         assets.specular_mask = read_image(root / t["path"], encoding=t.get("encoding", "linear"),

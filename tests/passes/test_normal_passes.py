@@ -148,10 +148,10 @@ def test_colour_photo_as_normal_map_is_an_error(tmp_path, quiet):
     photo = np.clip(np.array([0.55, 0.32, 0.22]) * (1 + 0.3 * rng.normal(size=(64, 64, 3))), 0, 1)
     write_image(root / "face.png", photo.astype(np.float32), fmt="png8", encoding="srgb")
     char = _write_character(root, base_file="face.png", base_encoding="srgb")
-    warnings: list[str] = []
-    with pytest.raises(InputError, match=r"textures\.normal \(face\.png\): does not look like a tangent-space"):
-        bake(char, tmp_path / "out", echo=warnings.append)
-    assert any("should be 'linear'" in w for w in warnings)
+    with pytest.raises(InputError, match=r"textures\.normal \(face\.png\): does not look like a tangent-space") as info:
+        bake(char, tmp_path / "out", echo=lambda s: None)
+    # (checked before the first pass: the declared encoding is named in the error, not in a warning)
+    assert "declared encoding = 'srgb'; normal maps store vectors and should be 'linear'" in str(info.value)
     assert not (tmp_path / "out" / "normals" / "detail_normals.exr").exists()
 
 

@@ -271,7 +271,7 @@ def test_non_finite_irradiance_names_the_file_the_key_and_the_texel(tmp_path, qu
                                "texel (x=4, y=9) channel 2")
 
 
-def test_albedo_above_one_warns_and_an_hdr_irradiance_does_not(tmp_path, quiet):
+def test_albedo_above_one_warns_and_an_hdr_irradiance_does_not_but_a_negative_one_does(tmp_path, quiet):
     import OpenImageIO as oiio
 
     char = _character(tmp_path / "c")
@@ -290,7 +290,16 @@ def test_albedo_above_one_warns_and_an_hdr_irradiance_does_not(tmp_path, quiet):
                    "receives; blurred as given (validate: SB-TEX-007)"]
     hdr = _character(tmp_path / "h", irradiance=np.full((64, 64, 3), 2.5, np.float32))
     res = bake(hdr, tmp_path / "out_h", echo=quiet)
-    assert not [w for w in res.manifest["warnings"] if "outside [0, 1]" in w["message"]]
+    assert not [w for w in res.manifest["warnings"] if "outside [0, 1]" in w["message"] or "below 0" in w["message"]]
+    # light received is never negative: warned (it was blurred into negative maps silently)
+    irr = np.full((64, 64, 3), 2.5, np.float32)
+    irr[10:12, :, 2] = -5.0
+    neg = _character(tmp_path / "n", irradiance=irr)
+    res = bake(neg, tmp_path / "out_n", echo=quiet)
+    got = [w["message"] for w in res.manifest["warnings"] if "below 0" in w["message"]]
+    assert got == [f"{(neg / 'irr.exr').resolve()}: textures.irradiance has 128 texel(s) below 0 (first: -5 at "
+                   "texel (x=0, y=10) channel 2): light received is not negative; blurred as given, so the "
+                   "blurred maps hold negative values too (validate: SB-TEX-007)"]
 
 
 def test_uvs_off_the_tile_warn_and_name_the_cause_of_the_area_mismatch(tmp_path, quiet):

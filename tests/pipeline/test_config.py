@@ -49,7 +49,14 @@ def write(char, text):
         ("[mesh\npath=", r"not valid TOML"),
         (BASE + '\n[[scene.lights]]\nrole = "sun"\n', r"key 'scene\.lights\[0\]\.role'"),
         (BASE + '\n[[scene.lights]]\ndirection = [0, 0, 0]\n',
-         r"key 'scene\.lights\[0\]\.direction': light direction \[0\.0, 0\.0, 0\.0\] has no direction"),
+         r"key 'scene\.lights\[0\]\.direction': light direction \[0\.0, 0\.0, 0\.0\] has no usable direction"),
+        # a length far beyond any scene, or so small that normalising it is lost (the bake went on:
+        # the preview's own check refused it, and the dot products overflowed)
+        (BASE + '\n[[scene.lights]]\ndirection = [1e308, 1e308, 1e308]\n',
+         r"key 'scene\.lights\[0\]\.direction': .* no usable direction \(length 1\.73e\+308\)"),
+        (BASE + '\n[[scene.lights]]\ndirection = [1e-320, 0, 0]\n',
+         r"key 'scene\.lights\[0\]\.direction': .* no usable direction \(length 1e-320\); .* length 1e-06 to 1e\+06"),
+        (BASE.replace("10.0", "1e300"), r"key 'mesh.mm_per_unit': expected a number <= 1000000"),
         (BASE + '\n[[scene.lights]]\ndirection = [nan, 0, 1]\n',
          r"key 'scene\.lights\[0\]\.direction\[0\]': expected a finite number, got nan"),
         # every schema float is finite (an inf or nan was accepted, then the bake failed: exit 3)

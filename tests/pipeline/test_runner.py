@@ -662,3 +662,26 @@ def test_a_gltf_buffer_outside_the_character_folder_is_refused_as_config_paths_a
     (root / "model.gltf").write_text(_json.dumps(doc))
     found = validate_character(root, registry=registry()).by_code("SB-CFG-007")
     assert [f.message for f in found] == [f"a buffer model.gltf refers to: file not found: {root / 'gone.bin'}"]
+
+
+@pytest.mark.parametrize("broken", ["one-channel normal map", "face past the last vertex", "truncated obj"])
+def test_a_bad_normal_map_or_mesh_fails_a_first_bake_before_any_pass_writes(tmp_path, broken):
+    """The inputs the planned passes read are checked before the first pass of a first bake: a
+    normal map with a channel count no normal map has (it failed in detail_normals after nine passes
+    had written 21 files), and a mesh that does not load (it failed in the first pass reading it,
+    after the profile, the LUTs and a manifest were written)."""
+    char = make_character(tmp_path / "c", scene=ALL)
+    if broken == "one-channel normal map":
+        write_image(char / "normal.png", np.full((8, 8), 0.5, np.float32), fmt="png8")
+        match = r"textures\.normal \(normal\.png\): a normal map needs 2-4 channels; this image has 1"
+    elif broken == "face past the last vertex":
+        (char / "mesh.obj").write_text((char / "mesh.obj").read_text() + "f 1/1 2/2 9/4\n")
+        match = r"mesh\.obj"
+    else:
+        text = (char / "mesh.obj").read_text()
+        (char / "mesh.obj").write_text(text[: text.index("f 1/1 2/2 4/4") + 5])
+        match = r"mesh\.obj"
+    out = tmp_path / "out"
+    with pytest.raises(InputError, match=match):
+        bake(char, out, registry=registry(), echo=lambda s: None)
+    assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))

@@ -127,3 +127,13 @@ def test_a_bc5_style_map_with_an_empty_blue_is_decoded_as_the_bake_decodes_it():
     np.testing.assert_allclose(decoded(nm), unpack_normals(px[..., :2]), atol=1e-6)
     black = decoded_normal_map(np.zeros((4, 4, 3), np.float32), "opengl")  # empty texels are flat
     np.testing.assert_allclose(decoded(black), np.broadcast_to([0, 0, 1], (4, 4, 3)), atol=1e-6)
+
+
+def test_a_normal_map_with_a_channel_count_no_normal_map_has_is_an_input_error():
+    """A one-channel normal map reached the renderer and crashed it (a numpy broadcast error, exit 3)."""
+    from skinbake.errors import InputError
+    from skinbake.preview.assets import decoded_normal_map
+
+    for px in (np.full((4, 4), 0.5, np.float32), np.full((4, 4, 1), 0.5, np.float32), np.zeros((4, 4, 5))):
+        with pytest.raises(InputError, match=r"normal\.png: textures\.normal: a normal map needs 2-4 channels"):
+            decoded_normal_map(px, "opengl", what="normal.png: textures.normal")
