@@ -398,8 +398,9 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0, exact_borders: 
     convolution (``plain`` is accepted and ignored: the recursive filter's run ends are normalised;
     so is ``coarse``: the only pyramid over this method keeps coarse sigmas >= 2.5, above every switch).
     The FIR's texels near a chart's border are computed again as the 2D normalised convolution
-    (:mod:`.chart_borders`, where their sigma fits its tap radius) unless ``exact_borders`` is False;
-    the recursive filter's are not (normalised per run)."""
+    (:mod:`.chart_borders`: with the fused FIR where their sigma fits its tap radius, with this
+    separable FIR over the chart's box where it is wider) unless ``exact_borders`` is False; the
+    recursive filter's are not (normalised per run)."""
 
     def run(img: np.ndarray, sigma_mm: np.ndarray, spacing: Spacing, mask: np.ndarray,
             chans: np.ndarray | None = None, *, active: np.ndarray | None = None, out: np.ndarray | None = None,
@@ -429,9 +430,10 @@ def _separable(mode: int, order: int = 5, truncate: float = 4.0, exact_borders: 
                     pass_mode = sep.MODE_FIR
             driver(pass_mode, src, mask, lsp, vary, lsig, coef, mult, float(truncate), table, dst)
         if exact_borders and mode == sep.MODE_FIR and not spacing.extremes(mask)[1]:  # near chart borders
-            from skinbake.diffusion.chart_borders import redo_borders
+            from skinbake.diffusion.chart_borders import redo_borders, redo_wide_borders
 
             redo_borders(img, sigma_mm, spacing, mask, None, active, out, np.arange(img.shape[2]), truncate)
+            redo_wide_borders(img, sigma_mm, spacing, mask, active, out, truncate)
         return _put(out, chans if out_chans is None else out_chans, active, dst_all)
 
     return run

@@ -257,6 +257,73 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
                          out_at=(ys.start, xs.start), ratio=True, plain=True)
 
 
+def redo_wide_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, active: np.ndarray | None,
+                      dest: np.ndarray, truncate: float) -> None:
+    """For the full-resolution separable FIR (:mod:`.fir_truncated`, the reference levels): the
+    texels near a border whose sigma is wider than :func:`redo_borders` takes (the fused FIR's tap
+    radius), as the ratio ``N / D`` of two plain convolutions over each chart's box with that same
+    separable FIR (its per-run normalisation divides ``N`` and ``D`` alike, so the ratio is the 2D
+    normalised convolution). Without it they kept the FIR's per-run normalisation: on a ring chart
+    6 texels wide at sigma 20 texels, 4.3e-2 off the brute force (white noise in [0, 1])."""
+    from skinbake.diffusion.fir_fused import max_sigma_texels
+
+    dist = spacing.distance(mask)
+    widest = float(np.max(sigma_mm))
+    todo = targets(dist, mask, spacing.u, spacing.v, widest, truncate, np.inf, active)
+    todo &= ~targets(dist, mask, spacing.u, spacing.v, widest, truncate, max_sigma_texels(truncate), active)
+    if not todo.any():
+        return
+    from skinbake.diffusion import discrete_gaussian as dg
+    from skinbake.diffusion import iir_young_van_vliet as iir
+    from skinbake.diffusion import separable as sep
+    from skinbake.diffusion.blur import _groups
+    from skinbake.diffusion.fir_fused import PAD
+
+    labels, boxes = spacing.border_charts(mask)
+    counts = _label_counts(labels, np.ascontiguousarray(todo), len(boxes) + 1)
+    coef, mult, table = iir.coefficient_table(5), iir.section_multiplicity(5), dg.table()
+    kk = img.shape[2]
+    for lab in np.flatnonzero(counts[1:]) + 1:
+        ys, xs = boxes[lab - 1]
+        h, w = ys.stop - ys.start, xs.stop - xs.start
+        if (h, w) == (1, 1):
+            continue  # (a one-texel chart is a rectangle: the run result is exact)
+        _, planes, su, sv = spacing.chart_input(img, mask, int(lab))
+        # f m and m in the box at (1, 1) of a larger array with zeros around it: each line of the
+        # box is one run that the FIR normalises (a line wholly inside takes the uniform fast path,
+        # which extends the line's ends instead: N and D would no longer share one normalisation),
+        # and each axis is long enough that the FIR's sigma cap (twice the line length) is the
+        # image's wherever it applies
+        hp, wp = h + 2, w + 2
+        for axis, sp in ((0, sv), (1, su)):
+            fin = sp[np.isfinite(sp) & (sp > 0)]
+            wide = widest / float(fin.min()) if fin.size else 0.0
+            need = min(mask.shape[axis], int(np.ceil(wide / 2.0)) + 2)
+            hp, wp = (max(hp, need), wp) if axis == 0 else (hp, max(wp, need))
+        box_img = np.zeros((hp, wp, kk + 1), dtype=np.float32)
+        box_img[1:h + 1, 1:w + 1] = planes[:, :, PAD:PAD + w].transpose(1, 2, 0)
+        inside = np.zeros((hp, wp), dtype=np.bool_)
+        inside[1:h + 1, 1:w + 1] = True
+        here = todo[ys, xs] & (labels[ys, xs] == lab)
+        yy, xx = np.nonzero(here)
+        with np.errstate(divide="ignore"):
+            lsu, lsv = (np.log(sp if sp.shape == (1, 1) else
+                               np.pad(sp, ((1, hp - h - 1), (1, wp - w - 1)), mode="edge")).astype(np.float32)
+                        for sp in (su, sv))
+        for s, idx in _groups(sigma_mm).items():
+            src = np.ascontiguousarray(box_img[..., list(idx) + [kk]])
+            lsig = np.log(np.full(src.shape[2], s))
+            tmp, res = np.empty_like(src), np.empty_like(src)
+            sep.pass_rows(sep.MODE_FIR, src, inside, lsu, int(su.shape != (1, 1)), lsig, coef, mult, truncate,
+                          table, tmp)
+            sep.pass_cols(sep.MODE_FIR, tmp, inside, lsv, int(sv.shape != (1, 1)), lsig, coef, mult, truncate,
+                          table, res)
+            den = res[yy + 1, xx + 1, -1]
+            ok = den > 1e-30
+            for j, c in enumerate(idx):
+                dest[ys.start + yy[ok], xs.start + xx[ok], c] = res[yy[ok] + 1, xx[ok] + 1, j] / den[ok]
+
+
 #: The mask of :func:`exact_at`'s box convolutions (``full``: every texel inside, the mask not read).
 _ALL_INSIDE = np.ones((1, 1), dtype=np.bool_)
 

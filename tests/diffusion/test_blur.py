@@ -332,6 +332,24 @@ def test_pyramid_levels_match_brute_force_beside_concave_borders(quality, chart)
         assert np.abs(got - ref).max() < 1e-3, sigma
 
 
+@pytest.mark.parametrize("quality", ["reference", "fir"])
+def test_full_resolution_fir_is_exact_beside_concave_borders_at_sigmas_past_the_fused_radius(quality):
+    """The ring chart and a rectangle (two charts), sigmas of 20 and 30 texels (one per channel), past
+    the fused FIR's 64 taps that the exact-border pass used: every chart texel within 1e-6 of the 2D
+    normalised convolution. Those texels kept the per-run normalisation: 4.3e-2 off on the ring."""
+    h = w = 128
+    img = _noise(h, w, 2, seed=1)
+    st = _uniform(h, w, 0.1)
+    mask = np.zeros((h, w), bool)
+    mask[30:90, 30:90] = True
+    mask[36:84, 36:84] = False
+    mask[100:110, 100:120] = True
+    pts = np.argwhere(mask)
+    ref = brute_force_at(img, (2.0, 3.0), st, mask, pts, truncate=8)
+    got = blur_mm(img, (2.0, 3.0), st, mask, quality=quality)[pts[:, 0], pts[:, 1]]
+    assert np.abs(got - ref).max() < 1e-6
+
+
 def test_stack_stats_report_per_texel_levels_and_anisotropic_texels():
     # A chart with a strip of extreme anisotropy (U spacing 0.004 mm: sigma_u 75 texels for map 3;
     # V spacing 0.1 mm): the strip's narrow axis cannot keep a coarse level's minimum while its wide
