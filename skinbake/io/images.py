@@ -69,6 +69,10 @@ def image_format_extension(fmt: str) -> str:
     return IMAGE_FORMATS[fmt][0]
 
 
+#: The largest texture side skinbake reads for a bake (validate's SB-TEX-003 limit).
+MAX_TEXTURE_SIDE = 16384
+
+
 def read_info(path: Path) -> ImageInfo:
     """Header of an image: size, channels, pixel type, colour space, attributes."""
     oiio = _oiio()

@@ -29,6 +29,10 @@ NORMALIZATION = ("ring integral of sat(cos) weighted by the profile's line sprea
                  "the ring integral of the weight alone (Penner and Borshukov 2011); the profile is first divided "
                  "by its total reflectance per channel, so curvature 0 gives sat(N.L) and values lie in [0, 1]")
 
+#: Largest curvature a LUT may cover (1/mm): a radius of a micrometre (1e300 overflowed in the
+#: quadrature and the curvature map's mapping).
+MAX_CURVATURE_PER_MM: float = 1e3
+
 
 class LutSettings(BaseModel):
     """``[lut]``: the curvature LUT."""
@@ -44,8 +48,8 @@ class LutSettings(BaseModel):
     @classmethod
     def _range(cls, v: tuple[float, float]) -> tuple[float, float]:
         lo, hi = v
-        if not (lo >= 0 and hi > lo and hi < float("inf")):
-            raise ValueError(f"expected 0 <= lo < hi (1/mm), got {list(v)}")
+        if not (0 <= lo < hi <= MAX_CURVATURE_PER_MM):
+            raise ValueError(f"expected 0 <= lo < hi <= {MAX_CURVATURE_PER_MM:g} (1/mm), got {list(v)}")
         return v
 
     @field_validator("size")

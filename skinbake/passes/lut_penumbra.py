@@ -27,6 +27,11 @@ EXACT_ENDS = ("; each row and channel then mapped affinely, (D - D(0)) / (D(1) -
               "or 1 under clamp addressing) set to 0 and 1")
 
 
+#: Penumbra widths a LUT may cover (mm): a micrometre to ten metres (1e-300 .. 1e300 overflowed
+#: inside the quadrature and reached the writer as a non-finite texel).
+WIDTH_LIMITS_MM: tuple[float, float] = (1e-3, 1e4)
+
+
 class PenumbraSettings(BaseModel):
     """``[penumbra]``: the shadow-penumbra LUT."""
 
@@ -45,8 +50,8 @@ class PenumbraSettings(BaseModel):
     @classmethod
     def _range(cls, v: tuple[float, float]) -> tuple[float, float]:
         lo, hi = v
-        if not (lo > 0 and hi > lo and hi < float("inf")):
-            raise ValueError(f"expected 0 < lo < hi (mm), got {list(v)}")
+        if not (WIDTH_LIMITS_MM[0] <= lo < hi <= WIDTH_LIMITS_MM[1]):
+            raise ValueError(f"expected {WIDTH_LIMITS_MM[0]:g} <= lo < hi <= {WIDTH_LIMITS_MM[1]:g} (mm), got {list(v)}")
         return v
 
     @field_validator("size")

@@ -378,18 +378,16 @@ class _Session:
 
     def texture(self, key: str):
         if key not in self._textures:
-            from skinbake.io.images import read_image
-
             if key.endswith(".mask"):
                 base = key.split(".")[0]
                 path = self.config.path(getattr(self.config.texture_config(base), "mask"))
-                img = read_image(path, encoding="linear", what=f"textures.{base}.mask")
+                img = _read_texture(path, "linear", f"textures.{base}.mask", f"textures.{base}.mask")
             else:
                 tc = self.config.texture_config(key)
                 if tc is None:
                     raise InputError(f"{self.config.file}: textures.{key} is not declared")
                 path = self.config.path(tc.path)
-                img = read_image(path, encoding=tc.encoding, what=f"textures.{key}")
+                img = _read_texture(path, tc.encoding, f"textures.{key}", f"textures.{key}.path")
             if not np.isfinite(img).all():  # (a float file's NaN or inf: every pass would carry it along)
                 y, x, *c = np.argwhere(~np.isfinite(img))[0]
                 raise InputError(f"{path}: textures.{key} has a non-finite value at texel (x={x}, y={y})"
@@ -467,6 +465,27 @@ def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
             if cand == k or cand.startswith(f"{k}."):  # (a texture's mask, a glTF's buffers)
                 out[cand] = path
     return out
+
+
+def _read_texture(path: Path, encoding: str, what: str, key: str):
+    """``read_image`` of a character texture, its size checked from the header first
+    (:data:`skinbake.io.images.MAX_TEXTURE_SIDE`: a 4.7 MB PNG claiming 40000^2 texels failed in the
+    decoder with MemoryError, exit 3); its errors carry the file and the config key (for ``--json``)."""
+    from skinbake.io.images import MAX_TEXTURE_SIDE, read_image, read_info
+
+    try:
+        try:
+            info = read_info(path)
+        except InputError:
+            info = None  # (read_image says what is wrong with the file, in its own words)
+        if info is not None and not (1 <= info.width <= MAX_TEXTURE_SIDE and 1 <= info.height <= MAX_TEXTURE_SIDE):
+            raise InputError(f"{path}: {what} is {info.width}x{info.height}; each side must be "
+                             f"1..{MAX_TEXTURE_SIDE} (validate: SB-TEX-003)")
+        return read_image(path, encoding=encoding, what=what)
+    except InputError as err:
+        if err.file is not None:
+            raise
+        raise InputError(str(err), file=path, key=key) from None
 
 
 def _preload_inputs(session: "_Session", config: CharacterConfig, plan: Plan) -> None:

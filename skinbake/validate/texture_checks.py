@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from skinbake.errors import SkinbakeError
+from skinbake.io.images import MAX_TEXTURE_SIDE
 from skinbake.normals.codec import PACKED_CHANNELS
 from skinbake.passes.diffuse_blur import GREY_CHANNELS, blur_source
 from skinbake.pipeline.config import is_power_of_two
@@ -39,7 +40,7 @@ from skinbake.validate.context import Validation
 from skinbake.validate.findings import at_key, at_pixel
 
 #: Largest side a texture may have (the config schema's output limit too).
-MAX_SIDE = 16384
+MAX_SIDE = MAX_TEXTURE_SIDE  # (skinbake.io.images: the bake refuses the same)
 #: Smaller sides carry no useful detail.
 MIN_USEFUL_SIDE = 16
 #: A unit normal decoded from 8 bits is within ~0.01 of length 1; 0.1 means it is not normalised.

@@ -186,7 +186,12 @@ def test_lut_command_rejects_an_empty_preset(tmp_path, capsys):
     (["--kind", "penumbra", "--curvature-range", "0.1", "1"],
      "--curvature-range: applies to --kind curvature only (this is --kind penumbra)"),
     (["--size", "0", "8"], "--size: each dimension must be 1..16384, got [0, 8]"),
-    (["--curvature-range", "1", "0.1"], "--curvature-range: expected 0 <= lo < hi (1/mm), got [1.0, 0.1]"),
+    (["--curvature-range", "1", "0.1"], "--curvature-range: expected 0 <= lo < hi <= 1000 (1/mm), got [1.0, 0.1]"),
+    # physical bounds (1e308 gave a constant LUT after raw overflow warnings; 1e-300..1e300 widths a
+    # non-finite texel that only the writer caught, naming its temporary file)
+    (["--curvature-range", "0", "1e308"], "--curvature-range: expected 0 <= lo < hi <= 1000 (1/mm), got [0.0, 1e+308]"),
+    (["--kind", "penumbra", "--width-range", "1e-300", "1e300"],
+     "--width-range: expected 0.001 <= lo < hi <= 10000 (mm), got [1e-300, 1e+300]"),
     (["--kind", "penumbra", "--sharpening", "0.5"], "--sharpening: expected a number >= 1, got 0.5"),
     (["--scattered-ends"], "--scattered-ends: applies to --kind penumbra only (this is --kind curvature)"),
 ])

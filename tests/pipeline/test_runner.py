@@ -685,3 +685,30 @@ def test_a_bad_normal_map_or_mesh_fails_a_first_bake_before_any_pass_writes(tmp_
     with pytest.raises(InputError, match=match):
         bake(char, out, registry=registry(), echo=lambda s: None)
     assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))
+
+
+def test_a_texture_header_past_the_size_limit_fails_before_decoding_and_errors_carry_file_and_key(tmp_path):
+    """A PNG whose header claims 40000 x 40000 texels (its data a few bytes) failed inside the decoder
+    with MemoryError (exit 3); the header is now checked against validate's SB-TEX-003 limit first.
+    Texture errors carry the file and the config key (``--json`` reports them)."""
+    import struct
+    import zlib
+
+    char = make_character(tmp_path / "c", scene=ALL)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    # (5 MB of image data, so that the reader's own header plausibility test lets it through)
+    data = zlib.compress(np.random.default_rng(0).bytes(5_000_000), 0)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 40000, 40000, 8, 2, 0, 0, 0)) \
+        + chunk(b"IDAT", data) + chunk(b"IEND", b"")
+    (char / "albedo.png").write_bytes(png)
+    with pytest.raises(InputError, match=r"albedo\.png: textures\.albedo is 40000x40000; each side must be "
+                                         r"1\.\.16384 \(validate: SB-TEX-003\)") as info:
+        bake(char, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    assert info.value.key == "textures.albedo.path" and info.value.file == str((char / "albedo.png").resolve())
+    (char / "albedo.png").write_bytes(png[:30])  # a truncated file: read_image's own message, file and key
+    with pytest.raises(InputError, match=r"albedo") as info:
+        bake(char, tmp_path / "out", registry=registry(), echo=lambda s: None)
+    assert info.value.key == "textures.albedo.path" and info.value.file is not None
