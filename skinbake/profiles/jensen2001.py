@@ -29,8 +29,8 @@ Line spread (derived here): with ``rho^2 = t^2 + z^2``,
 
 | input | shape | range |
 | --- | --- | --- |
-| sigma_a_per_mm | (3,) | >= 0 (0 allowed: no absorption, R_d = 1) |
-| sigma_s_prime_per_mm | (3,) | >= 0, sigma_a + sigma_s' > 0 |
+| sigma_a_per_mm | (3,) | 0 .. 1e4 (0 allowed: no absorption, R_d = 1) |
+| sigma_s_prime_per_mm | (3,) | 0 .. 1e4, sigma_a + sigma_s' > 0 |
 | eta | scalar | 1.0 .. 3.0 |
 """
 
@@ -66,6 +66,11 @@ def _s_k1(s: np.ndarray, rho: np.ndarray) -> np.ndarray:
     return np.where(small, 1.0 / rho, s * k1)
 
 
+#: Largest absorption or reduced scattering coefficient (1/mm): a mean free path of 0.1 um, far
+#: past any tissue (1e300 overflowed inside scipy: "array must not contain infs or NaNs").
+MAX_COEFFICIENT_PER_MM = 1e4
+
+
 class Dipole(DiffusionProfile):
     """The dipole ``R_d(r)`` of Jensen et al. 2001, per RGB channel."""
 
@@ -73,8 +78,8 @@ class Dipole(DiffusionProfile):
 
     def __init__(self, sigma_a_per_mm: Any, sigma_s_prime_per_mm: Any, eta: float = 1.3, *,
                  preset: str | None = None, amplitude_rgb: Any = None):
-        self.sigma_a = as_rgb("sigma_a_per_mm", sigma_a_per_mm, lo=0.0)
-        self.sigma_s_prime = as_rgb("sigma_s_prime_per_mm", sigma_s_prime_per_mm, lo=0.0)
+        self.sigma_a = as_rgb("sigma_a_per_mm", sigma_a_per_mm, lo=0.0, hi=MAX_COEFFICIENT_PER_MM)
+        self.sigma_s_prime = as_rgb("sigma_s_prime_per_mm", sigma_s_prime_per_mm, lo=0.0, hi=MAX_COEFFICIENT_PER_MM)
         eta = number("eta", eta, "a relative index of refraction in [1, 3]")
         if not (1.0 <= eta <= 3.0):
             raise ParameterError(f"eta: relative index of refraction must be in [1, 3], got {eta:g}")

@@ -21,7 +21,7 @@ its centre). Everything else follows exactly from that interpolant:
 
 | input | shape | range |
 | --- | --- | --- |
-| radius_mm | (N,) | >= 0, strictly increasing, N >= 2 |
+| radius_mm | (N,) | 0 .. 1e4, strictly increasing, N >= 2 |
 | reflectance_rgb | (N, 3) | >= 0 (1/mm^2) |
 """
 
@@ -60,6 +60,10 @@ def _segment_line_spread(t: np.ndarray, r: np.ndarray, value: np.ndarray) -> np.
     return 2.0 * (i0[..., None] * icpt[None] + i1[..., None] * slope[None]).sum(axis=1)
 
 
+#: Largest tabulated radius (mm): ten metres (1e300 overflowed in the quadrature's grid).
+MAX_RADIUS_MM = 1e4
+
+
 class Tabulated(DiffusionProfile):
     """Piecewise-linear ``R(r)`` through samples, 0 outside the first and last radius."""
 
@@ -70,7 +74,7 @@ class Tabulated(DiffusionProfile):
         v = numbers("reflectance_rgb", reflectance_rgb, "one list of 3 numbers [r, g, b] per radius (1/mm^2)")
         if r.ndim != 1 or r.size < 2:
             raise ParameterError(f"radius_mm: expected at least 2 radii, got {np.shape(radius_mm)}")
-        check_range("radius_mm", r, lo=0.0)
+        check_range("radius_mm", r, lo=0.0, hi=MAX_RADIUS_MM)
         if (np.diff(r) <= 0).any():
             i = int(np.argmax(np.diff(r) <= 0))
             raise ParameterError(f"radius_mm: radii must increase strictly; r[{i}] = {r[i]:g}, r[{i+1}] = {r[i+1]:g}")

@@ -65,6 +65,9 @@ def test_normalized_when_no_scattering():
     ({"sigma_a_per_mm": [-0.1, 0.1, 0.1], "sigma_s_prime_per_mm": [1, 1, 1]}, "sigma_a_per_mm"),
     ({"sigma_a_per_mm": [0.0, 0.1, 0.1], "sigma_s_prime_per_mm": [0, 1, 1]}, "sigma_s_prime_per_mm"),
     ({"preset": "skin1", "eta": 0.5}, "eta"),
+    # beyond any tissue (1e300 overflowed inside scipy: a raw ValueError)
+    ({"sigma_a_per_mm": [1e300] * 3, "sigma_s_prime_per_mm": [1, 1, 1]}, r"sigma_a_per_mm: values must be <= 10000"),
+    ({"sigma_a_per_mm": [0.1] * 3, "sigma_s_prime_per_mm": [1e5] * 3}, r"sigma_s_prime_per_mm: values must be <= 10000"),
     ({"preset": "skin3"}, "preset"),
 ])
 def test_bad_parameters_name_the_key(cfg, key):

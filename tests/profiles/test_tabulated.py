@@ -55,6 +55,8 @@ def test_config_and_errors():
         make_profile({"model": "tabulated", "radius_mm": [0, 2, 1], "reflectance_rgb": [[1, 1, 1]] * 3})
     with pytest.raises(ParameterError, match="radius_mm"):
         make_profile({"model": "tabulated", "radius_mm": [-1, 2], "reflectance_rgb": [[1, 1, 1]] * 2})
+    with pytest.raises(ParameterError, match="radius_mm: values must be <= 10000"):  # (1e300 overflowed)
+        make_profile({"model": "tabulated", "radius_mm": [1e-300, 1e-299, 1e300], "reflectance_rgb": [[1, 1, 1]] * 3})
     with pytest.raises(ParameterError, match="reflectance_rgb"):
         make_profile({"model": "tabulated", "radius_mm": [0, 1], "reflectance_rgb": [[1, 1, 1]] * 3})
     with pytest.raises(ParameterError, match="reflectance_rgb"):
