@@ -51,3 +51,19 @@ def test_weld_numbers_positions_in_order_of_first_appearance():
 def test_weld_of_an_empty_mesh():
     w = SkinMesh(positions_mm=np.zeros((0, 3)), faces=np.zeros((0, 3), dtype=np.int64)).weld()
     assert w.positions_mm.shape == (0, 3) and len(w.vertex_to_position) == 0
+
+
+def test_faces_must_index_the_vertices():
+    """A face past the last vertex raised a bare IndexError wherever the mesh was first used
+    (stretch_map, the thickness pass); it is refused where the mesh is made."""
+    import pytest
+
+    from skinbake.errors import ParameterError
+    from skinbake.geometry.skinmesh import SkinMesh
+
+    pos = np.zeros((3, 3))
+    with pytest.raises(ParameterError, match=r"head\.obj: face 1 \[0, 1, 5\] refers to a vertex outside 0\.\.2"):
+        SkinMesh(pos, np.array([[0, 1, 2], [0, 1, 5]]), source="head.obj")
+    with pytest.raises(ParameterError, match="faces must be"):
+        SkinMesh(pos, np.array([[0.0, 1.0, 2.0]]))
+    assert len(SkinMesh(pos, np.zeros((0, 3), np.int64)).faces) == 0

@@ -167,3 +167,18 @@ def test_real_head_ears_and_nostrils_are_thinner_than_cheeks():
     # measured: ears 6.9 mm, nostrils 17 mm, cheeks 32 mm
     assert med["ears"] < 0.5 * med["cheeks"], med
     assert med["nostrils"] < 0.75 * med["cheeks"], med
+
+
+def test_a_face_past_the_last_vertex_or_a_non_finite_vertex_is_named():
+    """A face index out of range raised a bare IndexError; a NaN vertex made the default ray offset NaN
+    and the message named offset_mm, a parameter the caller never passed."""
+    pos, faces = latlong_sphere(10.0, 6, 12)
+    bad = faces.copy()
+    bad[5, 1] = len(pos) + 3
+    pts, nrm = pos[:2], pos[:2] / 10.0
+    with pytest.raises(ParameterError, match=rf"face 5 .* refers to a vertex outside 0\.\.{len(pos) - 1}"):
+        local_thickness_mm(pos, bad, pts, nrm)
+    nan = pos.copy()
+    nan[7, 2] = np.nan
+    with pytest.raises(ParameterError, match=r"positions_mm: vertex 7 is not finite"):
+        local_thickness_mm(nan, faces, pts, nrm)
