@@ -639,6 +639,14 @@ def load_mesh(path: Path, mm_per_unit: float, *, unwrap: bool = True, flip_v: bo
     if path.suffix.lower() in {".glb", ".gltf"}:
         gltf_raw = path.read_bytes()
         gltf_doc = _gltf_json(gltf_raw)
+        if gltf_doc is None and path.suffix.lower() == ".gltf":  # (trimesh's message was "FileNotFoundError: model.gltf")
+            import json
+
+            try:
+                doc = json.loads(gltf_raw)
+            except ValueError as err:
+                raise InputError(f"{path}: not a glTF file: its JSON does not parse ({err})") from None
+            raise InputError(f"{path}: not a glTF file: its JSON is a {type(doc).__name__}, not an object")
     if path.suffix.lower() == ".obj":
         raw = path.read_bytes()
         original = raw.decode("utf-8", "surrogateescape")

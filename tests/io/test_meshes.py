@@ -827,3 +827,14 @@ def test_a_non_finite_vertex_is_refused_by_name_without_a_numpy_warning(tmp_path
         warnings.simplefilter("error", RuntimeWarning)
         with pytest.raises(InputError, match="m.obj: vertex 2 has a non-finite coordinate"):
             load_mesh(path, 1.0)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"asset":{"version":"2.0"},"buffers":[', r"not a glTF file: its JSON does not parse \(Expecting value: line 1"),
+    ("[1, 2]", r"not a glTF file: its JSON is a list, not an object"),
+])
+def test_a_gltf_whose_json_does_not_parse_says_so(tmp_path, text, message):
+    """trimesh's message for a .gltf with broken JSON was "cannot parse mesh: FileNotFoundError: model.gltf"."""
+    (tmp_path / "head.gltf").write_text(text)
+    with pytest.raises(InputError, match=rf"head\.gltf: {message}"):
+        load_mesh(tmp_path / "head.gltf", 1.0)
