@@ -16,7 +16,9 @@ Besides ``R`` itself every profile gives, in closed form where one exists:
   the rest;
 - ``normalized()``: the same shape divided by its total reflectance per
   channel (each channel then integrates to exactly 1), defined even when the
-  total is 0 (the shape is kept, e.g. Burley with albedo 0);
+  total is 0 where the model's shape does not depend on its amplitude (Burley
+  with albedo 0 keeps its shape); a sum of Gaussians or a table whose channel
+  holds only zeros has no shape there: ParameterError naming the channel;
 - ``scales_mm()``: the radii between which the profile has structure
   (quadrature breakpoints are spread geometrically over this range).
 """
