@@ -191,9 +191,11 @@ def _display_thumbnail(arr: np.ndarray, colour: bool) -> tuple[np.ndarray, str]:
         np.clip(a, 0.0, 1.0, out=a)
     h, w, c = a.shape
     step = max(1, int(np.ceil(max(h, w) / THUMB_PX)))
+    sy, sx = (step if n >= step else 1 for n in (h, w))  # (a side shorter than the step keeps its texels:
+    # 16384 x 1 gave 0 rows)
     if step > 1:  # box filter: sums along each axis in turn (a mean over both axes at once took 7x longer)
-        hh, ww = (h // step) * step, (w // step) * step
-        a = a[:hh, :ww].reshape(hh // step, step, ww // step, step, c).sum(axis=1).sum(axis=2) / np.float32(step * step)
+        hh, ww = (h // sy) * sy, (w // sx) * sx
+        a = a[:hh, :ww].reshape(hh // sy, sy, ww // sx, sx, c).sum(axis=1).sum(axis=2) / np.float32(sy * sx)
     if c == 1:
         a = np.repeat(a, 3, axis=2)
     elif c == 2:

@@ -377,3 +377,18 @@ def test_kept_loads_are_shared_read_only_and_follow_the_file(bake_dir, tmp_path)
     with pytest.raises(InputError, match="does not match its manifest hash"):
         folder.load("lut_curvature")
     assert np.isfinite(a).all()
+
+
+@pytest.mark.parametrize("shape", [(1, 16384, 1), (16384, 3, 3), (2, 5000, 2)])
+def test_thumbnails_of_extreme_aspect_ratios_keep_their_short_side(shape):
+    """A side shorter than the box step kept no texel: a 16384 x 1 output's thumbnail had shape
+    (0, 190, 3) and the report called the output unreadable."""
+    import numpy as np
+
+    from skinbake.report.build import THUMB_PX, _display_thumbnail
+
+    arr = np.random.default_rng(0).random(shape).astype(np.float32)
+    thumb, _ = _display_thumbnail(arr, colour=False)
+    short = min(shape[:2])
+    assert min(thumb.shape[:2]) == short and 0 < max(thumb.shape[:2]) <= THUMB_PX
+    assert np.isfinite(thumb).all()
