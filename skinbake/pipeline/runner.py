@@ -322,8 +322,13 @@ class _Session:
             from skinbake.io.meshes import load_mesh
 
             cfg = self.config.mesh
-            self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing,
-                                   flip_v=cfg.flip_v)
+            try:
+                self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing,
+                                       flip_v=cfg.flip_v)
+            except InputError as err:  # (with the file and the key, for --json)
+                if err.file is not None:
+                    raise
+                raise InputError(str(err), file=self.config.path(cfg.path), key="mesh.path") from None
             if self._mesh.uv_generated:
                 self.warn("mesh", f"{cfg.path} has no UVs: generated a UV unwrap with xatlas (recorded in the manifest)")
             for note in self._mesh.extras.get("load_warnings", []):  # (parts of the file not read)
@@ -508,10 +513,9 @@ def _preload_inputs(session: "_Session", config: CharacterConfig, plan: Plan) ->
                 try:
                     check_normal_map(img, f"textures.{key} ({tc.path})", tc.green)
                 except InputError as err:
-                    if tc.encoding != "srgb":
-                        raise
-                    raise InputError(f"{err} (it is declared encoding = 'srgb'; normal maps store vectors and "
-                                     "should be 'linear')", file=err.file, key=err.key) from None
+                    hint = (" (it is declared encoding = 'srgb'; normal maps store vectors and should be 'linear')"
+                            if tc.encoding == "srgb" else "")
+                    raise InputError(f"{err}{hint}", file=config.path(tc.path), key=f"textures.{key}.path") from None
     if reads_mesh:
         session.mesh()
 

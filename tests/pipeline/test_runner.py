@@ -682,9 +682,12 @@ def test_a_bad_normal_map_or_mesh_fails_a_first_bake_before_any_pass_writes(tmp_
         (char / "mesh.obj").write_text(text[: text.index("f 1/1 2/2 4/4") + 5])
         match = r"mesh\.obj"
     out = tmp_path / "out"
-    with pytest.raises(InputError, match=match):
+    with pytest.raises(InputError, match=match) as info:
         bake(char, out, registry=registry(), echo=lambda s: None)
     assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))
+    # the file and the config key travel with the error (--json reports them)
+    assert info.value.key == ("textures.normal.path" if broken == "one-channel normal map" else "mesh.path")
+    assert info.value.file is not None
 
 
 def test_a_texture_header_past_the_size_limit_fails_before_decoding_and_errors_carry_file_and_key(tmp_path):
