@@ -38,6 +38,11 @@ def position_normals(positions_mm: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """
     pos = np.asarray(positions_mm, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
+    scale = float(np.abs(pos).max()) if pos.size else 1.0
+    if np.isfinite(scale) and (scale > 1e100 or 0.0 < scale < 1e-100):
+        # (coordinates near 1e200 overflow the products, near 1e-200 underflow them to zero; the
+        # directions do not depend on the scale)
+        pos = pos / scale
     a, b, c = pos[f[:, 0]], pos[f[:, 1]], pos[f[:, 2]]
     fn = np.cross(b - a, c - a)
     n = np.zeros((len(pos), 3), dtype=np.float64)

@@ -221,3 +221,14 @@ def test_displace_reports_the_range_of_map_values_its_wedges_read():
     ramp = np.tile(np.linspace(0.2, 0.6, 8, dtype=np.float32), (8, 1))  # u = 0 -> 0.2 .. u = 1 -> 0.6
     d = displace(pos, faces, uv, ramp, scale_mm=1.0, midlevel=0.5)
     assert d.height_range == pytest.approx((0.2, 0.6))
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-200])
+def test_position_normals_do_not_depend_on_the_coordinates_scale(scale):
+    """Coordinates near 1e200 overflowed the cross products (NaN normals, where the docstring
+    promises (0, 0, 1) at worst); the normals of a scaled mesh are the mesh's own."""
+    pos, faces, _ = uv_sphere(8, 16, 10.0)
+    want = position_normals(pos, faces)
+    got = position_normals(pos * scale, faces)
+    assert np.isfinite(got).all()
+    np.testing.assert_allclose(got, want, atol=1e-12)
