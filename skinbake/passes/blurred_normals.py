@@ -71,10 +71,11 @@ PASS = BakePass(
     memory_bytes_per_texel=240,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
-    version=5,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
+    version=6,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart
     # borders keep their full weight (new values near borders); 4: full-resolution texels near a
     # chart's border are the 2D normalised convolution (diffusion.chart_borders); 5: the base map is
-    # prefiltered along each axis by its own ratio (normals.tiling)
+    # prefiltered along each axis by its own ratio (normals.tiling); 6: the pyramid's coarse blurs
+    # convolve the chart's whole box (new values beside concave borders)
     description="normal maps blurred in mm by the diffusion profile, one per colour channel",
     run=_run,
     outputs=tuple(

@@ -269,14 +269,16 @@ PASS = BakePass(
     memory_bytes_per_texel=190,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
-    version=9,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
+    version=10,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);
     # 4: varying stretch takes pyramid levels per texel where a chart has outliers (new values);
     # 5: weights_rgb are the shader's (normalised per channel; the fit's as fit_weights_rgb_all);
     # 6: maps blurred from textures.irradiance have units "irradiance (linear, as the input)", not
     # "reflectance" (the manifest and image metadata of a cached bake would keep the old label);
     # 7: the pyramid's first texels of a chart keep their full weight (new values near chart borders);
     # 8: full-resolution texels near a chart's border are the 2D normalised convolution (chart_borders);
-    # 9: the input is resized axis by axis (texture.resize: a shrinking axis is area-averaged)
+    # 9: the input is resized axis by axis (texture.resize: a shrinking axis is area-averaged);
+    # 10: the pyramid's coarse blurs convolve the chart's whole box (new values beside concave
+    # borders), and the reference levels redo wide-sigma border texels (chart_borders.redo_wide_borders)
     description="six blurred diffuse maps (per-channel Gaussians in mm, stretch-corrected, chart-safe)",
     run=_run,
     outputs=_outputs,
