@@ -53,15 +53,12 @@ class SkinMesh:
         """Faces must index the vertices (a face past the last one raised a bare IndexError deep in
         whatever used the mesh first)."""
         from skinbake.errors import ParameterError
+        from skinbake.geometry.curvature._mesh import check_face_indices
 
         f = np.asarray(self.faces)
-        n = len(np.asarray(self.positions_mm))
         if f.ndim != 2 or f.shape[1] != 3 or not (np.issubdtype(f.dtype, np.integer) or f.size == 0):
             raise ParameterError(f"{self.source or 'mesh'}: faces must be (F, 3) integers; got {f.dtype} {f.shape}")
-        if f.size and (f.min() < 0 or f.max() >= n):
-            i = int(np.flatnonzero((f < 0).any(axis=1) | (f >= n).any(axis=1))[0])
-            raise ParameterError(f"{self.source or 'mesh'}: face {i} {f[i].tolist()} refers to a vertex outside "
-                                 f"0..{n - 1}")
+        check_face_indices(f, len(np.asarray(self.positions_mm)), self.source or "mesh")
 
     @property
     def corner_uv(self) -> np.ndarray:

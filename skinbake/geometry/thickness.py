@@ -104,18 +104,11 @@ class RayScene:
     def __init__(self, positions_mm: np.ndarray, faces: np.ndarray):
         from embreex import mesh_construction, rtcore_scene
 
-        pos = np.asarray(positions_mm, dtype=np.float64)
-        fac = np.asarray(faces, dtype=np.int64)
-        if pos.ndim != 2 or pos.shape[1] != 3:
-            raise ParameterError(f"positions_mm must have shape (P, 3); got {pos.shape}")
-        if fac.ndim != 2 or fac.shape[1] != 3 or len(fac) == 0:
+        from skinbake.geometry.curvature._mesh import check_mesh
+
+        pos, fac = check_mesh(positions_mm, faces)  # (shapes, finite positions, face indices)
+        if len(fac) == 0:
             raise ParameterError(f"faces must have shape (F, 3) with F >= 1; got {fac.shape}")
-        if fac.min() < 0 or fac.max() >= len(pos):
-            f = int(np.flatnonzero((fac < 0).any(axis=1) | (fac >= len(pos)).any(axis=1))[0])
-            raise ParameterError(f"face {f} {fac[f].tolist()} refers to a vertex outside 0..{len(pos) - 1}")
-        if not np.isfinite(pos).all():
-            v = int(np.flatnonzero(~np.isfinite(pos).all(axis=1))[0])
-            raise ParameterError(f"positions_mm: vertex {v} is not finite ({pos[v].tolist()})")
         lo, hi = pos.min(axis=0), pos.max(axis=0)
         self.centre_mm = 0.5 * (lo + hi)
         self.diagonal_mm = float(np.linalg.norm(hi - lo))

@@ -143,10 +143,17 @@ def check_mesh(positions_mm: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
         raise ParameterError(f"faces must have shape (F, 3); got {fac.shape}")
     if not np.isfinite(pos).all():
         bad = int(np.argwhere(~np.isfinite(pos).all(axis=1))[0, 0])
-        raise ParameterError(f"positions_mm: vertex {bad} has a non-finite coordinate")
-    if fac.size and (fac.min() < 0 or fac.max() >= len(pos)):
-        raise ParameterError(f"faces: indices must lie in 0..{len(pos) - 1}; got {fac.min()}..{fac.max()}")
+        raise ParameterError(f"positions_mm: vertex {bad} is not finite ({pos[bad].tolist()})")
+    check_face_indices(fac, len(pos), "faces")
     return pos, fac
+
+
+def check_face_indices(faces: np.ndarray, n_vertices: int, what: str) -> None:
+    """ParameterError naming (after ``what``) the first face of ``faces (F, 3)`` that refers to a
+    vertex outside ``0 .. n_vertices - 1``."""
+    if faces.size and (faces.min() < 0 or faces.max() >= n_vertices):
+        i = int(np.flatnonzero((faces < 0).any(axis=1) | (faces >= n_vertices).any(axis=1))[0])
+        raise ParameterError(f"{what}: face {i} {faces[i].tolist()} refers to a vertex outside 0..{n_vertices - 1}")
 
 
 def vertex_normals(positions_mm: np.ndarray, faces: np.ndarray) -> np.ndarray:
