@@ -800,7 +800,10 @@ def _coarse_spacing(level, cc: int, sigma_mm: float, factor: int, out_u, out_v):
 @numba.njit(**_JIT)
 def _fill_row(lf, y: int, w: int, ukk, cc: int, weighted: bool, top_u, top_v, out_u, out_v) -> None:
     """Row ``y`` of :func:`coarse_spacing`'s texels with no weight: the spacings of the nearest
-    texel with weight in the row (the left one on a tie), or ``top_u``, ``top_v`` if none."""
+    texel with weight in the row (the left one on a tie), or ``top_u``, ``top_v`` if none. (The rule
+    of :func:`skinbake.diffusion.chart_borders.row_nearest`, read from the level's weight channel:
+    calling that kernel through a ``weight > 0`` mask instead took coarse_spacing from 0.13-0.15 to
+    0.17-0.21 s per stack of the scanned head at 4096^2, Dec 25 2026.)"""
     row = uint64(y) * uint64(w)
     zero = np.float32(0.0)
     if not weighted:
