@@ -213,7 +213,8 @@ class Spacing:
     def distance(self, mask: np.ndarray) -> np.ndarray:
         """:func:`~skinbake.diffusion.chart_borders.chessboard_distance` of ``mask`` capped at 255, uint8,
         once per mask (a border target's distance is at most the FIR's tap radius, MAX_RADIUS = 64, so
-        the cap changes no target; a quarter of the int32 array's memory, which a stack keeps to its
+        the cap changes no target of the fused FIR; the reference levels' wide redo, radius up to the
+        image, may take texels deeper than 255 as targets too: computed exactly, only more of them; a quarter of the int32 array's memory, which a stack keeps to its
         end); a submask's is its parent's (other charts lie beyond a texel outside the mask already)."""
         parent = self._parent(mask)
         key = mask if parent is None else parent

@@ -90,27 +90,29 @@ def _chamfer(mask, d) -> None:
 
 
 def targets(distance: np.ndarray, mask: np.ndarray, su: np.ndarray, sv: np.ndarray, sigma_max_mm: float,
-            truncate: float, max_sigma_texels: float, active: np.ndarray | None = None) -> np.ndarray:
+            truncate: float, max_sigma_texels: float, active: np.ndarray | None = None,
+            above_sigma_texels: float = 0.0) -> np.ndarray:
     """Mask texels (within ``active``) whose kernel window, radius ``ceil(truncate sigma)`` at their
     widest local sigma (``sigma_max_mm`` over the smaller spacing), reaches a texel outside the mask;
-    only those whose sigma is at most ``max_sigma_texels`` (what :func:`exact_at`'s FIR takes)."""
+    only those whose sigma is at most ``max_sigma_texels`` (what :func:`exact_at`'s FIR takes) and,
+    when ``above_sigma_texels`` > 0, more than it (:func:`redo_wide_borders`' texels)."""
     out = np.empty(mask.shape, dtype=np.bool_)
     act = np.zeros((1, 1), dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_)
     # (each axis is (1, 1) or (H, W) on its own: _sanitize_spacing makes a uniform axis (1, 1))
     _targets(np.ascontiguousarray(distance), np.ascontiguousarray(mask, dtype=np.bool_),
              np.ascontiguousarray(su, dtype=np.float32), np.ascontiguousarray(sv, dtype=np.float32),
              su.shape == (1, 1), sv.shape == (1, 1), float(sigma_max_mm), float(truncate), float(max_sigma_texels),
-             act, active is not None, out)
+             float(above_sigma_texels), act, active is not None, out)
     return out
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: float, truncate: float,
-             smax: float, act, use_act: bool, out) -> None:
+             smax: float, smin: float, act, use_act: bool, out) -> None:
     """:func:`targets`, texel by texel (numpy's full-image temporaries cost 0.7 s per map at 4096^2),
     without a division: with ``s = sigma / narrow`` and an integer distance ``d``,
-    ``d <= ceil(truncate s)`` is ``(d - 1) narrow < truncate sigma`` and ``s <= smax`` is
-    ``sigma <= smax narrow`` (``narrow > 0``), so that the loop over a row vectorises."""
+    ``d <= ceil(truncate s)`` is ``(d - 1) narrow < truncate sigma`` and ``smin < s <= smax`` is
+    ``smin narrow < sigma <= smax narrow`` (``narrow > 0``), so that the loop over a row vectorises."""
     hh, ww = mask.shape
     reach = truncate * sigma
     for y in numba.prange(hh):
@@ -120,7 +122,7 @@ def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: fl
             narrow = np.float64(a if a < b else b)
             d = np.float64(distance[y, x])
             ok = mask[y, x] and (act[y, x] if use_act else True) and narrow > 0.0
-            out[y, x] = ok and sigma <= smax * narrow and (d - 1.0) * narrow < reach
+            out[y, x] = ok and smin * narrow < sigma <= smax * narrow and (d - 1.0) * narrow < reach
 
 
 def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):
@@ -269,8 +271,8 @@ def redo_wide_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.n
 
     dist = spacing.distance(mask)
     widest = float(np.max(sigma_mm))
-    todo = targets(dist, mask, spacing.u, spacing.v, widest, truncate, np.inf, active)
-    todo &= ~targets(dist, mask, spacing.u, spacing.v, widest, truncate, max_sigma_texels(truncate), active)
+    todo = targets(dist, mask, spacing.u, spacing.v, widest, truncate, np.inf, active,
+                   above_sigma_texels=max_sigma_texels(truncate))
     if not todo.any():
         return
     from skinbake.diffusion import discrete_gaussian as dg
@@ -294,12 +296,12 @@ def redo_wide_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.n
         # which extends the line's ends instead: N and D would no longer share one normalisation),
         # and each axis is long enough that the FIR's sigma cap (twice the line length) is the
         # image's wherever it applies
-        hp, wp = h + 2, w + 2
-        for axis, sp in ((0, sv), (1, su)):
+        def length(n: int, axis: int, sp: np.ndarray) -> int:
             fin = sp[np.isfinite(sp) & (sp > 0)]
-            wide = widest / float(fin.min()) if fin.size else 0.0
-            need = min(mask.shape[axis], int(np.ceil(wide / 2.0)) + 2)
-            hp, wp = (max(hp, need), wp) if axis == 0 else (hp, max(wp, need))
+            wide = widest / float(fin.min()) if fin.size else 0.0  # (the widest local sigma, texels)
+            return max(n + 2, min(mask.shape[axis], int(np.ceil(wide / 2.0)) + 2))
+
+        hp, wp = length(h, 0, sv), length(w, 1, su)
         box_img = np.zeros((hp, wp, kk + 1), dtype=np.float32)
         box_img[1:h + 1, 1:w + 1] = planes[:, :, PAD:PAD + w].transpose(1, 2, 0)
         inside = np.zeros((hp, wp), dtype=np.bool_)
