@@ -69,7 +69,8 @@ def image_format_extension(fmt: str) -> str:
     return IMAGE_FORMATS[fmt][0]
 
 
-#: The largest texture side skinbake reads for a bake (validate's SB-TEX-003 limit).
+#: The largest image side :func:`read_image` decodes (validate's SB-TEX-003 limit; the config's
+#: output limit too).
 MAX_TEXTURE_SIDE = 16384
 
 
@@ -119,7 +120,9 @@ def read_image(
     what : the role of the image in messages ("albedo", "normal map", ...).
 
     Raises :class:`InputError` naming the file for missing, empty, truncated or
-    corrupt files, non-finite pixels in integer files, and wrong channel counts.
+    corrupt files, non-finite pixels in integer files, and wrong channel counts; and, from the
+    header before any decoding, for a side over :data:`MAX_TEXTURE_SIDE` (a small PNG claiming
+    40000^2 texels failed in the decoder with MemoryError).
     """
     oiio = _oiio()
     path = Path(path)
@@ -141,6 +144,9 @@ def read_image(
             raise InputError(f"{path}: cannot decode {what}: {_first_line(oiio.geterror()) or 'unknown format'}")
         try:
             spec = inp.spec()
+            if spec.width > MAX_TEXTURE_SIDE or spec.height > MAX_TEXTURE_SIDE:  # (before decoding a byte)
+                raise InputError(f"{path}: {what} is {spec.width}x{spec.height}; each side must be "
+                                 f"1..{MAX_TEXTURE_SIDE} (validate: SB-TEX-003)")
             raw = inp.read_image(oiio.FLOAT) if spec.width > 0 and spec.height > 0 else None
             failed = raw is None or inp.has_error
             error = _first_line(inp.geterror()) if failed else ""

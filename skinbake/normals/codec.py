@@ -249,6 +249,15 @@ def diagnose_normal_map(
     return NormalMapDiagnosis(mean_z, off_unit, below, empty_fraction, two_channel, verdict, tuple(problems))
 
 
+def require_packed_channels(packed: np.ndarray, what: str) -> None:
+    """InputError naming ``what`` unless ``packed (H, W, C)`` has a normal map's channel count
+    (:data:`PACKED_CHANNELS`)."""
+    nc = packed.shape[2]
+    if nc not in PACKED_CHANNELS:
+        raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
+                         f"this image has {nc}" + (" (a height or bump map?)" if nc == 1 else ""))
+
+
 def require_normal_map(packed: np.ndarray, *, what: str, green: Green = "opengl") -> NormalMapDiagnosis:
     """:func:`diagnose_normal_map`, raising :class:`InputError` naming ``what`` when the
     image is clearly not a normal map. A ``"suspect"`` verdict is returned for the caller to warn."""

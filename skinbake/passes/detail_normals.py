@@ -76,20 +76,23 @@ def _outputs(config) -> tuple[Output, ...]:
     return tuple(outs)
 
 
-def check_normal_map(packed: np.ndarray, what: str, green: str):
+def check_normal_map(packed: np.ndarray, what: str, green: str, encoding: str = "linear"):
     """The diagnosis of ``packed`` (a decoded texture) as a normal map
     (:func:`skinbake.normals.codec.require_normal_map`); InputError for a channel count no normal
-    map has or an image that is clearly not one. The runner calls it before a first bake's first
-    pass too, so such a map fails before any output is written."""
-    from skinbake.normals.codec import PACKED_CHANNELS, require_normal_map
+    map has (validate: SB-TEX-002, from the same constant) or an image that is clearly not one,
+    saying so when the map is declared ``encoding = 'srgb'``. The runner calls it before a first
+    bake's first pass too, so such a map fails before any output is written."""
+    from skinbake.errors import InputError
+    from skinbake.normals.codec import require_normal_map, require_packed_channels
 
-    if packed.shape[2] not in PACKED_CHANNELS:  # (validate: SB-TEX-002, from the same constant)
-        from skinbake.errors import InputError
-
-        nc = packed.shape[2]
-        raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
-                         f"this image has {nc}" + (" (a height or bump map?)" if nc == 1 else ""))
-    return require_normal_map(packed, what=what, green=green)
+    try:
+        require_packed_channels(packed, what)
+        return require_normal_map(packed, what=what, green=green)
+    except InputError as err:
+        if encoding != "srgb":
+            raise
+        raise InputError(f"{err} (it is declared encoding = 'srgb'; normal maps store vectors and should be "
+                         "'linear')", file=err.file, key=err.key) from None
 
 
 def read_normal_map(ctx, key: str) -> tuple[np.ndarray, dict]:
@@ -104,7 +107,7 @@ def read_normal_map(ctx, key: str) -> tuple[np.ndarray, dict]:
     if tc.encoding == "srgb":
         ctx.warn(f"{what} is declared encoding = 'srgb'; normal maps store vectors and should be 'linear'")
     packed = ctx.texture(key)
-    diag = check_normal_map(packed, what, tc.green)
+    diag = check_normal_map(packed, what, tc.green, tc.encoding)
     if diag.verdict == "suspect":
         ctx.warn(f"{what}: {diag.summary()}")
     elif diag.two_channel and packed.shape[2] > 2:

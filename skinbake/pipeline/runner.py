@@ -322,13 +322,9 @@ class _Session:
             from skinbake.io.meshes import load_mesh
 
             cfg = self.config.mesh
-            try:
+            with _about(self.config.path(cfg.path), "mesh.path"):
                 self._mesh = load_mesh(self.config.path(cfg.path), cfg.mm_per_unit, unwrap=cfg.unwrap_if_missing,
                                        flip_v=cfg.flip_v)
-            except InputError as err:  # (with the file and the key, for --json)
-                if err.file is not None:
-                    raise
-                raise InputError(str(err), file=self.config.path(cfg.path), key="mesh.path") from None
             if self._mesh.uv_generated:
                 self.warn("mesh", f"{cfg.path} has no UVs: generated a UV unwrap with xatlas (recorded in the manifest)")
             for note in self._mesh.extras.get("load_warnings", []):  # (parts of the file not read)
@@ -383,16 +379,20 @@ class _Session:
 
     def texture(self, key: str):
         if key not in self._textures:
+            from skinbake.io.images import read_image
+
             if key.endswith(".mask"):
                 base = key.split(".")[0]
                 path = self.config.path(getattr(self.config.texture_config(base), "mask"))
-                img = _read_texture(path, "linear", f"textures.{base}.mask", f"textures.{base}.mask")
+                with _about(path, f"textures.{base}.mask"):
+                    img = read_image(path, encoding="linear", what=f"textures.{base}.mask")
             else:
                 tc = self.config.texture_config(key)
                 if tc is None:
                     raise InputError(f"{self.config.file}: textures.{key} is not declared")
                 path = self.config.path(tc.path)
-                img = _read_texture(path, tc.encoding, f"textures.{key}", f"textures.{key}.path")
+                with _about(path, f"textures.{key}.path"):
+                    img = read_image(path, encoding=tc.encoding, what=f"textures.{key}")
             if not np.isfinite(img).all():  # (a float file's NaN or inf: every pass would carry it along)
                 y, x, *c = np.argwhere(~np.isfinite(img))[0]
                 raise InputError(f"{path}: textures.{key} has a non-finite value at texel (x={x}, y={y})"
@@ -472,25 +472,16 @@ def _pass_inputs(config: CharacterConfig, p: BakePass) -> dict[str, Path]:
     return out
 
 
-def _read_texture(path: Path, encoding: str, what: str, key: str):
-    """``read_image`` of a character texture, its size checked from the header first
-    (:data:`skinbake.io.images.MAX_TEXTURE_SIDE`: a 4.7 MB PNG claiming 40000^2 texels failed in the
-    decoder with MemoryError, exit 3); its errors carry the file and the config key (for ``--json``)."""
-    from skinbake.io.images import MAX_TEXTURE_SIDE, read_image, read_info
-
+@contextlib.contextmanager
+def _about(file: Path, key: str):
+    """An InputError raised inside that names no file carries ``file`` and the config ``key``
+    (``--json`` reports them)."""
     try:
-        try:
-            info = read_info(path)
-        except InputError:
-            info = None  # (read_image says what is wrong with the file, in its own words)
-        if info is not None and not (1 <= info.width <= MAX_TEXTURE_SIDE and 1 <= info.height <= MAX_TEXTURE_SIDE):
-            raise InputError(f"{path}: {what} is {info.width}x{info.height}; each side must be "
-                             f"1..{MAX_TEXTURE_SIDE} (validate: SB-TEX-003)")
-        return read_image(path, encoding=encoding, what=what)
+        yield
     except InputError as err:
         if err.file is not None:
             raise
-        raise InputError(str(err), file=path, key=key) from None
+        raise InputError(str(err), file=file, key=key) from None
 
 
 def _preload_inputs(session: "_Session", config: CharacterConfig, plan: Plan) -> None:
@@ -510,12 +501,8 @@ def _preload_inputs(session: "_Session", config: CharacterConfig, plan: Plan) ->
             img = session.texture(key)
             tc = None if key.endswith(".mask") else config.texture_config(key)
             if isinstance(tc, NormalMapConfig):
-                try:
-                    check_normal_map(img, f"textures.{key} ({tc.path})", tc.green)
-                except InputError as err:
-                    hint = (" (it is declared encoding = 'srgb'; normal maps store vectors and should be 'linear')"
-                            if tc.encoding == "srgb" else "")
-                    raise InputError(f"{err}{hint}", file=config.path(tc.path), key=f"textures.{key}.path") from None
+                with _about(config.path(tc.path), f"textures.{key}.path"):
+                    check_normal_map(img, f"textures.{key} ({tc.path})", tc.green, tc.encoding)
     if reads_mesh:
         session.mesh()
 

@@ -202,15 +202,12 @@ def decoded_normal_map(pixels: np.ndarray, green: str, what: str = "normal map")
     rebuilt for two channels or an empty blue, black texels flat): the preview drew a BC5-in-RGB map's
     empty blue as z = -1, lit from behind. InputError (naming ``what``) for a channel count no
     normal map has (a one-channel map crashed the renderer: exit 3)."""
-    from skinbake.errors import InputError
-    from skinbake.normals.codec import PACKED_CHANNELS, rebuilds_z, unpack_normals
+    from skinbake.normals.codec import rebuilds_z, require_packed_channels, unpack_normals
 
     px = np.asarray(pixels, dtype=np.float32)
     if px.ndim == 2:
         px = px[..., None]
-    if px.ndim != 3 or px.shape[2] not in PACKED_CHANNELS:
-        raise InputError(f"{what}: a normal map needs {min(PACKED_CHANNELS)}-{max(PACKED_CHANNELS)} channels; "
-                         f"this image has shape {px.shape}")
+    require_packed_channels(px, what)
     # Decoded at the texels a lookup gathers, not over the whole map (the scanned head's report at
     # 2048^2 spent 0.73 s, under cProfile, decoding four whole maps for its 320-pixel preview); the
     # same values, since the decoding is per texel once the map-wide choice to rebuild z is made here.
