@@ -116,6 +116,15 @@ def _params(config) -> dict[str, Any]:
 ALBEDO_TOL: float = 1e-3
 
 
+def _warn_texels(ctx, key: str, img: np.ndarray, bad: np.ndarray, what: str, where: str, why: str) -> None:
+    """A warning counting the texels of ``bad`` (H, W, C) and naming the first (validate: SB-TEX-007)."""
+    if bad.any():
+        y, x, c = np.argwhere(bad)[0]
+        ctx.warn(f"{ctx.config.texture_path(key)}: {what} has {int(bad.any(axis=2).sum())} texel(s) {where} "
+                 f"(first: {float(img[y, x, c]):.4g} at texel (x={x}, y={y}) channel {c}): {why} "
+                 "(validate: SB-TEX-007)")
+
+
 def _input_rgb(ctx) -> tuple[np.ndarray, str]:
     key = blur_source(ctx.config)
     img = np.asarray(ctx.texture(key), dtype=np.float32)
@@ -125,22 +134,14 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
         img = np.repeat(img[..., :1], 3, axis=2)
     img = img[..., :3]
     # (finite: the runner's texture loader rejects a non-finite texel, naming the file and the texel)
-    if key == "albedo":  # a reflectance: [0, 1] (an irradiance map may be HDR)
-        out = (img < -ALBEDO_TOL) | (img > 1.0 + ALBEDO_TOL)
-        if out.any():
-            y, x, c = np.argwhere(out)[0]
-            ctx.warn(f"{ctx.config.texture_path(key)}: textures.albedo, decoded to linear, has "
-                     f"{int(out.any(axis=2).sum())} texel(s) outside [0, 1] (first: {float(img[y, x, c]):.4g} at "
-                     f"texel (x={x}, y={y}) channel {c}): an albedo reflects at most the light it receives; "
-                     "blurred as given (validate: SB-TEX-007)")
+    if key == "albedo":  # a reflectance: [0, 1]
+        _warn_texels(ctx, key, img, (img < -ALBEDO_TOL) | (img > 1.0 + ALBEDO_TOL),
+                     "textures.albedo, decoded to linear,", "outside [0, 1]",
+                     "an albedo reflects at most the light it receives; blurred as given")
     else:  # light received: >= 0 (HDR allowed)
-        neg = img < -ALBEDO_TOL
-        if neg.any():
-            y, x, c = np.argwhere(neg)[0]
-            ctx.warn(f"{ctx.config.texture_path(key)}: textures.{key} has {int(neg.any(axis=2).sum())} texel(s) "
-                     f"below 0 (first: {float(img[y, x, c]):.4g} at texel (x={x}, y={y}) channel {c}): light "
-                     "received is not negative; blurred as given, so the blurred maps hold negative values "
-                     "too (validate: SB-TEX-007)")
+        _warn_texels(ctx, key, img, img < -ALBEDO_TOL, f"textures.{key}", "below 0",
+                     "light received is not negative; blurred as given, so the blurred maps hold negative "
+                     "values too")
     fmt = ctx.config.output.color_format
     top = float(img.max()) if img.size else 0.0
     if fmt.startswith("png") and top > 1.0 + ALBEDO_TOL:
