@@ -144,6 +144,7 @@ class Spacing:
     _extremes: tuple | None = None
     _distance: tuple | None = None
     _border_charts: tuple | None = None
+    _band: tuple | None = None
     _chart_inputs: dict = field(default_factory=dict)
     _sampled: tuple | None = None
     mask_full: bool = False
@@ -224,6 +225,18 @@ class Spacing:
             self._distance = (key, np.minimum(chessboard_distance(key), 255).astype(np.uint8))
         return self._distance[1]
 
+    def border_band(self, mask: np.ndarray, depth: int) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`~skinbake.diffusion.chart_borders.band_lists` of ``mask`` (its :meth:`distance` and
+        :meth:`border_charts`): the texels within ``depth`` of a texel outside, per chart, once per
+        mask and depth."""
+        if self._band is None or self._band[0] is not mask or self._band[1] != depth:
+            from skinbake.diffusion.chart_borders import band_lists
+
+            labels, boxes = self.border_charts(mask)
+            self._band = (mask, depth, band_lists(self.distance(mask), np.ascontiguousarray(mask, dtype=np.bool_),
+                                                  labels, len(boxes), depth))
+        return self._band[2]
+
     def border_charts(self, mask: np.ndarray) -> tuple:
         """(labels, boxes) of ``mask``'s 4-connected charts for :mod:`.chart_borders`, once per mask:
         :meth:`charts`' own where ``mask`` is its mask or a submask of it (the charts kept, their
@@ -245,7 +258,10 @@ class Spacing:
 
     def chart_input(self, img: np.ndarray, mask: np.ndarray, lab: int) -> tuple:
         """:func:`~skinbake.diffusion.chart_borders.chart_input` of chart ``lab`` of ``mask``
-        (:meth:`border_charts`) and its box, once per image: every map of a stack reads the same."""
+        (:meth:`border_charts`) and its box, once per image: every map of a stack reads the same.
+        Returns (box, planar, su, sv, extremes): ``extremes`` the (min, max) of each box spacing, as
+        :func:`~skinbake.diffusion.fir_fused.fir_fused` would find them (four passes over the
+        box: 12 ms per call for the scanned head's main chart at 4096^2, six calls a stack)."""
         labels, boxes = self.border_charts(mask)
         parent = self._parent(mask)
         key = (id(img), id(mask if parent is None else parent), lab)  # (a submask's charts are its parent's)
@@ -256,7 +272,9 @@ class Spacing:
             if any(v[0] is not img for v in self._chart_inputs.values()):
                 self._chart_inputs = {}
             box = boxes[lab - 1]
-            hit = (img, (box, *chart_input(img, labels, lab, box, self.u, self.v)))  # (box, planar, su, sv)
+            planar, su, sv = chart_input(img, labels, lab, box, self.u, self.v)
+            extremes = tuple((float(sp.min()), float(sp.max())) for sp in (su, sv))
+            hit = (img, (box, planar, su, sv, extremes))
             self._chart_inputs[key] = hit
         return hit[1]
 

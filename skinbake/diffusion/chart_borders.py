@@ -215,13 +215,117 @@ def _row_nearest(sp, labels, lab: int, y0: int, x0: int, out, empty) -> None:
 def redo_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
                  active: np.ndarray | None, dest: np.ndarray, dest_chans: np.ndarray, truncate: float) -> None:
     """:func:`exact_at` the :func:`targets` of ``mask`` (within ``active``): the texels whose window
-    reaches outside the mask, for the blur methods' full-resolution FIR."""
+    reaches outside the mask, for the blur methods' full-resolution FIR.
+
+    The targets are found among the stack's :meth:`~skinbake.diffusion.blur.Spacing.border_band`
+    texels only (:func:`band_targets`, the same rule as :func:`targets`): a target's sigma is at
+    most ``max_sigma_texels`` and its window reaches outside within ``truncate`` sigmas, so its
+    chessboard distance is at most :func:`band_depth`. On the scanned head's mask at 4096^2 that
+    band holds 10 % of the texels; the whole-image :func:`targets`, the per-chart counts and the
+    per-chart masks it replaces were three passes over the image per map."""
     from skinbake.diffusion.fir_fused import max_sigma_texels
 
-    todo = targets(spacing.distance(mask), mask, spacing.u, spacing.v, float(np.max(sigma_mm)), truncate,
-                   max_sigma_texels(truncate), active)
-    if todo.any():
-        exact_at(img, sigma_mm, spacing, mask, chans, todo, dest, dest_chans, truncate)
+    smax = max_sigma_texels(truncate)
+    sigma_max = float(np.max(sigma_mm))
+    depth = band_depth(truncate, smax)
+    if depth > _DISTANCE_CAP:  # (the band would be every texel: the whole-image scan)
+        todo = targets(spacing.distance(mask), mask, spacing.u, spacing.v, sigma_max, truncate, smax, active)
+        if todo.any():
+            exact_at(img, sigma_mm, spacing, mask, chans, todo, dest, dest_chans, truncate)
+        return
+    band, starts = spacing.border_band(mask, depth)
+    keep = band_targets(band, spacing.distance(mask), mask.shape, spacing.u, spacing.v, sigma_max, truncate, smax,
+                        active)
+    labels, boxes = spacing.border_charts(mask)
+    w = mask.shape[1]
+
+    def parts():
+        for lab in range(1, len(boxes) + 1):
+            sel = band[starts[lab]:starts[lab + 1]][keep[starts[lab]:starts[lab + 1]]]
+            if not len(sel):
+                continue
+            ys, xs = boxes[lab - 1]
+
+            def fill(here: np.ndarray, sel=sel, y0=ys.start, x0=xs.start) -> None:
+                here.fill(False)
+                here[sel // w - y0, sel % w - x0] = True
+
+            yield lab, fill
+
+    _exact_parts(img, sigma_mm, spacing, mask, chans, parts(), dest, dest_chans, truncate)
+
+
+#: :meth:`~skinbake.diffusion.blur.Spacing.distance` caps the chessboard distance at this (uint8).
+_DISTANCE_CAP = 255
+
+
+def band_depth(truncate: float, smax: float) -> int:
+    """The largest chessboard distance of a :func:`targets` texel whose sigma is at most ``smax``
+    texels: ``(d - 1) narrow < truncate sigma <= truncate smax narrow``, so ``d < truncate smax + 1``."""
+    return int(np.floor(truncate * smax)) + 1
+
+
+def band_lists(distance: np.ndarray, mask: np.ndarray, labels: np.ndarray, nlab: int,
+               depth: int) -> tuple[np.ndarray, np.ndarray]:
+    """The texels of ``mask`` whose ``distance`` is at most ``depth``, as flat indices grouped by chart:
+    (indices (N,) int64, starts (nlab + 2,) int64); chart ``lab``'s are ``indices[starts[lab] :
+    starts[lab + 1]]``, in raster order."""
+    counts = np.zeros(nlab + 2, dtype=np.int64)
+    _band_count(distance.reshape(-1), mask.reshape(-1), labels.reshape(-1), int(depth), counts)
+    starts = np.zeros(nlab + 2, dtype=np.int64)
+    np.cumsum(counts[:-1], out=starts[1:])
+    out = np.empty(int(starts[-1]), dtype=np.int64)
+    _band_fill(distance.reshape(-1), mask.reshape(-1), labels.reshape(-1), int(depth), starts.copy(), out)
+    return out, starts
+
+
+@numba.njit(cache=True, nogil=True)
+def _band_count(dist, mask, labels, depth: int, counts) -> None:
+    """Per label, the texels :func:`band_lists` keeps (at ``counts[label]``)."""
+    for i in range(dist.shape[0]):
+        if mask[i] and dist[i] <= depth:
+            counts[labels[i]] += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _band_fill(dist, mask, labels, depth: int, pos, out) -> None:
+    """:func:`band_lists`' indices, each at the next position of its label."""
+    for i in range(dist.shape[0]):
+        if mask[i] and dist[i] <= depth:
+            lab = labels[i]
+            out[pos[lab]] = i
+            pos[lab] += 1
+
+
+def band_targets(band: np.ndarray, distance: np.ndarray, shape: tuple, su: np.ndarray, sv: np.ndarray,
+                 sigma_max_mm: float, truncate: float, max_sigma_texels: float,
+                 active: np.ndarray | None = None) -> np.ndarray:
+    """(N,) bool: which texels of ``band`` (flat indices of a ``shape`` image) are :func:`targets`
+    (the same rule, texel by texel)."""
+    keep = np.empty(band.shape[0], dtype=np.bool_)
+    act = np.zeros(1, dtype=np.bool_) if active is None else np.ascontiguousarray(active, dtype=np.bool_).reshape(-1)
+    _band_targets(band, np.ascontiguousarray(distance).reshape(-1),
+                  np.ascontiguousarray(su, dtype=np.float32).reshape(-1),
+                  np.ascontiguousarray(sv, dtype=np.float32).reshape(-1), su.shape == (1, 1), sv.shape == (1, 1),
+                  float(sigma_max_mm), float(truncate), float(max_sigma_texels), act, active is not None, keep)
+    return keep
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _band_targets(band, distance, su, sv, u_uniform: bool, v_uniform: bool, sigma: float, truncate: float,
+                  smax: float, act, use_act: bool, keep) -> None:
+    """:func:`band_targets`: :func:`_targets`' test at each band texel (all of them in the mask; no
+    lower sigma bound: ``smin`` 0, as :func:`redo_borders` calls :func:`targets`)."""
+    reach = truncate * sigma
+    smin = 0.0
+    for j in numba.prange(band.shape[0]):
+        i = band[j]
+        a = su[0] if u_uniform else su[i]
+        b = sv[0] if v_uniform else sv[i]
+        narrow = np.float64(a if a < b else b)
+        d = np.float64(distance[i])
+        ok = (act[i] if use_act else True) and narrow > 0.0
+        keep[j] = ok and smin * narrow < sigma <= smax * narrow and (d - 1.0) * narrow < reach
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
@@ -232,6 +336,26 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
     spacing : the stack's :class:`skinbake.diffusion.blur.Spacing` (its :meth:`border_charts` of
     ``mask`` and the cached :meth:`chart_input` of each chart).
     """
+    labels, boxes = spacing.border_charts(mask)
+    todo = np.ascontiguousarray(todo, dtype=np.bool_)
+    counts = _label_counts(labels, todo, len(boxes) + 1)
+
+    def parts():
+        for lab in np.flatnonzero(counts[1:]) + 1:
+            ys, xs = boxes[lab - 1]
+
+            def fill(here: np.ndarray, lab=int(lab), y0=ys.start, x0=xs.start) -> None:
+                _chart_part(todo, labels, lab, y0, x0, here)
+
+            yield int(lab), fill
+
+    _exact_parts(img, sigma_mm, spacing, mask, chans, parts(), dest, dest_chans, truncate)
+
+
+def _exact_parts(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
+                 parts, dest: np.ndarray, dest_chans: np.ndarray, truncate: float) -> None:
+    """:func:`exact_at` for ``parts``: (label, fill) per chart with texels to compute, ``fill(here)``
+    setting its box-sized bool ``here`` to them."""
     from skinbake.diffusion import fir_fused as ff
     from skinbake.diffusion.blur import _groups
 
@@ -239,15 +363,14 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
     labels, boxes = spacing.border_charts(mask)
     groups = _groups(sigma_mm)
     kk = img.shape[2]
-    counts = _label_counts(labels, np.ascontiguousarray(todo, dtype=np.bool_), len(boxes) + 1)
-    for lab in np.flatnonzero(counts[1:]) + 1:
+    for lab, fill in parts:
         ys, xs = boxes[lab - 1]
         shape = (ys.stop - ys.start, xs.stop - xs.start)
         if shape == (1, 1):
             continue  # (a one-texel chart is a rectangle: the run result is exact)
         here = spacing.buffer("border_here", shape, np.bool_)
-        _chart_part(todo, labels, int(lab), ys.start, xs.start, here)
-        _, sub_planar, su, sv = spacing.chart_input(img, mask, int(lab))
+        fill(here)
+        _, sub_planar, su, sv, extremes = spacing.chart_input(img, mask, int(lab))
         for s, idx in groups.items():
             picked = np.concatenate([chans[idx], [kk]]).astype(np.int64)
             every = len(picked) == kk + 1 and np.array_equal(picked, np.arange(kk + 1))
@@ -255,7 +378,7 @@ def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, c
             # N = G * (f m) and D = G * m over the box (every box texel "inside": the plain
             # convolution of its planes), N / D written into dest at the texels here
             ff.fir_fused(None, np.full(len(picked), s), su, sv, _ALL_INSIDE, truncate, full=True, src=src,
-                         active=here, out=dest, out_chans=np.asarray(dest_chans, dtype=np.int64)[idx],
+                         extremes=extremes, active=here, out=dest, out_chans=np.asarray(dest_chans, dtype=np.int64)[idx],
                          out_at=(ys.start, xs.start), ratio=True, plain=True)
 
 
@@ -290,7 +413,7 @@ def redo_wide_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.n
         h, w = ys.stop - ys.start, xs.stop - xs.start
         if (h, w) == (1, 1):
             continue  # (a one-texel chart is a rectangle: the run result is exact)
-        _, planes, su, sv = spacing.chart_input(img, mask, int(lab))
+        _, planes, su, sv, _ = spacing.chart_input(img, mask, int(lab))
         # f m and m in the box at (1, 1) of a larger array with zeros around it: each line of the
         # box is one run that the FIR normalises (a line wholly inside takes the uniform fast path,
         # which extends the line's ends instead: N and D would no longer share one normalisation),

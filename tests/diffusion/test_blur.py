@@ -419,6 +419,34 @@ def test_the_plan_samples_are_contiguous_copies_of_every_fourth_texel_made_once_
     assert sp.sampled(other, labels)[0] is not su  # a new mask: new copies
 
 
+def test_a_charts_input_carries_the_ranges_of_its_box_spacings():
+    """Spacing.chart_input: the exact-border FIR of each map reads the box's spacing ranges from the
+    cache instead of scanning the box (four passes); they are the min / max of the spacings it
+    returns (U filled beside the chart, V as it is), per chart, and the cache holds them per image."""
+    from scipy import ndimage
+
+    from skinbake.diffusion.blur import Spacing
+
+    rng = np.random.default_rng(8)
+    n = 64
+    mask = np.zeros((n, n), bool)
+    mask[4:30, 6:50] = True
+    mask[40:60, 10:20] = True
+    mask[10:20, 20:30] = False  # (a hole: U is filled there from the row's chart texels)
+    u = rng.uniform(0.05, 0.4, (n, n)).astype(np.float32)
+    v = rng.uniform(0.05, 0.4, (n, n)).astype(np.float32)
+    img = rng.random((n, n, 3), dtype=np.float32)
+    sp = Spacing(u, v)
+    labels, nlab = ndimage.label(mask)
+    assert nlab == 2
+    for lab in (1, 2):
+        box, _, su, sv, ext = sp.chart_input(img, mask, lab)
+        assert ext == ((float(su.min()), float(su.max())), (float(sv.min()), float(sv.max())))
+        inside = labels[box] == lab
+        assert ext[0][1] >= float(u[box][inside].max()) and ext[1] == (float(v[box].min()), float(v[box].max()))
+        assert sp.chart_input(img, mask, lab)[4] is ext  # once per image
+
+
 def test_per_channel_sigmas_take_each_groups_own_pyramid_level_under_uniform_stretch():
     """One call with per-channel sigmas (1.18, 0.26, 0.16 mm at 0.2 mm per texel: levels D = 2, 1, 1)
     equals one call per sigma, channel by channel: each group of equal sigma takes its own level.

@@ -208,3 +208,71 @@ def test_chessboard_distance_matches_a_brute_force_search():
     np.testing.assert_array_equal(got, want)
     assert got.max() >= 5
     assert (cb.chessboard_distance(np.ones((4, 5), bool)) == np.iinfo(np.int32).max).all()
+
+
+def _random_charts(seed: int, n: int = 200):
+    """Two discs (one with a hole) and scattered holes, random spacings with +inf and 0 among them."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:n, 0:n]
+    mask = (((yy - 90) ** 2 + (xx - 90) ** 2 < 85**2) & ((yy - 90) ** 2 + (xx - 100) ** 2 > 15**2)) \
+        | ((yy - 170) ** 2 + (xx - 175) ** 2 < 22**2)
+    mask &= rng.random((n, n)) > 0.01
+    su = rng.uniform(0.005, 0.3, (n, n)).astype(np.float32)
+    sv = rng.uniform(0.005, 0.3, (n, n)).astype(np.float32)
+    su[rng.random((n, n)) < 0.02] = np.inf
+    sv[rng.random((n, n)) < 0.02] = 0.0
+    labels, nlab = ndimage.label(mask)
+    dist = np.minimum(cb.chessboard_distance(mask), 255).astype(np.uint8)
+    return rng, mask, su, sv, labels.astype(np.int32), nlab, dist
+
+
+def test_band_lists_are_the_texels_within_the_depth_per_chart():
+    """Each chart's list against numpy's definition: its mask texels within ``depth`` of a texel
+    outside, in raster order."""
+    _, mask, _, _, labels, nlab, dist = _random_charts(5)
+    band, starts = cb.band_lists(dist, mask, labels, nlab, 20)
+    assert len(starts) == nlab + 2 and starts[-1] == len(band)
+    for lab in range(1, nlab + 1):
+        want = np.flatnonzero(mask & (labels == lab) & (dist <= 20))
+        assert np.array_equal(band[starts[lab]:starts[lab + 1]], want)
+    assert starts[1] == 0  # (nothing outside the mask)
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.3, 1.2])
+@pytest.mark.parametrize("with_active", [False, True])
+def test_band_targets_are_the_whole_image_targets(sigma, with_active):
+    """redo_borders looks for targets in the border band only: the band (depth from band_depth) and
+    the per-texel rule give exactly targets()' set, also where sigma reaches the tap cap (sigma 1.2 mm
+    over 0.005-0.3 mm spacings: up to 240 texels, capped at smax = 15.75), with +inf and 0 spacings,
+    and within ``active``; the deepest target lies within band_depth."""
+    from skinbake.diffusion.fir_fused import max_sigma_texels
+
+    rng, mask, su, sv, labels, nlab, dist = _random_charts(11)
+    active = (rng.random(mask.shape) > 0.3) if with_active else None
+    smax = max_sigma_texels(4.0)
+    depth = cb.band_depth(4.0, smax)
+    band, _ = cb.band_lists(dist, mask, labels, nlab, depth)
+    keep = cb.band_targets(band, dist, mask.shape, su, sv, sigma, 4.0, smax, active)
+    want = cb.targets(dist, mask, su, sv, sigma, 4.0, smax, active)
+    assert np.array_equal(np.sort(band[keep]), np.flatnonzero(want))
+    assert want.sum() > 100 and dist[want].max() <= depth
+    one = np.full((1, 1), 0.02, np.float32)  # a uniform axis
+    keep = cb.band_targets(band, dist, mask.shape, one, sv, sigma, 4.0, smax, active)
+    assert np.array_equal(np.sort(band[keep]), np.flatnonzero(cb.targets(dist, mask, one, sv, sigma, 4.0, smax,
+                                                                         active)))
+
+
+def test_band_depth_is_reached():
+    """A texel at the sigma cap whose window just reaches outside: its distance is band_depth - 1
+    (= truncate smax when that is whole, the rule's strict inequality), within the band; one texel
+    deeper is not a target."""
+    n = 160
+    mask = np.zeros((n, n), bool)
+    mask[5:155, 5:155] = True
+    dist = np.minimum(cb.chessboard_distance(mask), 255).astype(np.uint8)
+    sp = np.full((1, 1), 0.125, np.float32)  # (sigma = smax spacing exactly in binary)
+    smax = 15.75
+    got = cb.targets(dist, mask, sp, sp, smax * 0.125, 4.0, smax)
+    assert dist[got].max() == 63 and cb.band_depth(4.0, smax) == 64
