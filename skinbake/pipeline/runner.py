@@ -384,19 +384,21 @@ class _Session:
             if key.endswith(".mask"):
                 base = key.split(".")[0]
                 path = self.config.path(getattr(self.config.texture_config(base), "mask"))
-                with _about(path, f"textures.{base}.mask"):
-                    img = read_image(path, encoding="linear", what=f"textures.{base}.mask")
+                cfg_key = f"textures.{base}.mask"
+                with _about(path, cfg_key):
+                    img = read_image(path, encoding="linear", what=cfg_key)
             else:
                 tc = self.config.texture_config(key)
                 if tc is None:
                     raise InputError(f"{self.config.file}: textures.{key} is not declared")
                 path = self.config.path(tc.path)
-                with _about(path, f"textures.{key}.path"):
+                cfg_key = f"textures.{key}.path"
+                with _about(path, cfg_key):
                     img = read_image(path, encoding=tc.encoding, what=f"textures.{key}")
             if not np.isfinite(img).all():  # (a float file's NaN or inf: every pass would carry it along)
                 y, x, *c = np.argwhere(~np.isfinite(img))[0]
                 raise InputError(f"{path}: textures.{key} has a non-finite value at texel (x={x}, y={y})"
-                                 + (f" channel {c[0]}" if c else ""))
+                                 + (f" channel {c[0]}" if c else ""), file=path, key=cfg_key)
             self._textures[key] = img
         return self._textures[key]
 

@@ -623,9 +623,11 @@ def test_an_unusable_texture_fails_a_first_bake_before_any_pass_writes(tmp_path)
     toml = char / "skinbake.toml"
     toml.write_text(toml.read_text().replace('path = "albedo.png"', 'path = "albedo.exr"\nencoding = "linear"'))
     out = tmp_path / "out"
-    with pytest.raises(InputError, match=r"non-finite value at texel \(x=7, y=5\) channel 1"):
+    with pytest.raises(InputError, match=r"non-finite value at texel \(x=7, y=5\) channel 1") as info:
         bake(char, out, echo=lambda s: None)
     assert not [p for p in out.rglob("*") if p.is_file() and not p.name.startswith(".")], list(out.rglob("*"))
+    # (--json reports the file and the config key, as for a corrupt texture)
+    assert info.value.key == "textures.albedo.path" and info.value.file == str((char / "albedo.exr").resolve())
 
 
 def test_a_gltf_buffer_outside_the_character_folder_is_refused_as_config_paths_are(tmp_path):
