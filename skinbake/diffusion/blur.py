@@ -767,7 +767,7 @@ QUALITY_LEVELS: dict[str, str] = {
 
 def method_for(quality: str) -> str:
     """The method name of a quality level, or the method itself when ``quality`` names one."""
-    if quality in METHODS:
+    if isinstance(quality, str) and quality in METHODS:
         return quality
     check_choice("blur quality", quality, sorted(QUALITY_LEVELS) + sorted(METHODS))
     return QUALITY_LEVELS[quality]
@@ -857,8 +857,16 @@ def _unscaled(out: np.ndarray, scale: float) -> np.ndarray:
     return out
 
 
+def _numbers(name: str, value) -> np.ndarray:
+    """``value`` as a float64 array, or a ParameterError naming ``name`` where it holds no numbers."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be numbers (mm or mm^2); got {value!r}") from None
+
+
 def _sigmas(sigma_mm: float | Sequence[float] | np.ndarray, channels: int) -> np.ndarray:
-    s = np.asarray(sigma_mm, dtype=np.float64).reshape(-1)
+    s = _numbers("sigma_mm", sigma_mm).reshape(-1)
     if s.size == 1:
         s = np.repeat(s, channels)
     if s.size != channels:
@@ -962,7 +970,7 @@ def blur_stack(
     Returns M arrays (H, W, C) float32.
     """
     img, st, m, scale = _check_inputs(image, stretch_mm_per_texel, mask)
-    v = np.asarray(variances_mm2, dtype=np.float64)
+    v = _numbers("variances_mm2", variances_mm2)
     if v.ndim == 1:
         v = np.repeat(v[:, None], img.shape[2], axis=1)
     if v.ndim != 2 or v.shape[1] != img.shape[2] or v.shape[0] < 1:

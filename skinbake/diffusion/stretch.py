@@ -80,8 +80,9 @@ def stretch_map(mesh, width: int, height: int) -> StretchMap:
     """Bake the stretch map and chart mask of ``mesh`` (a :class:`~skinbake.geometry.skinmesh.SkinMesh`)."""
     from skinbake.texture.raster import rasterize_uv
 
-    if width < 1 or height < 1:
-        raise ParameterError(f"stretch map size must be positive; got {width}x{height}")
+    if not all(isinstance(n, (int, np.integer)) and not isinstance(n, bool) for n in (width, height)) \
+            or width < 1 or height < 1:
+        raise ParameterError(f"stretch map size must be positive integers (texels); got {width!r} x {height!r}")
     if mesh.uv is None:
         raise InputError(f"{mesh.source or 'mesh'}: has no UVs; the stretch map needs a UV layout")
     cuv = mesh.corner_uv

@@ -257,6 +257,13 @@ def test_input_types_and_errors():
         blur_mm(_noise(h, w), -1.0, st, mask)
     with pytest.raises(ParameterError, match="sigma"):
         blur_mm(_noise(h, w), (0.1, 0.2), st, mask)
+    # wrong types are parameter errors too, not numpy's ValueError or TypeError
+    with pytest.raises(ParameterError, match="sigma_mm must be numbers"):
+        blur_mm(_noise(h, w), ["a", "b", "c"], st, mask)
+    with pytest.raises(ParameterError, match="variances_mm2 must be numbers"):
+        blur_stack(_noise(h, w), [{"v": 1}], st, mask)
+    with pytest.raises(ParameterError, match="unknown blur quality"):
+        blur_mm(_noise(h, w), 0.3, st, mask, quality=["default"])
     bad = _noise(h, w)
     bad[3, 4, 1] = np.nan
     with pytest.raises(ParameterError, match="x=4, y=3"):

@@ -81,6 +81,16 @@ def test_mesh_without_uvs_is_an_input_error():
         stretch_map(mesh, 8, 8)
 
 
+@pytest.mark.parametrize("size", [(0, 8), (8, -1), (64.0, 64), (8, "8"), (True, 8)])
+def test_a_stretch_map_size_that_is_not_a_positive_integer_is_a_parameter_error(size):
+    """(64.0, 64) raised numba's TypeError from the rasteriser; 0 and negative sizes were refused."""
+    from skinbake.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="positive integers"):
+        stretch_map(_quad(), *size)
+    assert stretch_map(_quad(), np.int64(8), 4).mask.shape == (4, 8)
+
+
 def test_head_chart_areas():
     if not HEAD.is_file():
         pytest.skip(f"shared asset {HEAD} absent")
