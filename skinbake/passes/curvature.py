@@ -6,7 +6,9 @@ optional surface Gaussian of ``smoothing_mm`` -> values mapped back to every
 source vertex.
 
 Output ``curvature_vertex`` (.npy, (V,) float32, 1/mm): one value per source
-vertex of the mesh as loaded; split vertices on both sides of a seam carry the
+vertex of the mesh as loaded (glTF / GLB and PLY: the file's vertex order; OBJ:
+one per distinct v/vt/vn corner the faces use, grouped by v in file order;
+tests/io/test_meshes.py checks both); split vertices on both sides of a seam carry the
 same value (``mesh_fix`` stores it as a vertex attribute). The per-texel maps
 are the ``curvature_map`` pass's (:mod:`skinbake.passes.curvature_map`): a new
 output resolution or LUT range rebakes them, not this pass and ``mesh_fix``.

@@ -838,3 +838,57 @@ def test_a_gltf_whose_json_does_not_parse_says_so(tmp_path, text, message):
     (tmp_path / "head.gltf").write_text(text)
     with pytest.raises(InputError, match=rf"head\.gltf: {message}"):
         load_mesh(tmp_path / "head.gltf", 1.0)
+
+
+def test_the_loaded_vertex_order_is_the_files_for_gltf_and_ply(tmp_path):
+    """Per-vertex outputs (curvature_vertex.npy) follow the mesh as loaded: for glTF / GLB and PLY that
+    is the file's own vertex order (the glTF's accessor order; the PLY written in a scrambled order)."""
+    perm = np.array([4, 0, 5, 2, 1, 3])
+    pos, uv = _OCTA_POS[perm], _OCTA_UV[perm]
+    faces = np.argsort(perm)[_OCTA_FACES]
+    m = load_mesh(_float_octa(tmp_path / "octa.glb"), 10.0)
+    np.testing.assert_allclose(m.positions_mm, _OCTA_POS.astype(np.float32) * 10.0, rtol=1e-6)
+    mesh = trimesh.Trimesh(pos, faces, process=False,
+                           visual=trimesh.visual.TextureVisuals(uv=uv))
+    mesh.export(tmp_path / "octa.ply")
+    m = load_mesh(tmp_path / "octa.ply", 10.0)
+    np.testing.assert_allclose(m.positions_mm, pos * 10.0, rtol=1e-6)
+    np.testing.assert_array_equal(m.faces, faces)
+
+
+def test_an_objs_loaded_vertices_are_its_used_v_lines_split_by_corner_in_file_order(tmp_path):
+    """An OBJ's loaded vertices: one per distinct v / vt / vn corner the faces use, grouped by v in
+    the file's order (a v no face uses is left out); so a seam vertex has one loaded vertex per side.
+    (What README says of curvature_vertex.npy.)"""
+    text = """v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 9 9 9
+v 2 0 0
+v 2 1 0
+vt 0 0
+vt 0.5 0
+vt 0.5 1
+vt 0 1
+vt 1 0
+vt 1 1
+vt 0.6 0
+vt 0.6 1
+vn 0 0 1
+vn 0 0.1 1
+f 6/5/1 7/6/1 3/8/1
+f 6/5/1 3/8/1 2/7/1
+f 1/1/1 2/2/2 3/3/1
+f 1/1/1 3/3/2 4/4/1
+"""
+    (tmp_path / "seams.obj").write_text(text)
+    v = np.array([[float(x) for x in line.split()[1:]] for line in text.splitlines() if line.startswith("v ")])
+    m = load_mesh(tmp_path / "seams.obj", 1.0)
+    which = [int(np.flatnonzero((v == p).all(axis=1))[0]) for p in m.positions_mm]
+    assert which == sorted(which) and 4 not in which  # grouped by v in file order; v 5 unused
+    corners = {(f, c) for face in text.splitlines() if face.startswith("f ")
+               for f, c in [(int(t.split("/")[0]) - 1, t) for t in face.split()[1:]]}
+    # v 2 is used with two vt, v 3 with vt 3 (two vn) and vt 8: one loaded vertex per distinct corner
+    assert [which.count(i) for i in range(7)] == [len({c for f, c in corners if f == i}) for i in range(7)]
+    assert [which.count(i) for i in range(7)] == [1, 2, 3, 1, 0, 1, 1]
