@@ -27,6 +27,26 @@ def test_area_integral_is_conserved():
     assert out.std() < 0.5 * u.std()  # and it does smooth
 
 
+@pytest.mark.parametrize("sigma_mm", [1e4, 1e10, 1e300])
+def test_a_width_far_beyond_the_mesh_gives_each_parts_mean(sigma_mm):
+    """The analytic limit: heat flow for t -> inf leaves each connected part at its area-weighted
+    mean (the integral is conserved, the field becomes constant). A torus (80 mm across) beside a
+    small sphere, the curvature field of each: at 1e10 mm the torus came out 0.029 /mm off its mean
+    (its field spans 0.054 to 0.073 /mm; the conjugate gradients' tolerance is relative to a system
+    scaled by tau = 1e20); at 1e300 mm squaring sigma raised OverflowError."""
+    pos_a, fac_a, _ = torus(30.0, 10.0, 48, 24)
+    pos_b, fac_b = latlong_sphere(5.0, 12, 24)[:2]
+    pos = np.vstack([pos_a, pos_b + [100.0, 0.0, 0.0]])
+    faces = np.vstack([fac_a, fac_b + len(pos_a)])
+    k = vertex_curvature(pos, faces)
+    area = vertex_areas(pos, faces)
+    out = smooth_heat_mm(k, pos, faces, area, sigma_mm)
+    for part in (slice(0, len(pos_a)), slice(len(pos_a), len(pos))):
+        mean = np.sum(area[part] * k[part]) / np.sum(area[part])
+        np.testing.assert_allclose(out[part], mean, rtol=1e-6)
+    assert np.ptp(k[:len(pos_a)]) > 0.01  # (the torus' field is not constant: 0.054 to 0.073 /mm)
+
+
 @pytest.mark.parametrize("sigma_mm", [2.0, 4.0])
 def test_point_source_spreads_with_variance_sigma_squared_per_axis(sigma_mm):
     # a unit impulse at the centre of an irregular plane: the heat kernel at

@@ -37,6 +37,13 @@ from skinbake.errors import ParameterError
 DEFAULT_STEPS = 4
 #: Relative residual at which each conjugate-gradient solve stops (ample for a blur).
 CG_RTOL = 1e-6
+#: Widths beyond this many bounding-box diagonals of the mesh are taken as this many: the heat flow
+#: has then reached each connected part's area-weighted mean (the deviation decays as
+#: ``exp(-lambda_1 t)``, ``lambda_1`` the part's first non-zero Laplacian eigenvalue, about
+#: ``(pi / d)^2`` for a part of extent ``d``: ``exp(-pi^2 C^2 / 2)`` at ``t = (C d)^2 / 2``, below
+#: 1e-200 for C = 10), and a wider one only makes ``M + tau L`` worse conditioned: a torus next to a
+#: sphere smoothed by 1e10 mm came out 0.029 /mm off its mean (its curvature 0.03 to 0.1 /mm).
+SIGMA_CAP_DIAGONALS = 10.0
 #: Conjugate-gradient iterations per step before giving up.
 MAX_CG_ITERATIONS = 5000
 
@@ -191,8 +198,12 @@ def smooth_heat_mm(
     area = np.asarray(areas_mm2, dtype=np.float64)
     floor = 1e-12 * max(float(area[area > 0].mean()) if (area > 0).any() else 1.0, 1e-300)
     mass = np.where(area > 0, area, floor)
-    tau = 0.5 * sigma_mm**2 / steps  # t = sigma^2 / 2, split into equal backward Euler steps
     pos = np.ascontiguousarray(positions_mm, dtype=np.float64)
+    used = pos[np.unique(np.asarray(faces).reshape(-1))]
+    diagonal = float(np.linalg.norm(np.ptp(used, axis=0))) if len(used) else 0.0
+    if diagonal > 0:  # (every part at its mean already: SIGMA_CAP_DIAGONALS)
+        sigma_mm = min(float(sigma_mm), SIGMA_CAP_DIAGONALS * diagonal)
+    tau = 0.5 * sigma_mm**2 / steps  # t = sigma^2 / 2, split into equal backward Euler steps
     fac = np.ascontiguousarray(faces, dtype=np.int64)
     w = _cot_kernel()(pos, fac)
     n = len(u)
