@@ -199,9 +199,10 @@ def smooth_heat_mm(
     floor = 1e-12 * max(float(area[area > 0].mean()) if (area > 0).any() else 1.0, 1e-300)
     mass = np.where(area > 0, area, floor)
     pos = np.ascontiguousarray(positions_mm, dtype=np.float64)
-    used = pos[np.unique(np.asarray(faces).reshape(-1))]
-    diagonal = float(np.linalg.norm(np.ptp(used, axis=0))) if len(used) else 0.0
-    if diagonal > 0:  # (every part at its mean already: SIGMA_CAP_DIAGONALS)
+    # (every vertex's box, not only the faces': a wider box only raises the cap; np.unique of a
+    # million-vertex mesh's corners would cost more than the box)
+    diagonal = float(np.linalg.norm(np.ptp(pos, axis=0))) if len(pos) else 0.0
+    if 0 < diagonal < np.inf:  # (every part at its mean already: SIGMA_CAP_DIAGONALS)
         sigma_mm = min(float(sigma_mm), SIGMA_CAP_DIAGONALS * diagonal)
     tau = 0.5 * sigma_mm**2 / steps  # t = sigma^2 / 2, split into equal backward Euler steps
     fac = np.ascontiguousarray(faces, dtype=np.int64)
