@@ -119,10 +119,16 @@ def _targets(distance, mask, su, sv, u_uniform: bool, v_uniform: bool, sigma: fl
         for x in range(ww):
             a = su[0, 0] if u_uniform else su[y, x]
             b = sv[0, 0] if v_uniform else sv[y, x]
-            narrow = np.float64(a if a < b else b)
-            d = np.float64(distance[y, x])
-            ok = mask[y, x] and (act[y, x] if use_act else True) and narrow > 0.0
-            out[y, x] = ok and smin * narrow < sigma <= smax * narrow and (d - 1.0) * narrow < reach
+            ok = mask[y, x] and (act[y, x] if use_act else True)
+            out[y, x] = ok and _is_target(a, b, distance[y, x], sigma, reach, smin, smax)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _is_target(a, b, dist, sigma: float, reach: float, smin: float, smax: float) -> bool:
+    """:func:`targets`' rule for a texel of spacings ``a``, ``b`` at chessboard distance ``dist``."""
+    narrow = np.float64(a if a < b else b)
+    d = np.float64(dist)
+    return narrow > 0.0 and smin * narrow < sigma <= smax * narrow and (d - 1.0) * narrow < reach
 
 
 def chart_input(img: np.ndarray, labels: np.ndarray, lab: int, box: tuple, su: np.ndarray, sv: np.ndarray):
@@ -227,12 +233,8 @@ def redo_borders(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarra
 
     smax = max_sigma_texels(truncate)
     sigma_max = float(np.max(sigma_mm))
-    depth = band_depth(truncate, smax)
-    if depth > _DISTANCE_CAP:  # (the band would be every texel: the whole-image scan)
-        todo = targets(spacing.distance(mask), mask, spacing.u, spacing.v, sigma_max, truncate, smax, active)
-        if todo.any():
-            exact_at(img, sigma_mm, spacing, mask, chans, todo, dest, dest_chans, truncate)
-        return
+    depth = band_depth(truncate, smax)  # (64: the FIR's tap radius)
+    assert depth <= _DISTANCE_CAP, "the distances are capped below the band's depth"
     band, starts = spacing.border_band(mask, depth)
     keep = band_targets(band, spacing.distance(mask), mask.shape, spacing.u, spacing.v, sigma_max, truncate, smax,
                         active)
@@ -317,15 +319,11 @@ def _band_targets(band, distance, su, sv, u_uniform: bool, v_uniform: bool, sigm
     """:func:`band_targets`: :func:`_targets`' test at each band texel (all of them in the mask; no
     lower sigma bound: ``smin`` 0, as :func:`redo_borders` calls :func:`targets`)."""
     reach = truncate * sigma
-    smin = 0.0
     for j in numba.prange(band.shape[0]):
         i = band[j]
         a = su[0] if u_uniform else su[i]
         b = sv[0] if v_uniform else sv[i]
-        narrow = np.float64(a if a < b else b)
-        d = np.float64(distance[i])
-        ok = (act[i] if use_act else True) and narrow > 0.0
-        keep[j] = ok and smin * narrow < sigma <= smax * narrow and (d - 1.0) * narrow < reach
+        keep[j] = (act[i] if use_act else True) and _is_target(a, b, distance[i], sigma, reach, 0.0, smax)
 
 
 def exact_at(img: np.ndarray, sigma_mm: np.ndarray, spacing, mask: np.ndarray, chans: np.ndarray | None,
