@@ -844,7 +844,22 @@ def _check_inputs(image: np.ndarray, stretch_mm_per_texel: np.ndarray, mask: np.
     m = np.asarray(mask)
     if m.shape != (h, w):
         raise ParameterError(f"mask must be (H, W) = ({h}, {w}); got {m.shape}")
-    return img, st, np.ascontiguousarray(m, dtype=bool), scale
+    return img, st, _bool_mask(m), scale
+
+
+def _bool_mask(m: np.ndarray) -> np.ndarray:
+    """``m`` as a C-contiguous bool array: bool as it is, numbers only where every value is 0 or 1
+    (a coverage or a soft mask, say 0.5 at a border, would otherwise turn into True silently)."""
+    if m.dtype == np.bool_:
+        return np.ascontiguousarray(m)
+    if not np.issubdtype(m.dtype, np.number) or np.issubdtype(m.dtype, np.complexfloating):
+        raise ParameterError(f"mask must be bool (True inside charts); got dtype {m.dtype}")
+    bad = (m != 0) & (m != 1)  # (NaN compares unequal to both)
+    if bad.any():
+        y, x = (int(i) for i in np.argwhere(bad)[0])
+        raise ParameterError(f"mask must be bool or 0 / 1 (True inside charts); got {m[y, x]!r} at texel "
+                             f"(x={x}, y={y}) of dtype {m.dtype}")
+    return np.ascontiguousarray(m != 0)
 
 
 def _unscaled(out: np.ndarray, scale: float) -> np.ndarray:
@@ -969,6 +984,8 @@ def blur_stack(
         chart; :func:`skinbake.diffusion.pyramid.texel_levels` says what promoted and capped mean)
     Returns M arrays (H, W, C) float32.
     """
+    if stats is not None and not isinstance(stats, list):
+        raise ParameterError(f"stats must be a list (it receives one entry per map) or None; got {type(stats).__name__}")
     img, st, m, scale = _check_inputs(image, stretch_mm_per_texel, mask)
     v = _numbers("variances_mm2", variances_mm2)
     if v.ndim == 1:

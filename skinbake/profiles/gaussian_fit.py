@@ -27,6 +27,7 @@ channel sum to about 1 and the albedo map carries the colour.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +72,18 @@ def _design(r: np.ndarray, variances: np.ndarray) -> np.ndarray:
     return r[:, None] * np.exp(-np.square(r)[:, None] / (2.0 * v)) / v
 
 
+def _count(name: str, value) -> int:
+    """``value`` as an int >= 1 (a Python or NumPy integer, not a bool), else a ParameterError naming ``name``
+    (3.5 Gaussians would otherwise reach np.geomspace as a float count)."""
+    try:
+        k = operator.index(value)
+    except TypeError:
+        k = None
+    if k is None or isinstance(value, (bool, np.bool_)) or k < 1:
+        raise ParameterError(f"{name}: expected an integer >= 1, got {value!r}")
+    return int(k)
+
+
 def fit_sum_of_gaussians(
     profile: DiffusionProfile,
     variances_mm2: "np.ndarray | tuple[float, ...] | None" = None,
@@ -88,10 +101,9 @@ def fit_sum_of_gaussians(
     The zero-width part of the profile (``delta_rgb``) is fitted by the
     narrowest Gaussian (added to its weight).
     """
+    n_gaussians = _count("n_gaussians", n_gaussians)
     if variances_mm2 is None:
         if free_variances and n_gaussians != len(DEON2007_VARIANCES_MM2):
-            if n_gaussians < 1:
-                raise ParameterError(f"n_gaussians: expected >= 1, got {n_gaussians}")
             lo_s, hi_s = profile.scales_mm()
             variances_mm2 = np.geomspace(max(lo_s, 1e-3) ** 2, (hi_s / 7.0) ** 2, n_gaussians)
         else:

@@ -274,6 +274,34 @@ def test_input_types_and_errors():
     assert np.array_equal(empty, _noise(h, w))
 
 
+def test_mask_must_be_bool_or_zero_one_and_stats_a_list():
+    h, w = 16, 24
+    st = _uniform(h, w, 0.2)
+    img = _noise(h, w)
+    mask = np.zeros((h, w), bool)
+    mask[2:14, 3:20] = True
+    ref = blur_mm(img, 0.3, st, mask)
+    # 0 / 1 numbers are the same mask as the bool one
+    for dtype in (np.uint8, np.int32, np.float32):
+        assert np.array_equal(blur_mm(img, 0.3, st, mask.astype(dtype)), ref)
+    # a soft mask (coverage 0.5 at a texel) would silently become True: an error naming the texel
+    soft = mask.astype(np.float32)
+    soft[5, 7] = 0.5
+    with pytest.raises(ParameterError, match=r"0\.5.*x=7, y=5"):
+        blur_mm(img, 0.3, st, soft)
+    with pytest.raises(ParameterError, match="x=1, y=0"):
+        blur_stack(img, [0.01], st, np.where(np.arange(w)[None, :] == 1, np.nan, 1.0) * np.ones((h, 1)))
+    with pytest.raises(ParameterError, match="x=0, y=0"):
+        blur_mm(img, 0.3, st, np.full((h, w), 255, np.uint8))  # an 8-bit mask image, not decoded
+    with pytest.raises(ParameterError, match="mask must be bool"):
+        blur_mm(img, 0.3, st, np.full((h, w), "a"))
+    with pytest.raises(ParameterError, match="stats must be a list"):
+        blur_stack(img, [0.01], st, mask, stats={})
+    stats: list = []
+    blur_stack(img, [0.01, 0.04], st, mask, stats=stats)
+    assert len(stats) == 2
+
+
 @pytest.mark.parametrize("quality", LEVELS + ["fft", "iir_vyv5", "iir_vyv5_pyramid"])
 def test_extreme_finite_sigmas_and_values(quality):
     """A sigma of 1e200 mm blurs as one wider than the image (the local cap, here 2 * 40 + 1 texels

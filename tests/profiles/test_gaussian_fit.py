@@ -52,3 +52,17 @@ def test_delta_goes_to_the_narrowest_gaussian():
     fit = fit_sum_of_gaussians(p)
     np.testing.assert_allclose(fit.weights_rgb[0], 0.5, atol=1e-6)
     np.testing.assert_allclose(fit.weights_rgb[3], 0.5, atol=1e-6)
+
+
+def test_n_gaussians_must_be_a_positive_integer():
+    import pytest
+
+    from skinbake.errors import ParameterError
+
+    p = make_profile({"model": "normalized_diffusion"}).normalized()
+    for bad in (3.5, 0, -2, True, "4", None):
+        with pytest.raises(ParameterError, match=r"n_gaussians: expected an integer >= 1, got"):
+            fit_sum_of_gaussians(p, free_variances=True, n_gaussians=bad)
+    # a NumPy integer is an integer: the fit has that many Gaussians
+    fit = fit_sum_of_gaussians(p, free_variances=True, n_gaussians=np.int64(4))
+    assert fit.variances_mm2.shape[0] == 4 and fit.weights_rgb.shape == (4, 3)
