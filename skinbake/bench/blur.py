@@ -73,6 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-baselines", action="store_true", help="skip OpenCV, scipy and skimage")
     parser.add_argument("--slow-baselines-max-size", type=int, default=4096,
                         help="largest size for scipy.ndimage and skimage (slow), >= 1")
+    parser.add_argument("--surface-max-size", type=int, default=1024,
+                        help="largest size at which the head's stack is measured against the full-resolution "
+                             "reference and the surface Gaussian, >= 1 (the reference costs ~sigma)")
     parser.add_argument("--no-warm-memory", action="store_true",
                         help="skip pre-touching memory in a child process (see _warm_memory)")
     parser.add_argument("--plot", type=Path, default=None, help="write a time-vs-size plot (PNG) here")
@@ -225,6 +228,87 @@ def _head_stretch(n: int) -> tuple[np.ndarray, np.ndarray] | None:
         return None
 
 
+#: Narrowest local sigma (texels) of a texel measured against the surface Gaussian (:func:`surface_accuracy`).
+MIN_SURFACE_SIGMA = 3.0
+
+
+def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
+    """The six-map stack on ``mesh``'s own stretch map at ``n`` x ``n`` (white noise in [0, 1]): per
+    quality level, the RMS over maps 2-6 against the full-resolution reference level (every texel
+    of the mask) and against the surface Gaussian
+    (:func:`~skinbake.diffusion.brute_force.surface_brute_force_at`, at ``samples`` texels per map
+    whose local sigma is at least :data:`MIN_SURFACE_SIGMA` texels along both axes), and the angle between the U and V directions on the surface (percentiles over the mask's
+    texels: 90 degrees where the layout has no shear). The reference level's error against the
+    surface is the texture-space model's own (per-axis stretch, no shear); a level's error
+    against the reference is its implementation's."""
+    from scipy import ndimage
+
+    from skinbake.diffusion.blur import QUALITY_LEVELS, blur_stack
+    from skinbake.diffusion.brute_force import surface_brute_force_at
+    from skinbake.diffusion.stretch import stretch_map
+    from skinbake.texture.raster import rasterize_uv
+
+    sm = stretch_map(mesh, n, n)
+    st, m, area = sm.stretch_mm_per_texel, sm.mask, sm.area_mm2_per_texel
+    pos = rasterize_uv(mesh.corner_uv, n, n).interpolate(mesh.corner_positions_mm)
+    labels, _ = ndimage.label(m)
+    su, sv = st[..., 0][m].astype(np.float64), st[..., 1][m].astype(np.float64)
+    sin_t = np.clip(area[m] / np.maximum(su * sv, 1e-30), 0.0, 1.0)
+    angle = np.degrees(np.arcsin(sin_t))
+    img = np.random.default_rng(seed).random((n, n, 3), dtype=np.float32)
+    levels = ("reference", "draft", "default", "high")
+    stacks = {q: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, m, quality=QUALITY_LEVELS[q]) for q in levels}
+    ys, xs = np.nonzero(m)
+    rng = np.random.default_rng(seed + 1)
+    vs_ref = {q: [] for q in levels}
+    vs_surf = {q: [] for q in levels}
+    used = 0
+    for i in range(1, len(PUBLISHED_VARIANCES_MM2)):
+        s = float(np.sqrt(PUBLISHED_VARIANCES_MM2[i]))
+        for q in levels:
+            vs_ref[q].append((stacks[q][i][m] - stacks["reference"][i][m]).astype(np.float64).reshape(-1))
+        # texels whose kernel spans >= MIN_SURFACE_SIGMA texels along both axes (a sum over texel centres
+        # is the surface integral there; a sub-texel kernel is the discrete Gaussian's business)
+        wide = np.flatnonzero(s / np.maximum(su, sv) >= MIN_SURFACE_SIGMA)
+        pick = rng.choice(wide, size=min(samples, len(wide)), replace=False)
+        for y, x in zip(ys[pick], xs[pick]):
+            a, b = float(st[y, x, 0]), float(st[y, x, 1])
+            # offsets within 4 sigma on the surface: |J d| >= |d| area / |J|_F (the smallest singular value)
+            r = int(np.ceil(4.0 * s * np.hypot(a, b) / max(float(area[y, x]), 1e-30)))
+            val = np.full((1, 3), np.nan)
+            while r <= 256 and np.isnan(val).any():
+                val = surface_brute_force_at(img, s, pos, area, labels, np.array([[y, x]]), radius_texels=r)
+                r *= 2
+            if np.isnan(val).any():  # (a kernel wider than 256 texels: left out)
+                continue
+            used += 1
+            for q in levels:
+                vs_surf[q].append(stacks[q][i][y, x].astype(np.float64) - val[0])
+    rms = {q: float(np.sqrt(np.mean(np.concatenate(vs_ref[q]) ** 2))) for q in levels}
+    surf = {q: float(np.sqrt(np.mean(np.square(vs_surf[q])))) if vs_surf[q] else float("nan") for q in levels}
+    pct = np.percentile(angle, [5, 25, 50]) if angle.size else np.full(3, np.nan)
+    return {"rms_vs_reference": rms, "rms_vs_surface": surf, "surface_texels": used,
+            "angle_p5_p25_p50_deg": [float(v) for v in pct],
+            "texels_below_60_deg": float((angle < 60.0).mean()) if angle.size else 0.0}
+
+
+def _print_surface_accuracy(n: int, samples: int, res: dict) -> None:
+    """:func:`surface_accuracy` of the head at ``n``, printed and kept in ``res``."""
+    from skinbake.io.meshes import load_mesh
+
+    acc = surface_accuracy(load_mesh(HEAD, 50.35), n, samples)
+    p5, p25, p50 = acc["angle_p5_p25_p50_deg"]
+    print(f"{'':<34}   head accuracy, maps 2-6 RMS (white noise in [0, 1]): each level against the reference "
+          f"level at every texel | against the surface Gaussian (3D distance) at {acc['surface_texels']} texels")
+    for q, e in acc["rms_vs_reference"].items():
+        print(f"{'':<34}     {q:<10}{e:>10.1e} |{acc['rms_vs_surface'][q]:>10.1e}")
+    print(f"{'':<34}   (U and V meet at p5 / p25 / median {p5:.0f} / {p25:.0f} / {p50:.0f} degrees on the surface, "
+          f"{100 * acc['texels_below_60_deg']:.0f} % of texels below 60: the per-axis stretch model does not "
+          "represent that shear, which the surface column measures)")
+    res["head_rms_vs_reference"] = acc["rms_vs_reference"]["default"]
+    res["head_rms_vs_surface"] = acc["rms_vs_surface"]["default"]
+
+
 def _chart_mask(n: int, head: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, str]:
     """The head's chart mask (``head``: :func:`_head_stretch`), else synthetic charts."""
     if head is not None:
@@ -246,6 +330,7 @@ def _check_options(args: argparse.Namespace) -> None:
     check_number("--repeat", args.repeat, minimum=1, integer=True)
     check_number("--fir-max-size", args.fir_max_size, minimum=1, integer=True, unit="texels")
     check_number("--slow-baselines-max-size", args.slow_baselines_max_size, minimum=1, integer=True, unit="texels")
+    check_number("--surface-max-size", args.surface_max_size, minimum=1, integer=True, unit="texels")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -375,6 +460,8 @@ def run(args: argparse.Namespace) -> int:
                   f", p99 {np.percentile(inside, 99):.3f}, range {inside.min():.3g}..{inside.max():.3g})")
             print(f"{'':<34}   % of texels per pyramid level D=1/2/4/8/16, maps with per-texel levels: "
                   f"{' '.join(per_map) or 'none'}; anisotropic texels promoted {prom}, capped {cap}")
+            if n <= args.surface_max_size:
+                _print_surface_accuracy(n, samples, res)
         if not args.no_baselines:
             def cv2_stack():
                 return [cv2.GaussianBlur(img, (0, 0), float(s * tpm), borderType=cv2.BORDER_REFLECT)

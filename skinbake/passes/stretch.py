@@ -13,7 +13,11 @@ the chart's surface area in mm^2 (:func:`skinbake.diffusion.stretch.chart_areas`
 a chart off by more than its rasterisation tolerance (border texels) gets a
 warning, which usually means overlapping UVs. The manifest ``data`` records
 the per-chart areas, and the integral of ``stretch_u * stretch_v``, which
-equals the area where the UV map has no shear and exceeds it where it does.
+equals the area where the UV map has no shear and exceeds it where it does,
+and the angle at which U and V meet on the surface (:func:`shear_report`:
+percentiles, and the share of texels below 60 degrees; the scanned head's
+layout 41 / 57 / 70 degrees at p5 / p25 / median, 31 % below 60), which the
+blur's per-axis stretch does not model.
 """
 
 from __future__ import annotations
@@ -51,6 +55,24 @@ def area_report(smap, mesh) -> dict[str, Any]:
         "total_area_mesh_mm2": float(ca.mesh_mm2.sum()),
         "total_area_raster_mm2": float(ca.raster_mm2.sum()),
     }
+
+
+def shear_report(smap) -> dict[str, Any]:
+    """The angle between the U and V directions on the surface over the chart texels: ``sin(angle) =
+    area / (stretch_u stretch_v)`` (:mod:`skinbake.diffusion.stretch`). The blur corrects each axis'
+    stretch but not shear (a texture-space kernel at an angle other than 90 degrees is a tilted
+    ellipse on the surface: :mod:`skinbake.diffusion.brute_force`), so these say how far a layout is
+    from what the blur models."""
+    m = smap.mask
+    su = smap.stretch_mm_per_texel[..., 0][m].astype(np.float64)
+    sv = smap.stretch_mm_per_texel[..., 1][m].astype(np.float64)
+    ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
+    if not ok.any():
+        return {"uv_angle_deg_p5_p25_p50": [90.0, 90.0, 90.0], "uv_angle_texels_below_60_deg": 0.0}
+    sin_t = np.clip(smap.area_mm2_per_texel[m][ok] / (su[ok] * sv[ok]), 0.0, 1.0)
+    angle = np.degrees(np.arcsin(sin_t))
+    return {"uv_angle_deg_p5_p25_p50": [round(float(v), 2) for v in np.percentile(angle, [5, 25, 50])],
+            "uv_angle_texels_below_60_deg": round(float((angle < 60.0).mean()), 4)}
 
 
 def _off_tile(uv: np.ndarray | None) -> str | None:
@@ -98,6 +120,7 @@ def _run(ctx) -> None:
     data = dict(report)
     data["median_mm_per_texel_uv"] = (np.median(inside, axis=0).tolist() if inside.size else [0.0, 0.0])
     data["texels_per_mm_uv"] = [1.0 / v if v > 0 else 0.0 for v in data["median_mm_per_texel_uv"]]
+    data.update(shear_report(smap))
     ctx.write_image("stretch", stretch, data=data)
     ctx.write_image("chart_mask", smap.mask.astype(np.float32)[..., None],
                     data={"coverage": float(smap.mask.mean()), "charts": report["charts"]})
@@ -107,7 +130,7 @@ PASS = BakePass(
     memory_bytes_per_texel=35,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution"}),
     name="stretch",
-    version=1,
+    version=2,  # 2: the manifest records the UV angle (shear_report)
     description="UV stretch map (mm per texel along U and V) and chart mask, checked against chart areas",
     run=_run,
     outputs=(

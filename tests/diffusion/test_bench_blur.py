@@ -22,3 +22,32 @@ def test_bench_blur_quick(capsys):
     peak, before = (float(g) for g in re.search(r"input included\): ([0-9.]+) GiB .*?; ([0-9.]+) GiB resident when it "
                                                 r"started", out).groups())
     assert 0 < before <= peak  # (the peak since the reset includes what was resident at it)
+
+
+def _flat_quad(path, angle_deg: float):
+    """A flat 40 mm parallelogram whose UVs are the unit square's middle: U and V meet at ``angle_deg``."""
+    import numpy as np
+
+    from skinbake.io.meshes import load_mesh
+
+    c, s = 40 * np.cos(np.radians(angle_deg)), 40 * np.sin(np.radians(angle_deg))
+    path.write_text(f"v 0 0 0\nv 40 0 0\nv {40 + c:.9f} {s:.9f} 0\nv {c:.9f} {s:.9f} 0\n"
+                    "vt 0.1 0.1\nvt 0.9 0.1\nvt 0.9 0.9\nvt 0.1 0.9\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n")
+    return load_mesh(path, 1.0)
+
+
+def test_surface_accuracy_separates_the_model_from_the_levels(tmp_path):
+    """On a flat chart the reference level is the surface Gaussian up to the kernel's truncation
+    where U and V are perpendicular, and is not where they meet at 55 degrees (the texture-space
+    model's shear error), while each level's distance to the reference stays the same kind of small
+    in both: the two columns of the bench's head rows measure different things."""
+    flat = blur.surface_accuracy(_flat_quad(tmp_path / "flat.obj", 90.0), 128, 24)
+    shear = blur.surface_accuracy(_flat_quad(tmp_path / "shear.obj", 55.0), 128, 24)
+    assert flat["angle_p5_p25_p50_deg"] == [__import__("pytest").approx(90.0, abs=0.01)] * 3
+    assert shear["texels_below_60_deg"] == 1.0 and flat["texels_below_60_deg"] == 0.0
+    assert flat["surface_texels"] >= 24 and shear["surface_texels"] >= 24  # maps 5 and 6: >= 3 texels wide
+    assert flat["rms_vs_surface"]["reference"] < 1e-3
+    assert shear["rms_vs_surface"]["reference"] > 10 * flat["rms_vs_surface"]["reference"]
+    for acc in (flat, shear):
+        assert acc["rms_vs_reference"]["reference"] == 0.0
+        assert 0 < acc["rms_vs_reference"]["high"] < acc["rms_vs_reference"]["draft"] < 1e-2

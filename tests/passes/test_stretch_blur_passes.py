@@ -217,6 +217,19 @@ def test_pack_setting_rejects_unknown_layouts(tmp_path, quiet, capsys):
     assert not (tmp_path / "out" / "manifest.json").exists()
 
 
+@pytest.mark.parametrize("angle", [90.0, 50.0])
+def test_the_manifest_records_the_angle_of_the_uv_axes_on_the_surface(tmp_path, quiet, angle):
+    """A flat parallelogram whose UVs are a square: U and V meet at the parallelogram's angle at
+    every texel (the shear the blur's per-axis stretch does not model)."""
+    char = _character(tmp_path / "c")
+    c, s = np.cos(np.radians(angle)), np.sin(np.radians(angle))
+    (char / "quad.obj").write_text(QUAD_OBJ.replace("v 40 40 0", f"v {40 + 40 * c:.9f} {40 * s:.9f} 0")
+                                   .replace("v 0 40 0", f"v {40 * c:.9f} {40 * s:.9f} 0"))
+    data = _entries(bake(char, tmp_path / "out", echo=quiet))["stretch"]["data"]
+    assert data["uv_angle_deg_p5_p25_p50"] == pytest.approx([angle] * 3, abs=0.01)
+    assert data["uv_angle_texels_below_60_deg"] == (1.0 if angle < 60 else 0.0)
+
+
 def test_head_bake(tmp_path, quiet):
     if not (HEAD_DIR / "LeePerrySmith.glb").is_file():
         pytest.skip(f"shared asset {HEAD_DIR} absent")
@@ -244,6 +257,9 @@ resolution = 256
     data = e["stretch"]["data"]
     assert data["total_area_raster_mm2"] == pytest.approx(data["total_area_mesh_mm2"], rel=0.02)
     assert sum(data["chart_area_ok"]) >= data["charts"] - 2  # the eyeballs' overlapping UVs may warn
+    # the scan's layout shears: U and V meet well away from 90 degrees on much of the head
+    p5, p25, p50 = data["uv_angle_deg_p5_p25_p50"]
+    assert 30 < p5 < p25 < p50 < 80 and 0.2 < data["uv_angle_texels_below_60_deg"] < 0.4
     albedo = read_image(root / "Map-COL.jpg", encoding="srgb")
     for i in (1, 6):
         img = read_image(tmp_path / "out" / e[f"diffuse_blur_{i}"]["path"])
