@@ -76,6 +76,19 @@ def face_jacobians(corner_positions_mm: np.ndarray, corner_uv: np.ndarray) -> np
     return jac
 
 
+def uv_axis_angles(jac: np.ndarray) -> np.ndarray:
+    """(F,) angle in degrees (0 .. 90) between each face's U and V directions on the surface, from
+    :func:`face_jacobians`: ``sin(angle) = |dP/du x dP/dv| / (|dP/du| |dP/dv|)``, the ratio of the area
+    per texel to ``stretch_u * stretch_v`` (module docstring); 90 where the UV map does not shear, NaN
+    for a face with zero UV or surface area. The blur's per-axis stretch models 90 only
+    (:mod:`skinbake.diffusion.brute_force`)."""
+    du, dv = jac[:, :, 0], jac[:, :, 1]
+    nu, nv = np.linalg.norm(du, axis=1), np.linalg.norm(dv, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sin_t = np.linalg.norm(np.cross(du, dv), axis=1) / (nu * nv)
+    return np.degrees(np.arcsin(np.clip(sin_t, 0.0, 1.0)))
+
+
 def stretch_map(mesh, width: int, height: int) -> StretchMap:
     """Bake the stretch map and chart mask of ``mesh`` (a :class:`~skinbake.geometry.skinmesh.SkinMesh`)."""
     from skinbake.texture.raster import rasterize_uv

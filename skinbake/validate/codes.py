@@ -86,6 +86,7 @@ _TABLE: tuple[tuple[str, Severity, str], ...] = (
     ("SB-MSH-018", W, "faces wound inward (negative volume)"),
     ("SB-MSH-019", I, "mesh summary"),
     ("SB-MSH-020", W, "part of the mesh file is not read (point or line primitives, zero-scale instances)"),
+    ("SB-MSH-021", W, "UV layout shears: U and V far from perpendicular on the surface (the blurs misshape diffusion)"),
     # bake output folder
     ("SB-OUT-001", E, "output folder or its manifest.json not found"),
     ("SB-OUT-002", E, "manifest unreadable or of an unsupported format"),

@@ -44,6 +44,12 @@ HOLE_MAX_EDGES = 5
 MAX_NATURAL_OPENINGS = 8
 #: Resolution cap of the overlap raster (texels a side).
 MAX_OVERLAP_RASTER = 2048
+#: SB-MSH-021: the angle between U and V on the surface below which a face counts as sheared, and the
+#: share of the UV area beyond which the layout gets the warning (on a white-noise signal the blur's
+#: kernel then differs from the surface Gaussian by 39 % of the blurred signal's spread at 60
+#: degrees, 20 % at 75: tests/diffusion/test_brute_force.py).
+SHEAR_ANGLE_DEG = 60.0
+SHEAR_UV_SHARE = 0.10
 
 
 def check_load(v: Validation) -> None:
@@ -200,6 +206,33 @@ def check_topology(v: Validation) -> None:
     }
 
 
+def _check_shear(v: Validation, corner_positions: np.ndarray, corner_uv: np.ndarray, uv_area: np.ndarray,
+                 path) -> None:
+    """SB-MSH-021: U and V meet below :data:`SHEAR_ANGLE_DEG` on the surface over more than
+    :data:`SHEAR_UV_SHARE` of the UV area (texels), where the texture-space blurs, which correct each
+    axis' stretch but not shear, misshape the diffusion (:mod:`skinbake.diffusion.brute_force`)."""
+    from skinbake.diffusion.stretch import face_jacobians, uv_axis_angles
+
+    angle = uv_axis_angles(face_jacobians(corner_positions, corner_uv))
+    ok = np.isfinite(angle) & (uv_area > 0)
+    total = float(uv_area[ok].sum())
+    if total <= 0:
+        return
+    low = ok & (angle < SHEAR_ANGLE_DEG)
+    share = float(uv_area[low].sum()) / total
+    order = np.argsort(angle[ok])
+    cum = np.cumsum(uv_area[ok][order]) / total
+    median = float(angle[ok][order][min(int(np.searchsorted(cum, 0.5)), len(order) - 1)])
+    v.report.info.setdefault("mesh", {})["uv_angle_median_deg"] = round(median, 2)
+    if share > SHEAR_UV_SHARE:
+        worst = int(np.flatnonzero(ok)[order[0]])
+        v.add("SB-MSH-021", f"U and V meet at less than {SHEAR_ANGLE_DEG:g} degrees on the surface over "
+              f"{100 * share:.0f} % of the UV area (median {median:.0f} degrees; first: face {worst} at "
+              f"{angle[worst]:.0f}): the texture-space blurs correct stretch along U and V, not shear, so the "
+              "diffusion is misshapen there (an angle-preserving unwrap keeps it round)",
+              file=path, location=at_face(worst), count=int(low.sum()))
+
+
 def check_uvs(v: Validation) -> None:
     mesh, cfg = v.mesh, v.config
     path = mesh.source
@@ -220,6 +253,7 @@ def check_uvs(v: Validation) -> None:
     if zero.any():
         v.add("SB-MSH-007", f"{int(zero.sum())} face(s) have zero UV area: they get no texels",
               file=path, location=at_face(int(np.argmax(zero))), count=int(zero.sum()))
+    _check_shear(v, p, t, np.abs(area), path)
     label = uv_charts(mesh, welded.vertex_to_position)
     n_charts = int(label.max()) + 1
     chart_area = np.bincount(label, weights=area, minlength=n_charts)

@@ -496,6 +496,16 @@ defect("msh_unreferenced_vertex", "SB-MSH-017")(
                                                         extra_texcoords=["vt 0.5 0.5"])))
 
 
+def _sheared_uv(p, f, uv):
+    """The clean layout through the affine map u' = (u + v) / 2 (one to one: no overlap, no flip, in the
+    tile): U and V no longer meet at right angles on the surface."""
+    uv[:, 0] = 0.5 * (uv[:, 0] + uv[:, 1])
+    return obj_text(p, f, uv)
+
+
+defect("msh_uv_sheared", "SB-MSH-021")(lambda d: _mesh_edit(d, _sheared_uv))
+
+
 def _inward_mesh(p, f, uv):
     return obj_text(p, f[:, ::-1], uv)
 

@@ -67,6 +67,7 @@ def test_real_scan_known_defects(lps_folder):
     assert "SB-MSH-005" in codes  # flipped eyeball triangles
     assert "SB-MSH-006" in codes  # mirrored shoulder charts
     assert "SB-TEX-017" in codes  # 8-bit displacement
+    assert "SB-MSH-021" in codes  # a sheared layout: U and V meet below 60 degrees on a third of the UV area
     assert not codes & {"SB-MSH-015", "SB-TEX-013", "SB-TEX-008", "SB-TEX-009", "SB-TEX-010", "SB-MSH-011",
                         "SB-MSH-012"}, codes
     mirrored = report.by_code("SB-MSH-006")[0]
