@@ -84,6 +84,29 @@ reach of its active texels (:func:`~skinbake.diffusion.fir_fused.fir_fused`:
 36 ms at 4096^2 with none active, 23 ms since each chunk's passes run over the
 span of the texels they need, Dec 24 2026), not their taps.
 
+Accuracy on a real layout (``skinbake bench blur``'s head rows,
+:func:`skinbake.bench.blur.surface_accuracy`; white noise in [0, 1], maps 2-6,
+Dec 25 2026). Against the full-resolution reference level at every texel of the
+scanned head's charts at 1024^2: draft 9.2e-4, default 2.9e-4, high 1.3e-4 RMS,
+several times their uniform-stretch figures above, because the pyramid's levels
+interpolate across the steps of a per-face stretch map (a texel's sigma jumps at
+each triangle edge in the reference) and blend each coarse texel's spacings: a
+uniform field with piecewise-constant stretch noise on 32-texel blocks put the
+default level 1.7e-4 to 2.3e-4 from the reference at +-10 % and 4e-4 to 5e-4 at
++-30 % (4.6e-5 without noise). Against the surface Gaussian itself (3D distance
+over the chart, :func:`~skinbake.diffusion.brute_force.surface_brute_force_at`,
+192 texels whose kernel spans >= 3 texels), every level is 5.1e-3 to 5.2e-3 off
+(1.5e-2 at 512^2): that is the texture-space model's own error, a per-axis
+stretch with no shear, on a layout whose U and V meet at a median 70 degrees on
+the surface (41 at p5, 31 % of the texels below 60: the stretch pass records
+these, validate warns, SB-MSH-021); on the bundled sample head (U and V at 90
+degrees) the same comparison gives 1.8e-4 for the reference level and 1.7e-4
+for the default one. A shear-aware blur would take the second pass along the
+slanted line ``(x - F / E t, y + t)`` at spacing ``area / stretch_u``
+(Geusebroek, Smeulders and van de Weijer 2003, "Fast anisotropic Gauss
+filtering", the x-then-slanted-line decomposition: ``E = |dP/du|^2``,
+``F = dP/du . dP/dv``; the first pass stays as it is); not implemented.
+
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and
 uses Lindeberg's discrete Gaussian wherever the local sigma is below
