@@ -228,6 +228,9 @@ def _head_stretch(n: int) -> tuple[np.ndarray, np.ndarray] | None:
         return None
 
 
+#: :func:`surface_accuracy`'s name for the shear-aware reference (:mod:`skinbake.diffusion.fir_sheared`).
+SHEARED = "shear-aware reference"
+
 #: Narrowest local sigma (texels) of a texel measured against the surface Gaussian (:func:`surface_accuracy`).
 MIN_SURFACE_SIGMA = 3.0
 
@@ -240,12 +243,15 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
     whose local sigma is at least :data:`MIN_SURFACE_SIGMA` texels along both axes), and the angle between the U and V directions on the surface (percentiles over the mask's
     texels: 90 degrees where the layout has no shear). The reference level's error against the
     surface is the texture-space model's own (per-axis stretch, no shear); a level's error
-    against the reference is its implementation's."""
+    against the reference is its implementation's. The shear-aware reference
+    (:func:`~skinbake.diffusion.fir_sheared.blur_sheared`, :data:`SHEARED`) is measured the same way:
+    against the reference, how much the shear changes the maps."""
     from scipy import ndimage
 
     from skinbake.diffusion.blur import QUALITY_LEVELS, blur_stack
     from skinbake.diffusion.brute_force import surface_brute_force_at
-    from skinbake.diffusion.stretch import stretch_map
+    from skinbake.diffusion.fir_sheared import blur_sheared, texel_shear
+    from skinbake.diffusion.stretch import face_jacobians, stretch_map
     from skinbake.texture.raster import rasterize_uv
 
     sm = stretch_map(mesh, n, n)
@@ -256,12 +262,17 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
     sin_t = np.clip(area[m] / np.maximum(su * sv, 1e-30), 0.0, 1.0)
     angle = np.degrees(np.arcsin(sin_t))
     img = np.random.default_rng(seed).random((n, n, 3), dtype=np.float32)
-    levels = ("reference", "draft", "default", "high")
-    stacks = {q: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, m, quality=QUALITY_LEVELS[q]) for q in levels}
+    levels = ("reference", "draft", "default", "high", SHEARED)
+    stacks = {q: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, m, quality=QUALITY_LEVELS[q]) for q in levels[:-1]}
+    mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), sm.face, n, n)
+    stacks[SHEARED] = [img if i == 0 else  # (map 1 is not measured)
+                       blur_sheared(img, float(np.sqrt(v)), st[..., 0], mu, spt, labels)
+                       for i, v in enumerate(PUBLISHED_VARIANCES_MM2)]
     ys, xs = np.nonzero(m)
     rng = np.random.default_rng(seed + 1)
     vs_ref = {q: [] for q in levels}
     vs_surf = {q: [] for q in levels}
+    per_map = {q: [] for q in levels}  # (map, error) pairs
     used = 0
     for i in range(1, len(PUBLISHED_VARIANCES_MM2)):
         s = float(np.sqrt(PUBLISHED_VARIANCES_MM2[i]))
@@ -284,10 +295,14 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
             used += 1
             for q in levels:
                 vs_surf[q].append(stacks[q][i][y, x].astype(np.float64) - val[0])
+                per_map[q].append((i, vs_surf[q][-1]))
     rms = {q: float(np.sqrt(np.mean(np.concatenate(vs_ref[q]) ** 2))) for q in levels}
     surf = {q: float(np.sqrt(np.mean(np.square(vs_surf[q])))) if vs_surf[q] else float("nan") for q in levels}
     pct = np.percentile(angle, [5, 25, 50]) if angle.size else np.full(3, np.nan)
-    return {"rms_vs_reference": rms, "rms_vs_surface": surf, "surface_texels": used,
+    by_map = {q: [float(np.sqrt(np.mean(np.square([e for j, e in per_map[q] if j == i])))) if any(
+        j == i for j, _ in per_map[q]) else float("nan") for i in range(1, len(PUBLISHED_VARIANCES_MM2))]
+        for q in levels}
+    return {"rms_vs_reference": rms, "rms_vs_surface": surf, "rms_vs_surface_maps_2_6": by_map, "surface_texels": used,
             "angle_p5_p25_p50_deg": [float(v) for v in pct],
             "texels_below_60_deg": float((angle < 60.0).mean()) if angle.size else 0.0}
 
@@ -301,12 +316,14 @@ def _print_surface_accuracy(n: int, samples: int, res: dict) -> None:
     print(f"{'':<34}   head accuracy, maps 2-6 RMS (white noise in [0, 1]): each level against the reference "
           f"level at every texel | against the surface Gaussian (3D distance) at {acc['surface_texels']} texels")
     for q, e in acc["rms_vs_reference"].items():
-        print(f"{'':<34}     {q:<10}{e:>10.1e} |{acc['rms_vs_surface'][q]:>10.1e}")
+        maps = " ".join(f"{x:.1e}" for x in acc["rms_vs_surface_maps_2_6"][q])
+        print(f"{'':<34}     {q:<22}{e:>10.1e} |{acc['rms_vs_surface'][q]:>10.1e}   (maps 2-6: {maps})")
     print(f"{'':<34}   (U and V meet at p5 / p25 / median {p5:.0f} / {p25:.0f} / {p50:.0f} degrees on the surface, "
           f"{100 * acc['texels_below_60_deg']:.0f} % of texels below 60: the per-axis stretch model does not "
           "represent that shear, which the surface column measures)")
     res["head_rms_vs_reference"] = acc["rms_vs_reference"]["default"]
     res["head_rms_vs_surface"] = acc["rms_vs_surface"]["default"]
+    res["head_sheared_rms_vs_surface"] = acc["rms_vs_surface"][SHEARED]
 
 
 def _chart_mask(n: int, head: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, str]:

@@ -101,11 +101,15 @@ stretch with no shear, on a layout whose U and V meet at a median 70 degrees on
 the surface (41 at p5, 31 % of the texels below 60: the stretch pass records
 these, validate warns, SB-MSH-021); on the bundled sample head (U and V at 90
 degrees) the same comparison gives 1.8e-4 for the reference level and 1.7e-4
-for the default one. A shear-aware blur would take the second pass along the
-slanted line ``(x - F / E t, y + t)`` at spacing ``area / stretch_u``
-(Geusebroek, Smeulders and van de Weijer 2003, "Fast anisotropic Gauss
-filtering", the x-then-slanted-line decomposition: ``E = |dP/du|^2``,
-``F = dP/du . dP/dv``; the first pass stays as it is); not implemented.
+for the default one. The shear-aware reference
+(:mod:`skinbake.diffusion.fir_sheared`: the pass along U unchanged, then one
+along the slanted line ``(x - F / E t, y + t)`` at spacing ``area /
+stretch_u``; Geusebroek, Smeulders and van de Weijer 2003) is the surface
+Gaussian on sheared planes and smooth sheared layouts (0.4 % of the signal's
+spread where this blur is 20-58 % off) and halves the scanned head's error for
+maps 5 and 6 (not map 4's); it runs at full resolution only and is not a
+quality level of this module: the fused FIR, the pyramid and the exact chart
+borders would each need the slanted pass.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart
 across a gap, contributes: normalised convolution over each chart run) and

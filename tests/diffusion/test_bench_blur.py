@@ -51,3 +51,8 @@ def test_surface_accuracy_separates_the_model_from_the_levels(tmp_path):
     for acc in (flat, shear):
         assert acc["rms_vs_reference"]["reference"] == 0.0
         assert 0 < acc["rms_vs_reference"]["high"] < acc["rms_vs_reference"]["draft"] < 1e-2
+    # the shear-aware reference is the surface Gaussian in both (its own interpolation and truncation aside)
+    sheared = blur.SHEARED
+    assert flat["rms_vs_surface"][sheared] < 1e-3 and shear["rms_vs_surface"][sheared] < 1e-3
+    assert shear["rms_vs_surface"][sheared] < shear["rms_vs_surface"]["reference"] / 10
+    assert flat["rms_vs_reference"][sheared] < 1e-4 < shear["rms_vs_reference"][sheared]

@@ -1,0 +1,243 @@
+"""Shear-aware texture-space Gaussian: a pass along U, then one along a slanted line (full resolution).
+
+The stretch-corrected blur of :mod:`skinbake.diffusion.blur` (d'Eon and
+Luebke 2007, GPU Gems 3 ch. 14, sec. 14.4.2: a pass along U at the local
+``stretch_u``, then along V at ``stretch_v``) is the surface Gaussian only where
+U and V are perpendicular on the surface. In general the surface Gaussian of
+width ``sigma`` (mm) at a texel whose Jacobian is ``J = [j_x, j_y]`` (mm per
+texel step along x and y) is, in texel offsets ``d``, ``exp(-|J d|^2 / (2
+sigma^2))``: covariance ``C = sigma^2 (J^T J)^-1`` with ``E = j_x . j_x``,
+``F = j_x . j_y``, ``G = j_y . j_y``. It splits exactly into a 1D Gaussian
+along x followed by a 1D Gaussian along the line ``(x + mu t, y + t)``
+(Geusebroek, Smeulders and van de Weijer 2003, "Fast anisotropic Gauss
+filtering", IEEE TIP 12(8), sec. III: a filter along x, then along a direction
+that is not the y axis):
+
+    variance along x       a = sigma^2 / E             (the stretch-corrected pass along U, unchanged)
+    slope                  mu = -F / E                 texels along x per row
+    variance along t       b = sigma^2 E / (E G - F^2) (spacing |j_x x j_y| / |j_x| = area / stretch_u)
+
+(``a + b mu^2 = C_xx``, ``b mu = C_xy``, ``b = C_yy``). The second pass reads
+the first pass's rows at fractional x, linearly interpolated (as in
+Geusebroek et al.), which adds up to 1/4 texel^2 of variance along x at the
+taps between texels.
+
+Per texel, in gather form like :mod:`skinbake.diffusion.fir_truncated`
+(whose kernels it takes: sampled Gaussian, Lindeberg's discrete Gaussian below
+:data:`~skinbake.diffusion.discrete_gaussian.SIGMA_SWITCH_TEXELS`), chart-safe
+as a normalised convolution (Knutsson and Westin 1993) over each pass's run of
+the texel's chart: along the slanted line a tap counts while both texels it
+interpolates are in the chart. Cost grows with sigma (two full-resolution
+passes, no pyramid, per-texel kernels in float64): a reference for moderate
+sizes, not a quality level of the bake (the fused FIR, the pyramid and the
+exact chart borders of :mod:`skinbake.diffusion.blur` would each need the
+slanted pass).
+
+Measured against the surface Gaussian
+(:func:`~skinbake.diffusion.brute_force.surface_brute_force_at`; white noise,
+RMS over sample texels whose kernel spans >= 3 texels, Dec 25 2026; tests in
+``tests/diffusion/test_fir_sheared.py``): a plane whose U and V meet at 45-75
+degrees 0.4 % of the blurred signal's spread (the per-axis blur 20-58 %); the
+bundled sample head with its UVs sheared by ``u' = (u + v) / 2``, map 6 at
+1024^2, 2.4e-4 against 9.9e-3; its unsheared layout 1.5e-4 / 2.0e-4 (maps 5 / 6)
+as the per-axis reference (1.3e-4 / 1.9e-4). On the scanned head at 1024^2
+(``skinbake bench blur``'s head rows) it halves the error of maps 5 and 6
+(4.6e-3 / 4.5e-3 -> 2.9e-3 / 2.4e-3) but not map 4's (6.4e-3 -> 8.0e-3): the
+scan's per-face Jacobians change from triangle to triangle within a kernel,
+which neither local model follows. Without shear (``mu = 0``) it is the
+per-axis blur with exact chart borders: within 2e-5 of the reference level on
+an elliptical chart.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from skinbake.diffusion.discrete_gaussian import TABLE_RADIUS
+from skinbake.diffusion.discrete_gaussian import table as dg_table
+from skinbake.diffusion.fir_truncated import half_kernel
+
+#: Widest local sigma (texels) along either pass; wider ones are taken as this (a chart's mean, in effect).
+MAX_SIGMA_TEXELS = 256.0
+
+
+def texel_shear(jac_face: np.ndarray, face: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per texel ``(mu, spacing_t)`` float32 (H, W) of the slanted pass (module docstring) from the faces'
+    Jacobians (:func:`skinbake.diffusion.stretch.face_jacobians`, mm per UV unit) and the raster's
+    covering face (``face`` (H, W), -1 outside: 0 and +inf there).
+
+    Texel x grows with u (``j_x = dP/du / W``) and texel y with -v (row 0 is the top of the image,
+    v = 1: ``j_y = -dP/dv / H``). ``spacing_t = |j_x x j_y| / |j_x|`` is the mm per step along the
+    slanted line's parameter t; a face with zero U length gets ``mu = 0`` and its V spacing."""
+    jx = jac_face[:, :, 0] / width
+    jy = -jac_face[:, :, 1] / height
+    e = np.einsum("fi,fi->f", jx, jx)
+    f = np.einsum("fi,fi->f", jx, jy)
+    cross = np.linalg.norm(np.cross(jx, jy), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mu_f = np.where(e > 0, -f / e, 0.0)
+        sp_f = np.where(e > 0, cross / np.sqrt(e), np.linalg.norm(jy, axis=1))
+    mu_f = np.where(np.isfinite(mu_f), mu_f, 0.0)
+    sp_f = np.where(np.isfinite(sp_f), sp_f, np.inf)
+    inside = face >= 0
+    idx = np.where(inside, face, 0)
+    mu = np.where(inside, mu_f[idx], 0.0).astype(np.float32)
+    sp = np.where(inside, sp_f[idx], np.inf).astype(np.float32)
+    return mu, sp
+
+
+def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray, mu: np.ndarray,
+                 spacing_t: np.ndarray, labels: np.ndarray, truncate: float = 6.0) -> np.ndarray:
+    """The shear-aware Gaussian of ``sigma_mm`` (C,) mm per channel (module docstring), as the 2D
+    normalised convolution over each chart: per chart, the plain two-pass convolution of ``f m``
+    and ``m`` (``m`` the chart's texels, zero elsewhere) and their ratio at the chart's texels
+    (Knutsson and Westin 1993), so that no other chart contributes and a chart's border is the
+    kernel's own cut, not each pass's.
+
+    image : (H, W, C) float; stretch_u : (H, W) mm per texel along x (the stretch map's U channel);
+    mu, spacing_t : (H, W) from :func:`texel_shear`; labels : (H, W) int, the texel's chart (0
+    outside every chart: returned unchanged). The pass along x at a texel off the chart (whose
+    values the slanted pass reads) takes the stretch of the nearest chart texel in its row.
+    Spacings of 0 give the widest blur (:data:`MAX_SIGMA_TEXELS`), +inf or NaN none. Returns
+    (H, W, C) float32.
+    """
+    from scipy import ndimage
+
+    img = np.asarray(image, dtype=np.float32)
+    if img.ndim == 2:
+        img = img[..., None]
+    h, w, cc = img.shape
+    sig = np.broadcast_to(np.asarray(sigma_mm, dtype=np.float64), (cc,)).copy()
+    lab = np.ascontiguousarray(labels, dtype=np.int32)
+    out = img.copy()
+    table = dg_table()
+    for k, box in enumerate(ndimage.find_objects(lab)):
+        if box is None:
+            continue
+        chart = lab[box] == k + 1
+        su_c = np.asarray(stretch_u, dtype=np.float64)[box][chart]
+        finite = su_c[np.isfinite(su_c) & (su_c > 0)]
+        widest = _sigma_t(float(sig.max()), float(finite.min())) if finite.size else MAX_SIGMA_TEXELS
+        pad = int(np.ceil(truncate * widest)) + 1  # the pass along x reaches this far beyond the chart
+        y0, y1 = box[0].start, box[0].stop
+        x0, x1 = max(0, box[1].start - pad), min(w, box[1].stop + pad)
+        m = lab[y0:y1, x0:x1] == k + 1
+        planes = np.zeros((y1 - y0, x1 - x0, cc + 1), dtype=np.float64)
+        planes[..., :cc] = np.where(m[..., None], img[y0:y1, x0:x1], 0.0)
+        planes[..., cc] = m
+        su_box = _row_filled(np.asarray(stretch_u, dtype=np.float64)[y0:y1, x0:x1], m)
+        sig_p = np.concatenate([sig, [sig.max()]]) if cc > 1 and np.ptp(sig) > 0 else np.full(cc + 1, sig[0])
+        tmp = np.empty_like(planes)
+        res = np.zeros_like(planes)
+        _plain_x(planes, sig_p, su_box, float(truncate), table, tmp)
+        _plain_slanted(tmp, sig_p, np.asarray(mu, dtype=np.float64)[y0:y1, x0:x1],
+                       np.asarray(spacing_t, dtype=np.float64)[y0:y1, x0:x1], m, float(truncate), table, res)
+        if cc > 1 and np.ptp(sig) > 0:  # channels of other sigmas: each with its own weight plane
+            for c in range(cc):
+                one = np.stack([planes[..., c], planes[..., cc]], axis=-1)
+                t1 = np.empty_like(one)
+                r1 = np.zeros_like(one)
+                s2 = np.array([sig[c], sig[c]])
+                _plain_x(one, s2, su_box, float(truncate), table, t1)
+                _plain_slanted(t1, s2, np.asarray(mu, dtype=np.float64)[y0:y1, x0:x1],
+                               np.asarray(spacing_t, dtype=np.float64)[y0:y1, x0:x1], m, float(truncate), table, r1)
+                res[..., c] = r1[..., 0] / np.where(m, r1[..., 1], 1.0)
+            vals = res[..., :cc]
+        else:
+            vals = res[..., :cc] / np.where(m, res[..., cc], 1.0)[..., None]
+        sub = out[y0:y1, x0:x1]
+        sub[m] = vals[m].astype(np.float32)
+    return out
+
+
+def _row_filled(a: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``a`` with each texel off ``m`` given the value of the nearest texel of ``m`` in its row (rows
+    with none: the median of ``a`` over ``m``)."""
+    h, w = a.shape
+    x = np.arange(w)
+    out = a.copy()
+    fallback = float(np.median(a[m])) if m.any() else 1.0
+    for y in range(h):
+        idx = np.flatnonzero(m[y])
+        if not idx.size:
+            out[y] = fallback
+            continue
+        pos = np.clip(np.searchsorted(idx, x), 1, idx.size - 1) if idx.size > 1 else np.zeros(w, dtype=np.int64)
+        left, right = idx[np.maximum(pos - 1, 0)], idx[pos]
+        near = np.where(np.abs(x - left) <= np.abs(right - x), left, right)
+        out[y] = np.where(m[y], a[y], a[y, near])
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _sigma_t(sigma: float, spacing: float) -> float:
+    """Local sigma in texels: 0 for +inf or NaN spacing, the cap for 0."""
+    if not spacing < np.inf:
+        return 0.0
+    if spacing <= 0.0:
+        return MAX_SIGMA_TEXELS
+    return min(sigma / spacing, MAX_SIGMA_TEXELS)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _unit_kernel(s: float, truncate: float, table, wk) -> int:
+    """``wk[0..R]`` the half kernel of sigma ``s`` texels normalised to a unit full sum; returns R."""
+    r = half_kernel(s * s, truncate, table, wk)
+    tot = wk[0]
+    for k in range(1, r + 1):
+        tot += 2.0 * wk[k]
+    for k in range(r + 1):
+        wk[k] /= tot
+    return r
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _plain_x(planes, sig, su, truncate: float, table, out) -> None:
+    """Plain convolution along x (zero beyond the box), the kernel of each texel's own ``su``."""
+    h, w, cc = planes.shape
+    nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
+    for y in numba.prange(h):
+        wk = np.empty(nmax + 1, dtype=np.float64)
+        for x in range(w):
+            for c in range(cc):
+                r = _unit_kernel(_sigma_t(sig[c], su[y, x]), truncate, table, wk)
+                acc = wk[0] * planes[y, x, c]
+                for k in range(1, r + 1):
+                    if x + k < w:
+                        acc += wk[k] * planes[y, x + k, c]
+                    if x - k >= 0:
+                        acc += wk[k] * planes[y, x - k, c]
+                out[y, x, c] = acc
+
+
+@numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+def _plain_slanted(tmp, sig, mu, st, m, truncate: float, table, out) -> None:
+    """Plain convolution along ``(x + mu t, y + t)`` (``tmp`` linearly interpolated along x, zero
+    beyond the box) at the texels of ``m``, each with its own ``mu`` and ``st``."""
+    h, w, cc = tmp.shape
+    nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
+    for y in numba.prange(h):
+        wk = np.empty(nmax + 1, dtype=np.float64)
+        for x in range(w):
+            if not m[y, x]:
+                continue
+            slope = mu[y, x]
+            for c in range(cc):
+                r = _unit_kernel(_sigma_t(sig[c], st[y, x]), truncate, table, wk)
+                acc = wk[0] * tmp[y, x, c]
+                for k in range(1, r + 1):
+                    for t in (k, -k):
+                        yy = y + t
+                        if yy < 0 or yy >= h:
+                            continue
+                        xf = x + slope * t
+                        xi = int(np.floor(xf))
+                        fr = xf - xi
+                        v = 0.0
+                        if 0 <= xi < w:
+                            v += (1.0 - fr) * tmp[yy, xi, c]
+                        if 0 <= xi + 1 < w:
+                            v += fr * tmp[yy, xi + 1, c]
+                        acc += wk[k] * v
+                out[y, x, c] = acc
