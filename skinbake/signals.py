@@ -21,8 +21,10 @@ next :func:`check` raises it.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
+from collections.abc import Iterator
 
 _received: list[int] = []
 
@@ -49,9 +51,29 @@ def _importing(frame) -> bool:
 
 def _on_signal(signum, frame) -> None:
     _received.append(int(signum))
-    if _importing(frame):
-        return  # recorded only: check() raises it once the import is done (module docstring)
+    if _importing(frame) or _deferring[0]:
+        return  # recorded only: check() (or the end of deferred()) raises it (module docstring)
     _raise_for(signum)
+
+
+#: Depth of :func:`deferred` regions (the handlers run in the main thread).
+_deferring = [0]
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """A region a cancelling signal does not interrupt: one that arrives in it is raised when it ends
+    (an atomic write's temporary file is created and its name kept in one step: a signal between
+    the two left the file behind, :func:`skinbake.io.atomic.atomic_path`). Signals received before
+    it (a cancellation already unwinding) are not raised again."""
+    before = len(_received)
+    _deferring[0] += 1
+    try:
+        yield
+    finally:
+        _deferring[0] -= 1
+    if len(_received) > before and not _deferring[0]:
+        _raise_for(_received[before])
 
 
 def install() -> dict:

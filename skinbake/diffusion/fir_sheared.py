@@ -104,50 +104,58 @@ def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray,
     """
     from scipy import ndimage
 
+    from skinbake.errors import ParameterError
+
     img = np.asarray(image, dtype=np.float32)
     if img.ndim == 2:
         img = img[..., None]
+    if img.ndim != 3:
+        raise ParameterError(f"image must be (H, W) or (H, W, C); got shape {np.shape(image)}")
     h, w, cc = img.shape
+    if not np.isfinite(img).all():
+        raise ParameterError("image has non-finite values")
+    for name, a in (("stretch_u", stretch_u), ("mu", mu), ("spacing_t", spacing_t), ("labels", labels)):
+        if np.shape(a) != (h, w):
+            raise ParameterError(f"{name} must be (H, W) = ({h}, {w}); got {np.shape(a)}")
     sig = np.broadcast_to(np.asarray(sigma_mm, dtype=np.float64), (cc,)).copy()
+    if not (np.isfinite(sig).all() and (sig >= 0).all()):
+        raise ParameterError(f"sigma_mm must be finite and >= 0; got {sig.tolist()}")
     lab = np.ascontiguousarray(labels, dtype=np.int32)
+    su_all = np.asarray(stretch_u, dtype=np.float64)
+    mu_all = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    st_all = np.asarray(spacing_t, dtype=np.float64)
     out = img.copy()
     table = dg_table()
+    # channels of one sigma share a call, with the chart's weight plane as its last channel
+    groups: dict[float, list[int]] = {}
+    for c, sg in enumerate(sig):
+        groups.setdefault(float(sg), []).append(c)
     for k, box in enumerate(ndimage.find_objects(lab)):
         if box is None:
             continue
         chart = lab[box] == k + 1
-        su_c = np.asarray(stretch_u, dtype=np.float64)[box][chart]
+        su_c = su_all[box][chart]
         finite = su_c[np.isfinite(su_c) & (su_c > 0)]
         widest = _sigma_t(float(sig.max()), float(finite.min())) if finite.size else MAX_SIGMA_TEXELS
         pad = int(np.ceil(truncate * widest)) + 1  # the pass along x reaches this far beyond the chart
         y0, y1 = box[0].start, box[0].stop
         x0, x1 = max(0, box[1].start - pad), min(w, box[1].stop + pad)
         m = lab[y0:y1, x0:x1] == k + 1
-        planes = np.zeros((y1 - y0, x1 - x0, cc + 1), dtype=np.float64)
-        planes[..., :cc] = np.where(m[..., None], img[y0:y1, x0:x1], 0.0)
-        planes[..., cc] = m
-        su_box = _row_filled(np.asarray(stretch_u, dtype=np.float64)[y0:y1, x0:x1], m)
-        sig_p = np.concatenate([sig, [sig.max()]]) if cc > 1 and np.ptp(sig) > 0 else np.full(cc + 1, sig[0])
-        tmp = np.empty_like(planes)
-        res = np.zeros_like(planes)
-        _plain_x(planes, sig_p, su_box, float(truncate), table, tmp)
-        _plain_slanted(tmp, sig_p, np.asarray(mu, dtype=np.float64)[y0:y1, x0:x1],
-                       np.asarray(spacing_t, dtype=np.float64)[y0:y1, x0:x1], m, float(truncate), table, res)
-        if cc > 1 and np.ptp(sig) > 0:  # channels of other sigmas: each with its own weight plane
-            for c in range(cc):
-                one = np.stack([planes[..., c], planes[..., cc]], axis=-1)
-                t1 = np.empty_like(one)
-                r1 = np.zeros_like(one)
-                s2 = np.array([sig[c], sig[c]])
-                _plain_x(one, s2, su_box, float(truncate), table, t1)
-                _plain_slanted(t1, s2, np.asarray(mu, dtype=np.float64)[y0:y1, x0:x1],
-                               np.asarray(spacing_t, dtype=np.float64)[y0:y1, x0:x1], m, float(truncate), table, r1)
-                res[..., c] = r1[..., 0] / np.where(m, r1[..., 1], 1.0)
-            vals = res[..., :cc]
-        else:
-            vals = res[..., :cc] / np.where(m, res[..., cc], 1.0)[..., None]
+        su_box = _row_filled(su_all[y0:y1, x0:x1], m)
+        mu_box, st_box = mu_all[y0:y1, x0:x1], st_all[y0:y1, x0:x1]
         sub = out[y0:y1, x0:x1]
-        sub[m] = vals[m].astype(np.float32)
+        for sg, chans in groups.items():
+            planes = np.zeros((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float64)
+            planes[..., :-1] = np.where(m[..., None], img[y0:y1, x0:x1][..., chans], 0.0)
+            planes[..., -1] = m
+            tmp = np.empty_like(planes)
+            res = np.zeros_like(planes)
+            s_p = np.full(len(chans) + 1, sg)
+            _plain_x(planes, s_p, su_box, float(truncate), table, tmp)
+            _plain_slanted(tmp, s_p, mu_box, st_box, m, float(truncate), table, res)
+            vals = res[..., :-1] / np.where(m, res[..., -1], 1.0)[..., None]
+            for i, c in enumerate(chans):
+                sub[..., c][m] = vals[..., i][m].astype(np.float32)
     return out
 
 

@@ -108,11 +108,17 @@ def atomic_path(dest: Path) -> Iterator[Path]:
     dest = Path(dest)
     if dest.is_dir():
         raise OutputError(f"{dest}: is a folder; expected the path of a file to write")
+    from skinbake import signals
+
+    tmp = None
     try:
-        tmp = temp_path_for(dest)
-    except OSError as exc:
-        raise OutputError(f"{dest}: cannot write in {dest.parent}: {exc.strerror or exc}") from None
-    try:
+        # (a cancelling signal between the file's creation and its name's assignment would leave
+        # the file behind: it is raised once the name is kept, where the cleanup below sees it)
+        with signals.deferred():
+            try:
+                tmp = temp_path_for(dest)
+            except OSError as exc:
+                raise OutputError(f"{dest}: cannot write in {dest.parent}: {exc.strerror or exc}") from None
         yield tmp
         try:
             fsync_file(tmp)
@@ -120,8 +126,9 @@ def atomic_path(dest: Path) -> Iterator[Path]:
         except OSError as exc:
             raise OutputError(f"{dest}: cannot write: {exc.strerror or exc}") from None
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
         raise
 
 

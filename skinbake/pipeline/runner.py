@@ -166,8 +166,11 @@ class BakeContext:
         return out
 
     def _stage(self, out: Output, final: Path, fmt: str, data: dict[str, Any] | None) -> Path:
-        tmp = temp_path_for(final)
-        self.staged[out.name] = _Staged(out, tmp, final, fmt, to_jsonable(data or {}))
+        # the staged file is made and listed in one step: a cancelling signal between the two left
+        # it behind (the list is what a cancelled pass discards; signals.deferred)
+        with signals.deferred():
+            tmp = temp_path_for(final)
+            self.staged[out.name] = _Staged(out, tmp, final, fmt, to_jsonable(data or {}))
         return tmp
 
     def write_image(self, name: str, array, *, data: dict[str, Any] | None = None) -> None:

@@ -93,3 +93,26 @@ def test_texel_shear_of_a_mesh_gets_the_surface_gaussian(tmp_path):
         spread = got[40:88, 40:88].std()
         errs[sign] = float(np.sqrt(np.mean((got[pts[:, 0], pts[:, 1]] - surf) ** 2)))
     assert errs[1.0] < 0.01 * spread < errs[-1.0] / 10
+
+
+def test_per_channel_sigmas_and_bad_input():
+    from skinbake.errors import ParameterError
+
+    n = 48
+    labels = np.zeros((n, n), np.int32)
+    labels[4:44, 6:40] = 1
+    st = np.full((n, n), 0.1, np.float32)
+    mu = np.full((n, n), 0.3)
+    img = np.random.default_rng(0).random((n, n, 3)).astype(np.float32)
+    both = blur_sheared(img, [0.5, 0.5, 1.0], st, mu, st, labels)
+    for c, s in enumerate((0.5, 0.5, 1.0)):  # each channel as if blurred alone
+        one = blur_sheared(img[..., c], [s], st, mu, st, labels)
+        np.testing.assert_allclose(both[..., c], one[..., 0], atol=1e-6)
+    with pytest.raises(ParameterError, match="mu must be"):
+        blur_sheared(img, 0.5, st, mu[:-1], st, labels)
+    with pytest.raises(ParameterError, match="sigma_mm"):
+        blur_sheared(img, -1.0, st, mu, st, labels)
+    bad = img.copy()
+    bad[3, 3, 0] = np.inf
+    with pytest.raises(ParameterError, match="non-finite"):
+        blur_sheared(bad, 0.5, st, mu, st, labels)

@@ -60,3 +60,55 @@ def test_an_unwritable_destination_is_an_output_error_naming_it(tmp_path):
         (tmp_path / "ro").chmod(0o700)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["folder.txt", "new", "ro"]
     assert [p.name for p in (tmp_path / "new").iterdir()] == ["a.txt"]
+
+
+def test_a_cancelling_signal_while_the_temporary_file_is_made_leaves_none_behind(tmp_path, monkeypatch):
+    """SIGTERM landing between the temporary file's creation and the write's cleanup being armed
+    left a staged file in the output folder (tests/test_cli.py's SIGTERM test, once in a full run):
+    the signal is held until the name is kept, then raised where the cleanup removes the file."""
+    import signal
+
+    from skinbake import signals
+    from skinbake.io import atomic
+
+    made = []
+
+    def make_then_signal(dest):
+        p = temp_path_for(dest)
+        made.append(p)
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler runs before this function returns
+        return p
+
+    monkeypatch.setattr(atomic, "temp_path_for", make_then_signal)
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated):
+            atomic.write_bytes_atomic(tmp_path / "out.exr", b"data")
+    finally:
+        signals.restore(previous)
+    assert made and not made[0].exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_deferred_raises_only_the_signals_it_held():
+    import signal
+
+    from skinbake import signals
+
+    previous = signals.install()
+    try:
+        with pytest.raises(signals.Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # (delivered at the next bytecode boundary)
+                pass
+        with signals.deferred():  # a cancellation already unwinding is not raised again
+            pass
+        with pytest.raises(KeyboardInterrupt) as info:
+            with signals.deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                for _ in range(1000):
+                    pass
+                reached = True  # the signal did not interrupt the region
+        assert reached and not isinstance(info.value, signals.Terminated)
+    finally:
+        signals.restore(previous)
