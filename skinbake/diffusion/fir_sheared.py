@@ -28,10 +28,12 @@ Per texel, in gather form like :mod:`skinbake.diffusion.fir_truncated`
 as a normalised convolution (Knutsson and Westin 1993) over each pass's run of
 the texel's chart: along the slanted line a tap counts while both texels it
 interpolates are in the chart. Cost grows with sigma (two full-resolution
-passes, no pyramid, per-texel kernels in float64): a reference for moderate
-sizes, not a quality level of the bake (the fused FIR, the pyramid and the
-exact chart borders of :mod:`skinbake.diffusion.blur` would each need the
-slanted pass).
+passes, no pyramid, per-texel kernels in float64): the bake's ``[diffuse_blur]
+quality = "sheared"``, a reference for moderate sizes (the scanned head's six
+maps at 1024^2: 6.8 s, against 4.0 s for the per-axis reference level and
+0.28 s for the default one); the fast levels of :mod:`skinbake.diffusion.blur`
+stay per-axis (the fused FIR, the pyramid and the exact chart borders would
+each need the slanted pass).
 
 Measured against the surface Gaussian
 (:func:`~skinbake.diffusion.brute_force.surface_brute_force_at`; white noise,

@@ -27,7 +27,9 @@ weights and their sums (the energy a six-Gaussian fit keeps: under 1 where it
 misses part of a Burley or dipole profile) are recorded beside them.
 
 Settings ``[diffuse_blur]``: ``quality`` (blur quality level, see
-``skinbake bench blur``), ``incremental`` (compose each map from the
+``skinbake bench blur``; ``"sheared"``: the shear-aware reference of
+:mod:`skinbake.diffusion.fir_sheared`, at full resolution, which also reads
+the mesh), ``incremental`` (compose each map from the
 previous one) and ``pack``: ``"none"`` (the six RGB maps) or ``"rgba"``
 (five textures ``diffuse_blur_packed_1`` .. ``_5`` instead: maps 1-5 in RGB,
 map 6 in the alpha of the first three; :mod:`skinbake.diffusion.packing`).
@@ -55,8 +57,10 @@ class DiffuseBlurSettings(BaseModel):
     """``[diffuse_blur]`` section."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-    quality: Literal["draft", "default", "high", "reference"] = Field(
-        "default", description="blur quality level (time vs error: skinbake bench blur)")
+    quality: Literal["draft", "default", "high", "reference", "sheared"] = Field(
+        "default", description="blur quality level (time vs error: skinbake bench blur); sheared: the shear-aware "
+                               "reference (full resolution, slow: for UV layouts whose U and V are not "
+                               "perpendicular on the surface, validate's SB-MSH-021)")
     incremental: bool = Field(False, description="blur map i from map i-1 by the variance difference")
     pack: Literal["none", "rgba"] = Field(
         "none", description="none: six RGB maps; rgba: five textures, map 6 in the alpha of the first three")
@@ -154,6 +158,37 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
     return img, key
 
 
+#: The quality level that takes the shear-aware reference (:mod:`skinbake.diffusion.fir_sheared`).
+SHEARED = "sheared"
+
+
+def _sheared_stack(mesh, image: np.ndarray, variances: np.ndarray, stretch: np.ndarray, mask: np.ndarray,
+                   incremental: bool) -> list[np.ndarray]:
+    """The six maps by :func:`skinbake.diffusion.fir_sheared.blur_sheared`: the mesh's per-texel slope and
+    slanted spacing (:func:`~skinbake.diffusion.fir_sheared.texel_shear`, the stretch pass's raster),
+    the charts as the 4-connected components of the chart mask (as :mod:`skinbake.diffusion.blur`)."""
+    from scipy import ndimage
+
+    from skinbake.diffusion.fir_sheared import blur_sheared, texel_shear
+    from skinbake.diffusion.stretch import face_jacobians
+    from skinbake.texture.raster import rasterize_uv
+
+    h, w = mask.shape
+    face = rasterize_uv(mesh.corner_uv, w, h).face
+    mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), face, w, h)
+    labels, _ = ndimage.label(mask)
+    out = []
+    prev, prev_v = image, np.zeros(variances.shape[1])
+    for v in variances:
+        if incremental:  # (Gaussians compose by adding variances: sec. 14.4.2)
+            res = blur_sheared(prev, np.sqrt(np.maximum(v - prev_v, 0.0)), stretch[..., 0], mu, spt, labels)
+            prev, prev_v = res, v
+        else:
+            res = blur_sheared(image, np.sqrt(v), stretch[..., 0], mu, spt, labels)
+        out.append(res)
+    return out
+
+
 def _run(ctx) -> None:
     from skinbake.diffusion.blur import blur_stack, method_for
     from skinbake.errors import InputError, PipelineError
@@ -196,14 +231,18 @@ def _run(ctx) -> None:
                          "triangle's UVs cover a texel centre (UVs outside [0, 1] or degenerate: skinbake validate "
                          "names the mesh's UV problems); nothing to blur")
     level_stats: list = []
-    blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
-                       stats=level_stats)
+    if s.quality == SHEARED:
+        blurs = _sheared_stack(ctx.mesh(), image, variances, stretch, mask, s.incremental)
+        level_stats = [[] for _ in blurs]
+    else:
+        blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
+                           stats=level_stats)
     inside = stretch[mask]
     common = {
         "source": f"textures.{key}",
         "source_size": source_size,
         "quality": s.quality,
-        "method": method_for(s.quality),
+        "method": "fir_sheared" if s.quality == SHEARED else method_for(s.quality),
         "incremental": s.incremental,
         "maps": MAP_COUNT,
         "combine": "diffuse = sum_i weights_rgb[i] * diffuse_blur_i, per channel (weights_rgb: the profile "
@@ -285,8 +324,10 @@ PASS = BakePass(
     outputs=_outputs,
     effects=frozenset({fx.TEXTURE_SPACE_DIFFUSION}),
     reads=("albedo",),
-    optional_reads=("irradiance",),
-    reads_for=lambda config: (blur_source(config),),  # (an albedo beside an irradiance map is not read)
+    optional_reads=("irradiance", "mesh"),
+    # (an albedo beside an irradiance map is not read; the mesh only by the shear-aware level)
+    reads_for=lambda config: (blur_source(config),) + (
+        ("mesh",) if (config.section("diffuse_blur") or DiffuseBlurSettings()).quality == SHEARED else ()),
     needs=("stretch", "profile"),
     params=_params,
     settings=DiffuseBlurSettings,

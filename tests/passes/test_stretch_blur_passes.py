@@ -230,6 +230,34 @@ def test_the_manifest_records_the_angle_of_the_uv_axes_on_the_surface(tmp_path, 
     assert data["uv_angle_texels_below_60_deg"] == (1.0 if angle < 60 else 0.0)
 
 
+@pytest.mark.parametrize("angle", [90.0, 50.0])
+def test_the_sheared_quality_follows_the_surface_where_the_uvs_shear(tmp_path, quiet, angle):
+    """quality = "sheared" (the shear-aware reference): on a flat chart whose U and V meet at 90
+    degrees it is the reference level's blur, at 50 degrees it is not (the slanted second pass);
+    it reads the mesh, so the mesh is in its inputs."""
+    from skinbake.io.images import read_image as read
+
+    c, s = np.cos(np.radians(angle)), np.sin(np.radians(angle))
+    maps = {}
+    for quality in ("reference", "sheared"):
+        char = _character(tmp_path / quality, section=f'[diffuse_blur]\nquality = "{quality}"\n')
+        (char / "quad.obj").write_text(QUAD_OBJ.replace("v 40 40 0", f"v {40 + 40 * c:.9f} {40 * s:.9f} 0")
+                                       .replace("v 0 40 0", f"v {40 * c:.9f} {40 * s:.9f} 0"))
+        res = bake(char, tmp_path / f"out_{quality}", echo=quiet)
+        e = _entries(res)
+        assert e["diffuse_blur_6"]["data"]["method"] == ("fir_sheared" if quality == "sheared" else "fir_wide")
+        maps[quality] = [read(tmp_path / f"out_{quality}" / e[f"diffuse_blur_{i}"]["path"]) for i in (5, 6)]
+        mask = read(tmp_path / f"out_{quality}" / e["chart_mask"]["path"])[..., 0] > 0.5
+        assert all(np.isfinite(m).all() for m in maps[quality])
+    inner = np.zeros_like(mask)
+    inner[20:44, 20:44] = True  # (away from the chart's border, where the two normalise the same way)
+    diff = max(float(np.sqrt(np.mean((a - b)[inner] ** 2))) for a, b in zip(maps["reference"], maps["sheared"]))
+    if angle == 90.0:
+        assert diff < 2e-4
+    else:
+        assert diff > 2e-3
+
+
 def test_head_bake(tmp_path, quiet):
     if not (HEAD_DIR / "LeePerrySmith.glb").is_file():
         pytest.skip(f"shared asset {HEAD_DIR} absent")
