@@ -30,8 +30,8 @@ the texel's chart: along the slanted line a tap counts while both texels it
 interpolates are in the chart. Cost grows with sigma (two full-resolution
 passes, no pyramid, per-texel kernels in float64): the bake's ``[diffuse_blur]
 quality = "sheared"``, a reference for moderate sizes (the scanned head's six
-maps at 1024^2: 6.8 s, against 4.0 s for the per-axis reference level and
-0.28 s for the default one); the fast levels of :mod:`skinbake.diffusion.blur`
+maps at 1024^2: 4.0 s, 16.9 s at 2048^2, against 4.0 s for the per-axis
+reference level and 0.28 s for the default one at 1024^2, Dec 25 2026); the fast levels of :mod:`skinbake.diffusion.blur`
 stay per-axis (the fused FIR, the pyramid and the exact chart borders would
 each need the slanted pass).
 
@@ -152,9 +152,8 @@ def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray,
             planes[..., -1] = m
             tmp = np.empty_like(planes)
             res = np.zeros_like(planes)
-            s_p = np.full(len(chans) + 1, sg)
-            _plain_x(planes, s_p, su_box, float(truncate), table, tmp)
-            _plain_slanted(tmp, s_p, mu_box, st_box, m, float(truncate), table, res)
+            _plain_x(planes, sg, su_box, float(truncate), table, tmp)
+            _plain_slanted(tmp, sg, mu_box, st_box, m, float(truncate), table, res)
             vals = res[..., :-1] / np.where(m, res[..., -1], 1.0)[..., None]
             for i, c in enumerate(chans):
                 sub[..., c][m] = vals[..., i][m].astype(np.float32)
@@ -203,15 +202,21 @@ def _unit_kernel(s: float, truncate: float, table, wk) -> int:
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-def _plain_x(planes, sig, su, truncate: float, table, out) -> None:
-    """Plain convolution along x (zero beyond the box), the kernel of each texel's own ``su``."""
+def _plain_x(planes, sigma: float, su, truncate: float, table, out) -> None:
+    """Plain convolution along x (zero beyond the box), the kernel of each texel's own ``su`` (one
+    kernel for every plane; recomputed only where ``su`` changes along the row: a face's texels share it)."""
     h, w, cc = planes.shape
     nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
     for y in numba.prange(h):
         wk = np.empty(nmax + 1, dtype=np.float64)
+        last = -1.0
+        r = 0
         for x in range(w):
+            st = _sigma_t(sigma, su[y, x])
+            if st != last:
+                r = _unit_kernel(st, truncate, table, wk)
+                last = st
             for c in range(cc):
-                r = _unit_kernel(_sigma_t(sig[c], su[y, x]), truncate, table, wk)
                 acc = wk[0] * planes[y, x, c]
                 for k in range(1, r + 1):
                     if x + k < w:
@@ -222,32 +227,40 @@ def _plain_x(planes, sig, su, truncate: float, table, out) -> None:
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-def _plain_slanted(tmp, sig, mu, st, m, truncate: float, table, out) -> None:
+def _plain_slanted(tmp, sigma: float, mu, st, m, truncate: float, table, out) -> None:
     """Plain convolution along ``(x + mu t, y + t)`` (``tmp`` linearly interpolated along x, zero
-    beyond the box) at the texels of ``m``, each with its own ``mu`` and ``st``."""
+    beyond the box) at the texels of ``m``, each with its own ``mu`` and ``st`` (the kernel
+    recomputed only where ``st`` changes along the row)."""
     h, w, cc = tmp.shape
     nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
     for y in numba.prange(h):
         wk = np.empty(nmax + 1, dtype=np.float64)
+        last = -1.0
+        r = 0
         for x in range(w):
             if not m[y, x]:
                 continue
             slope = mu[y, x]
+            s = _sigma_t(sigma, st[y, x])
+            if s != last:
+                r = _unit_kernel(s, truncate, table, wk)
+                last = s
             for c in range(cc):
-                r = _unit_kernel(_sigma_t(sig[c], st[y, x]), truncate, table, wk)
-                acc = wk[0] * tmp[y, x, c]
-                for k in range(1, r + 1):
-                    for t in (k, -k):
-                        yy = y + t
-                        if yy < 0 or yy >= h:
-                            continue
-                        xf = x + slope * t
-                        xi = int(np.floor(xf))
-                        fr = xf - xi
+                out[y, x, c] = wk[0] * tmp[y, x, c]
+            for k in range(1, r + 1):
+                for t in (k, -k):
+                    yy = y + t
+                    if yy < 0 or yy >= h:
+                        continue
+                    xf = x + slope * t
+                    xi = int(np.floor(xf))
+                    fr = xf - xi
+                    a = wk[k] * (1.0 - fr) if 0 <= xi < w else 0.0
+                    b = wk[k] * fr if 0 <= xi + 1 < w else 0.0
+                    for c in range(cc):
                         v = 0.0
-                        if 0 <= xi < w:
-                            v += (1.0 - fr) * tmp[yy, xi, c]
-                        if 0 <= xi + 1 < w:
-                            v += fr * tmp[yy, xi + 1, c]
-                        acc += wk[k] * v
-                out[y, x, c] = acc
+                        if a != 0.0:
+                            v += a * tmp[yy, xi, c]
+                        if b != 0.0:
+                            v += b * tmp[yy, xi + 1, c]
+                        out[y, x, c] += v
