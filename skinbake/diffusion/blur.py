@@ -106,8 +106,8 @@ for the default one. The shear-aware reference
 along the slanted line ``(x - F / E t, y + t)`` at spacing ``area /
 stretch_u``; Geusebroek, Smeulders and van de Weijer 2003) is the surface
 Gaussian on sheared planes and smooth sheared layouts (0.4 % of the signal's
-spread where this blur is 20-58 % off) and halves the scanned head's error for
-maps 5 and 6 (not map 4's); it runs at full resolution only (the bake's
+spread where this blur is 20-58 % off) and on the scanned head at 2048^2 comes
+to 2.5e-3 against this module's 4.5e-3 (maps 2-6); it runs at full resolution only (the bake's
 ``quality = "sheared"``) and is not a method of this module: the fused FIR, the
 pyramid and the exact chart borders would each need the slanted pass.
 

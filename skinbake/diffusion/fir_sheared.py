@@ -42,11 +42,14 @@ RMS over sample texels whose kernel spans >= 3 texels, Dec 25 2026; tests in
 degrees 0.4 % of the blurred signal's spread (the per-axis blur 20-58 %); the
 bundled sample head with its UVs sheared by ``u' = (u + v) / 2``, map 6 at
 1024^2, 2.4e-4 against 9.9e-3; its unsheared layout 1.5e-4 / 2.0e-4 (maps 5 / 6)
-as the per-axis reference (1.3e-4 / 1.9e-4). On the scanned head at 1024^2
-(``skinbake bench blur``'s head rows) it halves the error of maps 5 and 6
-(4.6e-3 / 4.5e-3 -> 2.9e-3 / 2.4e-3) but not map 4's (6.4e-3 -> 8.0e-3): the
-scan's per-face Jacobians change from triangle to triangle within a kernel,
-which neither local model follows. Without shear (``mu = 0``) it is the
+as the per-axis reference (1.3e-4 / 1.9e-4). On the scanned head
+(:func:`skinbake.bench.blur.surface_accuracy`) at 2048^2, maps 3-6: 2.9e-3,
+3.5e-3, 1.7e-3, 1.1e-3 against the per-axis reference's 4.1e-3, 6.3e-3,
+4.4e-3, 2.5e-3 (all maps 2.5e-3 against 4.5e-3); what is left is the scan's
+per-face Jacobians changing from triangle to triangle within a kernel, which
+neither local model follows (at 1024^2 map 4's few measurable texels, 0.4 % of
+the charts' and all in the densest regions, where the angle changes by 20
+degrees within 7 texels, came out 8.0e-3 against 6.4e-3). Without shear (``mu = 0``) it is the
 per-axis blur with exact chart borders: within 2e-5 of the reference level on
 an elliptical chart.
 """
