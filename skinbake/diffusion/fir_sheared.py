@@ -92,6 +92,23 @@ def texel_shear(jac_face: np.ndarray, face: np.ndarray, width: int, height: int)
     return mu, sp
 
 
+def mesh_shear(mesh, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(mu, spacing_t, labels)`` for :func:`blur_sheared` of ``mesh`` (a
+    :class:`~skinbake.geometry.skinmesh.SkinMesh`) at the chart mask's size: :func:`texel_shear` of its
+    faces' Jacobians over its UV raster, and the mask's 4-connected charts (as
+    :mod:`skinbake.diffusion.blur`)."""
+    from scipy import ndimage
+
+    from skinbake.diffusion.stretch import face_jacobians
+    from skinbake.texture.raster import rasterize_uv
+
+    h, w = mask.shape
+    face = rasterize_uv(mesh.corner_uv, w, h).face
+    mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), face, w, h)
+    labels, _ = ndimage.label(mask)
+    return mu, spt, labels
+
+
 def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray, mu: np.ndarray,
                  spacing_t: np.ndarray, labels: np.ndarray, truncate: float = 6.0) -> np.ndarray:
     """The shear-aware Gaussian of ``sigma_mm`` (C,) mm per channel (module docstring), as the 2D

@@ -18,7 +18,9 @@ profile's per-axis variance ``sum_i w_ic v_ic / sum_i w_ic`` (the second moment
 of a mixture of 2D Gaussians is the weighted mean of their variances).
 
 The blur itself is :func:`skinbake.diffusion.blur.blur_stack` (stretch-corrected,
-no texel outside the chart mask contributes), applied to the unpacked vectors.
+no texel outside the chart mask contributes), applied to the unpacked vectors, or
+at quality ``"sheared"`` :func:`skinbake.diffusion.fir_sheared.blur_sheared` (the
+shear-aware reference: U and V need not be perpendicular on the surface).
 Texels outside the mask keep their unblurred normal.
 """
 
@@ -57,13 +59,22 @@ def variance_matched_sigma_mm(variances_mm2: np.ndarray, weights_rgb: np.ndarray
     return np.sqrt((w * v).sum(axis=0) / w.sum(axis=0))
 
 
+#: The quality that takes the shear-aware reference blur (:mod:`skinbake.diffusion.fir_sheared`).
+SHEARED = "sheared"
+
+
 def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: np.ndarray,
-                    quality: str) -> list[np.ndarray]:
+                    quality: str, shear: tuple | None = None) -> list[np.ndarray]:
     """``n`` (H, W, 3) blurred at each of ``sigmas`` (mm): one (H, W, 3) per width, from one
     :func:`skinbake.diffusion.blur.blur_stack` of the three components (the stack shares the planar
     copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
     0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18 channels
     stacked, within 6.6e-7 of it, Dec 25 2026)."""
+    if quality == SHEARED:
+        from skinbake.diffusion.fir_sheared import blur_sheared
+
+        mu, spt, labels = shear
+        return [blur_sheared(n, float(s), stretch[..., 0], mu, spt, np.where(m, labels, 0)) for s in sigmas]
     from skinbake.diffusion.blur import blur_stack
 
     return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
@@ -78,6 +89,7 @@ def blur_normals_by_profile(
     *,
     mode: BlurMode = "sum_of_gaussians",
     quality: str = "default",
+    shear: tuple | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-channel blurred normals.
 
@@ -90,7 +102,9 @@ def blur_normals_by_profile(
     mask : ``(H, W)`` bool, texels inside charts.
     mode : ``"sum_of_gaussians"`` (the profile itself) or ``"variance_matched"`` (one
         Gaussian per channel).
-    quality : passed to the blur.
+    quality : passed to the blur; ``"sheared"``: the shear-aware reference
+        (:func:`skinbake.diffusion.fir_sheared.blur_sheared`), which needs ``shear``.
+    shear : ``(mu, spacing_t, labels)`` (H, W) each, :func:`skinbake.diffusion.fir_sheared.mesh_shear`.
 
     Returns
     -------
@@ -108,13 +122,15 @@ def blur_normals_by_profile(
     if m.shape != (h, w):
         raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
     v, wts = _check_profile(variances_mm2, weights_rgb)
+    if quality == SHEARED and (shear is None or len(shear) != 3 or any(np.shape(a) != (h, w) for a in shear)):
+        raise ParameterError(f"quality {SHEARED!r} needs shear = (mu, spacing_t, labels), each {(h, w)}")
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
-        fields = _widths_blurred(n, sigma, stretch, m, quality)  # field c is channel c's
+        fields = _widths_blurred(n, sigma, stretch, m, quality, shear)  # field c is channel c's
         per_width = np.eye(3)
     else:
         sigmas = np.unique(np.sqrt(v))  # distinct widths across terms and channels
-        fields = _widths_blurred(n, sigmas, stretch, m, quality)
+        fields = _widths_blurred(n, sigmas, stretch, m, quality, shear)
         # R_c = sum_i w_ic G(v_i) / sum_i w_ic: per channel, the weight of each distinct width
         index = {float(s): k for k, s in enumerate(sigmas)}
         per_width = np.zeros((3, len(sigmas)))

@@ -6,7 +6,10 @@ channel by the ``profile`` output's sum of Gaussians (``[normals] blur_profile``
 with :func:`skinbake.diffusion.blur.blur_mm`, corrected by the ``stretch``
 output and kept inside the ``chart_mask`` -> renormalised -> packed in the output
 green convention. Outputs ``blurred_normals_r``, ``_g``, ``_b``; each records in
-its manifest data the channel it is for and the widths used.
+its manifest data the channel it is for and the widths used. ``[normals]
+blur_quality = "sheared"`` takes the shear-aware reference blur instead
+(:mod:`skinbake.diffusion.fir_sheared`, full resolution; the pass then also
+reads the mesh, for each texel's slope).
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
 
 CHANNEL_NAMES = {"r": "red", "g": "green", "b": "blue"}
+
+#: ``[normals] blur_quality`` of the shear-aware reference blur (:mod:`skinbake.diffusion.fir_sheared`).
+SHEARED = "sheared"
 
 
 def _params(config) -> dict:
@@ -48,8 +54,13 @@ def _run(ctx) -> None:
     if note:
         ctx.warn(note)
     normals = resample_normals(normals_raw, (w, h))
+    shear = None
+    if s.blur_quality == SHEARED:
+        from skinbake.diffusion.fir_sheared import mesh_shear
+
+        shear = mesh_shear(ctx.mesh(), mask)
     blurred = blur_normals_by_profile(normals, variances, weights, stretch, mask, mode=s.blur_profile,
-                                      quality=s.blur_quality)
+                                      quality=s.blur_quality, shear=shear)
     sigma = variance_matched_sigma_mm(variances, weights)
     for c, name in enumerate(("r", "g", "b")):
         data = {
@@ -86,6 +97,9 @@ PASS = BakePass(
     ),
     effects=frozenset({fx.BLURRED_NORMALS}),
     reads=("normal",),
+    optional_reads=("mesh",),
+    # (the mesh only for the shear-aware blur: its slope per texel)
+    reads_for=lambda config: ("normal",) + (("mesh",) if settings_of(config).blur_quality == SHEARED else ()),
     needs=("stretch", "profile"),
     params=_params,
     settings=NormalsSettings,

@@ -39,8 +39,9 @@ class NormalsSettings(BaseModel):
     sheet_crop_px: int = Field(128, ge=16, le=1024, description="crop size shown in the comparison sheet")
     blur_profile: Literal["sum_of_gaussians", "variance_matched"] = Field(
         "sum_of_gaussians", description="blurred normals: the profile's Gaussians, or one variance-matched Gaussian")
-    blur_quality: Literal["draft", "default", "high", "reference"] = Field(
-        "default", description="blurred normals: quality level of skinbake.diffusion.blur.blur_mm")
+    blur_quality: Literal["draft", "default", "high", "reference", "sheared"] = Field(
+        "default", description="blurred normals: quality level of skinbake.diffusion.blur.blur_mm; sheared: the "
+                               "shear-aware reference (skinbake.diffusion.fir_sheared; reads the mesh; slow)")
 
     @field_validator("method")
     @classmethod

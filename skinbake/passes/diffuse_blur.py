@@ -167,16 +167,9 @@ def _sheared_stack(mesh, image: np.ndarray, variances: np.ndarray, stretch: np.n
     """The six maps by :func:`skinbake.diffusion.fir_sheared.blur_sheared`: the mesh's per-texel slope and
     slanted spacing (:func:`~skinbake.diffusion.fir_sheared.texel_shear`, the stretch pass's raster),
     the charts as the 4-connected components of the chart mask (as :mod:`skinbake.diffusion.blur`)."""
-    from scipy import ndimage
+    from skinbake.diffusion.fir_sheared import blur_sheared, mesh_shear
 
-    from skinbake.diffusion.fir_sheared import blur_sheared, texel_shear
-    from skinbake.diffusion.stretch import face_jacobians
-    from skinbake.texture.raster import rasterize_uv
-
-    h, w = mask.shape
-    face = rasterize_uv(mesh.corner_uv, w, h).face
-    mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), face, w, h)
-    labels, _ = ndimage.label(mask)
+    mu, spt, labels = mesh_shear(mesh, mask)
     out = []
     prev, prev_v = image, np.zeros(variances.shape[1])
     for v in variances:

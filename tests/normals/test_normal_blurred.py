@@ -125,3 +125,29 @@ def test_bad_profile_and_shapes():
         blur_normals_by_profile(n, DEON_V3, DEON_W, st[:2], m)
     with pytest.raises(ParameterError, match="blur mode"):
         blur_normals_by_profile(n, DEON_V3, DEON_W, st, m, mode="box")
+
+
+def test_the_sheared_quality_is_the_reference_without_shear_and_differs_with_it():
+    """blur_quality "sheared" (skinbake.diffusion.fir_sheared): with no shear (slope 0, the slanted
+    spacing the V stretch) the reference level's normals; with a slope, other normals; without the
+    shear arrays, a ParameterError."""
+    n = _step_normals()
+    rng = np.random.default_rng(0)
+    n = _unit(n + 0.3 * rng.standard_normal(n.shape).astype(np.float32))
+    h, w = n.shape[:2]
+    stretch = np.full((h, w, 2), 0.25, np.float32)
+    mask = np.ones((h, w), bool)
+    mask[:, :4] = False
+    labels = mask.astype(np.int32)
+    ref = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask, quality=QUALITY)
+    flat = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask, quality="sheared",
+                                   shear=(np.zeros((h, w)), stretch[..., 1], labels))
+    slanted = blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask, quality="sheared",
+                                      shear=(np.full((h, w), 0.6), stretch[..., 1] * 0.8, labels))
+    for c in "rgb":
+        assert np.abs(flat[c] - ref[c]).max() < 1e-4
+        assert np.abs(slanted[c] - ref[c])[mask].max() > 1e-2
+        assert np.isfinite(slanted[c]).all()
+        assert np.allclose(slanted[c][~mask], _unit(n)[~mask], atol=1e-6)
+    with pytest.raises(ParameterError, match="needs shear"):
+        blur_normals_by_profile(n, DEON_V3, DEON_W, stretch, mask, quality="sheared")

@@ -234,6 +234,35 @@ def test_blurred_normals_bake(tmp_path, quiet):
     assert spread["r"] < spread["g"] < spread["b"] < float(np.std(base[:, 8:, 0]))  # red is the smoothest
 
 
+def test_blurred_normals_sheared_reads_the_mesh(tmp_path, quiet):
+    """blur_quality = "sheared" bakes the three maps with the shear-aware blur: the mesh is one of the
+    pass's inputs then (a mesh change rebakes it), and red is still the smoothest."""
+    char = _write_character(tmp_path / "c", normals_section="[normals]\nblur_quality = \"sheared\"")
+    toml = (char / "skinbake.toml").read_text().replace('effects = ["detail_normals"]', 'effects = ["blurred_normals"]')
+    (char / "skinbake.toml").write_text(toml)
+    res = bake(char, tmp_path / "out", registry=_registry(), echo=quiet)
+    assert "blurred_normals" in res.baked
+    entries = {o["name"]: o for o in res.manifest["outputs"]}
+    base = unpack_normals(read_image(char / "base.png"))
+    spread = {}
+    for c in "rgb":
+        n = unpack_normals(read_image(tmp_path / "out" / entries[f"blurred_normals_{c}"]["path"]))
+        assert np.isfinite(n).all()
+        assert angular_error_rad(n[:, :4], base[:, :4]).max() < HALF_RAD  # outside the chart: unblurred
+        spread[c] = float(np.std(n[:, 8:, 0]))
+    assert spread["r"] < spread["g"] < spread["b"] < float(np.std(base[:, 8:, 0]))
+    from skinbake.passes import blurred_normals
+    from skinbake.pipeline.config import load_config
+
+    cfg = load_config(char)
+    assert "mesh" in blurred_normals.PASS.input_keys(cfg)
+    (char / "skinbake.toml").write_text(toml.replace('blur_quality = "sheared"', 'blur_quality = "reference"'))
+    assert "mesh" not in blurred_normals.PASS.input_keys(load_config(char))
+    (char / "quad.obj").write_text(QUAD_OBJ.replace("v 1 1 0", "v 1 1 0.01"))  # the mesh changes
+    (char / "skinbake.toml").write_text(toml)
+    assert "blurred_normals" in bake(char, tmp_path / "out", registry=_registry(), echo=quiet).baked
+
+
 @pytest.mark.parametrize("effect", ["detail_normals", "blurred_normals"])
 def test_small_base_normal_map_enlarged_fourfold_warns(tmp_path, quiet, effect):
     """A 16^2 base normal map baked at 64^2 (4x): the pass warns, naming the texture and the sizes."""
