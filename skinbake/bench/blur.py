@@ -24,7 +24,12 @@ Tables:
    tens of mm per texel in one chart) against a uniform one on its mask (both
    stretch ratios timed alternately with their uniform stack, best of at least 3
    runs each: on a shared machine a slow spell then falls on both), with
-   the share of texels per pyramid level and the anisotropic texels; cost
+   the share of texels per pyramid level and the anisotropic texels, and at
+   sizes up to ``--surface-max-size`` the head's accuracy per level
+   (:func:`surface_accuracy`: against the full-resolution reference at every
+   chart texel, and against the surface Gaussian, per map, with the
+   shear-aware reference of :mod:`skinbake.diffusion.fir_sheared` beside them
+   and the angles at which the head's U and V meet); cost
    against sigma (one blur at several sigmas); time per texel against size
    (linearity); peak memory (the process's peak RSS during the default stack,
    input included).
