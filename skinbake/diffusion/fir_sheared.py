@@ -144,7 +144,10 @@ def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray,
         raise ParameterError(f"sigma_mm must be finite and >= 0; got {sig.tolist()}")
     lab = np.ascontiguousarray(labels, dtype=np.int32)
     su_all = np.asarray(stretch_u, dtype=np.float64)
-    mu_all = np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    # (a near-degenerate face's slope can be huge: beyond the image's size the line leaves it at its first
+    # step anyway, and the clip keeps x + mu t within int64 in the kernel)
+    mu_all = np.clip(np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0),
+                     -float(h + w), float(h + w))
     st_all = np.asarray(spacing_t, dtype=np.float64)
     out = img.copy()
     table = dg_table()

@@ -116,3 +116,24 @@ def test_per_channel_sigmas_and_bad_input():
     bad[3, 3, 0] = np.inf
     with pytest.raises(ParameterError, match="non-finite"):
         blur_sheared(bad, 0.5, st, mu, st, labels)
+
+
+def test_hard_cases_stay_finite():
+    """Zero, infinite and NaN spacings, NaN and huge slopes (a near-degenerate face), a one-texel chart,
+    HDR values and sigmas from 0 to far wider than the image: finite, the lone texel unchanged."""
+    h, w = 40, 70
+    img = np.random.default_rng(0).random((h, w, 3)).astype(np.float32)
+    labels = np.zeros((h, w), np.int32)
+    labels[5:30, 5:60] = 1
+    labels[35, 65] = 2
+    su = np.full((h, w), 0.1, np.float32)
+    su[10, 10], su[12, 12], su[14, 14] = 0.0, np.inf, np.nan
+    mu = np.full((h, w), 0.4)
+    mu[15, 15], mu[16, 16], mu[17, 17] = np.nan, 1e6, -1e300
+    spt = np.full((h, w), 0.1)
+    spt[18, 18], spt[19, 19] = 0.0, np.inf
+    for sigma, scale in ((0.0, 1.0), (0.05, 1.0), (1.0, 1e30), (1e9, 1.0)):
+        out = blur_sheared(img * np.float32(scale), sigma, su, mu, spt, labels)
+        assert np.isfinite(out).all()
+        assert np.array_equal(out[35, 65], img[35, 65] * np.float32(scale))
+        assert np.array_equal(out[labels == 0], (img * np.float32(scale))[labels == 0])
