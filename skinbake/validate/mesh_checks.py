@@ -229,7 +229,8 @@ def _check_shear(v: Validation, corner_positions: np.ndarray, corner_uv: np.ndar
         v.add("SB-MSH-021", f"U and V meet at less than {SHEAR_ANGLE_DEG:g} degrees on the surface over "
               f"{100 * share:.0f} % of the UV area (median {median:.0f} degrees; first: face {worst} at "
               f"{angle[worst]:.0f}): the texture-space blurs correct stretch along U and V, not shear, so the "
-              "diffusion is misshapen there (an angle-preserving unwrap keeps it round)",
+              "diffusion is misshapen there (an angle-preserving unwrap keeps it round; [diffuse_blur] quality = "
+              "\"sheared\" and [normals] blur_quality = \"sheared\" blur along the sheared axes, at full resolution)",
               file=path, location=at_face(worst), count=int(low.sum()))
 
 
