@@ -249,37 +249,32 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
     texels: 90 degrees where the layout has no shear). The reference level's error against the
     surface is the texture-space model's own (per-axis stretch, no shear); a level's error
     against the reference is its implementation's. The shear-aware reference
-    (:func:`~skinbake.diffusion.fir_sheared.blur_sheared`, :data:`SHEARED`) is measured the same way:
+    (:func:`~skinbake.diffusion.fir_sheared.blur_sheared_stack`, :data:`SHEARED`) is measured the same way:
     against the reference, how much the shear changes the maps."""
-    from scipy import ndimage
-
     from skinbake.diffusion.blur import QUALITY_LEVELS, blur_stack
     from skinbake.diffusion.brute_force import surface_brute_force_at
-    from skinbake.diffusion.fir_sheared import blur_sheared, texel_shear
-    from skinbake.diffusion.stretch import face_jacobians, stretch_map
+    from skinbake.diffusion.fir_sheared import blur_sheared_stack, mesh_shear
+    from skinbake.diffusion.stretch import stretch_map
     from skinbake.texture.raster import rasterize_uv
 
     sm = stretch_map(mesh, n, n)
     st, m, area = sm.stretch_mm_per_texel, sm.mask, sm.area_mm2_per_texel
     pos = rasterize_uv(mesh.corner_uv, n, n).interpolate(mesh.corner_positions_mm)
-    labels, _ = ndimage.label(m)
+    mu, spt, labels = mesh_shear(mesh, m, sm.face)
     su, sv = st[..., 0][m].astype(np.float64), st[..., 1][m].astype(np.float64)
-    sin_t = np.clip(area[m] / np.maximum(su * sv, 1e-30), 0.0, 1.0)
-    angle = np.degrees(np.arcsin(sin_t))
+    angle = sm.uv_angles_deg()
     img = np.random.default_rng(seed).random((n, n, 3), dtype=np.float32)
     levels = ("reference", "draft", "default", "high", SHEARED)
     stacks = {q: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, m, quality=QUALITY_LEVELS[q]) for q in levels[:-1]}
-    mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), sm.face, n, n)
-    stacks[SHEARED] = [img if i == 0 else  # (map 1 is not measured)
-                       blur_sheared(img, float(np.sqrt(v)), st[..., 0], mu, spt, labels)
-                       for i, v in enumerate(PUBLISHED_VARIANCES_MM2)]
+    stacks[SHEARED] = [img] + blur_sheared_stack(img, np.sqrt(PUBLISHED_VARIANCES_MM2[1:]), st[..., 0], mu, spt,
+                                                 labels)  # (map 1 is not measured)
     ys, xs = np.nonzero(m)
     rng = np.random.default_rng(seed + 1)
+    maps = range(1, len(PUBLISHED_VARIANCES_MM2))
     vs_ref = {q: [] for q in levels}
-    vs_surf = {q: [] for q in levels}
-    per_map = {q: [] for q in levels}  # (map, error) pairs
+    vs_surf = {q: [[] for _ in maps] for q in levels}  # per map, the errors at its sample texels
     used = 0
-    for i in range(1, len(PUBLISHED_VARIANCES_MM2)):
+    for i in maps:
         s = float(np.sqrt(PUBLISHED_VARIANCES_MM2[i]))
         for q in levels:
             vs_ref[q].append((stacks[q][i][m] - stacks["reference"][i][m]).astype(np.float64).reshape(-1))
@@ -299,16 +294,17 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
                 continue
             used += 1
             for q in levels:
-                vs_surf[q].append(stacks[q][i][y, x].astype(np.float64) - val[0])
-                per_map[q].append((i, vs_surf[q][-1]))
-    rms = {q: float(np.sqrt(np.mean(np.concatenate(vs_ref[q]) ** 2))) for q in levels}
-    surf = {q: float(np.sqrt(np.mean(np.square(vs_surf[q])))) if vs_surf[q] else float("nan") for q in levels}
-    pct = np.percentile(angle, [5, 25, 50]) if angle.size else np.full(3, np.nan)
-    by_map = {q: [float(np.sqrt(np.mean(np.square([e for j, e in per_map[q] if j == i])))) if any(
-        j == i for j, _ in per_map[q]) else float("nan") for i in range(1, len(PUBLISHED_VARIANCES_MM2))]
-        for q in levels}
-    return {"rms_vs_reference": rms, "rms_vs_surface": surf, "rms_vs_surface_maps_2_6": by_map, "surface_texels": used,
-            "angle_p5_p25_p50_deg": [float(v) for v in pct],
+                vs_surf[q][i - 1].append(stacks[q][i][y, x].astype(np.float64) - val[0])
+
+    def rms(errors: list) -> float:
+        return float(np.sqrt(np.mean(np.square(errors)))) if len(errors) else float("nan")
+
+    return {"rms_vs_reference": {q: rms(np.concatenate(vs_ref[q])) for q in levels},
+            "rms_vs_surface": {q: rms([e for per in vs_surf[q] for e in per]) for q in levels},
+            "rms_vs_surface_maps_2_6": {q: [rms(per) for per in vs_surf[q]] for q in levels},
+            "surface_texels": used,
+            "angle_p5_p25_p50_deg": [float(v) for v in np.percentile(angle, [5, 25, 50])] if angle.size
+            else [float("nan")] * 3,
             "texels_below_60_deg": float((angle < 60.0).mean()) if angle.size else 0.0}
 
 

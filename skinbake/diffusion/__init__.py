@@ -14,5 +14,12 @@ FIR), :mod:`.iir_young_van_vliet` (recursive Gaussian),
 chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas),
 :mod:`.pyramid` (wide blurs at reduced resolution), :mod:`.checks` (finiteness scan);
 :mod:`.separable` drives the 1D kernels over images, :mod:`.full_lines` is
-their fast path for blocks inside the mask at uniform stretch.
+their fast path for blocks inside the mask at uniform stretch;
+:mod:`.fir_sheared` is the shear-aware full-resolution reference the passes
+take at :data:`SHEARED_QUALITY`.
 """
+
+#: The passes' quality level (``[diffuse_blur] quality``, ``[normals] blur_quality``) that takes
+#: :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack` instead of a method of
+#: :mod:`skinbake.diffusion.blur` (here: the passes read it at plan time, and the blur modules load numba).
+SHEARED_QUALITY: str = "sheared"

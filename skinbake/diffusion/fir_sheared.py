@@ -30,8 +30,9 @@ the texel's chart: along the slanted line a tap counts while both texels it
 interpolates are in the chart. Cost grows with sigma (two full-resolution
 passes, no pyramid, per-texel kernels in float64): the bake's ``[diffuse_blur]
 quality = "sheared"``, a reference for moderate sizes (the scanned head's six
-maps at 1024^2: 4.0 s, 16.9 s at 2048^2, against 4.0 s for the per-axis
-reference level and 0.28 s for the default one at 1024^2, Dec 25 2026); the fast levels of :mod:`skinbake.diffusion.blur`
+maps at 1024^2 in one :func:`blur_sheared_stack`: 2.2-2.6 s, against 4.8-5.2 s
+for the per-axis reference level and 0.26-0.35 s for the default one, three
+alternating runs; 14.7 s at 2048^2, Dec 25 2026); the fast levels of :mod:`skinbake.diffusion.blur`
 stay per-axis (the fused FIR, the pyramid and the exact chart borders would
 each need the slanted pass).
 
@@ -92,40 +93,52 @@ def texel_shear(jac_face: np.ndarray, face: np.ndarray, width: int, height: int)
     return mu, sp
 
 
-def mesh_shear(mesh, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mesh_shear(mesh, mask: np.ndarray, face: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(mu, spacing_t, labels)`` for :func:`blur_sheared` of ``mesh`` (a
     :class:`~skinbake.geometry.skinmesh.SkinMesh`) at the chart mask's size: :func:`texel_shear` of its
-    faces' Jacobians over its UV raster, and the mask's 4-connected charts (as
-    :mod:`skinbake.diffusion.blur`)."""
+    faces' Jacobians over its UV raster (``face``: the raster's covering face when the caller has it,
+    :class:`~skinbake.diffusion.stretch.StretchMap`'s; else rasterised here), and the mask's
+    4-connected charts (as :mod:`skinbake.diffusion.blur`)."""
     from scipy import ndimage
 
     from skinbake.diffusion.stretch import face_jacobians
     from skinbake.texture.raster import rasterize_uv
 
     h, w = mask.shape
-    face = rasterize_uv(mesh.corner_uv, w, h).face
+    if face is None:
+        face = rasterize_uv(mesh.corner_uv, w, h).face
     mu, spt = texel_shear(face_jacobians(mesh.corner_positions_mm, mesh.corner_uv), face, w, h)
     labels, _ = ndimage.label(mask)
     return mu, spt, labels
 
 
-def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray, mu: np.ndarray,
-                 spacing_t: np.ndarray, labels: np.ndarray, truncate: float = 6.0) -> np.ndarray:
-    """The shear-aware Gaussian of ``sigma_mm`` (C,) mm per channel (module docstring), as the 2D
-    normalised convolution over each chart: per chart, the plain two-pass convolution of ``f m``
-    and ``m`` (``m`` the chart's texels, zero elsewhere) and their ratio at the chart's texels
-    (Knutsson and Westin 1993), so that no other chart contributes and a chart's border is the
-    kernel's own cut, not each pass's.
+def blur_sheared(image: np.ndarray, sigma_mm, stretch_u: np.ndarray, mu: np.ndarray, spacing_t: np.ndarray,
+                 labels: np.ndarray, truncate: float = 6.0) -> np.ndarray:
+    """The shear-aware Gaussian of ``sigma_mm`` (one, or (C,) per channel, mm): one map of
+    :func:`blur_sheared_stack`."""
+    return blur_sheared_stack(image, [sigma_mm], stretch_u, mu, spacing_t, labels, truncate)[0]
+
+
+def blur_sheared_stack(image: np.ndarray, sigmas_mm, stretch_u: np.ndarray, mu: np.ndarray,
+                       spacing_t: np.ndarray, labels: np.ndarray, truncate: float = 6.0) -> list[np.ndarray]:
+    """The shear-aware Gaussians of ``sigmas_mm`` (M entries, each one sigma or (C,) per channel, mm;
+    module docstring), as the 2D normalised convolution over each chart: per chart, the plain
+    two-pass convolution of ``f m`` and ``m`` (``m`` the chart's texels, zero elsewhere) and their
+    ratio at the chart's texels (Knutsson and Westin 1993), so that no other chart contributes and a
+    chart's border is the kernel's own cut, not each pass's. Each chart's box, spacings and planes
+    are made once for the M maps.
 
     image : (H, W, C) float; stretch_u : (H, W) mm per texel along x (the stretch map's U channel);
     mu, spacing_t : (H, W) from :func:`texel_shear`; labels : (H, W) int, the texel's chart (0
     outside every chart: returned unchanged). The pass along x at a texel off the chart (whose
-    values the slanted pass reads) takes the stretch of the nearest chart texel in its row.
-    Spacings of 0 give the widest blur (:data:`MAX_SIGMA_TEXELS`), +inf or NaN none. Returns
-    (H, W, C) float32.
+    values the slanted pass reads) takes the stretch of the nearest chart texel in its row
+    (:func:`skinbake.diffusion.chart_borders.row_nearest`). Spacings of 0 give the widest blur
+    (:data:`MAX_SIGMA_TEXELS`), +inf or NaN none. Returns M (H, W, C) float32 arrays.
     """
     from scipy import ndimage
 
+    from skinbake.diffusion.blur import _groups
+    from skinbake.diffusion.chart_borders import row_nearest
     from skinbake.errors import ParameterError
 
     img = np.asarray(image, dtype=np.float32)
@@ -139,67 +152,47 @@ def blur_sheared(image: np.ndarray, sigma_mm: np.ndarray, stretch_u: np.ndarray,
     for name, a in (("stretch_u", stretch_u), ("mu", mu), ("spacing_t", spacing_t), ("labels", labels)):
         if np.shape(a) != (h, w):
             raise ParameterError(f"{name} must be (H, W) = ({h}, {w}); got {np.shape(a)}")
-    sig = np.broadcast_to(np.asarray(sigma_mm, dtype=np.float64), (cc,)).copy()
-    if not (np.isfinite(sig).all() and (sig >= 0).all()):
-        raise ParameterError(f"sigma_mm must be finite and >= 0; got {sig.tolist()}")
+    sigs = [np.broadcast_to(np.asarray(s, dtype=np.float64), (cc,)).copy() for s in sigmas_mm]
+    if not all(np.isfinite(s).all() and (s >= 0).all() for s in sigs):
+        raise ParameterError(f"sigma_mm must be finite and >= 0; got {[s.tolist() for s in sigs]}")
     lab = np.ascontiguousarray(labels, dtype=np.int32)
-    su_all = np.asarray(stretch_u, dtype=np.float64)
+    su_all = np.asarray(stretch_u, dtype=np.float32)
     # (a near-degenerate face's slope can be huge: beyond the image's size the line leaves it at its first
     # step anyway, and the clip keeps x + mu t within int64 in the kernel)
     mu_all = np.clip(np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0),
                      -float(h + w), float(h + w))
     st_all = np.asarray(spacing_t, dtype=np.float64)
-    out = img.copy()
+    outs = [img.copy() for _ in sigs]
     table = dg_table()
-    # channels of one sigma share a call, with the chart's weight plane as its last channel
-    groups: dict[float, list[int]] = {}
-    for c, sg in enumerate(sig):
-        groups.setdefault(float(sg), []).append(c)
+    widest_mm = max((float(s.max()) for s in sigs), default=0.0)
     for k, box in enumerate(ndimage.find_objects(lab)):
         if box is None:
             continue
-        chart = lab[box] == k + 1
-        su_c = su_all[box][chart]
+        su_c = su_all[box][lab[box] == k + 1]
         finite = su_c[np.isfinite(su_c) & (su_c > 0)]
-        widest = _sigma_t(float(sig.max()), float(finite.min())) if finite.size else MAX_SIGMA_TEXELS
+        widest = _sigma_t(widest_mm, float(finite.min())) if finite.size else MAX_SIGMA_TEXELS
         pad = int(np.ceil(truncate * widest)) + 1  # the pass along x reaches this far beyond the chart
         y0, y1 = box[0].start, box[0].stop
         x0, x1 = max(0, box[1].start - pad), min(w, box[1].stop + pad)
-        m = lab[y0:y1, x0:x1] == k + 1
-        su_box = _row_filled(su_all[y0:y1, x0:x1], m)
-        mu_box, st_box = mu_all[y0:y1, x0:x1], st_all[y0:y1, x0:x1]
-        sub = out[y0:y1, x0:x1]
-        for sg, chans in groups.items():
-            planes = np.zeros((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float64)
-            planes[..., :-1] = np.where(m[..., None], img[y0:y1, x0:x1][..., chans], 0.0)
-            planes[..., -1] = m
-            tmp = np.empty_like(planes)
-            res = np.zeros_like(planes)
-            _plain_x(planes, sg, su_box, float(truncate), table, tmp)
-            _plain_slanted(tmp, sg, mu_box, st_box, m, float(truncate), table, res)
-            vals = res[..., :-1] / np.where(m, res[..., -1], 1.0)[..., None]
-            for i, c in enumerate(chans):
-                sub[..., c][m] = vals[..., i][m].astype(np.float32)
-    return out
-
-
-def _row_filled(a: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """``a`` with each texel off ``m`` given the value of the nearest texel of ``m`` in its row (rows
-    with none: the median of ``a`` over ``m``)."""
-    h, w = a.shape
-    x = np.arange(w)
-    out = a.copy()
-    fallback = float(np.median(a[m])) if m.any() else 1.0
-    for y in range(h):
-        idx = np.flatnonzero(m[y])
-        if not idx.size:
-            out[y] = fallback
-            continue
-        pos = np.clip(np.searchsorted(idx, x), 1, idx.size - 1) if idx.size > 1 else np.zeros(w, dtype=np.int64)
-        left, right = idx[np.maximum(pos - 1, 0)], idx[pos]
-        near = np.where(np.abs(x - left) <= np.abs(right - x), left, right)
-        out[y] = np.where(m[y], a[y], a[y, near])
-    return out
+        wide_box = (slice(y0, y1), slice(x0, x1))
+        m = lab[wide_box] == k + 1
+        su_box = row_nearest(su_all, lab, k + 1, wide_box)
+        mu_box, st_box = mu_all[wide_box], st_all[wide_box]
+        fm = np.where(m[..., None], img[wide_box], 0.0)  # (f m: the planes of every map)
+        for sig, out in zip(sigs, outs):
+            sub = out[wide_box]
+            for sg, chans in _groups(sig).items():  # channels of one sigma share a call, the weight plane last
+                planes = np.empty((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float64)
+                planes[..., :-1] = fm[..., chans]
+                planes[..., -1] = m
+                tmp = np.empty_like(planes)
+                res = np.zeros_like(planes)
+                _plain_x(planes, sg, su_box, float(truncate), table, tmp)
+                _plain_slanted(tmp, sg, mu_box, st_box, m, float(truncate), table, res)
+                vals = res[..., :-1] / np.where(m, res[..., -1], 1.0)[..., None]
+                for i, c in enumerate(chans):
+                    sub[..., c][m] = vals[..., i][m].astype(np.float32)
+    return outs
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -224,21 +217,31 @@ def _unit_kernel(s: float, truncate: float, table, wk) -> int:
     return r
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _kernel_len(truncate: float) -> int:
+    """Length of a kernel buffer for :func:`_unit_kernel` at any local sigma up to the cap."""
+    return int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 3
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _kernel_at(s: float, last: float, r: int, truncate: float, table, wk) -> tuple[float, int]:
+    """``(s, R)`` with ``wk`` :func:`_unit_kernel` of sigma ``s``, recomputed only when ``s`` differs
+    from the ``last`` one the buffer holds (of radius ``r``): a face's texels share their spacing."""
+    if s != last:
+        r = _unit_kernel(s, truncate, table, wk)
+    return s, r
+
+
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _plain_x(planes, sigma: float, su, truncate: float, table, out) -> None:
     """Plain convolution along x (zero beyond the box), the kernel of each texel's own ``su`` (one
     kernel for every plane; recomputed only where ``su`` changes along the row: a face's texels share it)."""
     h, w, cc = planes.shape
-    nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
     for y in numba.prange(h):
-        wk = np.empty(nmax + 1, dtype=np.float64)
-        last = -1.0
-        r = 0
+        wk = np.empty(_kernel_len(truncate), dtype=np.float64)
+        last, r = -1.0, 0
         for x in range(w):
-            st = _sigma_t(sigma, su[y, x])
-            if st != last:
-                r = _unit_kernel(st, truncate, table, wk)
-                last = st
+            last, r = _kernel_at(_sigma_t(sigma, su[y, x]), last, r, truncate, table, wk)
             for c in range(cc):
                 acc = wk[0] * planes[y, x, c]
                 for k in range(1, r + 1):
@@ -255,19 +258,14 @@ def _plain_slanted(tmp, sigma: float, mu, st, m, truncate: float, table, out) ->
     beyond the box) at the texels of ``m``, each with its own ``mu`` and ``st`` (the kernel
     recomputed only where ``st`` changes along the row)."""
     h, w, cc = tmp.shape
-    nmax = int(np.ceil(truncate * MAX_SIGMA_TEXELS)) + TABLE_RADIUS + 2
     for y in numba.prange(h):
-        wk = np.empty(nmax + 1, dtype=np.float64)
-        last = -1.0
-        r = 0
+        wk = np.empty(_kernel_len(truncate), dtype=np.float64)
+        last, r = -1.0, 0
         for x in range(w):
             if not m[y, x]:
                 continue
             slope = mu[y, x]
-            s = _sigma_t(sigma, st[y, x])
-            if s != last:
-                r = _unit_kernel(s, truncate, table, wk)
-                last = s
+            last, r = _kernel_at(_sigma_t(sigma, st[y, x]), last, r, truncate, table, wk)
             for c in range(cc):
                 out[y, x, c] = wk[0] * tmp[y, x, c]
             for k in range(1, r + 1):

@@ -53,6 +53,16 @@ class StretchMap:
     face_stretch: np.ndarray
     face_area_mm2: np.ndarray
 
+    def uv_angles_deg(self) -> np.ndarray:
+        """(N,) the angle (degrees, 0 .. 90) between the U and V directions on the surface at each chart
+        texel with positive finite stretch along both: ``sin(angle) = area / (stretch_u stretch_v)``
+        (module docstring; :func:`uv_axis_angles` per face)."""
+        su = self.stretch_mm_per_texel[..., 0][self.mask].astype(np.float64)
+        sv = self.stretch_mm_per_texel[..., 1][self.mask].astype(np.float64)
+        ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
+        sin_t = self.area_mm2_per_texel[self.mask][ok] / (su[ok] * sv[ok])
+        return np.degrees(np.arcsin(np.clip(sin_t, 0.0, 1.0)))
+
 
 def face_jacobians(corner_positions_mm: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
     """(F, 3, 2) ``J = [dP/du, dP/dv]`` per face in mm per UV unit (NaN for zero UV area).

@@ -19,7 +19,7 @@ of a mixture of 2D Gaussians is the weighted mean of their variances).
 
 The blur itself is :func:`skinbake.diffusion.blur.blur_stack` (stretch-corrected,
 no texel outside the chart mask contributes), applied to the unpacked vectors, or
-at quality ``"sheared"`` :func:`skinbake.diffusion.fir_sheared.blur_sheared` (the
+at quality ``"sheared"`` :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack` (the
 shear-aware reference: U and V need not be perpendicular on the surface).
 Texels outside the mask keep their unblurred normal.
 """
@@ -30,6 +30,7 @@ from typing import Literal
 
 import numpy as np
 
+from skinbake.diffusion import SHEARED_QUALITY
 from skinbake.errors import ParameterError, check_choice
 from skinbake.normals.codec import normalize
 from skinbake.normals.profile_mix import mix_normalised
@@ -59,10 +60,6 @@ def variance_matched_sigma_mm(variances_mm2: np.ndarray, weights_rgb: np.ndarray
     return np.sqrt((w * v).sum(axis=0) / w.sum(axis=0))
 
 
-#: The quality that takes the shear-aware reference blur (:mod:`skinbake.diffusion.fir_sheared`).
-SHEARED = "sheared"
-
-
 def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: np.ndarray,
                     quality: str, shear: tuple | None = None) -> list[np.ndarray]:
     """``n`` (H, W, 3) blurred at each of ``sigmas`` (mm): one (H, W, 3) per width, from one
@@ -70,11 +67,12 @@ def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: n
     copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
     0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18 channels
     stacked, within 6.6e-7 of it, Dec 25 2026)."""
-    if quality == SHEARED:
-        from skinbake.diffusion.fir_sheared import blur_sheared
+    if quality == SHEARED_QUALITY:
+        from skinbake.diffusion.fir_sheared import blur_sheared_stack
 
         mu, spt, labels = shear
-        return [blur_sheared(n, float(s), stretch[..., 0], mu, spt, np.where(m, labels, 0)) for s in sigmas]
+        return blur_sheared_stack(n, np.asarray(sigmas, dtype=np.float64), stretch[..., 0], mu, spt,
+                                  np.where(m, labels, 0))
     from skinbake.diffusion.blur import blur_stack
 
     return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
@@ -103,7 +101,7 @@ def blur_normals_by_profile(
     mode : ``"sum_of_gaussians"`` (the profile itself) or ``"variance_matched"`` (one
         Gaussian per channel).
     quality : passed to the blur; ``"sheared"``: the shear-aware reference
-        (:func:`skinbake.diffusion.fir_sheared.blur_sheared`), which needs ``shear``.
+        (:func:`skinbake.diffusion.fir_sheared.blur_sheared_stack`), which needs ``shear``.
     shear : ``(mu, spacing_t, labels)`` (H, W) each, :func:`skinbake.diffusion.fir_sheared.mesh_shear`.
 
     Returns
@@ -122,8 +120,8 @@ def blur_normals_by_profile(
     if m.shape != (h, w):
         raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
     v, wts = _check_profile(variances_mm2, weights_rgb)
-    if quality == SHEARED and (shear is None or len(shear) != 3 or any(np.shape(a) != (h, w) for a in shear)):
-        raise ParameterError(f"quality {SHEARED!r} needs shear = (mu, spacing_t, labels), each {(h, w)}")
+    if quality == SHEARED_QUALITY and (shear is None or len(shear) != 3 or any(np.shape(a) != (h, w) for a in shear)):
+        raise ParameterError(f"quality {SHEARED_QUALITY!r} needs shear = (mu, spacing_t, labels), each {(h, w)}")
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
         fields = _widths_blurred(n, sigma, stretch, m, quality, shear)  # field c is channel c's

@@ -16,14 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from skinbake.diffusion import SHEARED_QUALITY
 from skinbake.passes.detail_normals import NormalsSettings, read_normal_map, settings_of
 from skinbake.pipeline import effects as fx
 from skinbake.pipeline.pass_api import BakePass, Output
 
 CHANNEL_NAMES = {"r": "red", "g": "green", "b": "blue"}
-
-#: ``[normals] blur_quality`` of the shear-aware reference blur (:mod:`skinbake.diffusion.fir_sheared`).
-SHEARED = "sheared"
 
 
 def _params(config) -> dict:
@@ -55,7 +53,7 @@ def _run(ctx) -> None:
         ctx.warn(note)
     normals = resample_normals(normals_raw, (w, h))
     shear = None
-    if s.blur_quality == SHEARED:
+    if s.blur_quality == SHEARED_QUALITY:
         from skinbake.diffusion.fir_sheared import mesh_shear
 
         shear = mesh_shear(ctx.mesh(), mask)
@@ -97,9 +95,8 @@ PASS = BakePass(
     ),
     effects=frozenset({fx.BLURRED_NORMALS}),
     reads=("normal",),
-    optional_reads=("mesh",),
     # (the mesh only for the shear-aware blur: its slope per texel)
-    reads_for=lambda config: ("normal",) + (("mesh",) if settings_of(config).blur_quality == SHEARED else ()),
+    reads_for=lambda config: ("normal",) + (("mesh",) if settings_of(config).blur_quality == SHEARED_QUALITY else ()),
     needs=("stretch", "profile"),
     params=_params,
     settings=NormalsSettings,

@@ -44,6 +44,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from skinbake.diffusion import SHEARED_QUALITY
 from skinbake.pipeline import effects as fx
 from skinbake.passes.profile import MIN_FIT_ENERGY_BLUR
 from skinbake.pipeline.pass_api import BakePass, Output
@@ -158,27 +159,22 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
     return img, key
 
 
-#: The quality level that takes the shear-aware reference (:mod:`skinbake.diffusion.fir_sheared`).
-SHEARED = "sheared"
-
-
 def _sheared_stack(mesh, image: np.ndarray, variances: np.ndarray, stretch: np.ndarray, mask: np.ndarray,
                    incremental: bool) -> list[np.ndarray]:
-    """The six maps by :func:`skinbake.diffusion.fir_sheared.blur_sheared`: the mesh's per-texel slope and
+    """The six maps by :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack`: the mesh's per-texel slope and
     slanted spacing (:func:`~skinbake.diffusion.fir_sheared.texel_shear`, the stretch pass's raster),
     the charts as the 4-connected components of the chart mask (as :mod:`skinbake.diffusion.blur`)."""
-    from skinbake.diffusion.fir_sheared import blur_sheared, mesh_shear
+    from skinbake.diffusion.fir_sheared import blur_sheared, blur_sheared_stack, mesh_shear
 
     mu, spt, labels = mesh_shear(mesh, mask)
+    if not incremental:  # (one call: each chart's box, spacings and planes made once for the six maps)
+        return blur_sheared_stack(image, np.sqrt(variances), stretch[..., 0], mu, spt, labels)
     out = []
     prev, prev_v = image, np.zeros(variances.shape[1])
-    for v in variances:
-        if incremental:  # (Gaussians compose by adding variances: sec. 14.4.2)
-            res = blur_sheared(prev, np.sqrt(np.maximum(v - prev_v, 0.0)), stretch[..., 0], mu, spt, labels)
-            prev, prev_v = res, v
-        else:
-            res = blur_sheared(image, np.sqrt(v), stretch[..., 0], mu, spt, labels)
-        out.append(res)
+    for v in variances:  # (Gaussians compose by adding variances: sec. 14.4.2)
+        prev = blur_sheared(prev, np.sqrt(np.maximum(v - prev_v, 0.0)), stretch[..., 0], mu, spt, labels)
+        prev_v = v
+        out.append(prev)
     return out
 
 
@@ -224,7 +220,7 @@ def _run(ctx) -> None:
                          "triangle's UVs cover a texel centre (UVs outside [0, 1] or degenerate: skinbake validate "
                          "names the mesh's UV problems); nothing to blur")
     level_stats: list = []
-    if s.quality == SHEARED:
+    if s.quality == SHEARED_QUALITY:
         blurs = _sheared_stack(ctx.mesh(), image, variances, stretch, mask, s.incremental)
         level_stats = [[] for _ in blurs]
     else:
@@ -235,7 +231,7 @@ def _run(ctx) -> None:
         "source": f"textures.{key}",
         "source_size": source_size,
         "quality": s.quality,
-        "method": "fir_sheared" if s.quality == SHEARED else method_for(s.quality),
+        "method": "fir_sheared" if s.quality == SHEARED_QUALITY else method_for(s.quality),
         "incremental": s.incremental,
         "maps": MAP_COUNT,
         "combine": "diffuse = sum_i weights_rgb[i] * diffuse_blur_i, per channel (weights_rgb: the profile "
@@ -317,10 +313,10 @@ PASS = BakePass(
     outputs=_outputs,
     effects=frozenset({fx.TEXTURE_SPACE_DIFFUSION}),
     reads=("albedo",),
-    optional_reads=("irradiance", "mesh"),
+    optional_reads=("irradiance",),
     # (an albedo beside an irradiance map is not read; the mesh only by the shear-aware level)
     reads_for=lambda config: (blur_source(config),) + (
-        ("mesh",) if (config.section("diffuse_blur") or DiffuseBlurSettings()).quality == SHEARED else ()),
+        ("mesh",) if (config.section("diffuse_blur") or DiffuseBlurSettings()).quality == SHEARED_QUALITY else ()),
     needs=("stretch", "profile"),
     params=_params,
     settings=DiffuseBlurSettings,

@@ -58,19 +58,14 @@ def area_report(smap, mesh) -> dict[str, Any]:
 
 
 def shear_report(smap) -> dict[str, Any]:
-    """The angle between the U and V directions on the surface over the chart texels: ``sin(angle) =
-    area / (stretch_u stretch_v)`` (:mod:`skinbake.diffusion.stretch`). The blur corrects each axis'
+    """The angle between the U and V directions on the surface over the chart texels
+    (:meth:`~skinbake.diffusion.stretch.StretchMap.uv_angles_deg`). The blur corrects each axis'
     stretch but not shear (a texture-space kernel at an angle other than 90 degrees is a tilted
     ellipse on the surface: :mod:`skinbake.diffusion.brute_force`), so these say how far a layout is
     from what the blur models."""
-    m = smap.mask
-    su = smap.stretch_mm_per_texel[..., 0][m].astype(np.float64)
-    sv = smap.stretch_mm_per_texel[..., 1][m].astype(np.float64)
-    ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
-    if not ok.any():
+    angle = smap.uv_angles_deg()
+    if not angle.size:
         return {"uv_angle_deg_p5_p25_p50": [90.0, 90.0, 90.0], "uv_angle_texels_below_60_deg": 0.0}
-    sin_t = np.clip(smap.area_mm2_per_texel[m][ok] / (su[ok] * sv[ok]), 0.0, 1.0)
-    angle = np.degrees(np.arcsin(sin_t))
     return {"uv_angle_deg_p5_p25_p50": [round(float(v), 2) for v in np.percentile(angle, [5, 25, 50])],
             "uv_angle_texels_below_60_deg": round(float((angle < 60.0).mean()), 4)}
 
