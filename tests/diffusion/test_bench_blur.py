@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+import pytest
+
 from skinbake.bench import blur
 from skinbake.diffusion.blur import QUALITY_LEVELS
 
@@ -26,8 +29,6 @@ def test_bench_blur_quick(capsys):
 
 def _flat_quad(path, angle_deg: float):
     """A flat 40 mm parallelogram whose UVs are the unit square's middle: U and V meet at ``angle_deg``."""
-    import numpy as np
-
     from skinbake.io.meshes import load_mesh
 
     c, s = 40 * np.cos(np.radians(angle_deg)), 40 * np.sin(np.radians(angle_deg))
@@ -43,7 +44,7 @@ def test_surface_accuracy_separates_the_model_from_the_levels(tmp_path):
     in both: the two columns of the bench's head rows measure different things."""
     flat = blur.surface_accuracy(_flat_quad(tmp_path / "flat.obj", 90.0), 128, 24)
     shear = blur.surface_accuracy(_flat_quad(tmp_path / "shear.obj", 55.0), 128, 24)
-    assert flat["angle_p5_p25_p50_deg"] == [__import__("pytest").approx(90.0, abs=0.01)] * 3
+    assert flat["angle_p5_p25_p50_deg"] == [pytest.approx(90.0, abs=0.01)] * 3
     assert shear["texels_below_60_deg"] == 1.0 and flat["texels_below_60_deg"] == 0.0
     assert flat["surface_texels"] >= 24 and shear["surface_texels"] >= 24  # maps 5 and 6: >= 3 texels wide
     assert flat["rms_vs_surface"]["reference"] < 1e-3
