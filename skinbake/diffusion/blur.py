@@ -83,6 +83,18 @@ the one call, because an active-texel FIR costs the rows and chunks within
 reach of its active texels (:func:`~skinbake.diffusion.fir_fused.fir_fused`:
 36 ms at 4096^2 with none active, 23 ms since each chunk's passes run over the
 span of the texels they need, Dec 24 2026), not their taps.
+Nor does a looser level rule for anisotropic texels: choosing a texel's level
+by the geometric mean of its two axes' sigmas (its narrow axis then below the
+coarse floor) took the head's stack at 4096^2 to 2.14-2.23x its uniform one
+(2.37x for this rule in the same session; best of 4 alternating, the command
+line's memory settings), and its default level's RMS against the reference at
+1024^2 from 2.9e-4 to 4.3e-4; the geometric mean but at least 0.75x the narrow
+axis' sigma, 2.22x and 3.9e-4 (Dec 25 2026). Not kept: still over 2x, and less
+accurate. With those memory settings the stack's parts (cProfile, one stack,
+head / uniform): fused FIR 1.34 / 0.56 s (Gaussians 1-3 at full resolution
+0.17 / 0.23 / 0.25 s against 0.13 / 0.15 / 0.18 s; Gaussians 4-6 0.27 / 0.19 /
+0.08 s against 0.03 / 0.01 / 0 s), per-texel level codes 0.13 s, coarse
+spacings 0.08 s, upsampling 0.10 / 0.05 s, coarse needs 0.04 s.
 
 Accuracy on a real layout (``skinbake bench blur``'s head rows,
 :func:`skinbake.bench.blur.surface_accuracy`; white noise in [0, 1], maps 2-6,

@@ -28,11 +28,19 @@ Per texel, in gather form like :mod:`skinbake.diffusion.fir_truncated`
 as a normalised convolution (Knutsson and Westin 1993) over each pass's run of
 the texel's chart: along the slanted line a tap counts while both texels it
 interpolates are in the chart. Cost grows with sigma (two full-resolution
-passes, no pyramid, per-texel kernels in float64): the bake's ``[diffuse_blur]
+passes, no pyramid, per-texel kernels; sums in float64, planes stored in float32): the bake's ``[diffuse_blur]
 quality = "sheared"``, a reference for moderate sizes (the scanned head's six
 maps at 1024^2 in one :func:`blur_sheared_stack`: 2.2-2.6 s, against 4.8-5.2 s
 for the per-axis reference level and 0.26-0.35 s for the default one, three
-alternating runs; 14.7 s at 2048^2, Dec 25 2026); the fast levels of :mod:`skinbake.diffusion.blur`
+alternating runs; 14.7 s at 2048^2, Dec 25 2026). Since the planes are float32
+and two per chart (the slanted pass writes into the x pass's input) and each
+pass's taps inside the box skip the per-tap bounds tests: at 2048^2 5.3-7.6 s
+against 8.2-8.7 s (alternating runs, one busy machine), results within 1.2e-7;
+at 4096^2 the bake's diffuse_blur pass (``skinbake bake --only diffuse_blur
+--force``, stretch pass included) 67.5 s and 2.94 GB peak RSS against 103 s
+and 5.54 GB (which was past the 190 B per texel the pass declares to
+:mod:`skinbake.pipeline.memory`: 302 B; now 144 B), the blurred normals' pass
+57.8 s and 3.26 GB (Dec 25 2026). The fast levels of :mod:`skinbake.diffusion.blur`
 stay per-axis (the fused FIR, the pyramid and the exact chart borders would
 each need the slanted pass).
 
@@ -160,8 +168,8 @@ def blur_sheared_stack(image: np.ndarray, sigmas_mm, stretch_u: np.ndarray, mu: 
     # (a near-degenerate face's slope can be huge: beyond the image's size the line leaves it at its first
     # step anyway, and the clip keeps x + mu t within int64 in the kernel)
     mu_all = np.clip(np.nan_to_num(np.asarray(mu, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0),
-                     -float(h + w), float(h + w))
-    st_all = np.asarray(spacing_t, dtype=np.float64)
+                     -float(h + w), float(h + w)).astype(np.float32)
+    st_all = np.asarray(spacing_t, dtype=np.float32)
     outs = [img.copy() for _ in sigs]
     table = dg_table()
     widest_mm = max((float(s.max()) for s in sigs), default=0.0)
@@ -178,20 +186,25 @@ def blur_sheared_stack(image: np.ndarray, sigmas_mm, stretch_u: np.ndarray, mu: 
         m = lab[wide_box] == k + 1
         su_box = row_nearest(su_all, lab, k + 1, wide_box)
         mu_box, st_box = mu_all[wide_box], st_all[wide_box]
-        fm = np.where(m[..., None], img[wide_box], 0.0)  # (f m: the planes of every map)
+        img_box = img[wide_box]
         for sig, out in zip(sigs, outs):
             sub = out[wide_box]
             for sg, chans in _groups(sig).items():  # channels of one sigma share a call, the weight plane last
-                planes = np.empty((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float64)
-                planes[..., :-1] = fm[..., chans]
+                # float32 planes (each pass sums in float64): two box-sized buffers, the slanted pass
+                # writing into the first (the x pass has read it); half the memory of float64 planes and
+                # a third of the three it took until Dec 25 2026 (the scanned head at 4096^2: 5.3 GiB peak)
+                planes = np.empty((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float32)
+                for i, c in enumerate(chans):
+                    np.copyto(planes[..., i], np.where(m, img_box[..., c], np.float32(0.0)))
                 planes[..., -1] = m
                 tmp = np.empty_like(planes)
-                res = np.zeros_like(planes)
                 _plain_x(planes, sg, su_box, float(truncate), table, tmp)
-                _plain_slanted(tmp, sg, mu_box, st_box, m, float(truncate), table, res)
-                vals = res[..., :-1] / np.where(m, res[..., -1], 1.0)[..., None]
+                _plain_slanted(tmp, sg, mu_box, st_box, m, float(truncate), table, planes)
+                del tmp
+                den = planes[..., -1][m]
                 for i, c in enumerate(chans):
-                    sub[..., c][m] = vals[..., i][m].astype(np.float32)
+                    sub[..., c][m] = planes[..., i][m] / den
+                del planes
     return outs
 
 
@@ -239,49 +252,74 @@ def _plain_x(planes, sigma: float, su, truncate: float, table, out) -> None:
     h, w, cc = planes.shape
     for y in numba.prange(h):
         wk = np.empty(_kernel_len(truncate), dtype=np.float64)
+        acc = np.empty(cc, dtype=np.float64)
+        row = planes[y]
         last, r = -1.0, 0
         for x in range(w):
             last, r = _kernel_at(_sigma_t(sigma, su[y, x]), last, r, truncate, table, wk)
             for c in range(cc):
-                acc = wk[0] * planes[y, x, c]
+                acc[c] = wk[0] * row[x, c]
+            if x - r >= 0 and x + r < w:  # every tap inside the box: no test per tap
                 for k in range(1, r + 1):
+                    wkk = wk[k]
+                    for c in range(cc):
+                        acc[c] += wkk * (row[x + k, c] + row[x - k, c])
+            else:
+                for k in range(1, r + 1):
+                    wkk = wk[k]
                     if x + k < w:
-                        acc += wk[k] * planes[y, x + k, c]
+                        for c in range(cc):
+                            acc[c] += wkk * row[x + k, c]
                     if x - k >= 0:
-                        acc += wk[k] * planes[y, x - k, c]
-                out[y, x, c] = acc
+                        for c in range(cc):
+                            acc[c] += wkk * row[x - k, c]
+            for c in range(cc):
+                out[y, x, c] = acc[c]
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _slanted_tap(tmp, yy: int, xf: float, wkk: float, w: int, cc: int, acc) -> None:
+    """``acc += wkk`` times row ``yy`` of ``tmp`` linearly interpolated at ``xf`` (zero beyond the row)."""
+    xi = int(np.floor(xf))
+    fr = xf - xi
+    row = tmp[yy]
+    if xi >= 0 and xi + 1 < w:  # (the common case: both texels in the box)
+        a = wkk * (1.0 - fr)
+        b = wkk * fr
+        for c in range(cc):
+            acc[c] += a * row[xi, c] + b * row[xi + 1, c]
+    else:
+        if 0 <= xi < w:
+            a = wkk * (1.0 - fr)
+            for c in range(cc):
+                acc[c] += a * row[xi, c]
+        if 0 <= xi + 1 < w:
+            b = wkk * fr
+            for c in range(cc):
+                acc[c] += b * row[xi + 1, c]
 
 
 @numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _plain_slanted(tmp, sigma: float, mu, st, m, truncate: float, table, out) -> None:
     """Plain convolution along ``(x + mu t, y + t)`` (``tmp`` linearly interpolated along x, zero
     beyond the box) at the texels of ``m``, each with its own ``mu`` and ``st`` (the kernel
-    recomputed only where ``st`` changes along the row)."""
+    recomputed only where ``st`` changes along the row); ``out`` is written at those texels only
+    (it may be the x pass's input, which this pass does not read)."""
     h, w, cc = tmp.shape
     for y in numba.prange(h):
         wk = np.empty(_kernel_len(truncate), dtype=np.float64)
+        acc = np.empty(cc, dtype=np.float64)  # (the sums in float64, stored as ``out``'s type)
         last, r = -1.0, 0
         for x in range(w):
             if not m[y, x]:
                 continue
-            slope = mu[y, x]
+            slope = float(mu[y, x])
             last, r = _kernel_at(_sigma_t(sigma, st[y, x]), last, r, truncate, table, wk)
             for c in range(cc):
-                out[y, x, c] = wk[0] * tmp[y, x, c]
-            for k in range(1, r + 1):
-                for t in (k, -k):
-                    yy = y + t
-                    if yy < 0 or yy >= h:
-                        continue
-                    xf = x + slope * t
-                    xi = int(np.floor(xf))
-                    fr = xf - xi
-                    a = wk[k] * (1.0 - fr) if 0 <= xi < w else 0.0
-                    b = wk[k] * fr if 0 <= xi + 1 < w else 0.0
-                    for c in range(cc):
-                        v = 0.0
-                        if a != 0.0:
-                            v += a * tmp[yy, xi, c]
-                        if b != 0.0:
-                            v += b * tmp[yy, xi + 1, c]
-                        out[y, x, c] += v
+                acc[c] = wk[0] * tmp[y, x, c]
+            for k in range(1, min(r, h - 1 - y) + 1):
+                _slanted_tap(tmp, y + k, x + slope * k, wk[k], w, cc, acc)
+            for k in range(1, min(r, y) + 1):
+                _slanted_tap(tmp, y - k, x - slope * k, wk[k], w, cc, acc)
+            for c in range(cc):
+                out[y, x, c] = acc[c]

@@ -9,7 +9,7 @@ from scipy import ndimage
 
 from skinbake.diffusion.blur import blur_mm
 from skinbake.diffusion.brute_force import surface_brute_force_at
-from skinbake.diffusion.fir_sheared import blur_sheared, texel_shear
+from skinbake.diffusion.fir_sheared import blur_sheared, blur_sheared_stack, texel_shear
 from skinbake.diffusion.stretch import face_jacobians, stretch_map
 from skinbake.io.meshes import load_mesh
 from skinbake.texture.raster import rasterize_uv
@@ -135,5 +135,33 @@ def test_hard_cases_stay_finite():
     for sigma, scale in ((0.0, 1.0), (0.05, 1.0), (1.0, 1e30), (1e9, 1.0)):
         out = blur_sheared(img * np.float32(scale), sigma, su, mu, spt, labels)
         assert np.isfinite(out).all()
-        assert np.array_equal(out[35, 65], img[35, 65] * np.float32(scale))
+        # (to float32 rounding: the passes store their sums in float32)
+        np.testing.assert_allclose(out[35, 65], img[35, 65] * np.float32(scale), rtol=1e-6)
         assert np.array_equal(out[labels == 0], (img * np.float32(scale))[labels == 0])
+
+
+def test_stack_memory_stays_near_its_outputs():
+    """A six-map stack holds its six outputs (72 B per texel of an RGB float32 image) and, per chart,
+    two float32 box planes (16 B per texel each for 3 channels + the weight plane): about 122 B per
+    texel traced. Until Dec 25 2026 it held three float64 planes, a float64 copy of the masked image
+    and float64 temporaries, 256 B per texel (5.5 GB at 4096^2 for the scanned head's pass, past the
+    190 B per texel the diffuse_blur pass declares to the memory check, skinbake.pipeline.memory)."""
+    import tracemalloc
+
+    n = 192
+    img = np.random.default_rng(0).random((n, n, 3), dtype=np.float32)
+    labels = np.zeros((n, n), np.int32)
+    labels[8:-8, 8:-8] = 1
+    su = np.full((n, n), 0.1, np.float32)
+    mu = np.full((n, n), 0.3, np.float32)
+    spt = np.full((n, n), 0.1, np.float32)
+    sig = np.sqrt([0.0064, 0.0484, 0.187, 0.567, 1.99, 7.41])
+    blur_sheared_stack(img[:32, :32], sig, su[:32, :32], mu[:32, :32], spt[:32, :32], labels[:32, :32])  # compiled
+    tracemalloc.start()
+    try:
+        outs = blur_sheared_stack(img, sig, su, mu, spt, labels)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert len(outs) == 6
+    assert peak / (n * n) < 140, f"{peak / (n * n):.0f} B per texel"
