@@ -76,8 +76,14 @@ def _run(ctx) -> None:
         ctx.write_image(f"blurred_normals_{name}", pack_normals(blurred[name], green=s.output_green), data=data)
 
 
+#: Peak bytes per output texel at blur_quality "reference" (skinbake.pipeline.memory), above the other levels' 240.
+REFERENCE_BYTES_PER_TEXEL = 270
+
+
 PASS = BakePass(
     memory_bytes_per_texel=240,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
+    memory_for=lambda config: (REFERENCE_BYTES_PER_TEXEL if settings_of(config).blur_quality == "reference"
+                               else PASS.memory_bytes_per_texel),
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
     version=6,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart

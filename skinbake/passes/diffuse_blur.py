@@ -294,8 +294,19 @@ def _check(config) -> None:
                           file=config.file, key="profile.n_gaussians")
 
 
+#: Peak bytes per output texel at the reference level (its full-resolution FIR keeps more per map;
+#: skinbake.pipeline.memory), above the other levels' 190.
+REFERENCE_BYTES_PER_TEXEL = 255
+
+
+def _memory_for(config) -> float:
+    quality = (config.section("diffuse_blur") or DiffuseBlurSettings()).quality
+    return REFERENCE_BYTES_PER_TEXEL if quality == "reference" else PASS.memory_bytes_per_texel
+
+
 PASS = BakePass(
     memory_bytes_per_texel=190,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
+    memory_for=lambda config: _memory_for(config),
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
     version=10,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);

@@ -19,7 +19,12 @@ stretch          1.04                 31 B                 35 B
 ===============  ==================  ==================  ======================
 
 The whole bake at 8192^2 peaked at 14.5 GiB, 222 B per texel above the base (blurred_normals), within
-the declared 240. The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate,
+the declared 240. The figures above are the default quality levels'; a pass whose peak depends on its
+settings declares it per config (:attr:`~skinbake.pipeline.pass_api.BakePass.memory_for`), measured the
+same way (Dec 25 2026): ``[diffuse_blur] quality = "reference"`` 4.33 GB, 222 B per texel (declared
+255), ``"sheared"`` 3.02 GB, 144 B (within 190); ``[normals] blur_quality = "reference"`` 4.53 GB,
+234 B (declared 270), ``"sheared"`` 3.34 GB, 163 B (within 240). (``"sheared"`` took 5.67 GB, 302 B per
+texel, for diffuse_blur until its planes became float32 the same day: past the 190 the check read.) The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate,
 less what the process already holds, exceeds the memory available (``MemAvailable``, and a cgroup v2
 or v1 limit where there is one) fails before it starts with a :class:`~skinbake.errors.PipelineError`
 naming ``output.resolution``. ``SKINBAKE_MEMORY_CHECK=off`` skips the check (swap, or a machine that
@@ -48,11 +53,13 @@ def estimate_bytes(bytes_per_texel: float, width: int, height: int) -> int:
     return int(BASE_BYTES + bytes_per_texel * width * height)
 
 
-def plan_peak(passes, width: int, height: int) -> tuple[int, str] | None:
+def plan_peak(passes, config) -> tuple[int, str] | None:
     """The largest estimated peak (bytes, pass name) among ``passes`` (planned passes, each with its
-    ``bake_pass``) at a ``width x height`` output; None when none declares a figure."""
-    peaks = [(estimate_bytes(pp.bake_pass.memory_bytes_per_texel, width, height), pp.name)
-             for pp in passes if pp.bake_pass.memory_bytes_per_texel > 0]
+    ``bake_pass``) at ``config``'s output size, each pass's figure for ``config``
+    (:meth:`~skinbake.pipeline.pass_api.BakePass.memory_per_texel`); None when none declares one."""
+    width, height = config.output.size
+    figures = [(pp.bake_pass.memory_per_texel(config), pp.name) for pp in passes]
+    peaks = [(estimate_bytes(b, width, height), name) for b, name in figures if b > 0]
     return max(peaks) if peaks else None
 
 
@@ -68,7 +75,7 @@ def character_peak_bytes(folder: Path) -> int:
     registry = default_registry()
     try:
         config = load_config(Path(folder), registry)
-        peak = plan_peak(make_plan(config, registry).passes, *config.output.size)
+        peak = plan_peak(make_plan(config, registry).passes, config)
     except SkinbakeError:
         return BASE_BYTES
     return BASE_BYTES if peak is None else peak[0]

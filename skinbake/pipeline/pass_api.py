@@ -98,10 +98,21 @@ class BakePass:
     #: Peak memory per output texel above a bake's base (measured; :mod:`skinbake.pipeline.memory`):
     #: the runner refuses to start the pass where that will not fit. 0: not a texture-sized pass.
     memory_bytes_per_texel: float = 0.0
+    #: The figure for a given config where it depends on the pass's settings (a quality level whose
+    #: peak differs); None: :attr:`memory_bytes_per_texel` for every config. Read through
+    #: :meth:`memory_per_texel`.
+    memory_for: Callable[["CharacterConfig"], float] | None = None
 
     @property
     def section_name(self) -> str:
         return self.section or self.name
+
+    def memory_per_texel(self, config: "CharacterConfig") -> float:
+        """Peak bytes per output texel of a run with ``config`` (:attr:`memory_for`, else
+        :attr:`memory_bytes_per_texel`)."""
+        if self.memory_for is not None:
+            return float(self.memory_for(config))
+        return float(self.memory_bytes_per_texel)
 
     def input_keys(self, config: "CharacterConfig") -> tuple[str, ...]:
         """The input keys (``mesh``, texture keys) a run with ``config`` reads (:attr:`reads_for`)."""

@@ -634,9 +634,9 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
 
     # the largest of the passes sure to run (not baked before) fails before any pass runs if it will not fit
     todo = {pp.name: pp for pp in plan.passes if pp.name not in prev_passes}
-    peak = plan_peak(todo.values(), *config.output.size)
+    peak = plan_peak(todo.values(), config)
     if peak is not None:
-        check_fits(peak[1], todo[peak[1]].bake_pass.memory_bytes_per_texel, *config.output.size)
+        check_fits(peak[1], todo[peak[1]].bake_pass.memory_per_texel(config), *config.output.size)
     if not prev_passes:  # a first (or forced) bake: an unusable texture fails before any pass writes
         _preload_inputs(session, config, plan)
     written = False
@@ -682,8 +682,8 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
                 reports.append(PassReport(p.name, "cached", 0.0, pp.reason, [o.name for o in outputs]))
                 overall.advance()
                 continue
-            if p.memory_bytes_per_texel:  # before the pass allocates, not part-way (pipeline.memory)
-                check_fits(p.name, p.memory_bytes_per_texel, *config.output.size)
+            if p.memory_per_texel(config):  # before the pass allocates, not part-way (pipeline.memory)
+                check_fits(p.name, p.memory_per_texel(config), *config.output.size)
             ctx = BakeContext(session, p, params)
             t0 = time.perf_counter()
             try:

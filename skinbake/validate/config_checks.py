@@ -193,7 +193,7 @@ def check_plan(v: Validation) -> None:
 
         w, h = v.config.output.size
         summary = f"{len(v.plan.passes)} pass(es): {', '.join(v.plan.names)}"
-        peak = memory.plan_peak(v.plan.passes, w, h)
+        peak = memory.plan_peak(v.plan.passes, v.config)
         if peak is not None:
             summary += f"; estimated peak memory {peak[0] / memory.GIB:.1f} GiB ({peak[1]} at {w}x{h})"
         v.add("SB-CFG-015", summary, file=CONFIG_NAME)

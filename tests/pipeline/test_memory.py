@@ -68,3 +68,48 @@ def test_a_bake_too_big_for_the_machine_fails_before_any_pass(tmp_path, monkeypa
     monkeypatch.setenv("SKINBAKE_MEMORY_CHECK", "off")
     res = bake(char, out, only=["diffuse_blur"], echo=lambda s: None)
     assert "diffuse_blur" in res.baked and json.loads((out / "manifest.json").read_text())["outputs"]
+
+
+def _sample_config(tmp_path, resolution: int, extra: str = ""):
+    from skinbake.passes import default_registry
+    from skinbake.pipeline.config import load_config
+
+    char = tmp_path / f"char{len(list(tmp_path.iterdir()))}"
+    shutil.copytree(REPO / "sample_assets" / "sample_head", char)
+    toml = char / "skinbake.toml"
+    toml.write_text(toml.read_text().replace("resolution = 512", f"resolution = {resolution}") + extra)
+    registry = default_registry()
+    return char, load_config(char, registry), registry
+
+
+def test_the_reference_blur_level_declares_its_larger_peak(tmp_path, monkeypatch):
+    """diffuse_blur at quality "reference" peaks higher than the other levels (the scanned head at
+    4096^2: 222 B per texel above the base, the default level 162, measured; blurred_normals likewise): the plan's estimate and
+    the bake's check take the figure for the config's level, so a machine that fits the default bake
+    refuses the reference one before any pass instead of meeting the OOM killer part-way."""
+    from skinbake.passes import diffuse_blur
+    from skinbake.pipeline.planner import make_plan
+    from skinbake.pipeline.runner import bake
+
+    _, cfg, registry = _sample_config(tmp_path, 4096)
+    _, ref, _ = _sample_config(tmp_path, 4096, '\n[diffuse_blur]\nquality = "reference"\n')
+    assert registry["diffuse_blur"].memory_per_texel(cfg) == 190
+    assert registry["diffuse_blur"].memory_per_texel(ref) == diffuse_blur.REFERENCE_BYTES_PER_TEXEL > 240
+    assert registry["stretch"].memory_per_texel(ref) == 35  # (a pass without a per-config figure)
+    from skinbake.passes import blurred_normals
+
+    _, nref, _ = _sample_config(tmp_path, 4096, '\n[normals]\nblur_quality = "reference"\n')
+    assert registry["blurred_normals"].memory_per_texel(cfg) == 240
+    assert registry["blurred_normals"].memory_per_texel(nref) == blurred_normals.REFERENCE_BYTES_PER_TEXEL > 240
+    peak_default = memory.plan_peak(make_plan(cfg, registry).passes, cfg)
+    peak_ref = memory.plan_peak(make_plan(ref, registry).passes, ref)
+    assert peak_default == (memory.estimate_bytes(240, 4096, 4096), "blurred_normals")
+    assert peak_ref == (memory.estimate_bytes(diffuse_blur.REFERENCE_BYTES_PER_TEXEL, 4096, 4096), "diffuse_blur")
+    # the bake: room for 250 B per texel (above every default-level figure), not for the reference's
+    char, _, _ = _sample_config(tmp_path, 64, '\n[diffuse_blur]\nquality = "reference"\n')
+    monkeypatch.setattr(memory, "available_bytes", lambda *a, **k: memory.estimate_bytes(250, 64, 64))
+    monkeypatch.setattr(memory, "resident_bytes", lambda: 0)
+    out = tmp_path / "out"
+    with pytest.raises(PipelineError, match=r"pass 'diffuse_blur' at output.resolution 64x64 needs about"):
+        bake(char, out, only=["diffuse_blur"], echo=lambda s: None)
+    assert not (out / "manifest.json").exists()
