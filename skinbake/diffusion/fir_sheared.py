@@ -34,8 +34,9 @@ maps at 1024^2 in one :func:`blur_sheared_stack`: 2.2-2.6 s, against 4.8-5.2 s
 for the per-axis reference level and 0.26-0.35 s for the default one, three
 alternating runs; 14.7 s at 2048^2, Dec 25 2026). Since the planes are float32
 and two per chart (the slanted pass writes into the x pass's input) and each
-pass's taps inside the box skip the per-tap bounds tests: at 2048^2 5.3-7.6 s
-against 8.2-8.7 s (alternating runs, one busy machine), results within 1.2e-7;
+pass's taps inside the box skip the per-tap bounds tests: at 1024^2 0.88-1.03 s
+against 1.31-1.50 s, at 2048^2 5.3-7.6 s against 8.2-8.7 s (alternating runs in
+fresh processes, the machine faster than in the runs above), results within 1.2e-7;
 at 4096^2 the bake's diffuse_blur pass (``skinbake bake --only diffuse_blur
 --force``, stretch pass included) 67.5 s and 2.94 GB peak RSS against 103 s
 and 5.54 GB (which was past the 190 B per texel the pass declares to
