@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 import pytest
 
 from skinbake.bench import blur
@@ -31,9 +30,9 @@ def _flat_quad(path, angle_deg: float):
     """A flat 40 mm parallelogram whose UVs are the unit square's middle: U and V meet at ``angle_deg``."""
     from skinbake.io.meshes import load_mesh
 
-    c, s = 40 * np.cos(np.radians(angle_deg)), 40 * np.sin(np.radians(angle_deg))
-    path.write_text(f"v 0 0 0\nv 40 0 0\nv {40 + c:.9f} {s:.9f} 0\nv {c:.9f} {s:.9f} 0\n"
-                    "vt 0.1 0.1\nvt 0.9 0.1\nvt 0.9 0.9\nvt 0.1 0.9\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n")
+    from tests.conftest import parallelogram_obj
+
+    path.write_text(parallelogram_obj(angle_deg, 0.1))
     return load_mesh(path, 1.0)
 
 

@@ -14,6 +14,7 @@ from skinbake.diffusion.stretch import face_jacobians, stretch_map
 from skinbake.io.meshes import load_mesh
 from skinbake.texture.raster import rasterize_uv
 
+from tests.conftest import parallelogram_obj
 from tests.diffusion.test_brute_force import _plane
 
 
@@ -68,10 +69,7 @@ def test_texel_shear_of_a_mesh_gets_the_surface_gaussian(tmp_path):
     """A flat parallelogram mesh whose UVs are a square (U and V at 50 degrees): mu and the slanted
     spacing from the face Jacobians in the raster's conventions (row 0 at v = 1), so that the blur
     matches the surface Gaussian of the rasterised positions; with mu's sign flipped it does not."""
-    c, s = 40 * np.cos(np.radians(50.0)), 40 * np.sin(np.radians(50.0))
-    (tmp_path / "p.obj").write_text(f"v 0 0 0\nv 40 0 0\nv {40 + c:.9f} {s:.9f} 0\nv {c:.9f} {s:.9f} 0\n"
-                                    "vt 0.05 0.05\nvt 0.95 0.05\nvt 0.95 0.95\nvt 0.05 0.95\n"
-                                    "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n")
+    (tmp_path / "p.obj").write_text(parallelogram_obj(50.0, 0.05))
     mesh = load_mesh(tmp_path / "p.obj", 1.0)
     n = 128
     sm = stretch_map(mesh, n, n)

@@ -12,6 +12,8 @@ import pytest
 from skinbake.io.images import read_image, read_metadata, write_image
 from skinbake.pipeline.runner import bake
 
+from tests.conftest import parallelogram_obj
+
 HEAD_DIR = Path(__file__).resolve().parents[3] / "shared" / "assets" / "lee_perry_smith"
 
 # A 40 x 40 mm flat square whose UVs cover [0.125, 0.875]^2: one chart with a background ring.
@@ -222,9 +224,7 @@ def test_the_manifest_records_the_angle_of_the_uv_axes_on_the_surface(tmp_path, 
     """A flat parallelogram whose UVs are a square: U and V meet at the parallelogram's angle at
     every texel (the shear the blur's per-axis stretch does not model)."""
     char = _character(tmp_path / "c")
-    c, s = np.cos(np.radians(angle)), np.sin(np.radians(angle))
-    (char / "quad.obj").write_text(QUAD_OBJ.replace("v 40 40 0", f"v {40 + 40 * c:.9f} {40 * s:.9f} 0")
-                                   .replace("v 0 40 0", f"v {40 * c:.9f} {40 * s:.9f} 0"))
+    (char / "quad.obj").write_text(parallelogram_obj(angle, 0.125))
     data = _entries(bake(char, tmp_path / "out", echo=quiet))["stretch"]["data"]
     assert data["uv_angle_deg_p5_p25_p50"] == pytest.approx([angle] * 3, abs=0.01)
     assert data["uv_angle_texels_below_60_deg"] == (1.0 if angle < 60 else 0.0)
@@ -237,12 +237,10 @@ def test_the_sheared_quality_follows_the_surface_where_the_uvs_shear(tmp_path, q
     it reads the mesh, so the mesh is in its inputs."""
     from skinbake.io.images import read_image as read
 
-    c, s = np.cos(np.radians(angle)), np.sin(np.radians(angle))
     maps = {}
     for quality in ("reference", "sheared"):
         char = _character(tmp_path / quality, section=f'[diffuse_blur]\nquality = "{quality}"\n')
-        (char / "quad.obj").write_text(QUAD_OBJ.replace("v 40 40 0", f"v {40 + 40 * c:.9f} {40 * s:.9f} 0")
-                                       .replace("v 0 40 0", f"v {40 * c:.9f} {40 * s:.9f} 0"))
+        (char / "quad.obj").write_text(parallelogram_obj(angle, 0.125))
         res = bake(char, tmp_path / f"out_{quality}", echo=quiet)
         e = _entries(res)
         assert e["diffuse_blur_6"]["data"]["method"] == ("fir_sheared" if quality == "sheared" else "fir_wide")
