@@ -136,6 +136,28 @@ def test_kernels_cached_reads_numbas_index_file_of_the_blur_kernel(tmp_path):
     assert runtime.kernels_cached({"NUMBA_CACHE_DIR": "/elsewhere"}, source=fake) is None
 
 
+def test_kernels_cached_is_unknown_for_a_read_only_install(tmp_path, monkeypatch):
+    """An install whose folder this user cannot write (numba then caches in the user's folder): None,
+    not False (no "first bake compiles" message for a cache that may well be warm elsewhere). The
+    tests run as root, for whom every folder is writable: the permission is what ``os.access``
+    answers, so it answers "read-only" here for the fake install's folders only."""
+    import os
+
+    from skinbake import runtime
+    from skinbake.diffusion import fir_fused
+
+    fake = tmp_path / "fir_fused.py"
+    fake.write_text(Path(fir_fused.__file__).read_text())
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, *a, **k: False if Path(p).is_relative_to(tmp_path)
+                        and mode & os.W_OK else real_access(p, mode, *a, **k))
+    assert runtime.kernels_cached({}, source=fake) is None  # no __pycache__, folder read-only
+    (tmp_path / "__pycache__").mkdir()
+    assert runtime.kernels_cached({}, source=fake) is None  # __pycache__ read-only
+    monkeypatch.setattr(os, "access", real_access)
+    assert runtime.kernels_cached({}, source=fake) is False  # writable, no index: a first bake compiles
+
+
 def test_kernels_cached_does_not_import_numba():
     """The question is asked by every bake command line (a no-op rebake included): answering it must
     not import the kernels' module, nor numba (0.34 s)."""
