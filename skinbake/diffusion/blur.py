@@ -86,8 +86,8 @@ span of the texels they need, Dec 24 2026), not their taps.
 Nor does a looser level rule for anisotropic texels: choosing a texel's level
 by the geometric mean of its two axes' sigmas (its narrow axis then below the
 coarse floor) took the head's stack at 4096^2 to 2.14-2.23x its uniform one
-(2.37x for this rule in the same session; best of 4 alternating, the command
-line's memory settings), and its default level's RMS against the reference at
+(2.37x with the narrow-axis rule in the same session; best of 4 alternating,
+the command line's memory settings), and its default level's RMS against the reference at
 1024^2 from 2.9e-4 to 4.3e-4; the geometric mean but at least 0.75x the narrow
 axis' sigma, 2.22x and 3.9e-4 (Dec 25 2026). Not kept: still over 2x, and less
 accurate. With those memory settings the stack's parts (cProfile, one stack,

@@ -28,8 +28,8 @@ Per texel, in gather form like :mod:`skinbake.diffusion.fir_truncated`
 as a normalised convolution (Knutsson and Westin 1993) over each pass's run of
 the texel's chart: along the slanted line a tap counts while both texels it
 interpolates are in the chart. Cost grows with sigma (two full-resolution
-passes, no pyramid, per-texel kernels; sums in float64, planes stored in float32): the bake's ``[diffuse_blur]
-quality = "sheared"``, a reference for moderate sizes (the scanned head's six
+passes, no pyramid, per-texel kernels; sums in float64, planes stored in
+float32): the bake's ``[diffuse_blur] quality = "sheared"``, a reference for moderate sizes (the scanned head's six
 maps at 1024^2 in one :func:`blur_sheared_stack`: 2.2-2.6 s, against 4.8-5.2 s
 for the per-axis reference level and 0.26-0.35 s for the default one, three
 alternating runs; 14.7 s at 2048^2, Dec 25 2026). Since the planes are float32
@@ -38,10 +38,10 @@ pass's taps inside the box skip the per-tap bounds tests: at 1024^2 0.88-1.03 s
 against 1.31-1.50 s, at 2048^2 5.3-7.6 s against 8.2-8.7 s (alternating runs in
 fresh processes, the machine faster than in the runs above), results within 1.2e-7;
 at 4096^2 the bake's diffuse_blur pass (``skinbake bake --only diffuse_blur
---force``, stretch pass included) 67.5 s and 2.94 GB peak RSS against 103 s
-and 5.54 GB (which was past the 190 B per texel the pass declares to
+--force``, stretch pass included) 67.5 s and 2.81 GiB peak RSS against 103 s
+and 5.28 GiB (which was past the 190 B per texel the pass declares to
 :mod:`skinbake.pipeline.memory`: 302 B; now 144 B), the blurred normals' pass
-57.8 s and 3.26 GB (Dec 25 2026). The fast levels of :mod:`skinbake.diffusion.blur`
+57.8 s and 3.11 GiB (Dec 25 2026). The fast levels of :mod:`skinbake.diffusion.blur`
 stay per-axis (the fused FIR, the pyramid and the exact chart borders would
 each need the slanted pass).
 
@@ -191,9 +191,9 @@ def blur_sheared_stack(image: np.ndarray, sigmas_mm, stretch_u: np.ndarray, mu: 
         for sig, out in zip(sigs, outs):
             sub = out[wide_box]
             for sg, chans in _groups(sig).items():  # channels of one sigma share a call, the weight plane last
-                # float32 planes (each pass sums in float64): two box-sized buffers, the slanted pass
-                # writing into the first (the x pass has read it); half the memory of float64 planes and
-                # a third of the three it took until Dec 25 2026 (the scanned head at 4096^2: 5.3 GiB peak)
+                # float32 planes (each pass sums in float64), two box-sized buffers: the slanted pass
+                # writes into the first, which the x pass has read (until Dec 25 2026 a float64 masked
+                # copy and three float64 planes: the scanned head's pass at 4096^2 peaked at 5.28 GiB)
                 planes = np.empty((y1 - y0, x1 - x0, len(chans) + 1), dtype=np.float32)
                 for i, c in enumerate(chans):
                     np.copyto(planes[..., i], np.where(m, img_box[..., c], np.float32(0.0)))

@@ -80,10 +80,14 @@ def _run(ctx) -> None:
 REFERENCE_BYTES_PER_TEXEL = 270
 
 
+def _memory_for(config) -> float:
+    """The pass's peak bytes per output texel at the config's blur quality level."""
+    return REFERENCE_BYTES_PER_TEXEL if settings_of(config).blur_quality == "reference" else PASS.memory_bytes_per_texel
+
+
 PASS = BakePass(
     memory_bytes_per_texel=240,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
-    memory_for=lambda config: (REFERENCE_BYTES_PER_TEXEL if settings_of(config).blur_quality == "reference"
-                               else PASS.memory_bytes_per_texel),
+    memory_for=_memory_for,
     output_keys=frozenset({"resolution"}),
     name="blurred_normals",
     version=6,  # 2: the blur quality levels are the fused FIR (new values); 3: the pyramid's chart

@@ -300,13 +300,14 @@ REFERENCE_BYTES_PER_TEXEL = 255
 
 
 def _memory_for(config) -> float:
+    """The pass's peak bytes per output texel at the config's quality level."""
     quality = (config.section("diffuse_blur") or DiffuseBlurSettings()).quality
     return REFERENCE_BYTES_PER_TEXEL if quality == "reference" else PASS.memory_bytes_per_texel
 
 
 PASS = BakePass(
     memory_bytes_per_texel=190,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
-    memory_for=lambda config: _memory_for(config),
+    memory_for=_memory_for,
     output_keys=frozenset({"resolution", "padding_px", "color_format"}),
     name="diffuse_blur",
     version=10,  # 2: wide Gaussians on a pyramid; 3: quality levels are the fused FIR (new values);

@@ -21,12 +21,13 @@ stretch          1.04                 31 B                 35 B
 The whole bake at 8192^2 peaked at 14.5 GiB, 222 B per texel above the base (blurred_normals), within
 the declared 240. The figures above are the default quality levels'; a pass whose peak depends on its
 settings declares it per config (:attr:`~skinbake.pipeline.pass_api.BakePass.memory_for`), measured the
-same way (Dec 25 2026): ``[diffuse_blur] quality = "reference"`` 4.33 GB, 222 B per texel (declared
-255), ``"sheared"`` 3.02 GB, 144 B (within 190); ``[normals] blur_quality = "reference"`` 4.53 GB,
-234 B (declared 270), ``"sheared"`` 3.34 GB, 163 B (within 240). (``"sheared"`` took 5.67 GB, 302 B per
-texel, for diffuse_blur until its planes became float32 the same day: past the 190 the check read.) The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate,
-less what the process already holds, exceeds the memory available (``MemAvailable``, and a cgroup v2
-or v1 limit where there is one) fails before it starts with a :class:`~skinbake.errors.PipelineError`
+same way (Dec 25 2026): ``[diffuse_blur] quality = "reference"`` 4.04 GiB, 222 B per texel (declared
+255), ``"sheared"`` 2.81 GiB, 144 B (within 190); ``[normals] blur_quality = "reference"`` 4.22 GiB,
+234 B (declared 270), ``"sheared"`` 3.11 GiB, 163 B (within 240). (``"sheared"`` took 5.28 GiB, 302 B per
+texel, for diffuse_blur until its planes became float32 the same day: past the 190 the check read.)
+The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate, less what the
+process already holds, exceeds the memory available (``MemAvailable``, and a cgroup v2 or v1 limit
+where there is one) fails before it starts with a :class:`~skinbake.errors.PipelineError`
 naming ``output.resolution``. ``SKINBAKE_MEMORY_CHECK=off`` skips the check (swap, or a machine that
 frees memory on demand). Not Linux: no check (the figures are not known there).
 """

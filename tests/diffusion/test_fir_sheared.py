@@ -142,7 +142,7 @@ def test_stack_memory_stays_near_its_outputs():
     """A six-map stack holds its six outputs (72 B per texel of an RGB float32 image) and, per chart,
     two float32 box planes (16 B per texel each for 3 channels + the weight plane): about 122 B per
     texel traced. Until Dec 25 2026 it held three float64 planes, a float64 copy of the masked image
-    and float64 temporaries, 256 B per texel (5.5 GB at 4096^2 for the scanned head's pass, past the
+    and float64 temporaries, 256 B per texel (5.28 GiB at 4096^2 for the scanned head's pass, past the
     190 B per texel the diffuse_blur pass declares to the memory check, skinbake.pipeline.memory)."""
     import tracemalloc
 
