@@ -54,14 +54,21 @@ class StretchMap:
     face_area_mm2: np.ndarray
 
     def uv_angles_deg(self) -> np.ndarray:
-        """(N,) the angle (degrees, 0 .. 90) between the U and V directions on the surface at each chart
-        texel with positive finite stretch along both: ``sin(angle) = area / (stretch_u stretch_v)``
-        (module docstring; :func:`uv_axis_angles` per face)."""
-        su = self.stretch_mm_per_texel[..., 0][self.mask].astype(np.float64)
-        sv = self.stretch_mm_per_texel[..., 1][self.mask].astype(np.float64)
-        ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
-        sin_t = self.area_mm2_per_texel[self.mask][ok] / (su[ok] * sv[ok])
-        return np.degrees(np.arcsin(np.clip(sin_t, 0.0, 1.0)))
+        """(N,) float32 the angle (degrees, 0 .. 90) between the U and V directions on the surface at each
+        chart texel with positive finite stretch along both (in row order):
+        ``sin(angle) = area / (stretch_u stretch_v)`` (module docstring; :func:`uv_axis_angles` per face)."""
+        # float32 results, a band of rows at a time: at 4096^2 the whole-image float64 temporaries
+        # took 600 MiB above the stretch pass's own arrays (Dec 25 2026), past its declared peak
+        parts = []
+        rows = max(1, (1 << 20) // max(1, self.mask.shape[1]))
+        for y in range(0, self.mask.shape[0], rows):
+            m = self.mask[y:y + rows]
+            su = self.stretch_mm_per_texel[y:y + rows, :, 0][m].astype(np.float64)
+            sv = self.stretch_mm_per_texel[y:y + rows, :, 1][m].astype(np.float64)
+            ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
+            sin_t = self.area_mm2_per_texel[y:y + rows][m][ok] / (su[ok] * sv[ok])
+            parts.append(np.degrees(np.arcsin(np.clip(sin_t, 0.0, 1.0))).astype(np.float32))
+        return np.concatenate(parts) if parts else np.zeros(0, np.float32)
 
 
 def face_jacobians(corner_positions_mm: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:

@@ -343,7 +343,7 @@ def _run(ctx) -> None:
 
 
 PASS = BakePass(
-    memory_bytes_per_texel=45,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
+    memory_bytes_per_texel=57,  # its 4096^2 peak with a margin (skinbake.pipeline.memory)
     output_keys=frozenset({"resolution", "padding_px"}),
     name="thickness",
     version=7,  # 2: seam copies welded by a radius test (geometry.seams.group_coincident), as mesh_fix;

@@ -1,30 +1,39 @@
 """Will a pass fit in memory? A check before it runs, instead of the kernel's OOM killer part-way.
 
 A texture pass's peak memory grows with the output's texel count. Each pass that matters declares
-its peak per output texel (:attr:`skinbake.pipeline.pass_api.BakePass.memory_bytes_per_texel`),
-measured with ``/usr/bin/time -v`` (maximum resident set size of ``skinbake bake --only PASS --force``,
-so the peak over the pass and the passes it needs) on the scanned Lee Perry-Smith head (detail_normals:
-the sample character) at 4096^2, and of a whole bake at 8192^2 (Dec 25 2026, the 2-core machine):
+its peak per output texel for a config (:meth:`skinbake.pipeline.pass_api.BakePass.memory_per_texel`:
+:attr:`~skinbake.pipeline.pass_api.BakePass.memory_bytes_per_texel`, or
+:attr:`~skinbake.pipeline.pass_api.BakePass.memory_for` where a quality level's peak differs),
+measured as the maximum resident set size of ``skinbake bake --only PASS --force`` (the peak over
+the pass and the passes it needs) on the scanned Lee Perry-Smith head at 4096^2 (detail_normals: the
+sample character). ``skinbake bench pass_memory`` measures them again and prints each peak against
+the estimate below (target <= 1). Its run of Dec 25 2026 (2-core machine):
 
-===============  ==================  ==================  ======================
-pass             peak at 4096^2      per texel above      declared (margin for
-                 (process, GiB)      the 0.6 GB base      growth and layouts)
-===============  ==================  ==================  ======================
-blurred_normals  3.81                208 B                240 B
-diffuse_blur     3.09                162 B                190 B
-detail_normals   1.57                 65 B                 75 B
-thickness        1.13                 37 B                 45 B
-curvature_map    1.03                 30 B                 35 B
-stretch          1.04                 31 B                 35 B
-===============  ==================  ==================  ======================
+=======================  ==============  ===============  ======================
+pass (level)             peak at 4096^2  per texel above  declared (margin for
+                         (GiB)           the 0.6 GB base  growth and layouts)
+=======================  ==============  ===============  ======================
+blurred_normals          3.79            207 B            240 B
+  blur_quality reference 4.22            234 B            270 B
+  blur_quality sheared   3.11            163 B            240 B
+diffuse_blur             3.06            160 B            190 B
+  quality reference      4.04            223 B            255 B
+  quality sheared        2.81            144 B            190 B
+detail_normals           1.57             65 B             75 B
+thickness                1.33             49 B             57 B
+curvature_map            1.01             29 B             35 B
+stretch                  1.04             30 B             35 B
+=======================  ==============  ===============  ======================
 
-The whole bake at 8192^2 peaked at 14.5 GiB, 222 B per texel above the base (blurred_normals), within
-the declared 240. The figures above are the default quality levels'; a pass whose peak depends on its
-settings declares it per config (:attr:`~skinbake.pipeline.pass_api.BakePass.memory_for`), measured the
-same way (Dec 25 2026): ``[diffuse_blur] quality = "reference"`` 4.04 GiB, 222 B per texel (declared
-255), ``"sheared"`` 2.81 GiB, 144 B (within 190); ``[normals] blur_quality = "reference"`` 4.22 GiB,
-234 B (declared 270), ``"sheared"`` 3.11 GiB, 163 B (within 240). (``"sheared"`` took 5.28 GiB, 302 B per
-texel, for diffuse_blur until its planes became float32 the same day: past the 190 the check read.)
+The default-level figures were first measured on Dec 25 2026 with ``/usr/bin/time -v`` (the same
+values within 2 %, thickness's then 37 B); the whole bake at 8192^2 then peaked at 14.5 GiB, 222 B
+per texel above the base (blurred_normals), within the declared 240. Measured again later that day
+(by hand, then with the benchmark), four peaks were past their figures, which the check would have
+let start where they could not finish: thickness 49 B against 45 (declared 57 now), the stretch pass
+56 B against 35 (its per-texel UV angles in whole-image float64 temporaries, 600 MiB at 4096^2; now
+float32 in bands of rows: 30 B), diffuse_blur at ``quality = "reference"`` 223 B against 190 (the
+figure is now per level) and at ``"sheared"`` 302 B (its planes were float64; now 144 B).
+
 The estimate is ``BASE_BYTES + bytes_per_texel * W * H``; a pass whose estimate, less what the
 process already holds, exceeds the memory available (``MemAvailable``, and a cgroup v2 or v1 limit
 where there is one) fails before it starts with a :class:`~skinbake.errors.PipelineError`

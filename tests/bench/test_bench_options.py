@@ -35,6 +35,7 @@ from skinbake.errors import PipelineError
      "--smoothing-mm: expected a finite number in [0, 100] mm, got -1.0"),
     (["memory", "--quick", "--size", "0"], "--size: expected an integer 16..16384 texels, got 0"),
     (["memory", "--quick", "--rounds", "0"], "--rounds: expected an integer >= 1, got 0"),
+    (["pass_memory", "--quick", "--size", "0"], "--size: expected an integer 16..16384 texels, got 0"),
     (["mesh", "--quick", "--iterations", "-1"], "--iterations: expected an integer 0..4, got -1"),
     (["mesh", "--quick", "--scale-mm", "inf"], "--scale-mm: expected a finite number (mm), got inf"),
     (["mesh", "--quick", "--scheme", "bad"], "unknown --scheme 'bad'; valid: butterfly, loop, ls3_loop, midpoint"),
