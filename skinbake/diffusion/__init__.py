@@ -15,11 +15,12 @@ chart), :mod:`.discrete_gaussian` (Lindeberg's kernel for sub-texel sigmas),
 :mod:`.pyramid` (wide blurs at reduced resolution), :mod:`.checks` (finiteness scan);
 :mod:`.separable` drives the 1D kernels over images, :mod:`.full_lines` is
 their fast path for blocks inside the mask at uniform stretch;
-:mod:`.fir_sheared` is the shear-aware full-resolution reference the passes
-take at :data:`SHEARED_QUALITY`.
+:mod:`.fir_sheared` is the shear-aware full-resolution reference that
+:func:`.blur.blur_stack` takes at :data:`SHEARED_QUALITY`.
 """
 
-#: The passes' quality level (``[diffuse_blur] quality``, ``[normals] blur_quality``) that takes
-#: :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack` instead of a method of
-#: :mod:`skinbake.diffusion.blur` (here: the passes read it at plan time, and the blur modules load numba).
+#: The quality level (``[diffuse_blur] quality``, ``[normals] blur_quality``, ``blur_stack``'s ``quality``)
+#: at which :func:`skinbake.diffusion.blur.blur_stack` takes
+#: :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack` instead of a method of its own (here: the
+#: passes read it at plan time, and the blur modules load numba).
 SHEARED_QUALITY: str = "sheared"

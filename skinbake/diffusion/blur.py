@@ -1014,6 +1014,7 @@ def blur_stack(
     quality: str = "default",
     incremental: bool = False,
     stats: list | None = None,
+    shear: tuple | None = None,
 ) -> list[np.ndarray]:
     """The M blurred maps of a sum-of-Gaussians profile (GPU Gems 3 sec. 14.4.2).
 
@@ -1027,6 +1028,10 @@ def blur_stack(
     stats : a list that receives, per map, a list of (sigma_mm, texels per pyramid level,
         promoted, capped) per group of the per-texel pyramid (empty where a map took one level per
         chart; :func:`skinbake.diffusion.pyramid.texel_levels` says what promoted and capped mean)
+    shear : ``(mu, spacing_t, labels)``, (H, W) each
+        (:func:`skinbake.diffusion.fir_sheared.mesh_shear`): needed by, and only read at, ``quality =``
+        :data:`~skinbake.diffusion.SHEARED_QUALITY`, the shear-aware blur of :mod:`.fir_sheared` (not a
+        method of this module: it needs the mesh's slope per texel) in place of a method here.
     Returns M arrays (H, W, C) float32.
     """
     if stats is not None and not isinstance(stats, list):
@@ -1041,6 +1046,13 @@ def blur_stack(
         raise ParameterError(f"variances_mm2 must be finite and >= 0; got {v.tolist()}")
     if incremental and np.any(np.diff(v, axis=0) < 0):
         raise ParameterError("incremental composition needs variances ascending per channel")
+    from skinbake.diffusion import SHEARED_QUALITY
+
+    if quality == SHEARED_QUALITY:
+        out = _sheared_stack(img, v, st, m, shear, incremental)
+        if stats is not None:
+            stats.extend([] for _ in out)  # (no pyramid)
+        return [_unscaled(res, scale) for res in out]
     method = METHODS[method_for(quality)]
     spacings = _spacings(st, m)  # validated once for the whole stack
     out: list[np.ndarray] = []
@@ -1057,4 +1069,27 @@ def blur_stack(
             stats.append(list(spacings.level_stats) if spacings is not None else [])
             if spacings is not None:
                 spacings.level_stats.clear()
+    return out
+
+
+def _sheared_stack(img: np.ndarray, v: np.ndarray, st: np.ndarray, m: np.ndarray, shear, incremental: bool):
+    """:func:`blur_stack` at the shear-aware level (:func:`skinbake.diffusion.fir_sheared.blur_sheared_stack`
+    on validated inputs; the charts are ``shear``'s labels within ``m``): one call for the M maps, each
+    chart's box, spacings and planes made once, or, ``incremental``, each map from the previous one."""
+    from skinbake.diffusion import SHEARED_QUALITY
+    from skinbake.diffusion.fir_sheared import blur_sheared_stack
+
+    h, w = m.shape
+    if shear is None or len(shear) != 3 or any(np.shape(a) != (h, w) for a in shear):
+        raise ParameterError(f"quality {SHEARED_QUALITY!r} needs shear = (mu, spacing_t, labels), each {(h, w)}")
+    mu, spt, labels = shear
+    labels = np.where(m, labels, 0)
+    if not incremental:
+        return blur_sheared_stack(img, np.sqrt(v), st[..., 0], mu, spt, labels)
+    out = []
+    prev, prev_v = img, np.zeros(v.shape[1])
+    for row in v:  # (Gaussians compose by adding variances: sec. 14.4.2)
+        prev = blur_sheared_stack(prev, [np.sqrt(np.maximum(row - prev_v, 0.0))], st[..., 0], mu, spt, labels)[0]
+        prev_v = row
+        out.append(prev)
     return out

@@ -44,6 +44,7 @@ class StretchMap:
     area_mm2_per_texel : (H, W) float32, surface area each texel stands for
     face : (H, W) int32, covering face (-1 outside)
     face_stretch : (F, 2) float64 mm per texel of each face; face_area_mm2 : (F,) float64
+    face_uv_angle_deg : (F,) float64 :func:`uv_axis_angles` of each face (NaN: zero UV or surface length)
     """
 
     stretch_mm_per_texel: np.ndarray
@@ -52,22 +53,19 @@ class StretchMap:
     face: np.ndarray
     face_stretch: np.ndarray
     face_area_mm2: np.ndarray
+    face_uv_angle_deg: np.ndarray
 
     def uv_angles_deg(self) -> np.ndarray:
         """(N,) float32 the angle (degrees, 0 .. 90) between the U and V directions on the surface at each
-        chart texel with positive finite stretch along both (in row order):
-        ``sin(angle) = area / (stretch_u stretch_v)`` (module docstring; :func:`uv_axis_angles` per face)."""
-        # float32 results, a band of rows at a time: at 4096^2 the whole-image float64 temporaries
-        # took 600 MiB above the stretch pass's own arrays (Dec 25 2026), past its declared peak
+        chart texel whose face has one (in row order): its face's :attr:`face_uv_angle_deg`."""
+        # a band of rows at a time: whole-image temporaries took 600 MiB at 4096^2 (Dec 25 2026), past
+        # the stretch pass's declared peak
+        angle = self.face_uv_angle_deg.astype(np.float32)
         parts = []
         rows = max(1, (1 << 20) // max(1, self.mask.shape[1]))
         for y in range(0, self.mask.shape[0], rows):
-            m = self.mask[y:y + rows]
-            su = self.stretch_mm_per_texel[y:y + rows, :, 0][m].astype(np.float64)
-            sv = self.stretch_mm_per_texel[y:y + rows, :, 1][m].astype(np.float64)
-            ok = np.isfinite(su) & np.isfinite(sv) & (su > 0) & (sv > 0)
-            sin_t = self.area_mm2_per_texel[y:y + rows][m][ok] / (su[ok] * sv[ok])
-            parts.append(np.degrees(np.arcsin(np.clip(sin_t, 0.0, 1.0))).astype(np.float32))
+            a = angle[self.face[y:y + rows][self.mask[y:y + rows]]]
+            parts.append(a[np.isfinite(a)])
         return np.concatenate(parts) if parts else np.zeros(0, np.float32)
 
 
@@ -132,7 +130,7 @@ def stretch_map(mesh, width: int, height: int) -> StretchMap:
     # each texel takes its face's values (0 outside): one parallel pass (boolean-mask indexing took
     # 1.4 s at 4096^2, Dec 25 2026)
     _kernels()[0](f, face_stretch.astype(np.float32), face_area_density.astype(np.float32), stretch, area)
-    return StretchMap(stretch, mask, area, f, face_stretch, face_area)
+    return StretchMap(stretch, mask, area, f, face_stretch, face_area, uv_axis_angles(jac))
 
 
 @functools.cache

@@ -30,7 +30,6 @@ from typing import Literal
 
 import numpy as np
 
-from skinbake.diffusion import SHEARED_QUALITY
 from skinbake.errors import ParameterError, check_choice
 from skinbake.normals.codec import normalize
 from skinbake.normals.profile_mix import mix_normalised
@@ -67,15 +66,9 @@ def _widths_blurred(n: np.ndarray, sigmas: np.ndarray, stretch: np.ndarray, m: n
     copy, the charts and the pyramid levels between widths: the head's six widths at 2048^2
     0.80-0.90 s against 1.27-1.36 s for :func:`~skinbake.diffusion.blur.blur_mm` of the 18 channels
     stacked, within 6.6e-7 of it, Dec 25 2026)."""
-    if quality == SHEARED_QUALITY:
-        from skinbake.diffusion.fir_sheared import blur_sheared_stack
-
-        mu, spt, labels = shear
-        return blur_sheared_stack(n, np.asarray(sigmas, dtype=np.float64), stretch[..., 0], mu, spt,
-                                  np.where(m, labels, 0))
     from skinbake.diffusion.blur import blur_stack
 
-    return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality)
+    return blur_stack(n, np.asarray(sigmas, dtype=np.float64) ** 2, stretch, m, quality=quality, shear=shear)
 
 
 def blur_normals_by_profile(
@@ -120,8 +113,6 @@ def blur_normals_by_profile(
     if m.shape != (h, w):
         raise ParameterError(f"mask must have shape {(h, w)}; got {m.shape}")
     v, wts = _check_profile(variances_mm2, weights_rgb)
-    if quality == SHEARED_QUALITY and (shear is None or len(shear) != 3 or any(np.shape(a) != (h, w) for a in shear)):
-        raise ParameterError(f"quality {SHEARED_QUALITY!r} needs shear = (mu, spacing_t, labels), each {(h, w)}")
     if mode == "variance_matched":
         sigma = variance_matched_sigma_mm(v, wts)
         fields = _widths_blurred(n, sigma, stretch, m, quality, shear)  # field c is channel c's

@@ -67,6 +67,11 @@ class DiffuseBlurSettings(BaseModel):
         "none", description="none: six RGB maps; rgba: five textures, map 6 in the alpha of the first three")
 
 
+def _config_settings(config) -> DiffuseBlurSettings:
+    """The config's ``[diffuse_blur]`` section, or its defaults (a run reads its own: :func:`_settings`)."""
+    return config.section("diffuse_blur") or DiffuseBlurSettings()
+
+
 def _settings(ctx) -> DiffuseBlurSettings:
     s = ctx.settings
     return s if isinstance(s, DiffuseBlurSettings) else DiffuseBlurSettings()
@@ -91,7 +96,7 @@ def blur_source(config) -> str:
 
 def _outputs(config) -> tuple[Output, ...]:
     fmt = config.output.color_format
-    s = config.section("diffuse_blur") or DiffuseBlurSettings()
+    s = _config_settings(config)
     units = UNITS_BY_SOURCE[blur_source(config)]
     if s.pack == "rgba":
         from skinbake.diffusion.packing import PACKED_NAMES, channel_names
@@ -109,7 +114,7 @@ def _outputs(config) -> tuple[Output, ...]:
 
 
 def _params(config) -> dict[str, Any]:
-    s = config.section("diffuse_blur") or DiffuseBlurSettings()
+    s = _config_settings(config)
     params = {"quality": s.quality, "incremental": s.incremental, "size": list(config.output.size),
               "padding_px": config.output.padding_px, "color_format": config.output.color_format}
     if s.pack != "none":  # (absent when not packed: the key of an unpacked bake is what it was)
@@ -159,25 +164,6 @@ def _input_rgb(ctx) -> tuple[np.ndarray, str]:
     return img, key
 
 
-def _sheared_stack(mesh, image: np.ndarray, variances: np.ndarray, stretch: np.ndarray, mask: np.ndarray,
-                   incremental: bool) -> list[np.ndarray]:
-    """The six maps by :func:`skinbake.diffusion.fir_sheared.blur_sheared_stack`: the mesh's per-texel slope and
-    slanted spacing (:func:`~skinbake.diffusion.fir_sheared.texel_shear`, the stretch pass's raster),
-    the charts as the 4-connected components of the chart mask (as :mod:`skinbake.diffusion.blur`)."""
-    from skinbake.diffusion.fir_sheared import blur_sheared, blur_sheared_stack, mesh_shear
-
-    mu, spt, labels = mesh_shear(mesh, mask)
-    if not incremental:  # (one call: each chart's box, spacings and planes made once for the six maps)
-        return blur_sheared_stack(image, np.sqrt(variances), stretch[..., 0], mu, spt, labels)
-    out = []
-    prev, prev_v = image, np.zeros(variances.shape[1])
-    for v in variances:  # (Gaussians compose by adding variances: sec. 14.4.2)
-        prev = blur_sheared(prev, np.sqrt(np.maximum(v - prev_v, 0.0)), stretch[..., 0], mu, spt, labels)
-        prev_v = v
-        out.append(prev)
-    return out
-
-
 def _run(ctx) -> None:
     from skinbake.diffusion.blur import blur_stack, method_for
     from skinbake.errors import InputError, PipelineError
@@ -220,12 +206,13 @@ def _run(ctx) -> None:
                          "triangle's UVs cover a texel centre (UVs outside [0, 1] or degenerate: skinbake validate "
                          "names the mesh's UV problems); nothing to blur")
     level_stats: list = []
-    if s.quality == SHEARED_QUALITY:
-        blurs = _sheared_stack(ctx.mesh(), image, variances, stretch, mask, s.incremental)
-        level_stats = [[] for _ in blurs]
-    else:
-        blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
-                           stats=level_stats)
+    shear = None
+    if s.quality == SHEARED_QUALITY:  # (the mesh's slope per texel: skinbake.diffusion.fir_sheared)
+        from skinbake.diffusion.fir_sheared import mesh_shear
+
+        shear = mesh_shear(ctx.mesh(), mask)
+    blurs = blur_stack(image, variances, stretch, mask, quality=s.quality, incremental=s.incremental,
+                       stats=level_stats, shear=shear)
     inside = stretch[mask]
     common = {
         "source": f"textures.{key}",
@@ -301,7 +288,7 @@ REFERENCE_BYTES_PER_TEXEL = 255
 
 def _memory_for(config) -> float:
     """The pass's peak bytes per output texel at the config's quality level."""
-    quality = (config.section("diffuse_blur") or DiffuseBlurSettings()).quality
+    quality = _config_settings(config).quality
     return REFERENCE_BYTES_PER_TEXEL if quality == "reference" else PASS.memory_bytes_per_texel
 
 
@@ -328,7 +315,7 @@ PASS = BakePass(
     optional_reads=("irradiance",),
     # (an albedo beside an irradiance map is not read; the mesh only by the shear-aware level)
     reads_for=lambda config: (blur_source(config),) + (
-        ("mesh",) if (config.section("diffuse_blur") or DiffuseBlurSettings()).quality == SHEARED_QUALITY else ()),
+        ("mesh",) if _config_settings(config).quality == SHEARED_QUALITY else ()),
     needs=("stretch", "profile"),
     params=_params,
     settings=DiffuseBlurSettings,
