@@ -245,15 +245,17 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
     quality level, the RMS over maps 2-6 against the full-resolution reference level (every texel
     of the mask) and against the surface Gaussian
     (:func:`~skinbake.diffusion.brute_force.surface_brute_force_at`, at ``samples`` texels per map
-    whose local sigma is at least :data:`MIN_SURFACE_SIGMA` texels along both axes), and the angle between the U and V directions on the surface (percentiles over the mask's
-    texels: 90 degrees where the layout has no shear). The reference level's error against the
+    whose local sigma is at least :data:`MIN_SURFACE_SIGMA` texels along both axes), and the angle
+    between the U and V directions on the surface (percentiles over the mask's texels: 90 degrees
+    where the layout has no shear). The reference level's error against the
     surface is the texture-space model's own (per-axis stretch, no shear); a level's error
     against the reference is its implementation's. The shear-aware reference
-    (:func:`~skinbake.diffusion.fir_sheared.blur_sheared_stack`, :data:`SHEARED`) is measured the same way:
+    (``blur_stack`` at :data:`~skinbake.diffusion.SHEARED_QUALITY`, :data:`SHEARED`) is measured the same way:
     against the reference, how much the shear changes the maps."""
     from skinbake.diffusion.blur import QUALITY_LEVELS, blur_stack
     from skinbake.diffusion.brute_force import surface_brute_force_at
-    from skinbake.diffusion.fir_sheared import blur_sheared_stack, mesh_shear
+    from skinbake.diffusion import SHEARED_QUALITY
+    from skinbake.diffusion.fir_sheared import mesh_shear
     from skinbake.diffusion.stretch import stretch_map
     from skinbake.texture.raster import rasterize_uv
 
@@ -266,8 +268,8 @@ def surface_accuracy(mesh, n: int, samples: int, seed: int = 0) -> dict:
     img = np.random.default_rng(seed).random((n, n, 3), dtype=np.float32)
     levels = ("reference", "draft", "default", "high", SHEARED)
     stacks = {q: blur_stack(img, PUBLISHED_VARIANCES_MM2, st, m, quality=QUALITY_LEVELS[q]) for q in levels[:-1]}
-    stacks[SHEARED] = [img] + blur_sheared_stack(img, np.sqrt(PUBLISHED_VARIANCES_MM2[1:]), st[..., 0], mu, spt,
-                                                 labels)  # (map 1 is not measured)
+    stacks[SHEARED] = [img] + blur_stack(img, PUBLISHED_VARIANCES_MM2[1:], st, m, quality=SHEARED_QUALITY,
+                                         shear=(mu, spt, labels))  # (map 1 is not measured)
     ys, xs = np.nonzero(m)
     rng = np.random.default_rng(seed + 1)
     maps = range(1, len(PUBLISHED_VARIANCES_MM2))

@@ -95,12 +95,12 @@ head / uniform): fused FIR 1.34 / 0.56 s (Gaussians 1-3 at full resolution
 0.17 / 0.23 / 0.25 s against 0.13 / 0.15 / 0.18 s; Gaussians 4-6 0.27 / 0.19 /
 0.08 s against 0.03 / 0.01 / 0 s), per-texel level codes 0.13 s, coarse
 spacings 0.08 s, upsampling 0.10 / 0.05 s, coarse needs 0.04 s. Also tried and
-not kept (Dec 24 2026, README's record of that day): the pyramid's coarse
+not kept (Dec 24 2026): the pyramid's coarse
 minimum lowered from 2.0 to 1.6 for the head (its stack 4.11 -> 4.00 s), map 4's
 full-resolution texels made isotropic (that call 0.20 -> 0.18 s), per-texel
 levels for the smooth field's Gaussian 3 (its stack 1.19 against 1.00 s),
 512-texel FIR chunks (ratio unchanged). The head's ratio in ``skinbake bench
-blur`` runs of Dec 24-25 2026: 2.19-2.82x at 4096^2 (2.02-2.14x at 1024^2).
+blur`` runs of Dec 24-25 2026: 2.19-2.82x at 4096^2 (1.87-2.14x at 1024^2).
 
 Accuracy on a real layout (``skinbake bench blur``'s head rows,
 :func:`skinbake.bench.blur.surface_accuracy`; white noise in [0, 1], maps 2-6,
@@ -126,7 +126,8 @@ stretch_u``; Geusebroek, Smeulders and van de Weijer 2003) is the surface
 Gaussian on sheared planes and smooth sheared layouts (0.4 % of the signal's
 spread where this blur is 20-58 % off) and on the scanned head at 2048^2 comes
 to 2.5e-3 against this module's 4.5e-3 (maps 2-6); it runs at full resolution only (the bake's
-``quality = "sheared"``) and is not a method of this module: the fused FIR, the
+``quality = "sheared"``, which :func:`blur_stack` takes at
+:data:`~skinbake.diffusion.SHEARED_QUALITY`) and is not a method of this module: the fused FIR, the
 pyramid and the exact chart borders would each need the slanted pass.
 
 Every method is chart-safe (no texel outside ``mask``, nor of another chart

@@ -682,8 +682,9 @@ def _bake_into(config: CharacterConfig, plan: Plan, out_dir: Path, *, force: boo
                 reports.append(PassReport(p.name, "cached", 0.0, pp.reason, [o.name for o in outputs]))
                 overall.advance()
                 continue
-            if p.memory_per_texel(config):  # before the pass allocates, not part-way (pipeline.memory)
-                check_fits(p.name, p.memory_per_texel(config), *config.output.size)
+            per_texel = p.memory_per_texel(config)
+            if per_texel:  # before the pass allocates, not part-way (pipeline.memory)
+                check_fits(p.name, per_texel, *config.output.size)
             ctx = BakeContext(session, p, params)
             t0 = time.perf_counter()
             try:
